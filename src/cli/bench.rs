@@ -1,0 +1,183 @@
+//! `quadseek bench sim|lidar`: the throughput figures recorded in BENCHMARKS.md.
+
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use clap::{Args, Subcommand};
+use glam::Vec2;
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg32;
+
+use quadseek::sim::level::generate;
+use quadseek::sim::lidar::{Lidar, reference_scan};
+use quadseek::sim::world::Nearby;
+use quadseek::sim::{SimConfig, VecBuffers, VecEnv, derive_seed};
+
+use super::sim_args::SimArgs;
+
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Random actions with auto-reset; the last line is `steps_per_s: N`.
+    Sim(SimBench),
+    /// The hand-written lidar against one parry2d ray cast per shape, on the same poses.
+    Lidar(LidarBench),
+}
+
+#[derive(Args, Debug)]
+pub struct SimBench {
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// Environments in total (split evenly over the threads).
+    #[arg(long, default_value_t = 256)]
+    pub envs: usize,
+    /// Environment steps in total.
+    #[arg(long, default_value_t = 10_000_000)]
+    pub steps: u64,
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+#[derive(Args, Debug)]
+pub struct LidarBench {
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// Scans per implementation.
+    #[arg(long, default_value_t = 200_000)]
+    pub scans: usize,
+}
+
+pub fn run(command: BenchCommand) -> Result<()> {
+    match command {
+        BenchCommand::Sim(args) => bench_sim(&args),
+        BenchCommand::Lidar(args) => bench_lidar(&args),
+    }
+}
+
+/// Counts from one worker thread.
+struct Worker {
+    steps: u64,
+    episodes: u64,
+}
+
+fn bench_sim(args: &SimBench) -> Result<()> {
+    if args.threads == 0 || args.envs < args.threads {
+        bail!(
+            "--threads must be at least 1 and at most --envs ({} threads, {} envs)",
+            args.threads,
+            args.envs
+        );
+    }
+    let config = args.sim.config()?;
+    println!(
+        "world: {}×{}, {} obstacles, {} rays, lidar range {}",
+        config.width, config.height, config.obstacles, config.rays, config.lidar_range
+    );
+    println!(
+        "threads: {}, envs: {}, steps: {}",
+        args.threads, args.envs, args.steps
+    );
+    let mut workers = Vec::with_capacity(args.threads);
+    for t in 0..args.threads {
+        let envs = args.envs / args.threads + usize::from(t < args.envs % args.threads);
+        let steps = args.steps / args.threads as u64;
+        let env = VecEnv::new(&config, envs, derive_seed(args.seed, t as u64))?;
+        workers.push((env, steps));
+    }
+    let start = Instant::now();
+    let results: Vec<Result<Worker>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = workers
+            .into_iter()
+            .enumerate()
+            .map(|(t, (env, steps))| scope.spawn(move || run_worker(env, steps, t as u64)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("bench worker panicked"))
+            .collect()
+    });
+    let elapsed = start.elapsed().as_secs_f64();
+    let (mut steps, mut episodes) = (0, 0);
+    for r in results {
+        let w = r?;
+        steps += w.steps;
+        episodes += w.episodes;
+    }
+    println!("episodes: {episodes} (mean length {:.1} steps)", steps as f64 / episodes.max(1) as f64);
+    println!("elapsed_s: {elapsed:.3}");
+    println!("ns_per_step: {:.1}", elapsed * 1e9 / steps as f64);
+    println!("steps_per_s: {:.0}", steps as f64 / elapsed);
+    Ok(())
+}
+
+fn run_worker(mut env: VecEnv, steps: u64, stream: u64) -> Result<Worker> {
+    let mut buffers = VecBuffers::for_env(&env);
+    let actions_count = env.envs()[0].action_count() as u32;
+    let mut rng = Pcg32::seed_from_u64(stream);
+    let mut actions = vec![0u32; env.num_envs()];
+    let n = env.num_envs() as u64;
+    let iterations = steps.div_ceil(n);
+    let mut episodes = 0;
+    for _ in 0..iterations {
+        for a in &mut actions {
+            *a = rng.random_range(0..actions_count);
+        }
+        env.step(&actions, buffers.step_buffers())?;
+        episodes += buffers
+            .infos
+            .iter()
+            .filter(|i| i.outcome.done())
+            .count() as u64;
+    }
+    Ok(Worker {
+        steps: iterations * n,
+        episodes,
+    })
+}
+
+fn bench_lidar(args: &LidarBench) -> Result<()> {
+    let config: SimConfig = args.sim.config()?;
+    let level = generate(&config, 0)?;
+    let world = Vec2::new(level.width, level.height);
+    let mut rng = Pcg32::seed_from_u64(1);
+    let half = config.object_size / 2.0;
+    let poses: Vec<(Vec2, f32)> = (0..1024)
+        .map(|_| {
+            let p = Vec2::new(
+                rng.random_range(half..world.x - half),
+                rng.random_range(half..world.y - half),
+            );
+            (p, rng.random_range(0.0..360.0))
+        })
+        .collect();
+    println!(
+        "world: {}×{}, {} obstacles, {} rays, {} scans each",
+        level.width, level.height, config.obstacles, config.rays, args.scans
+    );
+
+    let mut lidar = Lidar::new(config.rays, config.lidar_range);
+    let nearby = Nearby::from_obstacles(&level.obstacles);
+    let mut checksum = 0.0f32;
+    let start = Instant::now();
+    for i in 0..args.scans {
+        let (p, angle) = poses[i % poses.len()];
+        let (sin, cos) = angle.to_radians().sin_cos();
+        lidar.scan(p, cos, sin, world, &nearby);
+        checksum += lidar.readings()[0];
+    }
+    let hand = start.elapsed().as_secs_f64() / args.scans as f64;
+
+    let start = Instant::now();
+    for i in 0..args.scans {
+        let (p, angle) = poses[i % poses.len()];
+        let r = reference_scan(config.rays, config.lidar_range, p, angle, world, &level.obstacles);
+        checksum -= r[0];
+    }
+    let parry = start.elapsed().as_secs_f64() / args.scans as f64;
+    println!("checksum (≈0 when both agree): {checksum:.3}");
+    println!("hand_written_ns_per_scan: {:.1}", hand * 1e9);
+    println!("parry2d_ns_per_scan: {:.1}", parry * 1e9);
+    println!("speedup: {:.2}", parry / hand);
+    Ok(())
+}

@@ -1,0 +1,102 @@
+//! `quadseek level gen|check`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+
+use quadseek::sim::config::DEFAULT_OBJECT_SIZE;
+use quadseek::sim::level::{Feasibility, feasible_with, generate};
+use quadseek::sim::{Level, derive_seed};
+
+use super::sim_args::SimArgs;
+
+#[derive(Subcommand, Debug)]
+pub enum LevelCommand {
+    /// Draw a random level (Algorithm 9) and write it as JSON.
+    Gen(GenArgs),
+    /// Validate a level file and run the A* feasibility check: prints `feasible` (exit 0)
+    /// or `infeasible` (exit 3); a bad file is an error (exit 2).
+    Check(CheckArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct GenArgs {
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output file (stdout if absent).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Redraw (up to 100 times) until the A* check finds a path.
+    #[arg(long)]
+    pub feasible: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    pub file: PathBuf,
+    /// Side of the drone and the target.
+    #[arg(long, default_value_t = DEFAULT_OBJECT_SIZE)]
+    pub object_size: f32,
+}
+
+const FEASIBLE_TRIES: u64 = 100;
+
+pub fn run(command: LevelCommand) -> Result<ExitCode> {
+    match command {
+        LevelCommand::Gen(args) => {
+            let config = args.sim.config()?;
+            let params = Feasibility {
+                drone_size: config.object_size,
+                target_size: config.object_size,
+                resolution: None,
+            };
+            let mut level = generate(&config, args.seed)?;
+            if args.feasible {
+                let mut draw = 0;
+                while !feasible_with(&level, &params) {
+                    draw += 1;
+                    if draw == FEASIBLE_TRIES {
+                        bail!("no feasible level in {FEASIBLE_TRIES} draws: lower the density");
+                    }
+                    level = generate(&config, derive_seed(args.seed, draw))?;
+                }
+            }
+            match &args.out {
+                Some(path) => {
+                    level
+                        .save(path)
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                    eprintln!(
+                        "wrote {}: {}×{}, {} obstacles ({:.1} % covered)",
+                        path.display(),
+                        level.width,
+                        level.height,
+                        level.obstacles.len(),
+                        100.0 * level.density()
+                    );
+                }
+                None => println!("{}", level.to_json()),
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        LevelCommand::Check(args) => {
+            let level = Level::load(&args.file, args.object_size)?;
+            let params = Feasibility {
+                drone_size: args.object_size,
+                target_size: args.object_size,
+                resolution: None,
+            };
+            if feasible_with(&level, &params) {
+                println!("feasible");
+                Ok(ExitCode::SUCCESS)
+            } else {
+                println!("infeasible");
+                Ok(ExitCode::from(3))
+            }
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! The simulation flags every sim command takes: a grid preset plus overrides.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use quadseek::sim::config::obstacles_for_density;
+use quadseek::sim::{ActionSet, EnvPreset, SimConfig, Spawn, StateType};
+
+#[derive(Args, Debug, Clone)]
+pub struct SimArgs {
+    /// Test-grid cell `SIZE.DENSITY`: sizes 1-3 = 250×200, 400×320, 800×640; densities
+    /// 1-3 ≈ 4 %, 6 %, 7.5 % of the area covered.
+    #[arg(long, default_value = "2.2", value_name = "CELL")]
+    pub env: EnvPreset,
+    /// A TOML or JSON simulation config; flags given here override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// World width in pixels (keeps the preset's density unless --obstacles is given).
+    #[arg(long)]
+    pub width: Option<f32>,
+    /// World height in pixels.
+    #[arg(long)]
+    pub height: Option<f32>,
+    /// Number of obstacles.
+    #[arg(long)]
+    pub obstacles: Option<usize>,
+    /// Side of the drone, the target and the obstacles, in pixels.
+    #[arg(long)]
+    pub object_size: Option<f32>,
+    /// Lidar rays: odd = 180° in front, even = 360°.
+    #[arg(long)]
+    pub rays: Option<usize>,
+    /// Lidar range in pixels.
+    #[arg(long)]
+    pub lidar_range: Option<f32>,
+    /// Target sensor range in pixels (beyond it only the direction is given).
+    #[arg(long)]
+    pub target_range: Option<f32>,
+    /// thesis12, basic8, move6 or move4.
+    #[arg(long)]
+    pub action_set: Option<ActionSet>,
+    /// Reward function: thesis, progress or sparse.
+    #[arg(long)]
+    pub reward: Option<String>,
+    /// Easy mode: the target spawns near the drone.
+    #[arg(long)]
+    pub easy: bool,
+    /// Keep the obstacle layout between episodes instead of re-placing it.
+    #[arg(long)]
+    pub keep_obstacles: bool,
+    /// Drone spawn: random, corner or X,Y,ANGLE_DEG.
+    #[arg(long)]
+    pub spawn: Option<Spawn>,
+    /// Observation: lidar or position.
+    #[arg(long)]
+    pub state: Option<StateType>,
+    /// Step limit per episode (default: 3 × (width + height) / initial speed).
+    #[arg(long)]
+    pub max_steps: Option<u32>,
+}
+
+impl SimArgs {
+    /// The validated config these flags describe.
+    pub fn config(&self) -> Result<SimConfig> {
+        let mut c = match &self.config {
+            Some(path) => SimConfig::load(path)?,
+            None => SimConfig::preset(self.env),
+        };
+        let resized = self.width.is_some() || self.height.is_some() || self.object_size.is_some();
+        if let Some(v) = self.width {
+            c.width = v;
+        }
+        if let Some(v) = self.height {
+            c.height = v;
+        }
+        if let Some(v) = self.object_size {
+            c.object_size = v;
+        }
+        c.obstacles = match self.obstacles {
+            Some(n) => n,
+            None if resized => obstacles_for_density(
+                c.width,
+                c.height,
+                self.env.density_fraction(),
+                c.object_size,
+            ),
+            None => c.obstacles,
+        };
+        if let Some(v) = self.rays {
+            c.rays = v;
+        }
+        if let Some(v) = self.lidar_range {
+            c.lidar_range = v;
+        }
+        if let Some(v) = self.target_range {
+            c.target_range = v;
+        }
+        if let Some(v) = self.action_set {
+            c.action_set = v;
+        }
+        if let Some(v) = &self.reward {
+            c.reward = v.clone();
+        }
+        c.easy |= self.easy;
+        c.replace_obstacles &= !self.keep_obstacles;
+        if let Some(v) = self.spawn {
+            c.spawn = v;
+        }
+        if let Some(v) = self.state {
+            c.state = v;
+        }
+        if self.max_steps.is_some() {
+            c.max_steps = self.max_steps;
+        }
+        c.validate().context("invalid simulation parameters")?;
+        Ok(c)
+    }
+}

@@ -1,0 +1,483 @@
+//! Simulation parameters (section 3.2.3 of the thesis) and the 3×3 test-grid presets.
+//!
+//! A [`SimConfig`] is plain data: it serialises to TOML/JSON, every field has a documented
+//! default, and [`SimConfig::validate`] rejects impossible values with the field's name before
+//! an environment is ever built.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use super::action::ActionSet;
+use super::error::ConfigError;
+
+/// Side of the drone, the target and a default obstacle, in pixels (thesis 3.2.3).
+pub const DEFAULT_OBJECT_SIZE: f32 = 32.0;
+
+/// Where the drone starts an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Spawn {
+    /// Uniform over the free space, uniform heading.
+    Random,
+    /// The top-left corner, facing the world's centre.
+    Corner,
+    /// A fixed pose; `angle_deg` 0 = +x, 90 = up on screen.
+    Fixed { x: f32, y: f32, angle_deg: f32 },
+}
+
+impl FromStr for Spawn {
+    type Err = String;
+
+    /// `random`, `corner` or `X,Y,ANGLE_DEG`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "random" => Ok(Spawn::Random),
+            "corner" => Ok(Spawn::Corner),
+            _ => {
+                let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+                let parse = |p: &str| {
+                    p.parse::<f32>()
+                        .map_err(|_| format!("spawn: `{p}` is not a number"))
+                };
+                match parts.as_slice() {
+                    [x, y, a] => Ok(Spawn::Fixed {
+                        x: parse(x)?,
+                        y: parse(y)?,
+                        angle_deg: parse(a)?,
+                    }),
+                    _ => Err(format!(
+                        "spawn: expected `random`, `corner` or `X,Y,ANGLE_DEG`, got `{s}`"
+                    )),
+                }
+            }
+        }
+    }
+}
+
+/// What the agent observes (thesis 3.2.3, "agent state type").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StateType {
+    /// `rays` normalised lidar readings, normalised speed, forward and lateral target distance.
+    Lidar,
+    /// Absolute pose: x/width, y/height, cos and sin of the heading, normalised speed,
+    /// target x/width, target y/height.
+    Position,
+}
+
+impl StateType {
+    /// Number of floats in one observation.
+    pub fn observation_size(self, rays: usize) -> usize {
+        match self {
+            StateType::Lidar => rays + 3,
+            StateType::Position => 7,
+        }
+    }
+}
+
+impl FromStr for StateType {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "lidar" => Ok(StateType::Lidar),
+            "position" => Ok(StateType::Position),
+            _ => Err(format!("state: expected `lidar` or `position`, got `{s}`")),
+        }
+    }
+}
+
+/// Drone kinematics. Speeds are pixels per step, the turn rate degrees per step.
+///
+/// The defaults make all three test sizes flyable: at the initial 4 px/step a 250×200 world
+/// is crossed in ~60 steps and an 800×640 one in ~250; a 90° turn takes 6 steps. The maximum
+/// speed stays below the object size so the drone can never tunnel through an obstacle
+/// (validated).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Kinematics {
+    pub initial_speed: f32,
+    pub min_speed: f32,
+    pub max_speed: f32,
+    /// Speed change of one accelerate / decelerate action.
+    pub speed_step: f32,
+    pub turn_rate_deg: f32,
+}
+
+impl Default for Kinematics {
+    fn default() -> Self {
+        Kinematics {
+            initial_speed: 4.0,
+            min_speed: 2.0,
+            max_speed: 8.0,
+            speed_step: 1.0,
+            turn_rate_deg: 15.0,
+        }
+    }
+}
+
+/// Every parameter of a simulation. Defaults are the thesis's (section 4.2) where it gives
+/// one, and documented choices where it does not.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    pub width: f32,
+    pub height: f32,
+    /// Obstacles placed by the generator (ignored for levels loaded from files).
+    pub obstacles: usize,
+    /// Side of the drone, the target and generated obstacles.
+    pub object_size: f32,
+    /// Lidar rays: odd spreads them over 180° in front, even over 360°.
+    pub rays: usize,
+    pub lidar_range: f32,
+    /// Beyond this distance the target sensor gives only the direction.
+    pub target_range: f32,
+    pub action_set: ActionSet,
+    /// Name of a reward function in [`super::reward::REWARD_NAMES`].
+    pub reward: String,
+    /// Easy mode: the target spawns within `easy_radius` of the drone.
+    pub easy: bool,
+    pub easy_radius: f32,
+    /// Re-place obstacles at every reset (true) or keep the first layout (false).
+    pub replace_obstacles: bool,
+    pub spawn: Spawn,
+    pub state: StateType,
+    /// Step limit; `None` means [`SimConfig::default_max_steps`].
+    pub max_steps: Option<u32>,
+    pub kinematics: Kinematics,
+    /// Attempts per object before placement gives up with an error (Algorithm 9, bounded).
+    pub placement_tries: u32,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        let preset = EnvPreset { size: 2, density: 2 };
+        SimConfig {
+            width: preset.width(),
+            height: preset.height(),
+            obstacles: preset.obstacle_count(DEFAULT_OBJECT_SIZE),
+            object_size: DEFAULT_OBJECT_SIZE,
+            rays: 9,
+            lidar_range: 160.0,
+            target_range: 400.0,
+            action_set: ActionSet::Thesis12,
+            reward: "thesis".to_owned(),
+            easy: false,
+            easy_radius: 128.0,
+            replace_obstacles: true,
+            spawn: Spawn::Random,
+            state: StateType::Lidar,
+            max_steps: None,
+            kinematics: Kinematics::default(),
+            placement_tries: 1000,
+        }
+    }
+}
+
+impl SimConfig {
+    /// The preset of a test-grid cell, other parameters at their defaults.
+    pub fn preset(preset: EnvPreset) -> Self {
+        SimConfig {
+            width: preset.width(),
+            height: preset.height(),
+            obstacles: preset.obstacle_count(DEFAULT_OBJECT_SIZE),
+            ..SimConfig::default()
+        }
+    }
+
+    /// Floats in one observation.
+    pub fn observation_size(&self) -> usize {
+        self.state.observation_size(self.rays)
+    }
+
+    /// A short, stable description of what each observation float means. Checkpoints store
+    /// it so that a policy is never fed observations of another layout.
+    pub fn observation_layout(&self) -> String {
+        match self.state {
+            StateType::Lidar => format!(
+                "lidar{}x{}:speed/{}:target/{}",
+                self.rays, self.lidar_range, self.kinematics.max_speed, self.target_range
+            ),
+            StateType::Position => format!("position:speed/{}", self.kinematics.max_speed),
+        }
+    }
+
+    /// Default step limit: three times the steps needed to fly the world's width plus
+    /// height at the initial speed (540 for env 2.2), generous enough for detours around
+    /// obstacles while a hovering or circling agent still times out.
+    pub fn default_max_steps(&self) -> u32 {
+        (3.0 * (self.width + self.height) / self.kinematics.initial_speed).ceil() as u32
+    }
+
+    pub fn max_steps(&self) -> u32 {
+        self.max_steps.unwrap_or_else(|| self.default_max_steps())
+    }
+
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = |field: &'static str, v: f32| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::new(field, format!("must be a positive number, got {v}")))
+            }
+        };
+        positive("object_size", self.object_size)?;
+        positive("width", self.width)?;
+        positive("height", self.height)?;
+        if self.width < self.object_size || self.height < self.object_size {
+            return Err(ConfigError::new(
+                "width",
+                format!(
+                    "a {}×{} world cannot hold an object of size {}",
+                    self.width, self.height, self.object_size
+                ),
+            ));
+        }
+        if self.rays == 0 || self.rays > MAX_RAYS {
+            return Err(ConfigError::new(
+                "rays",
+                format!("must be between 1 and {MAX_RAYS}, got {}", self.rays),
+            ));
+        }
+        positive("lidar_range", self.lidar_range)?;
+        positive("target_range", self.target_range)?;
+        positive("easy_radius", self.easy_radius)?;
+        super::reward::check_name(&self.reward)?;
+        let k = &self.kinematics;
+        positive("kinematics.min_speed", k.min_speed)?;
+        positive("kinematics.max_speed", k.max_speed)?;
+        if !(k.speed_step.is_finite() && k.speed_step >= 0.0) {
+            return Err(ConfigError::new(
+                "kinematics.speed_step",
+                format!("must be a non-negative number, got {}", k.speed_step),
+            ));
+        }
+        if !k.turn_rate_deg.is_finite() {
+            return Err(ConfigError::new("kinematics.turn_rate_deg", "must be finite"));
+        }
+        if k.min_speed > k.max_speed {
+            return Err(ConfigError::new(
+                "kinematics.min_speed",
+                format!("{} exceeds max_speed {}", k.min_speed, k.max_speed),
+            ));
+        }
+        if !(k.min_speed..=k.max_speed).contains(&k.initial_speed) {
+            return Err(ConfigError::new(
+                "kinematics.initial_speed",
+                format!(
+                    "{} is outside [min_speed, max_speed] = [{}, {}]",
+                    k.initial_speed, k.min_speed, k.max_speed
+                ),
+            ));
+        }
+        if k.max_speed >= self.object_size {
+            return Err(ConfigError::new(
+                "kinematics.max_speed",
+                format!(
+                    "{} must stay below object_size {} or the drone could tunnel through obstacles",
+                    k.max_speed, self.object_size
+                ),
+            ));
+        }
+        if let Spawn::Fixed { x, y, angle_deg } = self.spawn {
+            let half = self.object_size / 2.0;
+            let inside = x.is_finite()
+                && y.is_finite()
+                && (half..=self.width - half).contains(&x)
+                && (half..=self.height - half).contains(&y);
+            if !inside || !angle_deg.is_finite() {
+                return Err(ConfigError::new(
+                    "spawn",
+                    format!("fixed spawn ({x}, {y}, {angle_deg}°) puts the drone outside the world"),
+                ));
+            }
+        }
+        if self.max_steps == Some(0) {
+            return Err(ConfigError::new("max_steps", "must be at least 1"));
+        }
+        if self.placement_tries == 0 {
+            return Err(ConfigError::new("placement_tries", "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    /// Reads a TOML (`.toml`) or JSON (anything else) config file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ConfigError::new("file", format!("cannot read {}: {e}", path.display()))
+        })?;
+        let config: SimConfig = if path.extension().is_some_and(|e| e == "toml") {
+            toml::from_str(&text).map_err(|e| ConfigError::new("file", e.to_string()))?
+        } else {
+            serde_json::from_str(&text).map_err(|e| ConfigError::new("file", e.to_string()))?
+        };
+        config.validate()?;
+        Ok(config)
+    }
+}
+
+/// Upper bound on lidar rays: more would only slow stepping without telling the agent more.
+pub const MAX_RAYS: usize = 720;
+
+/// A cell of the thesis's 3×3 test grid, named `"size.density"` (e.g. `"2.3"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct EnvPreset {
+    /// 1 = 250×200, 2 = 400×320, 3 = 800×640.
+    pub size: u8,
+    /// 1 ≈ 4 %, 2 ≈ 6 %, 3 ≈ 7.5 % of the area covered by obstacles.
+    pub density: u8,
+}
+
+impl EnvPreset {
+    /// All nine cells, size-major (the thesis's row order).
+    pub fn grid() -> impl Iterator<Item = EnvPreset> {
+        (1..=3).flat_map(|size| (1..=3).map(move |density| EnvPreset { size, density }))
+    }
+
+    pub fn width(self) -> f32 {
+        [250.0, 400.0, 800.0][usize::from(self.size - 1)]
+    }
+
+    pub fn height(self) -> f32 {
+        [200.0, 320.0, 640.0][usize::from(self.size - 1)]
+    }
+
+    /// Fraction of the world's area covered by obstacles.
+    pub fn density_fraction(self) -> f32 {
+        [0.04, 0.06, 0.075][usize::from(self.density - 1)]
+    }
+
+    /// Obstacles of side `object_size` that cover the cell's density, rounded to nearest
+    /// (env 2.2 gives the thesis's 8 obstacles).
+    pub fn obstacle_count(self, object_size: f32) -> usize {
+        obstacles_for_density(
+            self.width(),
+            self.height(),
+            self.density_fraction(),
+            object_size,
+        )
+    }
+}
+
+/// Obstacles of side `object_size` covering `density` of a `width`×`height` world, at least 1.
+pub fn obstacles_for_density(width: f32, height: f32, density: f32, object_size: f32) -> usize {
+    ((density * width * height) / (object_size * object_size))
+        .round()
+        .max(1.0) as usize
+}
+
+impl fmt::Display for EnvPreset {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}.{}", self.size, self.density)
+    }
+}
+
+impl FromStr for EnvPreset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || format!("env: expected a grid cell like `2.3` (size 1-3, density 1-3), got `{s}`");
+        let (size, density) = s.split_once('.').ok_or_else(bad)?;
+        let size: u8 = size.parse().map_err(|_| bad())?;
+        let density: u8 = density.parse().map_err(|_| bad())?;
+        if (1..=3).contains(&size) && (1..=3).contains(&density) {
+            Ok(EnvPreset { size, density })
+        } else {
+            Err(bad())
+        }
+    }
+}
+
+impl TryFrom<String> for EnvPreset {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
+impl From<EnvPreset> for String {
+    fn from(p: EnvPreset) -> String {
+        p.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_presets_match_the_thesis() {
+        let counts: Vec<usize> = EnvPreset::grid().map(|p| p.obstacle_count(32.0)).collect();
+        assert_eq!(counts, [2, 3, 4, 5, 8, 9, 20, 30, 38]);
+        let p: EnvPreset = "3.1".parse().unwrap();
+        assert_eq!((p.width(), p.height()), (800.0, 640.0));
+        assert_eq!(p.to_string(), "3.1");
+        for bad in ["4.1", "1.0", "2", "a.b", "2.2.2"] {
+            assert!(bad.parse::<EnvPreset>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn default_config_is_valid_and_has_twelve_inputs() {
+        let c = SimConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.observation_size(), 12);
+        assert_eq!(c.max_steps(), 540);
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let cases: [(&str, fn(&mut SimConfig)); 7] = [
+            ("width", |c| c.width = f32::NAN),
+            ("rays", |c| c.rays = 0),
+            ("lidar_range", |c| c.lidar_range = -1.0),
+            ("reward", |c| c.reward = "nope".into()),
+            ("kinematics.max_speed", |c| c.kinematics.max_speed = 40.0),
+            ("kinematics.initial_speed", |c| c.kinematics.initial_speed = 100.0),
+            ("spawn", |c| {
+                c.spawn = Spawn::Fixed {
+                    x: -5.0,
+                    y: 10.0,
+                    angle_deg: 0.0,
+                }
+            }),
+        ];
+        for (field, mutate) in cases {
+            let mut c = SimConfig::default();
+            mutate(&mut c);
+            let err = c.validate().unwrap_err();
+            assert_eq!(err.field, field, "{err}");
+        }
+    }
+
+    #[test]
+    fn config_round_trips_through_toml_and_rejects_unknown_fields() {
+        let c = SimConfig {
+            spawn: Spawn::Fixed {
+                x: 50.0,
+                y: 60.0,
+                angle_deg: 90.0,
+            },
+            ..SimConfig::default()
+        };
+        let text = toml::to_string(&c).unwrap();
+        assert_eq!(toml::from_str::<SimConfig>(&text).unwrap(), c);
+        assert!(toml::from_str::<SimConfig>("widht = 3.0").is_err());
+    }
+
+    #[test]
+    fn spawn_parses_from_the_command_line() {
+        assert_eq!("corner".parse::<Spawn>().unwrap(), Spawn::Corner);
+        assert_eq!(
+            "10, 20, 90".parse::<Spawn>().unwrap(),
+            Spawn::Fixed {
+                x: 10.0,
+                y: 20.0,
+                angle_deg: 90.0
+            }
+        );
+        assert!("10,20".parse::<Spawn>().is_err());
+    }
+}

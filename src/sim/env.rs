@@ -1,0 +1,519 @@
+//! One environment with a Gymnasium-style API: [`Env::reset`] and [`Env::step`], with
+//! `terminated` (target reached or collision) kept apart from `truncated` (step limit).
+//!
+//! Stepping allocates nothing: every buffer is sized when the environment is built, the
+//! level generator reuses its storage, and the `*_into` variants write the observation
+//! straight into a caller's slice (the rollout buffer, for [`super::VecEnv`]).
+
+use glam::Vec2;
+
+use super::action::Command;
+use super::config::{SimConfig, StateType};
+use super::error::SimError;
+use super::level::{DroneStart, Level, Placer, TargetSpec, generate_into};
+use super::lidar::Lidar;
+use super::reward::{self, Outcome, RewardContext, RewardFunction, RewardTerms};
+use super::world::{Nearby, World};
+use super::{SimRng, rng_from_seed};
+
+/// The drone's kinematic state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drone {
+    pub position: Vec2,
+    /// Degrees, 0 = +x, 90 = up on screen, kept in [0, 360).
+    pub angle_deg: f32,
+    /// Pixels per step.
+    pub speed: f32,
+    cos: f32,
+    sin: f32,
+}
+
+impl Drone {
+    fn new(start: DroneStart, speed: f32) -> Drone {
+        let angle_deg = start.angle_deg.rem_euclid(360.0);
+        let (sin, cos) = angle_deg.to_radians().sin_cos();
+        Drone {
+            position: Vec2::new(start.x, start.y),
+            angle_deg,
+            speed,
+            cos,
+            sin,
+        }
+    }
+
+    /// Unit vector the drone faces (y down).
+    pub fn forward(&self) -> Vec2 {
+        Vec2::new(self.cos, -self.sin)
+    }
+
+    /// Unit vector to the drone's left.
+    pub fn left(&self) -> Vec2 {
+        Vec2::new(-self.sin, -self.cos)
+    }
+}
+
+/// What a step reports besides observation, reward and the two flags.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    pub outcome: Outcome,
+    pub reward_terms: RewardTerms,
+    /// Steps taken in the episode so far, this one included.
+    pub episode_steps: u32,
+    /// Undiscounted return of the episode so far, this step included.
+    pub episode_return: f32,
+}
+
+/// The Gymnasium step tuple; `obs` borrows the environment's own buffer.
+#[derive(Debug)]
+pub struct StepResult<'a> {
+    pub obs: &'a [f32],
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub info: StepInfo,
+}
+
+/// Where levels come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Source {
+    /// Drawn by Algorithm 9 from the config at every reset.
+    Generated,
+    /// One fixed level (a file, or one handed over by a curriculum).
+    Fixed,
+}
+
+#[derive(Debug)]
+pub struct Env {
+    config: SimConfig,
+    commands: &'static [Command],
+    source: Source,
+    /// True until the first level is installed (a kept layout needs one to keep).
+    fresh: bool,
+    level: Level,
+    placer: Placer,
+    rng: SimRng,
+    world: World,
+    nearby: Nearby,
+    reach: f32,
+    lidar: Lidar,
+    reward_fn: Box<dyn RewardFunction>,
+    drone: Drone,
+    max_steps: u32,
+    steps: u32,
+    episode_return: f32,
+    distance: f32,
+    last_info: StepInfo,
+    obs: Vec<f32>,
+}
+
+impl Env {
+    /// An environment drawing random levels from `config`, reset with `seed`.
+    pub fn new(config: SimConfig, seed: u64) -> Result<Env, SimError> {
+        let mut env = Env::build(config, Source::Generated)?;
+        env.reset(Some(seed))?;
+        Ok(env)
+    }
+
+    /// An environment that always flies `level`; the world size comes from the level,
+    /// every other parameter from `config`.
+    pub fn from_level(mut config: SimConfig, level: Level) -> Result<Env, SimError> {
+        config.width = level.width;
+        config.height = level.height;
+        let mut env = Env::build(config, Source::Fixed)?;
+        env.load_level(level)?;
+        Ok(env)
+    }
+
+    fn build(config: SimConfig, source: Source) -> Result<Env, SimError> {
+        config.validate()?;
+        let empty = Level::empty(
+            config.width,
+            config.height,
+            DroneStart {
+                x: config.width / 2.0,
+                y: config.height / 2.0,
+                angle_deg: 0.0,
+            },
+            TargetSpec {
+                x: config.width / 2.0,
+                y: config.height / 2.0,
+            },
+        );
+        let drone = Drone::new(empty.drone, config.kinematics.initial_speed);
+        Ok(Env {
+            commands: config.action_set.commands(),
+            source,
+            fresh: true,
+            level: empty,
+            placer: Placer::default(),
+            rng: rng_from_seed(0),
+            world: World::default(),
+            nearby: Nearby::default(),
+            reach: config.lidar_range.max(config.object_size / 2.0),
+            lidar: Lidar::new(config.rays, config.lidar_range),
+            reward_fn: reward::by_name(&config.reward)?,
+            drone,
+            max_steps: config.max_steps(),
+            steps: 0,
+            episode_return: 0.0,
+            distance: 0.0,
+            last_info: StepInfo::default(),
+            obs: vec![0.0; config.observation_size()],
+            config,
+        })
+    }
+
+    /// Switches to flying `level` from now on and resets onto it. The level is validated
+    /// first; on error the environment keeps what it had.
+    pub fn load_level(&mut self, level: Level) -> Result<&[f32], SimError> {
+        level.validate(self.config.object_size)?;
+        self.config.width = level.width;
+        self.config.height = level.height;
+        self.max_steps = self.config.max_steps();
+        self.level = level;
+        self.source = Source::Fixed;
+        self.fresh = true;
+        self.reset(None)
+    }
+
+    /// Starts a new episode. `Some(seed)` reseeds the generator (and draws a whole new
+    /// layout); `None` continues its stream.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<&[f32], SimError> {
+        let mut obs = std::mem::take(&mut self.obs);
+        let result = self.reset_into(seed, &mut obs);
+        self.obs = obs;
+        result.map(|()| self.obs.as_slice())
+    }
+
+    /// [`Env::reset`] writing the first observation into `obs`.
+    pub fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), SimError> {
+        self.check_obs(obs)?;
+        if let Some(seed) = seed {
+            self.rng = rng_from_seed(seed);
+        }
+        match self.source {
+            Source::Generated => {
+                let keep = !self.config.replace_obstacles && !self.fresh && seed.is_none();
+                generate_into(
+                    &mut self.level,
+                    &self.config,
+                    &mut self.rng,
+                    keep,
+                    &mut self.placer,
+                )?;
+                self.install()?;
+            }
+            Source::Fixed if self.fresh => self.install()?,
+            Source::Fixed => {}
+        }
+        self.fresh = false;
+        self.drone = Drone::new(self.level.drone, self.config.kinematics.initial_speed);
+        self.steps = 0;
+        self.episode_return = 0.0;
+        self.reward_fn.reset(self.drone.position);
+        self.last_info = StepInfo::default();
+        self.sense();
+        self.write_observation(obs);
+        Ok(())
+    }
+
+    /// The one path every level takes into the simulation.
+    fn install(&mut self) -> Result<(), SimError> {
+        let size = self.config.object_size;
+        let keep_clear = self.level.validate_frame(size)?;
+        let sound = self.world.install(
+            self.level.width,
+            self.level.height,
+            &self.level.obstacles,
+            self.reach,
+            keep_clear,
+        );
+        if !sound {
+            // The same predicate as `Level::validate`, which names the culprit.
+            self.level.validate(size)?;
+        }
+        Ok(())
+    }
+
+    /// Applies `action` and returns the Gymnasium step tuple.
+    pub fn step(&mut self, action: u32) -> Result<StepResult<'_>, SimError> {
+        let mut obs = std::mem::take(&mut self.obs);
+        let result = self.step_into(action, &mut obs);
+        self.obs = obs;
+        let info = result?;
+        Ok(StepResult {
+            obs: &self.obs,
+            reward: info.reward_terms.total(),
+            terminated: info.outcome.terminated(),
+            truncated: info.outcome.truncated(),
+            info,
+        })
+    }
+
+    /// [`Env::step`] writing the observation into `obs`. Stepping a finished episode
+    /// keeps flying it (the step counter keeps growing); callers reset on `done`.
+    pub fn step_into(&mut self, action: u32, obs: &mut [f32]) -> Result<StepInfo, SimError> {
+        self.check_obs(obs)?;
+        let command = *self
+            .commands
+            .get(action as usize)
+            .ok_or(SimError::InvalidAction {
+                action,
+                count: self.commands.len(),
+            })?;
+        self.apply(command);
+        self.steps += 1;
+
+        let previous_distance = self.distance;
+        let half = self.config.object_size / 2.0;
+        let collided = {
+            self.world
+                .gather(self.drone.position, self.reach, &mut self.nearby);
+            let p = self.drone.position;
+            let outside = p.x - half < 0.0
+                || p.y - half < 0.0
+                || p.x + half > self.level.width
+                || p.y + half > self.level.height;
+            outside || self.nearby.overlaps_square(p, half)
+        };
+        let to_target = (self.level.target_position() - self.drone.position).abs();
+        let reached = to_target.x < self.config.object_size && to_target.y < self.config.object_size;
+        let outcome = if collided {
+            Outcome::Collided
+        } else if reached {
+            Outcome::ReachedTarget
+        } else if self.steps >= self.max_steps {
+            Outcome::TimedOut
+        } else {
+            Outcome::Running
+        };
+        self.scan();
+        self.distance = self.level.target_position().distance(self.drone.position);
+        let terms = self.reward_fn.reward(&RewardContext {
+            outcome,
+            previous_distance,
+            distance: self.distance,
+            lidar: self.lidar.readings(),
+            position: self.drone.position,
+        });
+        self.episode_return += terms.total();
+        self.write_observation(obs);
+        self.last_info = StepInfo {
+            outcome,
+            reward_terms: terms,
+            episode_steps: self.steps,
+            episode_return: self.episode_return,
+        };
+        Ok(self.last_info)
+    }
+
+    /// Kinematics of section 3.2.1: speed change, rotation, then motion in the drone frame.
+    fn apply(&mut self, c: Command) {
+        let k = &self.config.kinematics;
+        let d = &mut self.drone;
+        if c.accelerate != 0 {
+            d.speed = (d.speed + f32::from(c.accelerate) * k.speed_step).clamp(k.min_speed, k.max_speed);
+        }
+        if c.rotate != 0 {
+            d.angle_deg = (d.angle_deg + f32::from(c.rotate) * k.turn_rate_deg).rem_euclid(360.0);
+            (d.sin, d.cos) = d.angle_deg.to_radians().sin_cos();
+        }
+        if c.forward != 0 || c.lateral != 0 {
+            let motion = d.forward() * f32::from(c.forward) + d.left() * f32::from(c.lateral);
+            d.position += motion * d.speed;
+        }
+    }
+
+    /// Gathers nearby obstacles at the current position and scans the lidar.
+    fn sense(&mut self) {
+        self.world
+            .gather(self.drone.position, self.reach, &mut self.nearby);
+        self.scan();
+        self.distance = self.level.target_position().distance(self.drone.position);
+    }
+
+    fn scan(&mut self) {
+        let world = Vec2::new(self.level.width, self.level.height);
+        self.lidar.scan(
+            self.drone.position,
+            self.drone.cos,
+            self.drone.sin,
+            world,
+            &self.nearby,
+        );
+    }
+
+    fn check_obs(&self, obs: &[f32]) -> Result<(), SimError> {
+        if obs.len() == self.config.observation_size() {
+            Ok(())
+        } else {
+            Err(SimError::BufferSize {
+                name: "obs",
+                expected: self.config.observation_size(),
+                actual: obs.len(),
+            })
+        }
+    }
+
+    fn write_observation(&self, obs: &mut [f32]) {
+        let d = &self.drone;
+        let speed = d.speed / self.config.kinematics.max_speed;
+        match self.config.state {
+            StateType::Lidar => {
+                let rays = self.config.rays;
+                obs[..rays].copy_from_slice(self.lidar.readings());
+                let delta = self.level.target_position() - d.position;
+                let range = self.config.target_range;
+                let mut forward = (delta.x * d.cos - delta.y * d.sin) / range;
+                let mut lateral = (-delta.x * d.sin - delta.y * d.cos) / range;
+                // Beyond the sensor's range only the direction is known.
+                let norm = (forward * forward + lateral * lateral).sqrt();
+                if norm > 1.0 {
+                    forward /= norm;
+                    lateral /= norm;
+                }
+                obs[rays] = speed;
+                obs[rays + 1] = forward;
+                obs[rays + 2] = lateral;
+            }
+            StateType::Position => {
+                let (w, h) = (self.level.width, self.level.height);
+                obs.copy_from_slice(&[
+                    d.position.x / w,
+                    d.position.y / h,
+                    d.cos,
+                    d.sin,
+                    speed,
+                    self.level.target.x / w,
+                    self.level.target.y / h,
+                ]);
+            }
+        }
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// The level being flown (for a generated level, the one drawn at the last reset).
+    pub fn level(&self) -> &Level {
+        &self.level
+    }
+
+    pub fn drone(&self) -> &Drone {
+        &self.drone
+    }
+
+    pub fn lidar(&self) -> &Lidar {
+        &self.lidar
+    }
+
+    /// The observation of the last reset or step.
+    pub fn observation(&self) -> &[f32] {
+        &self.obs
+    }
+
+    pub fn observation_size(&self) -> usize {
+        self.obs.len()
+    }
+
+    pub fn action_count(&self) -> usize {
+        self.commands.len()
+    }
+
+    pub fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
+
+    /// The info of the last step (default after a reset).
+    pub fn last_info(&self) -> StepInfo {
+        self.last_info
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::level::Obstacle;
+
+    fn open_level() -> Level {
+        Level::empty(
+            400.0,
+            320.0,
+            DroneStart {
+                x: 50.0,
+                y: 160.0,
+                angle_deg: 0.0,
+            },
+            TargetSpec { x: 350.0, y: 160.0 },
+        )
+    }
+
+    const FORWARD: u32 = 2;
+
+    #[test]
+    fn flying_straight_at_the_target_reaches_it() {
+        let mut env = Env::from_level(SimConfig::default(), open_level()).unwrap();
+        let mut last = None;
+        for _ in 0..200 {
+            let step = env.step(FORWARD).unwrap();
+            if step.terminated || step.truncated {
+                last = Some(step.info);
+                break;
+            }
+        }
+        let info = last.expect("episode ends");
+        assert_eq!(info.outcome, Outcome::ReachedTarget);
+        // 300 px apart, reached when within 32 px, at 4 px/step: 268/4 = 67 steps.
+        assert_eq!(info.episode_steps, 68);
+        assert_eq!(info.reward_terms.total(), 50.0);
+    }
+
+    #[test]
+    fn a_wall_in_the_way_is_a_collision_and_the_target_sensor_points_at_the_target() {
+        let mut level = open_level();
+        level.obstacles.push(Obstacle {
+            x: 200.0,
+            y: 160.0,
+            w: 32.0,
+            h: 320.0,
+        });
+        let mut env = Env::from_level(SimConfig::default(), level).unwrap();
+        let obs = env.observation().to_vec();
+        // Straight ahead: forward = 300 / 400, lateral = 0; centre ray sees the wall 134 px away.
+        assert!((obs[10] - 0.75).abs() < 1e-5 && obs[11].abs() < 1e-5, "{obs:?}");
+        assert!((obs[4] - 134.0 / 160.0).abs() < 1e-5);
+        let outcome = loop {
+            let step = env.step(FORWARD).unwrap();
+            if step.terminated || step.truncated {
+                break step.info.outcome;
+            }
+        };
+        assert_eq!(outcome, Outcome::Collided);
+    }
+
+    #[test]
+    fn the_step_limit_truncates_without_terminating() {
+        let config = SimConfig {
+            max_steps: Some(5),
+            ..SimConfig::default()
+        };
+        let mut env = Env::from_level(config, open_level()).unwrap();
+        const ROTATE_CW: u32 = 6;
+        for i in 1..=5 {
+            let step = env.step(ROTATE_CW).unwrap();
+            assert!(!step.terminated);
+            assert_eq!(step.truncated, i == 5);
+        }
+        assert!(env.step(99).is_err());
+    }
+
+    #[test]
+    fn lateral_moves_follow_the_drone_frame() {
+        let mut env = Env::from_level(SimConfig::default(), open_level()).unwrap();
+        const LEFT: u32 = 1;
+        env.step(LEFT).unwrap();
+        // Facing +x, the drone's left is up on screen (y decreases).
+        assert_eq!(env.drone().position, Vec2::new(50.0, 156.0));
+    }
+}

@@ -1,0 +1,184 @@
+//! The lidar: N rays from the drone's centre, cast against obstacles and walls, limited
+//! to `range`. Odd N spreads the rays over the 180° in front (rightmost first, -90° to
+//! +90°), even N over 360° starting at the heading. Readings are distances ÷ range, in
+//! [0, 1]; the hit points are kept for drawing.
+//!
+//! The hot loop is a hand-written slab test over the struct-of-arrays boxes that
+//! [`World::gather`](super::world::World::gather) collected, because `quadseek bench lidar`
+//! measures it several times faster than one parry2d `cast_ray` per shape (see
+//! BENCHMARKS.md). [`reference_scan`] does the same scan with parry2d and is what the tests
+//! hold the hot path to.
+
+use glam::Vec2;
+use parry2d::math::Pose;
+use parry2d::query::{Ray, RayCast};
+use parry2d::shape::Cuboid;
+
+use super::level::Obstacle;
+use super::world::Nearby;
+
+/// A direction component of exactly zero would make `0 × ∞ = NaN` in the slab test; this
+/// stand-in keeps every product finite and changes no distance measurably.
+const TINY: f32 = 1e-30;
+
+#[derive(Clone, Debug)]
+pub struct Lidar {
+    range: f32,
+    /// cos/sin of each ray's offset from the heading.
+    offset_cos: Vec<f32>,
+    offset_sin: Vec<f32>,
+    readings: Vec<f32>,
+    hits: Vec<Vec2>,
+    /// Scratch of the last scan: ray directions, their inverses, nearest hits.
+    dirs: Vec<Vec2>,
+    inv_x: Vec<f32>,
+    inv_y: Vec<f32>,
+    best: Vec<f32>,
+}
+
+/// Offsets of the rays from the heading, in degrees.
+pub fn ray_offsets_deg(rays: usize) -> impl Iterator<Item = f32> {
+    (0..rays).map(move |k| {
+        if rays % 2 == 1 {
+            if rays == 1 {
+                0.0
+            } else {
+                -90.0 + 180.0 * k as f32 / (rays - 1) as f32
+            }
+        } else {
+            360.0 * k as f32 / rays as f32
+        }
+    })
+}
+
+impl Lidar {
+    pub fn new(rays: usize, range: f32) -> Lidar {
+        let (offset_sin, offset_cos) = ray_offsets_deg(rays)
+            .map(|deg| deg.to_radians().sin_cos())
+            .unzip();
+        Lidar {
+            range,
+            offset_cos,
+            offset_sin,
+            readings: vec![1.0; rays],
+            hits: vec![Vec2::ZERO; rays],
+            dirs: vec![Vec2::ZERO; rays],
+            inv_x: vec![0.0; rays],
+            inv_y: vec![0.0; rays],
+            best: vec![0.0; rays],
+        }
+    }
+
+    pub fn range(&self) -> f32 {
+        self.range
+    }
+
+    /// Normalised readings of the last scan.
+    pub fn readings(&self) -> &[f32] {
+        &self.readings
+    }
+
+    /// Hit points (or ray ends at full range) of the last scan.
+    pub fn hits(&self) -> &[Vec2] {
+        &self.hits
+    }
+
+    /// Scans from `origin` with the heading's cos/sin (of the angle in degrees, y up),
+    /// against the walls of a `world`-sized box and the `nearby` obstacles.
+    pub fn scan(&mut self, origin: Vec2, cos: f32, sin: f32, world: Vec2, nearby: &Nearby) {
+        let rays = self.readings.len();
+        let inv_x = &mut self.inv_x[..rays];
+        let inv_y = &mut self.inv_y[..rays];
+        let best = &mut self.best[..rays];
+        for k in 0..rays {
+            let (co, so) = (self.offset_cos[k], self.offset_sin[k]);
+            let d = Vec2::new(cos * co - sin * so, -(sin * co + cos * so));
+            self.dirs[k] = d;
+            let dx = if d.x == 0.0 { TINY } else { d.x };
+            let dy = if d.y == 0.0 { TINY } else { d.y };
+            (inv_x[k], inv_y[k]) = (1.0 / dx, 1.0 / dy);
+            // Walls: the exit distance through the world box.
+            let wall_x = if dx > 0.0 { world.x - origin.x } else { -origin.x } * inv_x[k];
+            let wall_y = if dy > 0.0 { world.y - origin.y } else { -origin.y } * inv_y[k];
+            best[k] = min(wall_x, wall_y).clamp(0.0, self.range);
+        }
+        // Boxes outside, rays inside: the inner loop is element-wise over rays and
+        // compiles to packed SSE. `min`/`max` are plain comparisons (one `minps` each)
+        // rather than `f32::min`, whose NaN rules cost a blend per call; no NaN can occur
+        // since every factor is finite.
+        for j in 0..nearby.len() {
+            let x0 = nearby.min_x[j] - origin.x;
+            let x1 = nearby.max_x[j] - origin.x;
+            let y0 = nearby.min_y[j] - origin.y;
+            let y1 = nearby.max_y[j] - origin.y;
+            for k in 0..rays {
+                let (tx1, tx2) = (x0 * inv_x[k], x1 * inv_x[k]);
+                let (ty1, ty2) = (y0 * inv_y[k], y1 * inv_y[k]);
+                let near = max(max(min(tx1, tx2), min(ty1, ty2)), 0.0);
+                let far = min(max(tx1, tx2), max(ty1, ty2));
+                let t = if far >= near { near } else { f32::INFINITY };
+                best[k] = min(best[k], t);
+            }
+        }
+        for k in 0..rays {
+            self.readings[k] = best[k] / self.range;
+            self.hits[k] = origin + self.dirs[k] * best[k];
+        }
+    }
+}
+
+#[inline(always)]
+fn min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+#[inline(always)]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// The same scan done shape by shape with parry2d ray casts (obstacles as solid cuboids,
+/// the world as a hollow one). Normalised readings, slowest but independent of the hot path.
+pub fn reference_scan(
+    rays: usize,
+    range: f32,
+    origin: Vec2,
+    angle_deg: f32,
+    world: Vec2,
+    obstacles: &[Obstacle],
+) -> Vec<f32> {
+    let walls = Cuboid::new(world / 2.0);
+    let walls_pose = Pose::from_translation(world / 2.0);
+    ray_offsets_deg(rays)
+        .map(|offset| {
+            let ray = Ray::new(origin, super::geometry::heading_vector(angle_deg + offset));
+            let mut best = walls
+                .cast_ray(&walls_pose, &ray, range, false)
+                .unwrap_or(range);
+            for o in obstacles {
+                let shape = Cuboid::new(Vec2::new(o.w, o.h) / 2.0);
+                let pose = Pose::from_translation(Vec2::new(o.x, o.y));
+                if let Some(t) = shape.cast_ray(&pose, &ray, range, true) {
+                    best = best.min(t);
+                }
+            }
+            best.min(range) / range
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_layouts_follow_the_parity_rule() {
+        let nine: Vec<f32> = ray_offsets_deg(9).collect();
+        assert_eq!(nine.first(), Some(&-90.0));
+        assert_eq!(nine.last(), Some(&90.0));
+        assert_eq!(nine[4], 0.0);
+        let four: Vec<f32> = ray_offsets_deg(4).collect();
+        assert_eq!(four, [0.0, 90.0, 180.0, 270.0]);
+        assert_eq!(ray_offsets_deg(1).collect::<Vec<_>>(), [0.0]);
+    }
+}

@@ -1,0 +1,274 @@
+//! Reward functions, selected by name. The step code only builds a [`RewardContext`] and
+//! calls [`RewardFunction::reward`]; adding a function means implementing the trait and
+//! adding one arm to [`by_name`].
+
+use glam::Vec2;
+
+use super::error::ConfigError;
+
+/// How a step ended the episode, if it did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    #[default]
+    Running,
+    /// Terminated: the drone's box overlaps the target's and nothing else.
+    ReachedTarget,
+    /// Terminated: the drone's box overlaps an obstacle or leaves the world.
+    Collided,
+    /// Truncated: the step limit was reached.
+    TimedOut,
+}
+
+impl Outcome {
+    pub fn terminated(self) -> bool {
+        matches!(self, Outcome::ReachedTarget | Outcome::Collided)
+    }
+
+    pub fn truncated(self) -> bool {
+        self == Outcome::TimedOut
+    }
+
+    pub fn done(self) -> bool {
+        self != Outcome::Running
+    }
+}
+
+/// What a reward function may look at after a step.
+#[derive(Clone, Copy, Debug)]
+pub struct RewardContext<'a> {
+    pub outcome: Outcome,
+    /// Distance from the drone to the target before and after the step, in pixels.
+    pub previous_distance: f32,
+    pub distance: f32,
+    /// Normalised lidar readings after the step.
+    pub lidar: &'a [f32],
+    pub position: Vec2,
+}
+
+/// The reward of one step, split into the thesis's terms so the app can show each.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RewardTerms {
+    pub finish: f32,
+    pub closer: f32,
+    pub laser: f32,
+    pub stuck: f32,
+}
+
+impl RewardTerms {
+    pub fn total(&self) -> f32 {
+        self.finish + self.closer + self.laser + self.stuck
+    }
+}
+
+pub trait RewardFunction: Send + std::fmt::Debug {
+    /// Called at every reset with the drone's start.
+    fn reset(&mut self, start: Vec2);
+    fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms;
+}
+
+/// Names accepted by [`by_name`] and the `reward` config field.
+pub const REWARD_NAMES: [&str; 3] = ["thesis", "progress", "sparse"];
+
+pub fn check_name(name: &str) -> Result<(), ConfigError> {
+    if REWARD_NAMES.contains(&name) {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            "reward",
+            format!("unknown reward `{name}`, expected one of {REWARD_NAMES:?}"),
+        ))
+    }
+}
+
+pub fn by_name(name: &str) -> Result<Box<dyn RewardFunction>, ConfigError> {
+    check_name(name)?;
+    Ok(match name {
+        "thesis" => Box::new(ThesisReward::default()),
+        "progress" => Box::new(ProgressReward),
+        _ => Box::new(SparseReward),
+    })
+}
+
+/// ±50 for reaching the target or colliding (eq. 4.1).
+fn finish(outcome: Outcome) -> f32 {
+    match outcome {
+        Outcome::ReachedTarget => 50.0,
+        Outcome::Collided => -50.0,
+        Outcome::Running | Outcome::TimedOut => 0.0,
+    }
+}
+
+/// Eq. 4.2: 0.2 × the distance gained when closing in, 0.8 × the distance lost when
+/// moving away, so detours cost but do not dominate.
+fn closer(previous: f32, current: f32) -> f32 {
+    let gained = previous - current;
+    if gained > 0.0 { 0.2 * gained } else { 0.8 * gained }
+}
+
+/// The thesis's final reward (eqs. 4.1–4.4).
+///
+/// Terminal steps get only the finish term (eq. 4.4). A truncated step is not a real end of
+/// the task, so it is rewarded like any running step and bootstrapping stays unbiased.
+/// The stuck penalty (eq. 4.3) keeps the last [`STUCK_WINDOW`] positions and fires while
+/// their mean absolute deviation from their mean is under [`STUCK_RADIUS`] px on both axes.
+#[derive(Clone, Debug)]
+pub struct ThesisReward {
+    positions: [Vec2; STUCK_WINDOW],
+    filled: usize,
+    next: usize,
+}
+
+/// Positions the stuck test looks back over. At the 2 px/step minimum speed, 30 steps of
+/// straight flight in any direction spread more than the radius, so only hovering, circling
+/// and dithering are penalised.
+pub const STUCK_WINDOW: usize = 30;
+/// Mean absolute deviation (px) under which the drone counts as stuck (eq. 4.3).
+pub const STUCK_RADIUS: f32 = 7.0;
+
+impl Default for ThesisReward {
+    fn default() -> Self {
+        ThesisReward {
+            positions: [Vec2::ZERO; STUCK_WINDOW],
+            filled: 0,
+            next: 0,
+        }
+    }
+}
+
+impl ThesisReward {
+    fn push(&mut self, p: Vec2) {
+        self.positions[self.next] = p;
+        self.next = (self.next + 1) % STUCK_WINDOW;
+        self.filled = (self.filled + 1).min(STUCK_WINDOW);
+    }
+
+    fn stuck(&self) -> bool {
+        if self.filled < STUCK_WINDOW {
+            return false;
+        }
+        let n = STUCK_WINDOW as f32;
+        let mean = self.positions.iter().copied().sum::<Vec2>() / n;
+        let deviation = self.positions.iter().map(|p| (*p - mean).abs()).sum::<Vec2>() / n;
+        deviation.x < STUCK_RADIUS && deviation.y < STUCK_RADIUS
+    }
+}
+
+impl RewardFunction for ThesisReward {
+    fn reset(&mut self, start: Vec2) {
+        self.filled = 0;
+        self.next = 0;
+        self.push(start);
+    }
+
+    fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
+        if ctx.outcome.terminated() {
+            return RewardTerms {
+                finish: finish(ctx.outcome),
+                ..RewardTerms::default()
+            };
+        }
+        self.push(ctx.position);
+        let min_laser = ctx.lidar.iter().copied().fold(1.0f32, f32::min);
+        RewardTerms {
+            finish: 0.0,
+            closer: closer(ctx.previous_distance, ctx.distance),
+            laser: 6.0 * (min_laser - 1.0),
+            stuck: if self.stuck() { -10.0 } else { 0.0 },
+        }
+    }
+}
+
+/// The finish and progress terms only: no lidar or stuck shaping.
+#[derive(Clone, Copy, Debug)]
+pub struct ProgressReward;
+
+impl RewardFunction for ProgressReward {
+    fn reset(&mut self, _start: Vec2) {}
+
+    fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
+        RewardTerms {
+            finish: finish(ctx.outcome),
+            closer: if ctx.outcome.terminated() {
+                0.0
+            } else {
+                closer(ctx.previous_distance, ctx.distance)
+            },
+            ..RewardTerms::default()
+        }
+    }
+}
+
+/// ±50 at the end and nothing else, the hardest exploration problem.
+#[derive(Clone, Copy, Debug)]
+pub struct SparseReward;
+
+impl RewardFunction for SparseReward {
+    fn reset(&mut self, _start: Vec2) {}
+
+    fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
+        RewardTerms {
+            finish: finish(ctx.outcome),
+            ..RewardTerms::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ctx(outcome: Outcome, prev: f32, now: f32, lidar: &[f32], p: Vec2) -> RewardContext<'_> {
+        RewardContext {
+            outcome,
+            previous_distance: prev,
+            distance: now,
+            lidar,
+            position: p,
+        }
+    }
+
+    #[test]
+    fn thesis_terms_match_the_equations() {
+        let mut r = ThesisReward::default();
+        r.reset(Vec2::ZERO);
+        let lidar = [1.0, 0.5, 0.75];
+        let t = r.reward(&ctx(Outcome::Running, 100.0, 96.0, &lidar, Vec2::X));
+        assert!((t.closer - 0.8).abs() < 1e-6, "0.2 × 4 px closer");
+        assert!((t.laser + 3.0).abs() < 1e-6, "6 × (0.5 - 1)");
+        assert_eq!(t.stuck, 0.0);
+        let t = r.reward(&ctx(Outcome::Running, 96.0, 100.0, &lidar, Vec2::X));
+        assert!((t.closer + 3.2).abs() < 1e-6, "0.8 × 4 px further");
+        let win = r.reward(&ctx(Outcome::ReachedTarget, 40.0, 30.0, &lidar, Vec2::X));
+        assert_eq!(win.total(), 50.0);
+        let crash = r.reward(&ctx(Outcome::Collided, 40.0, 30.0, &lidar, Vec2::X));
+        assert_eq!(crash.total(), -50.0);
+    }
+
+    #[test]
+    fn hovering_is_stuck_and_flying_straight_is_not() {
+        let mut r = ThesisReward::default();
+        r.reset(Vec2::ZERO);
+        let lidar = [1.0];
+        let mut last = RewardTerms::default();
+        for i in 0..STUCK_WINDOW {
+            let p = Vec2::new((i % 2) as f32 * 3.0, 0.0);
+            last = r.reward(&ctx(Outcome::Running, 10.0, 10.0, &lidar, p));
+        }
+        assert_eq!(last.stuck, -10.0);
+        r.reset(Vec2::ZERO);
+        for i in 0..3 * STUCK_WINDOW {
+            let p = Vec2::splat(i as f32 * 2.0_f32.sqrt());
+            last = r.reward(&ctx(Outcome::Running, 10.0, 10.0, &lidar, p));
+        }
+        assert_eq!(last.stuck, 0.0, "2 px/step diagonal flight");
+    }
+
+    #[test]
+    fn every_name_builds_and_unknown_names_are_errors() {
+        for name in REWARD_NAMES {
+            by_name(name).unwrap();
+        }
+        assert_eq!(by_name("nope").unwrap_err().field, "reward");
+    }
+}

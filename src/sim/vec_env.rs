@@ -1,0 +1,165 @@
+//! B environments stepped together, writing straight into caller-owned slices.
+//!
+//! The layout is the one a rollout buffer wants (PufferLib / EnvPool style): row `i` of
+//! `obs` is environment `i`'s observation. An episode that ends is reset on the spot (auto-
+//! reset): its row of `obs` then holds the next episode's first observation, and its last
+//! observation goes to `final_obs` so a learner can bootstrap truncated episodes.
+
+use super::config::SimConfig;
+use super::env::{Env, StepInfo};
+use super::error::SimError;
+use super::derive_seed;
+
+/// Caller-owned outputs of one [`VecEnv::step`], each with one entry (or one observation
+/// row) per environment.
+#[derive(Debug)]
+pub struct StepBuffers<'a> {
+    pub obs: &'a mut [f32],
+    pub rewards: &'a mut [f32],
+    pub terminated: &'a mut [bool],
+    pub truncated: &'a mut [bool],
+    /// Written only for environments whose episode ended this step.
+    pub final_obs: &'a mut [f32],
+    pub infos: &'a mut [StepInfo],
+}
+
+#[derive(Debug)]
+pub struct VecEnv {
+    envs: Vec<Env>,
+    obs_size: usize,
+}
+
+impl VecEnv {
+    /// `num_envs` environments of one config; environment `i` is seeded with a seed
+    /// derived from `(seed, i)`, so runs with neighbouring seeds share no levels.
+    pub fn new(config: &SimConfig, num_envs: usize, seed: u64) -> Result<VecEnv, SimError> {
+        let envs = (0..num_envs)
+            .map(|i| Env::new(config.clone(), derive_seed(seed, i as u64)))
+            .collect::<Result<Vec<_>, _>>()?;
+        VecEnv::from_envs(envs)
+    }
+
+    /// Batches environments built elsewhere (e.g. one per grid cell). All must share the
+    /// observation size.
+    pub fn from_envs(envs: Vec<Env>) -> Result<VecEnv, SimError> {
+        let obs_size = envs.first().map_or(0, Env::observation_size);
+        if let Some(bad) = envs.iter().find(|e| e.observation_size() != obs_size) {
+            return Err(SimError::BufferSize {
+                name: "observation of a batched environment",
+                expected: obs_size,
+                actual: bad.observation_size(),
+            });
+        }
+        Ok(VecEnv { envs, obs_size })
+    }
+
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn observation_size(&self) -> usize {
+        self.obs_size
+    }
+
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
+
+    pub fn envs_mut(&mut self) -> &mut [Env] {
+        &mut self.envs
+    }
+
+    /// Resets every environment into `obs`. `Some(seed)` reseeds environment `i` with the
+    /// seed derived from `(seed, i)`.
+    pub fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), SimError> {
+        check("obs", self.envs.len() * self.obs_size, obs.len())?;
+        for (i, (env, row)) in self
+            .envs
+            .iter_mut()
+            .zip(obs.chunks_exact_mut(self.obs_size))
+            .enumerate()
+        {
+            env.reset_into(seed.map(|s| derive_seed(s, i as u64)), row)?;
+        }
+        Ok(())
+    }
+
+    /// Steps environment `i` with `actions[i]`, auto-resetting finished episodes.
+    pub fn step(&mut self, actions: &[u32], out: StepBuffers<'_>) -> Result<(), SimError> {
+        let n = self.envs.len();
+        check("actions", n, actions.len())?;
+        check("obs", n * self.obs_size, out.obs.len())?;
+        check("final_obs", n * self.obs_size, out.final_obs.len())?;
+        check("rewards", n, out.rewards.len())?;
+        check("terminated", n, out.terminated.len())?;
+        check("truncated", n, out.truncated.len())?;
+        check("infos", n, out.infos.len())?;
+        let rows = out
+            .obs
+            .chunks_exact_mut(self.obs_size)
+            .zip(out.final_obs.chunks_exact_mut(self.obs_size));
+        for (i, (env, (row, final_row))) in self.envs.iter_mut().zip(rows).enumerate() {
+            let info = env.step_into(actions[i], row)?;
+            out.rewards[i] = info.reward_terms.total();
+            out.terminated[i] = info.outcome.terminated();
+            out.truncated[i] = info.outcome.truncated();
+            out.infos[i] = info;
+            if info.outcome.done() {
+                final_row.copy_from_slice(row);
+                env.reset_into(None, row)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check(name: &'static str, expected: usize, actual: usize) -> Result<(), SimError> {
+    if expected == actual {
+        Ok(())
+    } else {
+        Err(SimError::BufferSize {
+            name,
+            expected,
+            actual,
+        })
+    }
+}
+
+/// Owned buffers for a [`VecEnv`], for callers without a rollout buffer of their own.
+#[derive(Clone, Debug)]
+pub struct VecBuffers {
+    pub obs: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub terminated: Vec<bool>,
+    pub truncated: Vec<bool>,
+    pub final_obs: Vec<f32>,
+    pub infos: Vec<StepInfo>,
+}
+
+impl VecBuffers {
+    pub fn new(num_envs: usize, obs_size: usize) -> VecBuffers {
+        VecBuffers {
+            obs: vec![0.0; num_envs * obs_size],
+            rewards: vec![0.0; num_envs],
+            terminated: vec![false; num_envs],
+            truncated: vec![false; num_envs],
+            final_obs: vec![0.0; num_envs * obs_size],
+            infos: vec![StepInfo::default(); num_envs],
+        }
+    }
+
+    pub fn for_env(env: &VecEnv) -> VecBuffers {
+        VecBuffers::new(env.num_envs(), env.observation_size())
+    }
+
+    pub fn step_buffers(&mut self) -> StepBuffers<'_> {
+        StepBuffers {
+            obs: &mut self.obs,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            final_obs: &mut self.final_obs,
+            infos: &mut self.infos,
+        }
+    }
+}
