@@ -201,7 +201,11 @@ impl Env {
                     keep,
                     &mut self.placer,
                 )?;
-                self.install()?;
+                if keep {
+                    self.check_kept_start()?;
+                } else {
+                    self.install()?;
+                }
             }
             Source::Fixed if self.fresh => self.install()?,
             Source::Fixed => {}
@@ -230,6 +234,18 @@ impl Env {
         );
         if !sound {
             // The same predicate as `Level::validate`, which names the culprit.
+            self.level.validate(size)?;
+        }
+        Ok(())
+    }
+
+    /// Validation of a new start in a kept, already installed layout: the frame, then the
+    /// obstacles near the drone and the target through the broad phase (O(1), not O(n)).
+    fn check_kept_start(&mut self) -> Result<(), SimError> {
+        let size = self.config.object_size;
+        let boxes = self.level.validate_frame(size)?;
+        if boxes.iter().any(|b| self.world.overlaps_box(b)) {
+            // Names the culprit.
             self.level.validate(size)?;
         }
         Ok(())

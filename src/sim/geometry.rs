@@ -56,6 +56,14 @@ impl Aabb {
     }
 }
 
+/// The grid cell of coordinate `v` (already divided by the cell size) among `count`,
+/// clamped to the grid. Converting through `i32` is measurably cheaper than `as usize`,
+/// whose saturation needs extra fix-ups; NaN maps to cell 0.
+#[inline]
+pub(crate) fn cell_index(v: f32, count: usize) -> usize {
+    (v as i32).clamp(0, count as i32 - 1) as usize
+}
+
 /// Unit vector of a heading in screen coordinates (y down): 0° = +x, 90° = up.
 pub fn heading_vector(angle_deg: f32) -> Vec2 {
     let (sin, cos) = angle_deg.to_radians().sin_cos();

@@ -111,6 +111,11 @@ impl Lidar {
             let x1 = nearby.max_x[j] - origin.x;
             let y0 = nearby.min_y[j] - origin.y;
             let y1 = nearby.max_y[j] - origin.y;
+            // The cached candidate set covers whole grid cells; skip boxes out of reach.
+            let r = self.range;
+            if x0 > r || x1 < -r || y0 > r || y1 < -r {
+                continue;
+            }
             for k in 0..rays {
                 let (tx1, tx2) = (x0 * inv_x[k], x1 * inv_x[k]);
                 let (ty1, ty2) = (y0 * inv_y[k], y1 * inv_y[k]);

@@ -27,7 +27,7 @@ pub use vec_env::{StepBuffers, VecBuffers, VecEnv};
 
 /// The simulation's random generator: PCG is portable (the same stream on every platform
 /// and release, unlike `StdRng`) and small enough to keep one per environment.
-pub type SimRng = rand_pcg::Pcg64Mcg;
+pub type SimRng = rand_pcg::Pcg32;
 
 pub fn rng_from_seed(seed: u64) -> SimRng {
     SimRng::seed_from_u64(seed)

@@ -12,7 +12,7 @@
 
 use glam::Vec2;
 
-use super::geometry::Aabb;
+use super::geometry::{Aabb, cell_index};
 use super::level::{Obstacle, obstacle_sound};
 
 const NONE: u32 = u32::MAX;
@@ -160,11 +160,33 @@ impl World {
     }
 
     fn col(&self, x: f32) -> usize {
-        ((x * self.inv_cell) as usize).min(self.cols - 1)
+        cell_index(x * self.inv_cell, self.cols)
     }
 
     fn row(&self, y: f32) -> usize {
-        ((y * self.inv_cell) as usize).min(self.rows - 1)
+        cell_index(y * self.inv_cell, self.rows)
+    }
+
+    /// Whether `b` strictly overlaps any installed obstacle.
+    pub fn overlaps_box(&self, b: &Aabb) -> bool {
+        for r in self.row(b.min.y)..=self.row(b.max.y) {
+            for c in self.col(b.min.x)..=self.col(b.max.x) {
+                let mut link = self.head[r * self.cols + c];
+                while link != NONE {
+                    let (j, next) = self.links[link as usize];
+                    link = next;
+                    let j = j as usize;
+                    let o = Aabb {
+                        min: Vec2::new(self.min_x[j], self.min_y[j]),
+                        max: Vec2::new(self.max_x[j], self.max_y[j]),
+                    };
+                    if o.overlaps(b) {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
     }
 
     /// Makes `out` hold (at least) every obstacle touching the square of half-side `reach`

@@ -11,16 +11,20 @@ use rand::RngExt;
 use super::{DroneStart, Level, Obstacle, TargetSpec};
 use crate::sim::config::{SimConfig, Spawn};
 use crate::sim::error::PlacementError;
-use crate::sim::geometry::Aabb;
+use crate::sim::geometry::{Aabb, cell_index};
 use crate::sim::SimRng;
 
 const NONE: u32 = u32::MAX;
 
 /// Reusable scratch space of the placement hash; keeping it between resets makes
 /// regenerating a level allocation-free. Centres are copied here so the overlap test reads
-/// two dense arrays instead of recomputing boxes from the level.
+/// two dense arrays instead of recomputing boxes from the level. (Measured: this linked
+/// hash beats both one-centre-per-cell slots and inline 4-centre buckets, whose larger
+/// arrays fall out of L1 on a 4000×3200 world.)
 #[derive(Debug, Default)]
 pub struct Placer {
+    width: f32,
+    height: f32,
     inv_cell: f32,
     side: f32,
     cols: usize,
@@ -32,11 +36,21 @@ pub struct Placer {
 }
 
 impl Placer {
+    /// Whether the placer holds exactly `obstacles` (same count and ends) for this world.
+    fn holds(&self, obstacles: &[Obstacle], width: f32, height: f32, side: f32) -> bool {
+        let centre = |o: &Obstacle| Vec2::new(o.x, o.y);
+        let stored = |i: usize| Vec2::new(self.xs[i], self.ys[i]);
+        self.xs.len() == obstacles.len()
+            && (self.width, self.height, self.side) == (width, height, side)
+            && obstacles.first().map(centre) == self.xs.first().map(|_| stored(0))
+            && obstacles.last().map(centre) == self.xs.last().map(|_| stored(self.xs.len() - 1))
+    }
+
     /// Empties the hash for squares of side `side` in a `width`×`height` world. Cells are
     /// two sides wide: small enough that a query touches at most 2×2 of them, few enough
     /// that the head array of a 4000×3200 world stays in L1.
     fn clear(&mut self, width: f32, height: f32, side: f32) {
-        self.side = side;
+        (self.width, self.height, self.side) = (width, height, side);
         self.inv_cell = 1.0 / (2.0 * side);
         self.cols = ((width * self.inv_cell).ceil() as usize).max(1);
         self.rows = ((height * self.inv_cell).ceil() as usize).max(1);
@@ -48,11 +62,11 @@ impl Placer {
     }
 
     fn col(&self, x: f32) -> usize {
-        ((x * self.inv_cell) as usize).min(self.cols - 1)
+        cell_index(x * self.inv_cell, self.cols)
     }
 
     fn row(&self, y: f32) -> usize {
-        ((y * self.inv_cell) as usize).min(self.rows - 1)
+        cell_index(y * self.inv_cell, self.rows)
     }
 
     fn insert(&mut self, p: Vec2) {
@@ -116,9 +130,13 @@ pub fn generate_into(
     if !keep_obstacles {
         level.obstacles.clear();
     }
-    placer.clear(width, height, side);
-    for o in &level.obstacles {
-        placer.insert(Vec2::new(o.x, o.y));
+    // A kept layout is usually still in the placer from the last reset; only rebuild it
+    // when it is not, so keeping 1,000 obstacles costs O(1) per reset, not O(n).
+    if !(keep_obstacles && placer.holds(&level.obstacles, width, height, side)) {
+        placer.clear(width, height, side);
+        for o in &level.obstacles {
+            placer.insert(Vec2::new(o.x, o.y));
+        }
     }
 
     // 1. The drone.
