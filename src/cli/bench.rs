@@ -104,7 +104,10 @@ fn bench_sim(args: &SimBench) -> Result<()> {
         steps += w.steps;
         episodes += w.episodes;
     }
-    println!("episodes: {episodes} (mean length {:.1} steps)", steps as f64 / episodes.max(1) as f64);
+    println!(
+        "episodes: {episodes} (mean length {:.1} steps)",
+        steps as f64 / episodes.max(1) as f64
+    );
     println!("elapsed_s: {elapsed:.3}");
     println!("ns_per_step: {:.1}", elapsed * 1e9 / steps as f64);
     println!("steps_per_s: {:.0}", steps as f64 / elapsed);
@@ -124,11 +127,7 @@ fn run_worker(mut env: VecEnv, steps: u64, stream: u64) -> Result<Worker> {
             *a = rng.random_range(0..actions_count);
         }
         env.step(&actions, buffers.step_buffers())?;
-        episodes += buffers
-            .infos
-            .iter()
-            .filter(|i| i.outcome.done())
-            .count() as u64;
+        episodes += buffers.infos.iter().filter(|i| i.outcome.done()).count() as u64;
     }
     Ok(Worker {
         steps: iterations * n,
@@ -171,7 +170,14 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
     let start = Instant::now();
     for i in 0..args.scans {
         let (p, angle) = poses[i % poses.len()];
-        let r = reference_scan(config.rays, config.lidar_range, p, angle, world, &level.obstacles);
+        let r = reference_scan(
+            config.rays,
+            config.lidar_range,
+            p,
+            angle,
+            world,
+            &level.obstacles,
+        );
         checksum -= r[0];
     }
     let parry = start.elapsed().as_secs_f64() / args.scans as f64;

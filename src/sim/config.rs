@@ -152,7 +152,10 @@ pub struct SimConfig {
 
 impl Default for SimConfig {
     fn default() -> Self {
-        let preset = EnvPreset { size: 2, density: 2 };
+        let preset = EnvPreset {
+            size: 2,
+            density: 2,
+        };
         SimConfig {
             width: preset.width(),
             height: preset.height(),
@@ -220,7 +223,10 @@ impl SimConfig {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(ConfigError::new(field, format!("must be a positive number, got {v}")))
+                Err(ConfigError::new(
+                    field,
+                    format!("must be a positive number, got {v}"),
+                ))
             }
         };
         positive("object_size", self.object_size)?;
@@ -255,7 +261,10 @@ impl SimConfig {
             ));
         }
         if !k.turn_rate_deg.is_finite() {
-            return Err(ConfigError::new("kinematics.turn_rate_deg", "must be finite"));
+            return Err(ConfigError::new(
+                "kinematics.turn_rate_deg",
+                "must be finite",
+            ));
         }
         if k.min_speed > k.max_speed {
             return Err(ConfigError::new(
@@ -290,7 +299,9 @@ impl SimConfig {
             if !inside || !angle_deg.is_finite() {
                 return Err(ConfigError::new(
                     "spawn",
-                    format!("fixed spawn ({x}, {y}, {angle_deg}°) puts the drone outside the world"),
+                    format!(
+                        "fixed spawn ({x}, {y}, {angle_deg}°) puts the drone outside the world"
+                    ),
                 ));
             }
         }
@@ -311,7 +322,10 @@ impl SimConfig {
         let config: SimConfig = if path.extension().is_some_and(|e| e == "toml") {
             toml::from_str(&text).map_err(|e| ConfigError::new("file", e.to_string()))?
         } else {
-            serde_json::from_str(&text).map_err(|e| ConfigError::new("file", e.to_string()))?
+            let mut json = serde_json::Deserializer::from_str(&text);
+            serde_path_to_error::deserialize(&mut json).map_err(|e| {
+                ConfigError::new("file", format!("at `{}`: {}", e.path(), e.inner()))
+            })?
         };
         config.validate()?;
         Ok(config)
@@ -378,7 +392,8 @@ impl fmt::Display for EnvPreset {
 impl FromStr for EnvPreset {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || format!("env: expected a grid cell like `2.3` (size 1-3, density 1-3), got `{s}`");
+        let bad =
+            || format!("env: expected a grid cell like `2.3` (size 1-3, density 1-3), got `{s}`");
         let (size, density) = s.split_once('.').ok_or_else(bad)?;
         let size: u8 = size.parse().map_err(|_| bad())?;
         let density: u8 = density.parse().map_err(|_| bad())?;
@@ -429,13 +444,16 @@ mod tests {
 
     #[test]
     fn bad_fields_are_named() {
-        let cases: [(&str, fn(&mut SimConfig)); 7] = [
+        type Case = (&'static str, fn(&mut SimConfig));
+        let cases: [Case; 7] = [
             ("width", |c| c.width = f32::NAN),
             ("rays", |c| c.rays = 0),
             ("lidar_range", |c| c.lidar_range = -1.0),
             ("reward", |c| c.reward = "nope".into()),
             ("kinematics.max_speed", |c| c.kinematics.max_speed = 40.0),
-            ("kinematics.initial_speed", |c| c.kinematics.initial_speed = 100.0),
+            ("kinematics.initial_speed", |c| {
+                c.kinematics.initial_speed = 100.0
+            }),
             ("spawn", |c| {
                 c.spawn = Spawn::Fixed {
                     x: -5.0,

@@ -2,8 +2,8 @@
 //! `terminated` (target reached or collision) kept apart from `truncated` (step limit).
 //!
 //! Stepping allocates nothing: every buffer is sized when the environment is built, the
-//! level generator reuses its storage, and the `*_into` variants write the observation
-//! straight into a caller's slice (the rollout buffer, for [`super::VecEnv`]).
+//! level generator reuses its storage, and the `*_into` variants copy the observation
+//! into a caller's slice (the rollout buffer, for [`super::VecEnv`]).
 
 use glam::Vec2;
 
@@ -179,15 +179,19 @@ impl Env {
     /// Starts a new episode. `Some(seed)` reseeds the generator (and draws a whole new
     /// layout); `None` continues its stream.
     pub fn reset(&mut self, seed: Option<u64>) -> Result<&[f32], SimError> {
-        let mut obs = std::mem::take(&mut self.obs);
-        let result = self.reset_into(seed, &mut obs);
-        self.obs = obs;
-        result.map(|()| self.obs.as_slice())
+        self.reset_inner(seed)?;
+        Ok(&self.obs)
     }
 
-    /// [`Env::reset`] writing the first observation into `obs`.
+    /// [`Env::reset`] also copying the first observation into `obs`.
     pub fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), SimError> {
         self.check_obs(obs)?;
+        self.reset_inner(seed)?;
+        obs.copy_from_slice(&self.obs);
+        Ok(())
+    }
+
+    fn reset_inner(&mut self, seed: Option<u64>) -> Result<(), SimError> {
         if let Some(seed) = seed {
             self.rng = rng_from_seed(seed);
         }
@@ -217,7 +221,7 @@ impl Env {
         self.reward_fn.reset(self.drone.position);
         self.last_info = StepInfo::default();
         self.sense();
-        self.write_observation(obs);
+        self.write_observation();
         Ok(())
     }
 
@@ -253,10 +257,7 @@ impl Env {
 
     /// Applies `action` and returns the Gymnasium step tuple.
     pub fn step(&mut self, action: u32) -> Result<StepResult<'_>, SimError> {
-        let mut obs = std::mem::take(&mut self.obs);
-        let result = self.step_into(action, &mut obs);
-        self.obs = obs;
-        let info = result?;
+        let info = self.step_inner(action)?;
         Ok(StepResult {
             obs: &self.obs,
             reward: info.reward_terms.total(),
@@ -266,10 +267,17 @@ impl Env {
         })
     }
 
-    /// [`Env::step`] writing the observation into `obs`. Stepping a finished episode
-    /// keeps flying it (the step counter keeps growing); callers reset on `done`.
+    /// [`Env::step`] also copying the observation into `obs` (a rollout buffer's row).
+    /// Stepping a finished episode keeps flying it (the step counter keeps growing);
+    /// callers reset on `done`.
     pub fn step_into(&mut self, action: u32, obs: &mut [f32]) -> Result<StepInfo, SimError> {
         self.check_obs(obs)?;
+        let info = self.step_inner(action)?;
+        obs.copy_from_slice(&self.obs);
+        Ok(info)
+    }
+
+    fn step_inner(&mut self, action: u32) -> Result<StepInfo, SimError> {
         let command = *self
             .commands
             .get(action as usize)
@@ -293,7 +301,8 @@ impl Env {
             outside || self.nearby.overlaps_square(p, half)
         };
         let to_target = (self.level.target_position() - self.drone.position).abs();
-        let reached = to_target.x < self.config.object_size && to_target.y < self.config.object_size;
+        let reached =
+            to_target.x < self.config.object_size && to_target.y < self.config.object_size;
         let outcome = if collided {
             Outcome::Collided
         } else if reached {
@@ -313,7 +322,7 @@ impl Env {
             position: self.drone.position,
         });
         self.episode_return += terms.total();
-        self.write_observation(obs);
+        self.write_observation();
         self.last_info = StepInfo {
             outcome,
             reward_terms: terms,
@@ -328,7 +337,8 @@ impl Env {
         let k = &self.config.kinematics;
         let d = &mut self.drone;
         if c.accelerate != 0 {
-            d.speed = (d.speed + f32::from(c.accelerate) * k.speed_step).clamp(k.min_speed, k.max_speed);
+            d.speed =
+                (d.speed + f32::from(c.accelerate) * k.speed_step).clamp(k.min_speed, k.max_speed);
         }
         if c.rotate != 0 {
             d.angle_deg = (d.angle_deg + f32::from(c.rotate) * k.turn_rate_deg).rem_euclid(360.0);
@@ -371,7 +381,8 @@ impl Env {
         }
     }
 
-    fn write_observation(&self, obs: &mut [f32]) {
+    fn write_observation(&mut self) {
+        let obs = &mut self.obs;
         let d = &self.drone;
         let speed = d.speed / self.config.kinematics.max_speed;
         match self.config.state {
@@ -497,7 +508,10 @@ mod tests {
         let mut env = Env::from_level(SimConfig::default(), level).unwrap();
         let obs = env.observation().to_vec();
         // Straight ahead: forward = 300 / 400, lateral = 0; centre ray sees the wall 134 px away.
-        assert!((obs[10] - 0.75).abs() < 1e-5 && obs[11].abs() < 1e-5, "{obs:?}");
+        assert!(
+            (obs[10] - 0.75).abs() < 1e-5 && obs[11].abs() < 1e-5,
+            "{obs:?}"
+        );
         assert!((obs[4] - 134.0 / 160.0).abs() < 1e-5);
         let outcome = loop {
             let step = env.step(FORWARD).unwrap();

@@ -98,8 +98,16 @@ impl Lidar {
             let dy = if d.y == 0.0 { TINY } else { d.y };
             (inv_x[k], inv_y[k]) = (1.0 / dx, 1.0 / dy);
             // Walls: the exit distance through the world box.
-            let wall_x = if dx > 0.0 { world.x - origin.x } else { -origin.x } * inv_x[k];
-            let wall_y = if dy > 0.0 { world.y - origin.y } else { -origin.y } * inv_y[k];
+            let wall_x = if dx > 0.0 {
+                world.x - origin.x
+            } else {
+                -origin.x
+            } * inv_x[k];
+            let wall_y = if dy > 0.0 {
+                world.y - origin.y
+            } else {
+                -origin.y
+            } * inv_y[k];
             best[k] = min(wall_x, wall_y).clamp(0.0, self.range);
         }
         // Boxes outside, rays inside: the inner loop is element-wise over rays and
@@ -125,9 +133,10 @@ impl Lidar {
                 best[k] = min(best[k], t);
             }
         }
-        for k in 0..rays {
-            self.readings[k] = best[k] / self.range;
-            self.hits[k] = origin + self.dirs[k] * best[k];
+        let rows = self.readings.iter_mut().zip(&mut self.hits).zip(&self.dirs);
+        for (((reading, hit), dir), &t) in rows.zip(best.iter()) {
+            *reading = t / self.range;
+            *hit = origin + *dir * t;
         }
     }
 }

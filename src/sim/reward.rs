@@ -7,7 +7,9 @@ use glam::Vec2;
 use super::error::ConfigError;
 
 /// How a step ended the episode, if it did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     #[default]
@@ -103,7 +105,11 @@ fn finish(outcome: Outcome) -> f32 {
 /// moving away, so detours cost but do not dominate.
 fn closer(previous: f32, current: f32) -> f32 {
     let gained = previous - current;
-    if gained > 0.0 { 0.2 * gained } else { 0.8 * gained }
+    if gained > 0.0 {
+        0.2 * gained
+    } else {
+        0.8 * gained
+    }
 }
 
 /// The thesis's final reward (eqs. 4.1–4.4).
@@ -149,7 +155,12 @@ impl ThesisReward {
         }
         let n = STUCK_WINDOW as f32;
         let mean = self.positions.iter().copied().sum::<Vec2>() / n;
-        let deviation = self.positions.iter().map(|p| (*p - mean).abs()).sum::<Vec2>() / n;
+        let deviation = self
+            .positions
+            .iter()
+            .map(|p| (*p - mean).abs())
+            .sum::<Vec2>()
+            / n;
         deviation.x < STUCK_RADIUS && deviation.y < STUCK_RADIUS
     }
 }

@@ -6,9 +6,9 @@
 //! observation goes to `final_obs` so a learner can bootstrap truncated episodes.
 
 use super::config::SimConfig;
+use super::derive_seed;
 use super::env::{Env, StepInfo};
 use super::error::SimError;
-use super::derive_seed;
 
 /// Caller-owned outputs of one [`VecEnv::step`], each with one entry (or one observation
 /// row) per environment.

@@ -194,7 +194,12 @@ impl World {
     /// is when it was gathered for the same cells of the same level.
     pub fn gather(&mut self, center: Vec2, reach: f32, out: &mut Nearby) {
         let (lo, hi) = (center - Vec2::splat(reach), center + Vec2::splat(reach));
-        let range = (self.col(lo.x), self.col(hi.x), self.row(lo.y), self.row(hi.y));
+        let range = (
+            self.col(lo.x),
+            self.col(hi.x),
+            self.row(lo.y),
+            self.row(hi.y),
+        );
         let key = Some((self.generation, range));
         if out.key == key {
             return;
@@ -238,7 +243,14 @@ mod tests {
     #[test]
     fn gather_finds_every_box_touching_the_square_once() {
         let obstacles: Vec<Obstacle> = (0..200)
-            .map(|i| obstacle((i * 37 % 990) as f32 + 5.0, (i * 53 % 790) as f32 + 5.0, 10.0, 10.0))
+            .map(|i| {
+                obstacle(
+                    (i * 37 % 990) as f32 + 5.0,
+                    (i * 53 % 790) as f32 + 5.0,
+                    10.0,
+                    10.0,
+                )
+            })
             .chain([obstacle(500.0, 400.0, 900.0, 8.0)]) // a long wall across many cells
             .collect();
         let mut world = World::default();
@@ -260,7 +272,10 @@ mod tests {
                     && b.min.y <= cy + 60.0
                     && b.max.y >= cy - 60.0;
                 if touches {
-                    assert!(got.contains(&(b.min.x as i32, b.min.y as i32)), "({cx}, {cy})");
+                    assert!(
+                        got.contains(&(b.min.x as i32, b.min.y as i32)),
+                        "({cx}, {cy})"
+                    );
                 }
             }
             assert!(got.len() < obstacles.len() / 4, "the broad phase prunes");

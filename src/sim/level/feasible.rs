@@ -194,7 +194,10 @@ mod tests {
         let open = walled(true);
         open.validate(32.0).unwrap();
         let path = shortest_path(&open, &Feasibility::default()).unwrap();
-        assert!(path.iter().any(|p| p.y < 48.0), "the path goes through the gap");
+        assert!(
+            path.iter().any(|p| p.y < 48.0),
+            "the path goes through the gap"
+        );
         assert!(!feasible(&walled(false)));
     }
 

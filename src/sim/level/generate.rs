@@ -9,10 +9,10 @@ use glam::Vec2;
 use rand::RngExt;
 
 use super::{DroneStart, Level, Obstacle, TargetSpec};
+use crate::sim::SimRng;
 use crate::sim::config::{SimConfig, Spawn};
 use crate::sim::error::PlacementError;
 use crate::sim::geometry::{Aabb, cell_index};
-use crate::sim::SimRng;
 
 const NONE: u32 = u32::MAX;
 
@@ -85,7 +85,8 @@ impl Placer {
                 let mut i = self.head[y * self.cols + x];
                 while i != NONE {
                     let j = i as usize;
-                    if (self.xs[j] - p.x).abs() < self.side && (self.ys[j] - p.y).abs() < self.side {
+                    if (self.xs[j] - p.x).abs() < self.side && (self.ys[j] - p.y).abs() < self.side
+                    {
                         return true;
                     }
                     i = self.next[j];

@@ -101,7 +101,10 @@ fn obstacle_error(i: usize, o: &Obstacle, world: &Aabb, drone: &Aabb) -> LevelEr
     }
     let at = format!("obstacles[{i}]");
     if !o.aabb().inside(world) {
-        LevelError::new(at, format!("the obstacle at ({}, {}) sticks out of the world", o.x, o.y))
+        LevelError::new(
+            at,
+            format!("the obstacle at ({}, {}) sticks out of the world", o.x, o.y),
+        )
     } else if o.aabb().overlaps(drone) {
         LevelError::new(at, "overlaps the drone at spawn")
     } else {
@@ -165,7 +168,10 @@ impl Level {
             if v.is_finite() {
                 Ok(())
             } else {
-                Err(LevelError::new(field(), format!("must be a finite number, got {v}")))
+                Err(LevelError::new(
+                    field(),
+                    format!("must be a finite number, got {v}"),
+                ))
             }
         };
         for (field, v) in [("width", self.width), ("height", self.height)] {
@@ -211,9 +217,14 @@ impl Level {
 
     /// Parses and validates a level from JSON text.
     pub fn from_json(text: &str, object_size: f32) -> Result<Level, LevelError> {
-        let level: Level = serde_json::from_str(text).map_err(|e| {
-            // serde_json names missing/unknown fields and the line; keep that message whole.
-            LevelError::new("json", e.to_string())
+        let mut json = serde_json::Deserializer::from_str(text);
+        let level: Level = serde_path_to_error::deserialize(&mut json).map_err(|e| {
+            // The path names the field (`obstacles[2].x`); `.` means the document itself.
+            let field = e.path().to_string();
+            LevelError::new(
+                if field == "." { "json".into() } else { field },
+                e.into_inner().to_string(),
+            )
         })?;
         level.validate(object_size)?;
         Ok(level)
@@ -221,9 +232,8 @@ impl Level {
 
     /// Loads and validates a level file.
     pub fn load(path: &Path, object_size: f32) -> Result<Level, LevelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            LevelError::new("file", format!("cannot read {}: {e}", path.display()))
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LevelError::new("file", format!("cannot read {}: {e}", path.display())))?;
         Level::from_json(&text, object_size).map_err(|e| LevelError {
             message: format!("{} (in {})", e.message, path.display()),
             ..e
@@ -279,13 +289,17 @@ mod tests {
 
     #[test]
     fn every_bad_case_names_its_field() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut Level)>)> = vec![
+        type Case = (&'static str, Box<dyn Fn(&mut Level)>);
+        let cases: Vec<Case> = vec![
             ("width", Box::new(|l| l.width = f32::NAN)),
             ("height", Box::new(|l| l.height = 10.0)),
             ("drone.x", Box::new(|l| l.drone.x = f32::INFINITY)),
             ("drone", Box::new(|l| l.drone.x = 5.0)),
             ("target", Box::new(|l| l.target.y = 1000.0)),
-            ("target", Box::new(|l| l.target = TargetSpec { x: 60.0, y: 60.0 })),
+            (
+                "target",
+                Box::new(|l| l.target = TargetSpec { x: 60.0, y: 60.0 }),
+            ),
             ("obstacles[0].w", Box::new(|l| l.obstacles[0].w = -2.0)),
             ("obstacles[0].h", Box::new(|l| l.obstacles[0].h = f32::NAN)),
             ("obstacles[0]", Box::new(|l| l.obstacles[0].x = 399.0)),

@@ -1,0 +1,214 @@
+//! The command-line contract: outputs, exit codes and error messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use quadseek::sim::Level;
+use quadseek::sim::level::feasible;
+
+fn quadseek(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadseek"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadseek-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+#[test]
+fn level_gen_then_check_is_feasible() {
+    let dir = scratch("gen");
+    let out = dir.join("level.json");
+    let out = out.to_str().unwrap();
+    let generated = quadseek(&["level", "gen", "--env", "2.2", "--seed", "7", "--out", out]);
+    assert!(generated.status.success(), "{}", stderr(&generated));
+    let level = Level::load(Path::new(out), 32.0).unwrap();
+    assert_eq!(
+        (level.width, level.height, level.obstacles.len()),
+        (400.0, 320.0, 8)
+    );
+    let check = quadseek(&["level", "check", out]);
+    assert_eq!(check.status.code(), Some(0));
+    assert_eq!(stdout(&check).trim(), "feasible");
+    // Same seed, same level; without --out the JSON goes to stdout.
+    let again = quadseek(&["level", "gen", "--env", "2.2", "--seed", "7"]);
+    assert_eq!(Level::from_json(&stdout(&again), 32.0).unwrap(), level);
+}
+
+#[test]
+fn level_check_reports_infeasible_with_exit_3() {
+    let dir = scratch("infeasible");
+    let file = write(
+        &dir,
+        "walled.json",
+        r#"{"width": 400, "height": 320, "drone": {"x": 50, "y": 160, "angle_deg": 0},
+            "target": {"x": 350, "y": 160}, "obstacles": [{"x": 200, "y": 160, "w": 20, "h": 320}]}"#,
+    );
+    let check = quadseek(&["level", "check", &file]);
+    assert_eq!(check.status.code(), Some(3));
+    assert_eq!(stdout(&check).trim(), "infeasible");
+}
+
+#[test]
+fn bad_level_files_are_clear_errors_with_exit_2() {
+    let dir = scratch("bad");
+    let base = |obstacles: &str| {
+        format!(
+            r#"{{"width": 400, "height": 320, "drone": {{"x": 50, "y": 50, "angle_deg": 0}},
+                "target": {{"x": 350, "y": 270}}, "obstacles": [{obstacles}]}}"#
+        )
+    };
+    let cases = [
+        (
+            "truncated.json",
+            r#"{"width": 400, "height""#.to_owned(),
+            "EOF",
+        ),
+        (
+            "negative.json",
+            base(r#"{"x": 200, "y": 160, "w": -5}"#),
+            "obstacles[0].w",
+        ),
+        (
+            "overflow.json",
+            base(r#"{"x": 1e999, "y": 160}"#),
+            "obstacles[0].x",
+        ),
+        (
+            "f32_overflow.json",
+            base(r#"{"x": 200, "y": 1e39}"#),
+            "obstacles[0].y",
+        ),
+        (
+            "spawn.json",
+            base(r#"{"x": 60, "y": 60}"#),
+            "overlaps the drone",
+        ),
+        (
+            "outside.json",
+            base(r#"{"x": 500, "y": 160}"#),
+            "obstacles[0]",
+        ),
+        (
+            "typo.json",
+            base(r#"{"x": 200, "y": 160, "wdith": 3}"#),
+            "unknown field",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let file = write(&dir, name, &text);
+        let check = quadseek(&["level", "check", &file]);
+        assert_eq!(check.status.code(), Some(2), "{name}");
+        let err = stderr(&check);
+        assert!(
+            err.starts_with("error:") && err.contains(needle),
+            "{name}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    let missing = quadseek(&["level", "check", "/nonexistent/level.json"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(stderr(&missing).contains("cannot read"));
+}
+
+#[test]
+fn bench_sim_ends_with_steps_per_second() {
+    for threads in ["1", "2"] {
+        let bench = quadseek(&[
+            "bench",
+            "sim",
+            "--env",
+            "1.1",
+            "--envs",
+            "8",
+            "--steps",
+            "20000",
+            "--threads",
+            threads,
+        ]);
+        assert!(bench.status.success(), "{}", stderr(&bench));
+        let out = stdout(&bench);
+        let last = out.lines().last().unwrap();
+        let rate: f64 = last.strip_prefix("steps_per_s: ").unwrap().parse().unwrap();
+        assert!(rate > 0.0, "{out}");
+    }
+}
+
+#[test]
+fn sim_overrides_apply_and_bad_values_are_named() {
+    let dir = scratch("overrides");
+    let out = dir.join("big.json");
+    let out = out.to_str().unwrap();
+    let generated = quadseek(&[
+        "level",
+        "gen",
+        "--width",
+        "1000",
+        "--height",
+        "800",
+        "--obstacles",
+        "50",
+        "--out",
+        out,
+    ]);
+    assert!(generated.status.success(), "{}", stderr(&generated));
+    let level = Level::load(Path::new(out), 32.0).unwrap();
+    assert_eq!((level.width, level.obstacles.len()), (1000.0, 50));
+
+    for (args, needle) in [
+        (vec!["--env", "4.1"], "env"),
+        (vec!["--rays", "0"], "rays"),
+        (vec!["--lidar-range=-3"], "lidar_range"),
+        (vec!["--reward", "nope"], "reward"),
+        (
+            vec!["--width", "60", "--obstacles", "99"],
+            "could not place",
+        ),
+    ] {
+        let mut full = vec!["level", "gen"];
+        full.extend(args.iter());
+        let o = quadseek(&full);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn no_subcommand_prints_usage() {
+    let o = quadseek(&[]);
+    assert!(o.status.success());
+    assert!(stdout(&o).contains("Usage"));
+}
+
+#[test]
+fn shipped_levels_load_and_are_feasible() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/levels");
+    let mut count = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let level = Level::load(&path, 32.0).unwrap();
+        assert!(feasible(&level), "{}", path.display());
+        count += 1;
+    }
+    assert!(count >= 5);
+}
