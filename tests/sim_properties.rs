@@ -17,7 +17,9 @@ const SIZE: f32 = 32.0;
 /// and the target clear of them.
 fn arb_level() -> impl Strategy<Value = Level> {
     (150.0f32..700.0, 150.0f32..600.0).prop_flat_map(|(w, h)| {
-        let obstacle = (0.0f32..1.0, 0.0f32..1.0, 4.0f32..90.0, 4.0f32..90.0);
+        // Mostly obstacle-sized boxes, some walls longer than a broad-phase cell.
+        let side = || prop_oneof![3 => 4.0f32..90.0, 1 => 90.0f32..300.0];
+        let obstacle = (0.0f32..1.0, 0.0f32..1.0, side(), side());
         (
             Just((w, h)),
             prop::collection::vec(obstacle, 0..25),
@@ -39,6 +41,7 @@ fn arb_level() -> impl Strategy<Value = Level> {
                 let target_box = Aabb::square(Vec2::new(target.x, target.y), SIZE);
                 let obstacles = obs
                     .into_iter()
+                    .map(|(u, v, ow, oh)| (u, v, ow.min(w), oh.min(h)))
                     .map(|(u, v, ow, oh)| Obstacle {
                         x: place(u, w, ow),
                         y: place(v, h, oh),

@@ -10,7 +10,7 @@ use glam::Vec2;
 use super::action::Command;
 use super::config::{SimConfig, StateType};
 use super::error::SimError;
-use super::level::{DroneStart, Level, Placer, TargetSpec, generate_into};
+use super::level::{DroneStart, Level, TargetSpec, generate_into};
 use super::lidar::Lidar;
 use super::reward::{self, Outcome, RewardContext, RewardFunction, RewardTerms};
 use super::world::{Nearby, World};
@@ -90,7 +90,6 @@ pub struct Env {
     /// True until the first level is installed (a kept layout needs one to keep).
     fresh: bool,
     level: Level,
-    placer: Placer,
     rng: SimRng,
     world: World,
     nearby: Nearby,
@@ -145,7 +144,6 @@ impl Env {
             source,
             fresh: true,
             level: empty,
-            placer: Placer::default(),
             rng: rng_from_seed(0),
             world: World::default(),
             nearby: Nearby::default(),
@@ -203,13 +201,9 @@ impl Env {
                     &self.config,
                     &mut self.rng,
                     keep,
-                    &mut self.placer,
+                    &mut self.world,
                 )?;
-                if keep {
-                    self.check_kept_start()?;
-                } else {
-                    self.install()?;
-                }
+                self.check_level()?;
             }
             Source::Fixed if self.fresh => self.install()?,
             Source::Fixed => {}
@@ -225,31 +219,24 @@ impl Env {
         Ok(())
     }
 
-    /// The one path every level takes into the simulation.
+    /// Indexes a fixed level's obstacles, then checks it like a generated one.
     fn install(&mut self) -> Result<(), SimError> {
-        let size = self.config.object_size;
-        let keep_clear = self.level.validate_frame(size)?;
-        let sound = self.world.install(
-            self.level.width,
-            self.level.height,
-            &self.level.obstacles,
-            self.reach,
-            keep_clear,
-        );
-        if !sound {
-            // The same predicate as `Level::validate`, which names the culprit.
-            self.level.validate(size)?;
+        self.world
+            .clear(self.level.width, self.level.height, self.config.object_size);
+        for o in &self.level.obstacles {
+            self.world.insert(o);
         }
-        Ok(())
+        self.check_level()
     }
 
-    /// Validation of a new start in a kept, already installed layout: the frame, then the
-    /// obstacles near the drone and the target through the broad phase (O(1), not O(n)).
-    fn check_kept_start(&mut self) -> Result<(), SimError> {
+    /// The check every level passes, generated or loaded, once its obstacles are in the
+    /// world: the frame (size, drone, target), every obstacle fitting, and the drone and
+    /// the target clear of obstacles, found through the grid in O(1) rather than O(n). On
+    /// failure, [`Level::validate`] (the same predicates, brute force) names the culprit.
+    fn check_level(&self) -> Result<(), SimError> {
         let size = self.config.object_size;
         let boxes = self.level.validate_frame(size)?;
-        if boxes.iter().any(|b| self.world.overlaps_box(b)) {
-            // Names the culprit.
+        if !self.world.all_fit() || boxes.iter().any(|b| self.world.overlaps(b)) {
             self.level.validate(size)?;
         }
         Ok(())

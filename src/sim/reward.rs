@@ -120,48 +120,59 @@ fn closer(previous: f32, current: f32) -> f32 {
 /// their mean absolute deviation from their mean is under [`STUCK_RADIUS`] px on both axes.
 #[derive(Clone, Debug)]
 pub struct ThesisReward {
-    positions: [Vec2; STUCK_WINDOW],
+    xs: [f32; STUCK_WINDOW],
+    ys: [f32; STUCK_WINDOW],
     filled: usize,
     next: usize,
 }
 
-/// Positions the stuck test looks back over. At the 2 px/step minimum speed, 30 steps of
+/// Positions the stuck test looks back over. At the 2 px/step minimum speed, 32 steps of
 /// straight flight in any direction spread more than the radius, so only hovering, circling
-/// and dithering are penalised.
-pub const STUCK_WINDOW: usize = 30;
+/// and dithering are penalised. A multiple of 8 so the sums below vectorise.
+pub const STUCK_WINDOW: usize = 32;
 /// Mean absolute deviation (px) under which the drone counts as stuck (eq. 4.3).
 pub const STUCK_RADIUS: f32 = 7.0;
 
 impl Default for ThesisReward {
     fn default() -> Self {
         ThesisReward {
-            positions: [Vec2::ZERO; STUCK_WINDOW],
+            xs: [0.0; STUCK_WINDOW],
+            ys: [0.0; STUCK_WINDOW],
             filled: 0,
             next: 0,
         }
     }
 }
 
+/// Mean absolute deviation from the mean. Summed in eight independent lanes: the compiler
+/// may not reorder a single float sum, but it packs eight element-wise ones into SIMD.
+fn mean_abs_deviation(v: &[f32; STUCK_WINDOW]) -> f32 {
+    fn lane_sum(v: &[f32; STUCK_WINDOW], f: impl Fn(f32) -> f32) -> f32 {
+        let mut lanes = [0.0f32; 8];
+        for chunk in v.chunks_exact(8) {
+            for (lane, &x) in lanes.iter_mut().zip(chunk) {
+                *lane += f(x);
+            }
+        }
+        lanes.iter().sum()
+    }
+    let n = STUCK_WINDOW as f32;
+    let mean = lane_sum(v, |x| x) / n;
+    lane_sum(v, |x| (x - mean).abs()) / n
+}
+
 impl ThesisReward {
     fn push(&mut self, p: Vec2) {
-        self.positions[self.next] = p;
+        self.xs[self.next] = p.x;
+        self.ys[self.next] = p.y;
         self.next = (self.next + 1) % STUCK_WINDOW;
         self.filled = (self.filled + 1).min(STUCK_WINDOW);
     }
 
     fn stuck(&self) -> bool {
-        if self.filled < STUCK_WINDOW {
-            return false;
-        }
-        let n = STUCK_WINDOW as f32;
-        let mean = self.positions.iter().copied().sum::<Vec2>() / n;
-        let deviation = self
-            .positions
-            .iter()
-            .map(|p| (*p - mean).abs())
-            .sum::<Vec2>()
-            / n;
-        deviation.x < STUCK_RADIUS && deviation.y < STUCK_RADIUS
+        self.filled == STUCK_WINDOW
+            && mean_abs_deviation(&self.xs) < STUCK_RADIUS
+            && mean_abs_deviation(&self.ys) < STUCK_RADIUS
     }
 }
 

@@ -1,42 +1,51 @@
-//! The static geometry of the installed level, laid out for the step loop.
+//! The obstacles of the current level, in the one spatial structure every query uses:
+//! random placement (is this spot free?), collision, the start checks, and the lidar's
+//! broad phase.
 //!
-//! Obstacles are stored as struct-of-arrays and bucketed into a uniform grid whose cells are
-//! half a lidar range wide. A step asks for the obstacles in the cells that the square the
-//! lidar can reach touches (4-5 cells a side) and gets them as [`Nearby`], a struct-of-arrays
-//! copy the lidar and collision loops run over. That set only changes when the drone crosses
-//! a cell border, so it is cached and rebuilt every ~20 steps, not every step: a
-//! 1,000-obstacle world then costs a small factor of a 10-obstacle one.
+//! Obstacles are stored as struct-of-arrays and bucketed by the grid cell of their centre
+//! (cells two object sizes wide, one link per obstacle), so building the grid is a single
+//! cheap pass that placement performs as it goes: a freshly generated 1,000-obstacle level
+//! is indexed by the time it is placed. Obstacles wider than a cell (walls in hand-made
+//! levels) go to a short list that every query includes. A query for a box widens it by the
+//! largest half-size of the bucketed obstacles, so it finds every obstacle whose box it
+//! touches.
 //!
-//! The grid is a bucket per cell, linked through one array, built in a single pass at each
-//! install; a new level reuses the buffers and never allocates once warm.
+//! The lidar asks for the obstacles around the drone as [`Nearby`]; that set only changes
+//! when the drone crosses a cell border, so it is cached and rebuilt every ~16 steps, not
+//! every step. A 1,000-obstacle world then steps at a small factor of a 10-obstacle one.
 
 use glam::Vec2;
 
 use super::geometry::{Aabb, cell_index};
-use super::level::{Obstacle, obstacle_sound};
+use super::level::{Obstacle, obstacle_fits};
 
 const NONE: u32 = u32::MAX;
 
+/// Upper bound on grid cells, so a huge world with tiny objects stays cheap to clear.
+const MAX_CELLS: f32 = 8192.0;
+
 #[derive(Debug, Default)]
 pub(crate) struct World {
-    pub width: f32,
-    pub height: f32,
+    width: f32,
+    height: f32,
+    cell: f32,
+    inv_cell: f32,
+    cols: usize,
+    rows: usize,
     min_x: Vec<f32>,
     min_y: Vec<f32>,
     max_x: Vec<f32>,
     max_y: Vec<f32>,
-    inv_cell: f32,
-    cols: usize,
-    rows: usize,
-    /// First link of each cell's bucket, or [`NONE`].
+    /// First obstacle of each cell's bucket, or [`NONE`]; `next` links the rest.
     head: Vec<u32>,
-    /// `(obstacle, next link)`: one link per cell an obstacle covers.
-    links: Vec<(u32, u32)>,
-    /// Per-obstacle stamp so an obstacle spanning several cells is gathered once.
-    seen: Vec<u32>,
-    epoch: u32,
-    /// Bumped at every install so a [`Nearby`] of an older level is never reused.
+    next: Vec<u32>,
+    /// Obstacles with a half-size over one cell, included in every query.
+    big: Vec<u32>,
+    /// Largest half-size of the bucketed obstacles.
+    reach: Vec2,
+    /// Bumped whenever the obstacles change, so a stale [`Nearby`] is never reused.
     generation: u64,
+    all_fit: bool,
 }
 
 /// Cells `(first col, last col, first row, last row)` a [`Nearby`] was gathered from.
@@ -101,30 +110,17 @@ impl Nearby {
 }
 
 impl World {
-    /// Installs `obstacles` of a `width`×`height` world; `reach` is the largest distance
-    /// from the drone's centre a query will ask about (lidar range or half the drone).
-    ///
-    /// Returns whether every obstacle is sound: positive finite size, inside the world and
-    /// clear of `keep_clear` (the drone's and the target's boxes). Checking here, in the
-    /// one pass over the obstacles that installing needs anyway, keeps validation of every
-    /// reset's level nearly free; the caller produces the detailed error when it fails.
-    pub fn install(
-        &mut self,
-        width: f32,
-        height: f32,
-        obstacles: &[Obstacle],
-        reach: f32,
-        keep_clear: [Aabb; 2],
-    ) -> bool {
+    /// Empties the world and sizes its grid for a `width`×`height` world whose generated
+    /// obstacles have side `object_size`.
+    pub fn clear(&mut self, width: f32, height: f32, object_size: f32) {
         self.width = width;
         self.height = height;
-        self.generation += 1;
-        self.inv_cell = 1.0 / (reach / 2.0).max(1.0);
+        self.cell = (2.0 * object_size).max((width * height / MAX_CELLS).sqrt());
+        self.inv_cell = 1.0 / self.cell;
         self.cols = ((width * self.inv_cell).ceil() as usize).max(1);
         self.rows = ((height * self.inv_cell).ceil() as usize).max(1);
         self.head.clear();
         self.head.resize(self.cols * self.rows, NONE);
-        self.links.clear();
         for v in [
             &mut self.min_x,
             &mut self.min_y,
@@ -133,102 +129,136 @@ impl World {
         ] {
             v.clear();
         }
-        let world = Aabb {
-            min: Vec2::ZERO,
-            max: Vec2::new(width, height),
-        };
-        let mut sound = true;
-        for (j, o) in obstacles.iter().enumerate() {
-            let b = o.aabb();
-            sound &= obstacle_sound(o, &world, &keep_clear);
-            self.min_x.push(b.min.x);
-            self.min_y.push(b.min.y);
-            self.max_x.push(b.max.x);
-            self.max_y.push(b.max.y);
-            for r in self.row(b.min.y)..=self.row(b.max.y) {
-                for c in self.col(b.min.x)..=self.col(b.max.x) {
-                    let cell = r * self.cols + c;
-                    self.links.push((j as u32, self.head[cell]));
-                    self.head[cell] = (self.links.len() - 1) as u32;
-                }
-            }
-        }
-        self.seen.clear();
-        self.seen.resize(obstacles.len(), 0);
-        self.epoch = 0;
-        sound
+        self.next.clear();
+        self.big.clear();
+        self.reach = Vec2::ZERO;
+        self.all_fit = true;
+        self.generation += 1;
     }
 
+    pub fn len(&self) -> usize {
+        self.min_x.len()
+    }
+
+    /// Adds an obstacle. One that does not fit (see [`obstacle_fits`]) is stored all the
+    /// same and flagged in [`World::all_fit`]; the caller turns that into a named error.
+    pub fn insert(&mut self, o: &Obstacle) {
+        let b = o.aabb();
+        let world = Aabb {
+            min: Vec2::ZERO,
+            max: Vec2::new(self.width, self.height),
+        };
+        let sound = obstacle_fits(o, &world);
+        self.all_fit &= sound;
+        let j = self.len() as u32;
+        self.min_x.push(b.min.x);
+        self.min_y.push(b.min.y);
+        self.max_x.push(b.max.x);
+        self.max_y.push(b.max.y);
+        let half = Vec2::new(o.w, o.h) * 0.5;
+        if sound && half.x <= self.cell && half.y <= self.cell {
+            let cell = self.row(o.y) * self.cols + self.col(o.x);
+            self.next.push(self.head[cell]);
+            self.head[cell] = j;
+            self.reach = self.reach.max(half);
+        } else {
+            self.next.push(NONE);
+            self.big.push(j);
+        }
+        self.generation += 1;
+    }
+
+    /// Whether every inserted obstacle fits (positive finite size, inside the world).
+    pub fn all_fit(&self) -> bool {
+        self.all_fit
+    }
+
+    /// Whether the world holds exactly `obstacles` of a `width`×`height` world (same count,
+    /// same first and last boxes): true for a kept layout, which then needs no rebuild.
+    pub fn holds(&self, obstacles: &[Obstacle], width: f32, height: f32) -> bool {
+        let stored = |j: usize| Vec2::new(self.min_x[j], self.min_y[j]);
+        let ends_match = match (obstacles.first(), obstacles.last()) {
+            (Some(first), Some(last)) => {
+                first.aabb().min == stored(0) && last.aabb().min == stored(self.len() - 1)
+            }
+            _ => true,
+        };
+        (self.width, self.height) == (width, height) && self.len() == obstacles.len() && ends_match
+    }
+
+    #[inline]
     fn col(&self, x: f32) -> usize {
         cell_index(x * self.inv_cell, self.cols)
     }
 
+    #[inline]
     fn row(&self, y: f32) -> usize {
         cell_index(y * self.inv_cell, self.rows)
     }
 
-    /// Whether `b` strictly overlaps any installed obstacle.
-    pub fn overlaps_box(&self, b: &Aabb) -> bool {
-        for r in self.row(b.min.y)..=self.row(b.max.y) {
-            for c in self.col(b.min.x)..=self.col(b.max.x) {
-                let mut link = self.head[r * self.cols + c];
-                while link != NONE {
-                    let (j, next) = self.links[link as usize];
-                    link = next;
-                    let j = j as usize;
-                    let o = Aabb {
-                        min: Vec2::new(self.min_x[j], self.min_y[j]),
-                        max: Vec2::new(self.max_x[j], self.max_y[j]),
-                    };
-                    if o.overlaps(b) {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-
-    /// Makes `out` hold (at least) every obstacle touching the square of half-side `reach`
-    /// around `center`: all obstacles of the cells that square touches. Reuses `out` as it
-    /// is when it was gathered for the same cells of the same level.
-    pub fn gather(&mut self, center: Vec2, reach: f32, out: &mut Nearby) {
-        let (lo, hi) = (center - Vec2::splat(reach), center + Vec2::splat(reach));
-        let range = (
+    /// The cells holding the centre of every bucketed obstacle that can touch `[lo, hi]`.
+    #[inline]
+    fn cells_around(&self, lo: Vec2, hi: Vec2) -> CellRange {
+        let (lo, hi) = (lo - self.reach, hi + self.reach);
+        (
             self.col(lo.x),
             self.col(hi.x),
             self.row(lo.y),
             self.row(hi.y),
-        );
+        )
+    }
+
+    /// Calls `f` with every obstacle index of `range`'s buckets and of the big list, until
+    /// `f` returns true; returns whether one did.
+    #[inline]
+    fn any_in(&self, range: CellRange, mut f: impl FnMut(usize) -> bool) -> bool {
+        let (c0, c1, r0, r1) = range;
+        for r in r0..=r1 {
+            for c in c0..=c1 {
+                let mut j = self.head[r * self.cols + c];
+                while j != NONE {
+                    if f(j as usize) {
+                        return true;
+                    }
+                    j = self.next[j as usize];
+                }
+            }
+        }
+        self.big.iter().any(|&j| f(j as usize))
+    }
+
+    #[inline]
+    fn aabb(&self, j: usize) -> Aabb {
+        Aabb {
+            min: Vec2::new(self.min_x[j], self.min_y[j]),
+            max: Vec2::new(self.max_x[j], self.max_y[j]),
+        }
+    }
+
+    /// Whether `b` strictly overlaps any obstacle.
+    pub fn overlaps(&self, b: &Aabb) -> bool {
+        self.any_in(self.cells_around(b.min, b.max), |j| {
+            self.aabb(j).overlaps(b)
+        })
+    }
+
+    /// Makes `out` hold (at least) every obstacle touching the square of half-side `reach`
+    /// around `center`. Reuses `out` as it is when it was gathered for the same cells of the
+    /// same obstacles.
+    pub fn gather(&self, center: Vec2, reach: f32, out: &mut Nearby) {
+        let r = Vec2::splat(reach);
+        let range = self.cells_around(center - r, center + r);
         let key = Some((self.generation, range));
         if out.key == key {
             return;
         }
         out.key = key;
         out.clear();
-        self.epoch = self.epoch.wrapping_add(1);
-        if self.epoch == 0 {
-            self.seen.fill(0);
-            self.epoch = 1;
-        }
-        let (c0, c1, r0, r1) = range;
-        for r in r0..=r1 {
-            for c in c0..=c1 {
-                let mut link = self.head[r * self.cols + c];
-                while link != NONE {
-                    let (j, next) = self.links[link as usize];
-                    link = next;
-                    let j = j as usize;
-                    if self.seen[j] != self.epoch {
-                        self.seen[j] = self.epoch;
-                        out.push(
-                            Vec2::new(self.min_x[j], self.min_y[j]),
-                            Vec2::new(self.max_x[j], self.max_y[j]),
-                        );
-                    }
-                }
-            }
-        }
+        self.any_in(range, |j| {
+            let b = self.aabb(j);
+            out.push(b.min, b.max);
+            false
+        });
     }
 }
 
@@ -254,8 +284,11 @@ mod tests {
             .chain([obstacle(500.0, 400.0, 900.0, 8.0)]) // a long wall across many cells
             .collect();
         let mut world = World::default();
-        let clear = Aabb::square(Vec2::splat(-100.0), 1.0);
-        world.install(1000.0, 800.0, &obstacles, 60.0, [clear, clear]);
+        world.clear(1000.0, 800.0, 10.0);
+        for o in &obstacles {
+            world.insert(o);
+        }
+        assert!(world.all_fit());
         let mut nearby = Nearby::default();
         for (cx, cy) in [(0.0, 0.0), (500.0, 400.0), (999.0, 799.0), (123.0, 456.0)] {
             world.gather(Vec2::new(cx, cy), 60.0, &mut nearby);
@@ -279,6 +312,9 @@ mod tests {
                 }
             }
             assert!(got.len() < obstacles.len() / 4, "the broad phase prunes");
+            let probe = Aabb::square(Vec2::new(cx, cy), 30.0);
+            let brute = obstacles.iter().any(|o| o.aabb().overlaps(&probe));
+            assert_eq!(world.overlaps(&probe), brute, "overlap at ({cx}, {cy})");
         }
     }
 }

@@ -15,7 +15,8 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 pub use feasible::{Feasibility, feasible, feasible_with};
-pub use generate::{Placer, generate, generate_into};
+pub use generate::generate;
+pub(crate) use generate::generate_into;
 
 use super::config::DEFAULT_OBJECT_SIZE;
 use super::error::LevelError;
@@ -71,19 +72,11 @@ pub struct Level {
     pub obstacles: Vec<Obstacle>,
 }
 
-/// Whether an obstacle has a positive finite size, lies inside `world` and overlaps none of
-/// `keep_clear` (the drone's and target's boxes). NaN fails every comparison, so this also
-/// rejects non-finite numbers. Shared by [`Level::validate`] and the environment's install
-/// pass so the two can never disagree.
-pub(crate) fn obstacle_sound(o: &Obstacle, world: &Aabb, keep_clear: &[Aabb; 2]) -> bool {
-    let b = o.aabb();
-    (o.w > 0.0)
-        & (o.h > 0.0)
-        & o.w.is_finite()
-        & o.h.is_finite()
-        & b.inside(world)
-        & !b.overlaps(&keep_clear[0])
-        & !b.overlaps(&keep_clear[1])
+/// Whether an obstacle has a positive finite size and lies inside `world`. NaN fails every
+/// comparison, so this also rejects non-finite numbers. Shared by [`Level::validate`] and
+/// the environment's world so the two can never disagree.
+pub(crate) fn obstacle_fits(o: &Obstacle, world: &Aabb) -> bool {
+    (o.w > 0.0) & (o.h > 0.0) & o.w.is_finite() & o.h.is_finite() & o.aabb().inside(world)
 }
 
 /// Why obstacle `i` failed validation.
@@ -150,11 +143,9 @@ impl Level {
     pub fn validate(&self, object_size: f32) -> Result<(), LevelError> {
         let [drone, target] = self.validate_frame(object_size)?;
         let world = self.world();
-        match self
-            .obstacles
-            .iter()
-            .position(|o| !obstacle_sound(o, &world, &[drone, target]))
-        {
+        match self.obstacles.iter().position(|o| {
+            !obstacle_fits(o, &world) || o.aabb().overlaps(&drone) || o.aabb().overlaps(&target)
+        }) {
             None => Ok(()),
             Some(i) => Err(obstacle_error(i, &self.obstacles[i], &world, &drone)),
         }
