@@ -194,6 +194,41 @@ fn sim_overrides_apply_and_bad_values_are_named() {
 }
 
 #[test]
+fn a_config_file_sets_parameters_and_flags_override_it() {
+    let dir = scratch("config");
+    let config = write(
+        &dir,
+        "sim.toml",
+        "width = 600.0\nheight = 500.0\nobstacles = 12\n",
+    );
+    let out = dir.join("level.json");
+    let out = out.to_str().unwrap();
+    let o = quadseek(&[
+        "level",
+        "gen",
+        "--config",
+        &config,
+        "--obstacles",
+        "3",
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let level = Level::load(Path::new(out), 32.0).unwrap();
+    assert_eq!(
+        (level.width, level.height, level.obstacles.len()),
+        (600.0, 500.0, 3)
+    );
+
+    let bad = write(&dir, "bad.toml", "width = 600.0\nrays = 0\n");
+    let o = quadseek(&["level", "gen", "--config", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("rays"), "{}", stderr(&o));
+    let bench = quadseek(&["bench", "sim", "--steps", "0"]);
+    assert_eq!(bench.status.code(), Some(2));
+}
+
+#[test]
 fn no_subcommand_prints_usage() {
     let o = quadseek(&[]);
     assert!(o.status.success());

@@ -62,6 +62,9 @@ struct Worker {
 }
 
 fn bench_sim(args: &SimBench) -> Result<()> {
+    if args.steps == 0 {
+        bail!("--steps must be at least 1");
+    }
     if args.threads == 0 || args.envs < args.threads {
         bail!(
             "--threads must be at least 1 and at most --envs ({} threads, {} envs)",
@@ -136,6 +139,9 @@ fn run_worker(mut env: VecEnv, steps: u64, stream: u64) -> Result<Worker> {
 }
 
 fn bench_lidar(args: &LidarBench) -> Result<()> {
+    if args.scans == 0 {
+        bail!("--scans must be at least 1");
+    }
     let config: SimConfig = args.sim.config()?;
     let level = generate(&config, 0)?;
     let world = Vec2::new(level.width, level.height);

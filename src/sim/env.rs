@@ -526,6 +526,23 @@ mod tests {
     }
 
     #[test]
+    fn beyond_its_range_the_target_sensor_gives_the_direction() {
+        let config = SimConfig {
+            target_range: 100.0,
+            ..SimConfig::default()
+        };
+        let mut level = open_level();
+        level.drone.angle_deg = 90.0; // facing up; the target is 300 px to the right
+        let env = Env::from_level(config, level).unwrap();
+        let obs = env.observation();
+        assert!(obs[10].abs() < 1e-6, "nothing ahead: {obs:?}");
+        assert!(
+            (obs[11] + 1.0).abs() < 1e-6,
+            "unit vector to the right: {obs:?}"
+        );
+    }
+
+    #[test]
     fn lateral_moves_follow_the_drone_frame() {
         let mut env = Env::from_level(SimConfig::default(), open_level()).unwrap();
         const LEFT: u32 = 1;

@@ -1,0 +1,67 @@
+//! Stepping a `VecEnv`, auto-resets and level regeneration included, allocates nothing once
+//! its buffers have grown to size. A counting global allocator checks it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use quadseek::sim::{SimConfig, VecBuffers, VecEnv};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn stepping_allocates_nothing() {
+    for config in [
+        SimConfig::default(),
+        SimConfig {
+            replace_obstacles: false,
+            ..SimConfig::default()
+        },
+    ] {
+        let mut env = VecEnv::new(&config, 32, 9).unwrap();
+        let mut buffers = VecBuffers::for_env(&env);
+        let mut actions = vec![0u32; 32];
+        let mut step = |t: u32, env: &mut VecEnv, buffers: &mut VecBuffers| {
+            for (i, a) in actions.iter_mut().enumerate() {
+                *a = (t.wrapping_mul(2654435761) >> 7).wrapping_add(i as u32 * 7) % 12;
+            }
+            env.step(&actions, buffers.step_buffers()).unwrap();
+            buffers.infos.iter().filter(|i| i.outcome.done()).count()
+        };
+        // Warm-up: every buffer reaches its working size.
+        for t in 0..2_000 {
+            step(t, &mut env, &mut buffers);
+        }
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let mut episodes = 0;
+        for t in 2_000..12_000 {
+            episodes += step(t, &mut env, &mut buffers);
+        }
+        let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        assert!(
+            episodes > 1_000,
+            "auto-reset was exercised ({episodes} episodes)"
+        );
+        assert_eq!(allocations, 0, "{allocations} allocations in 320,000 steps");
+    }
+}
