@@ -3,6 +3,12 @@
 //!
 //! Layers, each depending only on those before it:
 //! - [`sim`]: the deterministic simulation, levels and their feasibility check.
+//! - [`agent`]: A2C, PPO and DQN on candle, checkpoints and metrics.
+//! - [`eval`]: success factors of a policy on seeded levels.
+//! - [`plot`]: PNG figures.
 
+pub mod agent;
+pub mod eval;
 pub mod fsutil;
+pub mod plot;
 pub mod sim;

@@ -247,3 +247,65 @@ fn shipped_levels_load_and_are_feasible() {
     }
     assert!(count >= 5);
 }
+
+#[test]
+fn train_writes_a_run_and_resumes_it() {
+    let dir = scratch("train");
+    let out = dir.join("run");
+    let out = out.to_str().unwrap();
+    let o = quadseek(&[
+        "train",
+        "--algo",
+        "a2c",
+        "--env",
+        "1.1",
+        "--env-steps",
+        "3000",
+        "--eval-episodes",
+        "5",
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("greedy_success_factor: "),
+        "{}",
+        stdout(&o)
+    );
+    for file in [
+        "config.json",
+        "policy.safetensors",
+        "checkpoint.safetensors",
+        "metrics.csv",
+        "learning_curve.png",
+    ] {
+        let len = std::fs::metadata(Path::new(out).join(file)).unwrap().len();
+        assert!(len > 0, "{file} is empty");
+    }
+    let header = std::fs::read_to_string(Path::new(out).join("metrics.csv")).unwrap();
+    assert!(header.starts_with(
+        "update,env_steps,episodes,mean_return,mean_discounted_return,success_factor,\
+         policy_loss,value_loss,entropy,steps_per_s"
+    ));
+    let resumed = dir.join("resumed");
+    let o = quadseek(&[
+        "train",
+        "--resume",
+        out,
+        "--out",
+        resumed.to_str().unwrap(),
+        "--env-steps",
+        "6000",
+        "--eval-episodes",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("6144 env steps"), "{}", stdout(&o));
+
+    let o = quadseek(&["train", "--resume", "/nonexistent/run"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("config.json"), "{}", stderr(&o));
+    let o = quadseek(&["train", "--out", out, "--hidden", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("hidden"), "{}", stderr(&o));
+}

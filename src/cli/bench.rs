@@ -8,6 +8,9 @@ use glam::Vec2;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 
+use candle_core::{Device, Tensor};
+use quadseek::agent::mlp::Mlp;
+use quadseek::agent::{Algorithm, Budget, Control, EnvSpec, RunConfig, TrainConfig, Trainer};
 use quadseek::sim::level::generate;
 use quadseek::sim::lidar::{Lidar, reference_scan};
 use quadseek::sim::world::Nearby;
@@ -21,6 +24,36 @@ pub enum BenchCommand {
     Sim(SimBench),
     /// The hand-written lidar against one parry2d ray cast per shape, on the same poses.
     Lidar(LidarBench),
+    /// Choosing actions: candle's forward pass against the hand-written one, same weights.
+    Policy(PolicyBench),
+    /// The full training loop (stepping, acting, forward, backward, optimiser); the last
+    /// line is `steps_per_s: N`.
+    Train(TrainBench),
+}
+
+#[derive(Args, Debug)]
+pub struct PolicyBench {
+    /// Observations per batch.
+    #[arg(long, default_value_t = 256)]
+    pub batch: usize,
+    /// Hidden layer widths, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "32")]
+    pub hidden: Vec<usize>,
+    #[arg(long, default_value_t = 2000)]
+    pub iterations: usize,
+}
+
+#[derive(Args, Debug)]
+pub struct TrainBench {
+    #[command(flatten)]
+    pub sim: SimArgs,
+    #[arg(long, default_value = "ppo")]
+    pub algo: Algorithm,
+    #[arg(long, default_value_t = 2_000_000)]
+    pub env_steps: u64,
+    /// Hidden layer widths, comma-separated (default: the thesis's 32).
+    #[arg(long, value_delimiter = ',')]
+    pub hidden: Option<Vec<usize>>,
 }
 
 #[derive(Args, Debug)]
@@ -52,6 +85,8 @@ pub fn run(command: BenchCommand) -> Result<()> {
     match command {
         BenchCommand::Sim(args) => bench_sim(&args),
         BenchCommand::Lidar(args) => bench_lidar(&args),
+        BenchCommand::Policy(args) => bench_policy(&args),
+        BenchCommand::Train(args) => bench_train(&args),
     }
 }
 
@@ -72,7 +107,7 @@ fn bench_sim(args: &SimBench) -> Result<()> {
             args.envs
         );
     }
-    let config = args.sim.config()?;
+    let config = args.sim.single_config()?;
     println!(
         "world: {}×{}, {} obstacles, {} rays, lidar range {}",
         config.width, config.height, config.obstacles, config.rays, config.lidar_range
@@ -142,7 +177,7 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
     if args.scans == 0 {
         bail!("--scans must be at least 1");
     }
-    let config: SimConfig = args.sim.config()?;
+    let config: SimConfig = args.sim.single_config()?;
     let level = generate(&config, 0)?;
     let world = Vec2::new(level.width, level.height);
     let mut rng = Pcg32::seed_from_u64(1);
@@ -191,5 +226,86 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
     println!("hand_written_ns_per_scan: {:.1}", hand * 1e9);
     println!("parry2d_ns_per_scan: {:.1}", parry * 1e9);
     println!("speedup: {:.2}", parry / hand);
+    Ok(())
+}
+
+fn bench_policy(args: &PolicyBench) -> Result<()> {
+    if args.batch == 0 || args.iterations == 0 || args.hidden.contains(&0) {
+        bail!("--batch, --iterations and every --hidden width must be at least 1");
+    }
+    let widths: Vec<usize> = std::iter::once(12)
+        .chain(args.hidden.iter().copied())
+        .chain(std::iter::once(12))
+        .collect();
+    let net = Mlp::init(&widths, 1.0, &mut quadseek::sim::rng_from_seed(0))?;
+    let mut weights = net.weights()?;
+    let mut rng = Pcg32::seed_from_u64(2);
+    let obs: Vec<f32> = (0..args.batch * 12)
+        .map(|_| rng.random_range(0.0..1.0))
+        .collect();
+    println!(
+        "network {widths:?}, batch {}, {} iterations",
+        args.batch, args.iterations
+    );
+
+    let mut checksum = 0.0f32;
+    let start = Instant::now();
+    for _ in 0..args.iterations {
+        let x = Tensor::from_slice(&obs, (args.batch, 12), &Device::Cpu)?;
+        let out = net.forward(&x)?.to_vec2::<f32>()?;
+        checksum += out[0][0];
+    }
+    let candle = start.elapsed().as_secs_f64() / (args.iterations * args.batch) as f64;
+
+    let mut out = [0.0f32; 12];
+    let start = Instant::now();
+    for _ in 0..args.iterations {
+        for row in obs.chunks_exact(12) {
+            weights.forward(row, &mut out);
+        }
+        checksum -= out[0];
+    }
+    let hand = start.elapsed().as_secs_f64() / (args.iterations * args.batch) as f64;
+    println!("checksum: {checksum:.3}");
+    println!("candle_ns_per_observation: {:.1}", candle * 1e9);
+    println!("hand_written_ns_per_observation: {:.1}", hand * 1e9);
+    println!("speedup: {:.2}", candle / hand);
+    Ok(())
+}
+
+fn bench_train(args: &TrainBench) -> Result<()> {
+    let sim = args.sim.single_config()?;
+    let mut train = TrainConfig::defaults(args.algo);
+    if let Some(h) = &args.hidden {
+        train.hidden = h.clone();
+    }
+    let dir = std::env::temp_dir().join(format!("quadseek-bench-train-{}", std::process::id()));
+    let run = RunConfig::new(0, EnvSpec::Single, sim, train.clone());
+    println!(
+        "{} on {}×{}, {} obstacles, hidden {:?}, {} envs × {} steps per update",
+        args.algo,
+        run.sim.width,
+        run.sim.height,
+        run.sim.obstacles,
+        train.hidden,
+        train.envs,
+        train.rollout_steps
+    );
+    let mut trainer = Trainer::new(run, &dir)?;
+    let start = Instant::now();
+    let budget = Budget {
+        env_steps: Some(args.env_steps),
+        ..Budget::default()
+    };
+    let last = trainer.train(budget, &mut |_: &quadseek::agent::MetricsRow| {
+        Control::Continue
+    })?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    println!(
+        "updates: {}, env steps: {}, elapsed_s: {elapsed:.2}",
+        last.update, last.env_steps
+    );
+    println!("steps_per_s: {:.0}", last.env_steps as f64 / elapsed);
     Ok(())
 }

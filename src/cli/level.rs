@@ -48,7 +48,7 @@ const FEASIBLE_TRIES: u64 = 100;
 pub fn run(command: LevelCommand) -> Result<ExitCode> {
     match command {
         LevelCommand::Gen(args) => {
-            let config = args.sim.config()?;
+            let config = args.sim.single_config()?;
             let params = Feasibility {
                 drone_size: config.object_size,
                 target_size: config.object_size,

@@ -3,6 +3,7 @@
 mod bench;
 mod level;
 mod sim_args;
+mod train;
 
 use std::process::ExitCode;
 
@@ -26,6 +27,8 @@ enum Command {
     /// Generate and check level files.
     #[command(subcommand)]
     Level(level::LevelCommand),
+    /// Train an agent (A2C, PPO or DQN).
+    Train(train::TrainArgs),
 }
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
@@ -41,5 +44,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Level(command)) => level::run(command),
+        Some(Command::Train(args)) => {
+            train::run(args)?;
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }

@@ -8,12 +8,45 @@ use clap::Args;
 use quadseek::sim::config::obstacles_for_density;
 use quadseek::sim::{ActionSet, EnvPreset, SimConfig, Spawn, StateType};
 
+/// A grid cell, or the whole grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnvChoice {
+    Cell(EnvPreset),
+    Grid,
+}
+
+impl std::str::FromStr for EnvChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "grid" {
+            Ok(EnvChoice::Grid)
+        } else {
+            s.parse().map(EnvChoice::Cell)
+        }
+    }
+}
+
+impl EnvChoice {
+    /// The cell whose size and density fill the config (env 2.2 stands for the grid's
+    /// per-episode cells).
+    fn preset(self) -> EnvPreset {
+        match self {
+            EnvChoice::Cell(p) => p,
+            EnvChoice::Grid => EnvPreset {
+                size: 2,
+                density: 2,
+            },
+        }
+    }
+}
+
 #[derive(Args, Debug, Clone)]
 pub struct SimArgs {
     /// Test-grid cell `SIZE.DENSITY`: sizes 1-3 = 250×200, 400×320, 800×640; densities
-    /// 1-3 ≈ 4 %, 6 %, 7.5 % of the area covered.
+    /// 1-3 ≈ 4 %, 6 %, 7.5 % of the area covered. `grid` (training only): every episode in
+    /// a cell drawn uniformly from all nine.
     #[arg(long, default_value = "2.2", value_name = "CELL")]
-    pub env: EnvPreset,
+    pub env: EnvChoice,
     /// A TOML or JSON simulation config; flags given here override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -62,11 +95,21 @@ pub struct SimArgs {
 }
 
 impl SimArgs {
+    /// The config of a command that runs one cell: `grid` is refused.
+    pub fn single_config(&self) -> Result<SimConfig> {
+        if self.env == EnvChoice::Grid {
+            anyhow::bail!(
+                "`--env grid` is for training; this command needs one cell such as `2.2`"
+            );
+        }
+        self.config()
+    }
+
     /// The validated config these flags describe.
     pub fn config(&self) -> Result<SimConfig> {
         let mut c = match &self.config {
             Some(path) => SimConfig::load(path)?,
-            None => SimConfig::preset(self.env),
+            None => SimConfig::preset(self.env.preset()),
         };
         let resized = self.width.is_some() || self.height.is_some() || self.object_size.is_some();
         if let Some(v) = self.width {
@@ -83,7 +126,7 @@ impl SimArgs {
             None if resized => obstacles_for_density(
                 c.width,
                 c.height,
-                self.env.density_fraction(),
+                self.env.preset().density_fraction(),
                 c.object_size,
             ),
             None => c.obstacles,

@@ -6,10 +6,12 @@
 //! into a caller's slice (the rollout buffer, for [`super::VecEnv`]).
 
 use glam::Vec2;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
 
 use super::action::Command;
-use super::config::{SimConfig, StateType};
-use super::error::SimError;
+use super::config::{EnvPreset, SimConfig, StateType};
+use super::error::{ConfigError, SimError};
 use super::level::{DroneStart, Level, TargetSpec, generate_into};
 use super::lidar::Lidar;
 use super::reward::{self, Outcome, RewardContext, RewardFunction, RewardTerms};
@@ -74,12 +76,30 @@ pub struct StepResult<'a> {
 }
 
 /// Where levels come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 enum Source {
     /// Drawn by Algorithm 9 from the config at every reset.
     Generated,
+    /// Drawn like `Generated`, from a test-grid cell picked uniformly at every reset.
+    Presets(Vec<EnvPreset>),
     /// One fixed level (a file, or one handed over by a curriculum).
     Fixed,
+}
+
+/// Everything that evolves while an environment runs, for checkpoints: restoring it into an
+/// environment built from the same config continues the same trajectory bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvSnapshot {
+    /// The config of the current episode (a preset environment changes it per episode).
+    config: SimConfig,
+    level: Level,
+    rng: SimRng,
+    position: Vec2,
+    angle_deg: f32,
+    speed: f32,
+    steps: u32,
+    episode_return: f32,
+    reward_state: Vec<f32>,
 }
 
 #[derive(Debug)]
@@ -109,6 +129,21 @@ impl Env {
     /// An environment drawing random levels from `config`, reset with `seed`.
     pub fn new(config: SimConfig, seed: u64) -> Result<Env, SimError> {
         let mut env = Env::build(config, Source::Generated)?;
+        env.reset(Some(seed))?;
+        Ok(env)
+    }
+
+    /// An environment whose every episode happens in a test-grid cell drawn uniformly from
+    /// `presets` (`--env grid` trains on all nine); `config` gives everything else.
+    pub fn with_presets(
+        config: SimConfig,
+        presets: Vec<EnvPreset>,
+        seed: u64,
+    ) -> Result<Env, SimError> {
+        if presets.is_empty() {
+            return Err(ConfigError::new("env", "no grid cells to draw from").into());
+        }
+        let mut env = Env::build(config, Source::Presets(presets))?;
         env.reset(Some(seed))?;
         Ok(env)
     }
@@ -193,8 +228,15 @@ impl Env {
         if let Some(seed) = seed {
             self.rng = rng_from_seed(seed);
         }
+        if let Source::Presets(presets) = &self.source {
+            let preset = presets[self.rng.random_range(0..presets.len())];
+            self.config.width = preset.width();
+            self.config.height = preset.height();
+            self.config.obstacles = preset.obstacle_count(self.config.object_size);
+            self.max_steps = self.config.max_steps();
+        }
         match self.source {
-            Source::Generated => {
+            Source::Generated | Source::Presets(_) => {
                 let keep = !self.config.replace_obstacles && !self.fresh && seed.is_none();
                 generate_into(
                     &mut self.level,
@@ -213,6 +255,57 @@ impl Env {
         self.steps = 0;
         self.episode_return = 0.0;
         self.reward_fn.reset(self.drone.position);
+        self.last_info = StepInfo::default();
+        self.sense();
+        self.write_observation();
+        Ok(())
+    }
+
+    /// The state to restore with [`Env::restore`].
+    pub fn snapshot(&self) -> EnvSnapshot {
+        EnvSnapshot {
+            config: self.config.clone(),
+            level: self.level.clone(),
+            rng: self.rng.clone(),
+            position: self.drone.position,
+            angle_deg: self.drone.angle_deg,
+            speed: self.drone.speed,
+            steps: self.steps,
+            episode_return: self.episode_return,
+            reward_state: self.reward_fn.state(),
+        }
+    }
+
+    /// Continues from `snapshot`, taken from an environment built the same way. The level is
+    /// validated and re-indexed, the sensors re-read; a bad snapshot is an error and leaves
+    /// the environment as it was.
+    pub fn restore(&mut self, snapshot: &EnvSnapshot) -> Result<(), SimError> {
+        snapshot.config.validate()?;
+        if snapshot.config.observation_size() != self.obs.len() {
+            return Err(SimError::BufferSize {
+                name: "observation of the snapshot",
+                expected: self.obs.len(),
+                actual: snapshot.config.observation_size(),
+            });
+        }
+        snapshot.level.validate(snapshot.config.object_size)?;
+        self.config = snapshot.config.clone();
+        self.max_steps = self.config.max_steps();
+        self.level = snapshot.level.clone();
+        self.install()?;
+        self.fresh = false;
+        self.rng = snapshot.rng.clone();
+        self.drone = Drone::new(
+            DroneStart {
+                x: snapshot.position.x,
+                y: snapshot.position.y,
+                angle_deg: snapshot.angle_deg,
+            },
+            snapshot.speed,
+        );
+        self.steps = snapshot.steps;
+        self.episode_return = snapshot.episode_return;
+        self.reward_fn.restore(&snapshot.reward_state);
         self.last_info = StepInfo::default();
         self.sense();
         self.write_observation();

@@ -19,7 +19,7 @@ use rand::SeedableRng;
 
 pub use action::{ActionSet, Command};
 pub use config::{EnvPreset, Kinematics, SimConfig, Spawn, StateType};
-pub use env::{Drone, Env, StepInfo, StepResult};
+pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult};
 pub use error::{ConfigError, LevelError, PlacementError, SimError};
 pub use level::Level;
 pub use reward::{Outcome, RewardTerms};

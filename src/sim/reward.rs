@@ -67,6 +67,12 @@ pub trait RewardFunction: Send + std::fmt::Debug {
     /// Called at every reset with the drone's start.
     fn reset(&mut self, start: Vec2);
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms;
+    /// The function's memory within an episode, for checkpoints (empty if stateless).
+    fn state(&self) -> Vec<f32> {
+        Vec::new()
+    }
+    /// Restores what [`RewardFunction::state`] returned.
+    fn restore(&mut self, _state: &[f32]) {}
 }
 
 /// Names accepted by [`by_name`] and the `reward` config field.
@@ -181,6 +187,24 @@ impl RewardFunction for ThesisReward {
         self.filled = 0;
         self.next = 0;
         self.push(start);
+    }
+
+    fn state(&self) -> Vec<f32> {
+        let mut state = Vec::with_capacity(2 * STUCK_WINDOW + 2);
+        state.extend_from_slice(&self.xs);
+        state.extend_from_slice(&self.ys);
+        state.extend([self.filled as f32, self.next as f32]);
+        state
+    }
+
+    fn restore(&mut self, state: &[f32]) {
+        if state.len() == 2 * STUCK_WINDOW + 2 {
+            self.xs.copy_from_slice(&state[..STUCK_WINDOW]);
+            self.ys
+                .copy_from_slice(&state[STUCK_WINDOW..2 * STUCK_WINDOW]);
+            self.filled = (state[2 * STUCK_WINDOW] as usize).min(STUCK_WINDOW);
+            self.next = state[2 * STUCK_WINDOW + 1] as usize % STUCK_WINDOW;
+        }
     }
 
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {

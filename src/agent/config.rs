@@ -1,0 +1,238 @@
+//! Hyper-parameters of a training run, and the record of a run stored in `config.json`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::SimConfig;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Advantage actor-critic, the thesis's algorithm (sections 2.4.3, 4.2).
+    A2c,
+    /// Proximal policy optimisation (clipped objective, GAE).
+    Ppo,
+    /// Deep Q-network with replay and a target network.
+    Dqn,
+}
+
+impl Algorithm {
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::A2c => "a2c",
+            Algorithm::Ppo => "ppo",
+            Algorithm::Dqn => "dqn",
+        }
+    }
+}
+
+impl std::str::FromStr for Algorithm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "a2c" => Ok(Algorithm::A2c),
+            "ppo" => Ok(Algorithm::Ppo),
+            "dqn" => Ok(Algorithm::Dqn),
+            _ => Err(format!("algorithm: expected a2c, ppo or dqn, got `{s}`")),
+        }
+    }
+}
+
+impl std::fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Every hyper-parameter of a run. Each algorithm has its own defaults
+/// ([`TrainConfig::defaults`]); fields an algorithm does not use are ignored by it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub algorithm: Algorithm,
+    /// Parallel environments.
+    pub envs: usize,
+    /// Hidden layer widths of every network (the thesis: one layer of 32).
+    pub hidden: Vec<usize>,
+    pub gamma: f32,
+    /// Rewards are multiplied by this before learning (metrics keep the raw ones). The
+    /// thesis's ±50 and per-step penalties give value errors in the thousands, whose
+    /// gradients swamp the actor's under one global clipping norm; 0.02 maps ±50 to ±1.
+    pub reward_scale: f32,
+    pub learning_rate: f64,
+    /// Steps per environment between updates (A2C's n of n-step returns).
+    pub rollout_steps: usize,
+    /// GAE λ (1.0 gives A2C's plain n-step returns).
+    pub gae_lambda: f32,
+    /// PPO: passes over each rollout and minibatches per pass.
+    pub epochs: usize,
+    pub minibatches: usize,
+    /// PPO: ratio clip ε.
+    pub clip: f32,
+    pub entropy_coef: f32,
+    pub value_coef: f32,
+    pub max_grad_norm: f32,
+    /// DQN: replay capacity, batch, steps before learning, gradient steps per env step
+    /// batch, target sync period (env steps), ε from start to end over `epsilon_decay_steps`
+    /// env steps (absolute, so a resumed run follows the same schedule).
+    pub replay_size: usize,
+    pub batch_size: usize,
+    pub learning_starts: u64,
+    pub gradient_steps: usize,
+    pub target_update: u64,
+    pub epsilon_start: f32,
+    pub epsilon_end: f32,
+    pub epsilon_decay_steps: u64,
+    /// Updates between checkpoints.
+    pub checkpoint_every: u64,
+    /// Recent episodes the logged success factor and returns average over.
+    pub stats_window: usize,
+}
+
+impl TrainConfig {
+    /// Defaults of each algorithm. PPO's follow CleanRL's `ppo.py` with a larger batch
+    /// (64 envs × 64 steps) that suits candle's per-op cost; A2C's follow the thesis (small
+    /// batches, one update per batch) and SB3; DQN's follow CleanRL's `dqn.py`.
+    pub fn defaults(algorithm: Algorithm) -> TrainConfig {
+        let base = TrainConfig {
+            algorithm,
+            envs: 64,
+            hidden: vec![32],
+            gamma: 0.99,
+            reward_scale: 0.02,
+            learning_rate: 2.5e-4,
+            rollout_steps: 64,
+            gae_lambda: 0.95,
+            epochs: 4,
+            minibatches: 4,
+            clip: 0.2,
+            entropy_coef: 0.01,
+            value_coef: 0.5,
+            max_grad_norm: 0.5,
+            replay_size: 100_000,
+            batch_size: 256,
+            learning_starts: 10_000,
+            gradient_steps: 1,
+            target_update: 10_000,
+            epsilon_start: 1.0,
+            epsilon_end: 0.05,
+            epsilon_decay_steps: 1_000_000,
+            checkpoint_every: 50,
+            stats_window: 200,
+        };
+        match algorithm {
+            Algorithm::Ppo => TrainConfig {
+                learning_rate: 1e-3,
+                ..base
+            },
+            Algorithm::A2c => TrainConfig {
+                envs: 32,
+                rollout_steps: 8,
+                learning_rate: 7e-4,
+                gae_lambda: 1.0,
+                epochs: 1,
+                minibatches: 1,
+                checkpoint_every: 500,
+                ..base
+            },
+            Algorithm::Dqn => TrainConfig {
+                envs: 16,
+                rollout_steps: 64,
+                learning_rate: 2.5e-4,
+                ..base
+            },
+        }
+    }
+
+    /// Checks the values an algorithm relies on; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let fail = |field: &str, why: &str| Err(format!("training parameter `{field}`: {why}"));
+        if self.envs == 0 {
+            return fail("envs", "must be at least 1");
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return fail("hidden", "needs at least one layer, each wider than 0");
+        }
+        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
+            return fail("gamma", "must be in (0, 1]");
+        }
+        if !(self.reward_scale > 0.0 && self.reward_scale.is_finite()) {
+            return fail("reward_scale", "must be a positive number");
+        }
+        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
+            return fail("learning_rate", "must be a positive number");
+        }
+        if self.rollout_steps == 0 {
+            return fail("rollout_steps", "must be at least 1");
+        }
+        if !(0.0..=1.0).contains(&self.gae_lambda) {
+            return fail("gae_lambda", "must be in [0, 1]");
+        }
+        if self.epochs == 0 || self.minibatches == 0 {
+            return fail("epochs", "epochs and minibatches must be at least 1");
+        }
+        if self.minibatches > self.envs * self.rollout_steps {
+            return fail("minibatches", "more minibatches than samples in a rollout");
+        }
+        if self.algorithm == Algorithm::Dqn
+            && (self.batch_size == 0 || self.replay_size < self.batch_size)
+        {
+            return fail("replay_size", "must hold at least one batch");
+        }
+        if self.checkpoint_every == 0 || self.stats_window == 0 {
+            return fail(
+                "checkpoint_every",
+                "checkpoint_every and stats_window must be at least 1",
+            );
+        }
+        Ok(())
+    }
+
+    /// Input, hidden and output widths of a network for this run.
+    pub fn widths(&self, inputs: usize, outputs: usize) -> Vec<usize> {
+        std::iter::once(inputs)
+            .chain(self.hidden.iter().copied())
+            .chain(std::iter::once(outputs))
+            .collect()
+    }
+}
+
+/// Where a run's episodes come from: one grid cell, or all nine.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnvSpec {
+    /// The simulation config as given (a grid cell or custom flags).
+    Single,
+    /// Every episode in a cell drawn uniformly from the 3×3 grid.
+    Grid,
+    /// Every episode on this one level (a level file, or a curriculum's pick).
+    Level(crate::sim::Level),
+}
+
+/// What `config.json` records about a run: enough to rebuild it and to refuse a policy in
+/// an environment whose observations differ from the ones it was trained on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    pub quadseek_version: String,
+    pub seed: u64,
+    pub env: EnvSpec,
+    pub sim: SimConfig,
+    pub train: TrainConfig,
+    pub observation_layout: String,
+    pub observation_size: usize,
+    pub action_count: usize,
+}
+
+impl RunConfig {
+    pub fn new(seed: u64, env: EnvSpec, sim: SimConfig, train: TrainConfig) -> RunConfig {
+        RunConfig {
+            quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
+            seed,
+            env,
+            observation_layout: sim.observation_layout(),
+            observation_size: sim.observation_size(),
+            action_count: sim.action_set.len(),
+            sim,
+            train,
+        }
+    }
+}

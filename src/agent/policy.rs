@@ -1,0 +1,189 @@
+//! The [`Policy`] trait: observations in, actions out. Evaluation, curricula and the app
+//! only see this, never candle types.
+
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::mlp::MlpWeights;
+use crate::sim::SimRng;
+
+/// How a policy turns its output into an action (eq. 4.5 of the thesis).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// The most probable (or highest-valued) action: evaluation.
+    #[default]
+    Greedy,
+    /// Drawn from the policy's distribution: training.
+    Sample,
+}
+
+impl std::str::FromStr for ActionMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "greedy" => Ok(ActionMode::Greedy),
+            "sample" => Ok(ActionMode::Sample),
+            _ => Err(format!(
+                "action mode: expected `greedy` or `sample`, got `{s}`"
+            )),
+        }
+    }
+}
+
+pub trait Policy: Send {
+    fn observation_size(&self) -> usize;
+    fn action_count(&self) -> usize;
+    /// The action distribution for one observation (`action_count` probabilities).
+    fn probabilities(&mut self, obs: &[f32], out: &mut [f32]);
+    /// One action per observation row of `obs`.
+    fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [u32]);
+}
+
+/// What the network's outputs mean.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutputKind {
+    /// Logits of a softmax policy (A2C, PPO).
+    Logits,
+    /// Action values (DQN): greedy takes the best; sampling is ε-greedy.
+    QValues,
+}
+
+/// A policy over a hand-written MLP forward pass: one observation at a time (evaluation,
+/// the app), where it is 6.8× faster than a candle forward of batch 1 (`quadseek bench
+/// policy --batch 1`). Training acts on all environments at once through candle instead.
+#[derive(Debug, Clone)]
+pub struct MlpPolicy {
+    net: MlpWeights,
+    kind: OutputKind,
+    /// Exploration rate of sampled Q-value actions (DQN's final ε).
+    epsilon: f32,
+    rng: SimRng,
+    outputs: Vec<f32>,
+    probs: Vec<f32>,
+}
+
+impl MlpPolicy {
+    pub fn new(net: MlpWeights, kind: OutputKind, seed: u64) -> MlpPolicy {
+        let n = net.output_size();
+        MlpPolicy {
+            net,
+            kind,
+            epsilon: 0.05,
+            rng: crate::sim::rng_from_seed(seed),
+            outputs: vec![0.0; n],
+            probs: vec![0.0; n],
+        }
+    }
+
+    /// Acts on one observation.
+    pub fn act_one(&mut self, obs: &[f32], mode: ActionMode) -> u32 {
+        self.net.forward(obs, &mut self.outputs);
+        match (self.kind, mode) {
+            (_, ActionMode::Greedy) => argmax(&self.outputs),
+            (OutputKind::Logits, ActionMode::Sample) => {
+                softmax(&self.outputs, &mut self.probs);
+                sample_index(self.probs.iter().copied(), self.rng.random())
+            }
+            (OutputKind::QValues, ActionMode::Sample) => {
+                if self.rng.random::<f32>() < self.epsilon {
+                    self.rng.random_range(0..self.outputs.len() as u32)
+                } else {
+                    argmax(&self.outputs)
+                }
+            }
+        }
+    }
+}
+
+impl Policy for MlpPolicy {
+    fn observation_size(&self) -> usize {
+        self.net.input_size()
+    }
+
+    fn action_count(&self) -> usize {
+        self.net.output_size()
+    }
+
+    fn probabilities(&mut self, obs: &[f32], out: &mut [f32]) {
+        self.net.forward(obs, &mut self.outputs);
+        match self.kind {
+            OutputKind::Logits => {
+                softmax(&self.outputs, out);
+            }
+            OutputKind::QValues => {
+                // ε-greedy: ε spread evenly, the rest on the best action.
+                let n = out.len() as f32;
+                out.fill(self.epsilon / n);
+                out[argmax(&self.outputs) as usize] += 1.0 - self.epsilon;
+            }
+        }
+    }
+
+    fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [u32]) {
+        let size = self.observation_size();
+        for (row, action) in obs.chunks_exact(size).zip(actions) {
+            *action = self.act_one(row, mode);
+        }
+    }
+}
+
+/// The index where the running sum of `probs` first exceeds `u` (in [0, 1)); the last
+/// index if rounding leaves the sum short of `u`.
+fn sample_index(probs: impl ExactSizeIterator<Item = f32>, u: f32) -> u32 {
+    let last = probs.len().saturating_sub(1);
+    let mut acc = 0.0;
+    for (i, p) in probs.enumerate() {
+        acc += p;
+        if u < acc {
+            return i as u32;
+        }
+    }
+    last as u32
+}
+
+/// Draws an action from a row of log-probabilities.
+pub fn sample_log_probs(log_probs: &[f32], rng: &mut SimRng) -> u32 {
+    sample_index(log_probs.iter().map(|l| l.exp()), rng.random())
+}
+
+/// Index of the largest value (the first on ties).
+pub fn argmax(values: &[f32]) -> u32 {
+    let mut best = 0;
+    for (i, v) in values.iter().enumerate() {
+        if *v > values[best] {
+            best = i;
+        }
+    }
+    best as u32
+}
+
+/// Writes the softmax of `logits` into `out`; returns the log of the normaliser.
+pub fn softmax(logits: &[f32], out: &mut [f32]) -> f32 {
+    let max = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let mut sum = 0.0;
+    for (o, l) in out.iter_mut().zip(logits) {
+        *o = (l - max).exp();
+        sum += *o;
+    }
+    for o in out.iter_mut() {
+        *o /= sum;
+    }
+    max + sum.ln()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn softmax_and_argmax() {
+        let mut p = [0.0; 3];
+        let log_z = softmax(&[1.0, 2.0, 3.0], &mut p);
+        assert!((p.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+        assert!((p[2] - 0.665_240_9).abs() < 1e-5);
+        assert!((log_z - 3.407_606).abs() < 1e-5);
+        assert_eq!(argmax(&[0.0, 5.0, 5.0, -1.0]), 1);
+    }
+}

@@ -1,0 +1,257 @@
+//! `quadseek train`: one training run, with a progress bar, a final greedy evaluation and
+//! a learning-curve plot.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use quadseek::agent::checkpoint::{CHECKPOINT_FILE, CONFIG_FILE, METRICS_FILE, POLICY_FILE};
+use quadseek::agent::metrics::read_metrics;
+use quadseek::agent::{
+    Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
+};
+use quadseek::eval::{evaluate, evaluate_grid};
+use quadseek::sim::{Level, SimConfig};
+
+use super::sim_args::{EnvChoice, SimArgs};
+
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    #[command(flatten)]
+    pub sim: SimArgs,
+    /// a2c (the thesis's), ppo or dqn.
+    #[arg(long, default_value = "ppo")]
+    pub algo: Algorithm,
+    /// Budget in environment steps (default 10,000,000 when no budget is given).
+    #[arg(long, conflicts_with = "episodes")]
+    pub env_steps: Option<u64>,
+    /// Budget in finished episodes.
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Stop after this many minutes of wall time (with a final checkpoint).
+    #[arg(long)]
+    pub max_minutes: Option<f64>,
+    /// Parallel environments (default: the algorithm's).
+    #[arg(long)]
+    pub envs: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Hidden layer widths, comma-separated (default 32, the thesis's).
+    #[arg(long, value_delimiter = ',')]
+    pub hidden: Option<Vec<usize>>,
+    /// Learning rate (default: the algorithm's).
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// Steps per environment between updates (default: the algorithm's).
+    #[arg(long)]
+    pub rollout_steps: Option<usize>,
+    /// Updates between checkpoints.
+    #[arg(long)]
+    pub checkpoint_every: Option<u64>,
+    /// Output directory.
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in DIR from its last checkpoint (into --out if given, else in place).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Train on this level file only (instead of random levels of `--env`).
+    #[arg(long, value_name = "FILE", conflicts_with = "resume")]
+    pub level: Option<PathBuf>,
+    /// Greedy evaluation episodes after training (per grid cell with `--env grid`).
+    #[arg(long, default_value_t = 200)]
+    pub eval_episodes: u32,
+}
+
+impl TrainArgs {
+    fn train_config(&self) -> TrainConfig {
+        let mut t = TrainConfig::defaults(self.algo);
+        if let Some(v) = self.envs {
+            t.envs = v;
+        }
+        if let Some(v) = &self.hidden {
+            t.hidden = v.clone();
+        }
+        if let Some(v) = self.lr {
+            t.learning_rate = v;
+        }
+        if let Some(v) = self.rollout_steps {
+            t.rollout_steps = v;
+        }
+        if let Some(v) = self.checkpoint_every {
+            t.checkpoint_every = v;
+        }
+        t
+    }
+
+    fn budget(&self) -> Budget {
+        Budget {
+            env_steps: self.env_steps,
+            episodes: self.episodes,
+            max_minutes: self.max_minutes,
+        }
+    }
+}
+
+pub fn run(args: TrainArgs) -> Result<()> {
+    let mut trainer = match &args.resume {
+        Some(from) => {
+            let dir = args.out.clone().unwrap_or_else(|| from.clone());
+            if dir != *from {
+                copy_run(from, &dir)?;
+            }
+            Trainer::resume(&dir)?
+        }
+        None => {
+            let mut sim = args.sim.config()?;
+            let env = match (&args.level, args.sim.env) {
+                (Some(path), _) => {
+                    let level = Level::load(path, sim.object_size)?;
+                    (sim.width, sim.height) = (level.width, level.height);
+                    EnvSpec::Level(level)
+                }
+                (None, EnvChoice::Grid) => EnvSpec::Grid,
+                (None, EnvChoice::Cell(_)) => EnvSpec::Single,
+            };
+            let train = args.train_config();
+            train.validate().map_err(anyhow::Error::msg)?;
+            let out = args
+                .out
+                .clone()
+                .expect("clap requires --out without --resume");
+            Trainer::new(RunConfig::new(args.seed, env, sim, train), &out)?
+        }
+    };
+    let dir = args
+        .out
+        .clone()
+        .or(args.resume.clone())
+        .expect("one of them is set");
+    let budget = args.budget();
+    let bar = progress_bar(budget, trainer.env_steps());
+    let mut observer = |row: &MetricsRow| {
+        bar.set_position(row.env_steps);
+        bar.set_message(format!(
+            "SF {:.2} | return {:.1} | {:.0} steps/s",
+            row.success_factor, row.mean_return, row.steps_per_s
+        ));
+        Control::Continue
+    };
+    let last = trainer.train(budget, &mut observer)?;
+    bar.finish_and_clear();
+    println!(
+        "trained: {} updates, {} env steps, {} episodes, {:.0} s; last training SF {:.3}",
+        last.update, last.env_steps, last.episodes, last.elapsed_s, last.success_factor
+    );
+
+    let rows = read_metrics(&dir.join(METRICS_FILE))?;
+    let curve = dir.join("learning_curve.png");
+    quadseek::plot::learning_curve(
+        &rows,
+        &format!(
+            "{} on env {}",
+            trainer.run_config().train.algorithm,
+            env_name(trainer.run_config())
+        ),
+        &curve,
+    )?;
+    println!("wrote {}", curve.display());
+
+    if args.eval_episodes > 0 {
+        greedy_report(&mut trainer, args.eval_episodes)?;
+    }
+    Ok(())
+}
+
+fn env_name(run: &RunConfig) -> String {
+    match run.env {
+        EnvSpec::Grid => "grid".into(),
+        EnvSpec::Single => format!("{}×{}/{}", run.sim.width, run.sim.height, run.sim.obstacles),
+        EnvSpec::Level(_) => "a level file".into(),
+    }
+}
+
+/// Greedy success on fresh levels (seeds the training never used).
+fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
+    let run = trainer.run_config().clone();
+    let mut policy = trainer.policy()?;
+    let seed = quadseek::sim::derive_seed(run.seed, 0xE7A1);
+    match run.env {
+        EnvSpec::Level(level) => {
+            let mut env = quadseek::sim::Env::from_level(run.sim.clone(), level.clone())?;
+            let tally = quadseek::eval::evaluate_env(
+                &mut policy,
+                &mut env,
+                1,
+                quadseek::agent::ActionMode::Greedy,
+            )?;
+            println!(
+                "greedy evaluation on the training level: {}",
+                if tally.successes == 1 {
+                    "reached the target"
+                } else {
+                    "failed"
+                }
+            );
+            println!("greedy_success_factor: {:.3}", tally.success_factor());
+        }
+        EnvSpec::Single => {
+            let tally = evaluate(
+                &mut policy,
+                &run.sim,
+                episodes,
+                seed,
+                quadseek::agent::ActionMode::Greedy,
+            )?;
+            println!(
+                "greedy evaluation on {episodes} fresh levels: {} successes, {} collisions, {} timeouts",
+                tally.successes, tally.collisions, tally.timeouts
+            );
+            println!("greedy_success_factor: {:.3}", tally.success_factor());
+        }
+        EnvSpec::Grid => {
+            let base: SimConfig = run.sim.clone();
+            let cells = evaluate_grid(&mut policy, &base, episodes, seed)?;
+            let mut sum = 0.0;
+            for (preset, tally) in &cells {
+                println!("env {preset}: {:.3}", tally.success_factor());
+                sum += tally.success_factor();
+            }
+            println!("greedy_success_factor: {:.3}", sum / cells.len() as f32);
+        }
+    }
+    Ok(())
+}
+
+fn progress_bar(budget: Budget, done: u64) -> ProgressBar {
+    let bar = match budget.env_steps {
+        Some(total) => ProgressBar::new(total),
+        None => ProgressBar::new_spinner(),
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {human_pos}/{human_len} {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_position(done);
+    bar
+}
+
+/// Copies a run's files so that resuming into another directory keeps the original.
+fn copy_run(from: &Path, to: &Path) -> Result<()> {
+    if !from.join(CHECKPOINT_FILE).exists() {
+        bail!("{} holds no checkpoint to resume from", from.display());
+    }
+    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
+    for name in [CONFIG_FILE, CHECKPOINT_FILE, POLICY_FILE, METRICS_FILE] {
+        std::fs::copy(from.join(name), to.join(name)).with_context(|| {
+            format!(
+                "cannot copy {} to {}",
+                from.join(name).display(),
+                to.display()
+            )
+        })?;
+    }
+    Ok(())
+}

@@ -1,0 +1,308 @@
+//! Agents: gradients, learning on a tiny level, checkpoints, resume and bad input.
+
+use std::path::{Path, PathBuf};
+
+use quadseek::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, load_tensors};
+use quadseek::agent::metrics::read_metrics;
+use quadseek::agent::on_policy::{ActorCritic, Rollout};
+use quadseek::agent::{
+    ActionMode, Algorithm, Budget, Control, Diverged, EnvSpec, MetricsRow, Policy, RunConfig,
+    TrainConfig, Trainer, load_policy,
+};
+use quadseek::eval::evaluate_env;
+use quadseek::sim::level::{DroneStart, TargetSpec};
+use quadseek::sim::{Env, Level, SimConfig, rng_from_seed};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadseek-agent-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// An empty 250×200 world: the target up and to the right of a drone facing +x.
+fn tiny_level() -> Level {
+    Level::empty(
+        250.0,
+        200.0,
+        DroneStart {
+            x: 40.0,
+            y: 150.0,
+            angle_deg: 0.0,
+        },
+        TargetSpec { x: 200.0, y: 50.0 },
+    )
+}
+
+fn tiny_run(algorithm: Algorithm, seed: u64) -> RunConfig {
+    // The progress reward: the thesis's lidar and stuck terms make circling in place a
+    // local optimum that a tiny fixed level cannot pull a fresh agent out of.
+    let sim = SimConfig {
+        width: 250.0,
+        height: 200.0,
+        max_steps: Some(150),
+        reward: "progress".into(),
+        ..SimConfig::default()
+    };
+    let train = TrainConfig {
+        envs: 8,
+        rollout_steps: 32,
+        checkpoint_every: 3,
+        ..TrainConfig::defaults(algorithm)
+    };
+    RunConfig::new(seed, EnvSpec::Level(tiny_level()), sim, train)
+}
+
+fn never_stop(_: &MetricsRow) -> Control {
+    Control::Continue
+}
+
+fn steps(n: u64) -> Budget {
+    Budget {
+        env_steps: Some(n),
+        ..Budget::default()
+    }
+}
+
+#[test]
+fn a2c_and_ppo_solve_the_tiny_level() {
+    for algorithm in [Algorithm::Ppo, Algorithm::A2c] {
+        let dir = scratch(&format!("solve-{algorithm}"));
+        let mut run = tiny_run(algorithm, 1);
+        let budget = match algorithm {
+            Algorithm::A2c => {
+                (run.train.envs, run.train.rollout_steps) = (32, 8);
+                run.train.learning_rate = 2e-3;
+                200_000
+            }
+            _ => 100_000,
+        };
+        let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
+        trainer.train(steps(budget), &mut never_stop).unwrap();
+        let mut policy = trainer.policy().unwrap();
+        let mut env = Env::from_level(run.sim.clone(), tiny_level()).unwrap();
+        let tally = evaluate_env(&mut policy, &mut env, 1, ActionMode::Greedy).unwrap();
+        assert_eq!(
+            tally.successes, 1,
+            "{algorithm} did not learn to reach the target"
+        );
+        // The saved policy is the same policy.
+        let (_, mut loaded) = load_policy(&dir, Some(&run.sim), 0).unwrap();
+        let tally = evaluate_env(&mut loaded, &mut env, 1, ActionMode::Greedy).unwrap();
+        assert_eq!(tally.successes, 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// Everything of a metrics row except wall-clock figures.
+fn deterministic_part(rows: &[MetricsRow]) -> Vec<MetricsRow> {
+    rows.iter()
+        .map(|r| MetricsRow {
+            steps_per_s: 0.0,
+            elapsed_s: 0.0,
+            ..r.clone()
+        })
+        .collect()
+}
+
+#[test]
+fn resume_continues_bit_identically() {
+    for algorithm in [Algorithm::Ppo, Algorithm::Dqn] {
+        let mut run = tiny_run(algorithm, 7);
+        run.env = EnvSpec::Single; // random levels: the environments' state must travel too
+        run.train.learning_starts = 500;
+        run.train.replay_size = 2_000;
+        run.train.batch_size = 32;
+        run.train.target_update = 1_000;
+        run.train.epsilon_decay_steps = 2_000;
+        let total = 10 * (run.train.envs * run.train.rollout_steps) as u64;
+
+        let straight = scratch(&format!("straight-{algorithm}"));
+        Trainer::new(run.clone(), &straight)
+            .unwrap()
+            .train(steps(total), &mut never_stop)
+            .unwrap();
+
+        let split = scratch(&format!("split-{algorithm}"));
+        Trainer::new(run.clone(), &split)
+            .unwrap()
+            .train(steps(total / 2), &mut never_stop)
+            .unwrap();
+        Trainer::resume(&split)
+            .unwrap()
+            .train(steps(total), &mut never_stop)
+            .unwrap();
+
+        let a = std::fs::read(straight.join(POLICY_FILE)).unwrap();
+        let b = std::fs::read(split.join(POLICY_FILE)).unwrap();
+        assert!(a == b, "{algorithm}: resumed weights differ");
+        let rows_a = read_metrics(&straight.join(METRICS_FILE)).unwrap();
+        let rows_b = read_metrics(&split.join(METRICS_FILE)).unwrap();
+        assert_eq!(rows_a.len(), 10);
+        assert_eq!(
+            deterministic_part(&rows_a),
+            deterministic_part(&rows_b),
+            "{algorithm}"
+        );
+        for dir in [straight, split] {
+            std::fs::remove_dir_all(dir).unwrap();
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_run_and_another_seed_differs() {
+    let weights = |seed: u64| {
+        let dir = scratch(&format!("seed-{seed}"));
+        Trainer::new(tiny_run(Algorithm::Ppo, seed), &dir)
+            .unwrap()
+            .train(steps(2_000), &mut never_stop)
+            .unwrap();
+        let bytes = std::fs::read(dir.join(POLICY_FILE)).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        bytes
+    };
+    assert!(weights(3) == weights(3));
+    assert!(weights(3) != weights(4));
+}
+
+#[test]
+fn the_candle_gradient_matches_finite_differences() {
+    let config = TrainConfig {
+        minibatches: 1,
+        epochs: 1,
+        ..TrainConfig::defaults(Algorithm::Ppo)
+    };
+    let mut rng = rng_from_seed(5);
+    let net = ActorCritic::new(&config, 4, 3, &mut rng).unwrap();
+    let mut rollout = Rollout::new(6, 2, 4);
+    for (i, v) in rollout.obs.iter_mut().enumerate() {
+        *v = ((i * 37 % 11) as f32 / 11.0) - 0.4;
+    }
+    for (i, a) in rollout.actions.iter_mut().enumerate() {
+        *a = (i % 3) as u32;
+    }
+    for (i, r) in rollout.rewards.iter_mut().enumerate() {
+        *r = (i as f32 * 0.7).sin();
+    }
+    rollout.log_probs.fill(-1.1);
+    rollout.compute_advantages(0.9, 0.95);
+    let rows: Vec<usize> = (0..12).collect();
+
+    let (loss, _) = net.loss(&rollout, &rows, &config).unwrap();
+    let grads = loss.backward().unwrap();
+    let loss_at = |net: &ActorCritic| -> f64 {
+        f64::from(
+            net.loss(&rollout, &rows, &config)
+                .unwrap()
+                .0
+                .to_scalar::<f32>()
+                .unwrap(),
+        )
+    };
+    let mut checked = 0;
+    for var in net.actor.vars().iter().chain(net.critic.vars().iter()) {
+        let grad = grads
+            .get(var)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        let base = var
+            .as_tensor()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap();
+        for k in [0, base.len() / 2, base.len() - 1] {
+            let eps = 1e-2f32;
+            let perturb = |delta: f32| {
+                let mut w = base.clone();
+                w[k] += delta;
+                var.set(&candle_core::Tensor::from_vec(w, var.shape(), var.device()).unwrap())
+                    .unwrap();
+                let l = loss_at(&net);
+                var.set(
+                    &candle_core::Tensor::from_vec(base.clone(), var.shape(), var.device())
+                        .unwrap(),
+                )
+                .unwrap();
+                l
+            };
+            let numeric = (perturb(eps) - perturb(-eps)) / (2.0 * f64::from(eps));
+            let analytic = f64::from(grad[k]);
+            assert!(
+                (numeric - analytic).abs() <= 2e-3 + 0.05 * analytic.abs(),
+                "d loss / d w[{k}]: finite differences {numeric}, candle {analytic}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 24);
+}
+
+#[test]
+fn bad_checkpoints_are_clear_errors() {
+    let dir = scratch("bad");
+    let run = tiny_run(Algorithm::Ppo, 2);
+    Trainer::new(run.clone(), &dir)
+        .unwrap()
+        .train(steps(300), &mut never_stop)
+        .unwrap();
+
+    // Another sensor layout.
+    let other = SimConfig {
+        rays: 7,
+        ..run.sim.clone()
+    };
+    let err = load_policy(&dir, Some(&other), 0)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("trained on observations"), "{err}");
+
+    // A truncated policy file.
+    let policy = dir.join(POLICY_FILE);
+    let bytes = std::fs::read(&policy).unwrap();
+    std::fs::write(&policy, &bytes[..bytes.len() / 2]).unwrap();
+    let err = format!("{:#}", load_policy(&dir, None, 0).err().unwrap());
+    assert!(err.contains("not a valid safetensors"), "{err}");
+
+    // Garbage where the checkpoint should be.
+    std::fs::write(dir.join(CHECKPOINT_FILE), b"not a checkpoint at all").unwrap();
+    let err = format!("{:#}", Trainer::resume(&dir).err().unwrap());
+    assert!(err.contains("not a valid safetensors"), "{err}");
+    assert!(load_tensors(Path::new("/nonexistent/x.safetensors")).is_err());
+
+    // Not a run directory.
+    let err = format!(
+        "{:#}",
+        load_policy(Path::new("/nonexistent"), None, 0)
+            .err()
+            .unwrap()
+    );
+    assert!(err.contains("training run directory"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
+    let dir = scratch("nan");
+    let mut run = tiny_run(Algorithm::Ppo, 3);
+    run.train.learning_rate = 1e30;
+    run.train.max_grad_norm = 1e30;
+    run.train.checkpoint_every = 1;
+    let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
+    let err = trainer
+        .train(steps(1_000_000), &mut never_stop)
+        .unwrap_err();
+    let diverged = err.downcast_ref::<Diverged>().expect("a divergence error");
+    assert!(diverged.update >= 1);
+    assert!(err.to_string().contains("non-finite loss at update"));
+    // The checkpoint on disk still loads and acts.
+    let (_, mut policy) = load_policy(&dir, Some(&run.sim), 0).unwrap();
+    let mut actions = [0u32];
+    policy.act(&[0.5; 12], ActionMode::Greedy, &mut actions);
+    assert!(actions[0] < 12);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
