@@ -20,6 +20,23 @@ fn register() {
     });
 }
 
+/// Points a curve is averaged down to: per-update rows are noisy and can number tens of
+/// thousands.
+const CURVE_POINTS: usize = 300;
+
+/// `(env steps in millions, value)` averaged over consecutive bins of rows.
+fn binned(rows: &[MetricsRow], value: impl Fn(&MetricsRow) -> f32) -> Vec<(f64, f64)> {
+    let per_bin = rows.len().div_ceil(CURVE_POINTS).max(1);
+    rows.chunks(per_bin)
+        .map(|bin| {
+            let n = bin.len() as f64;
+            let x = bin.iter().map(|r| r.env_steps as f64).sum::<f64>() / n / 1e6;
+            let y = bin.iter().map(|r| f64::from(value(r))).sum::<f64>() / n;
+            (x, y)
+        })
+        .collect()
+}
+
 /// Success factor and mean return over env steps, one panel each.
 pub fn learning_curve(rows: &[MetricsRow], title: &str, path: &Path) -> Result<()> {
     register();
@@ -35,19 +52,22 @@ pub fn learning_curve(rows: &[MetricsRow], title: &str, path: &Path) -> Result<(
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..steps, 0.0..1.0)?;
     sf.configure_mesh()
+        .light_line_style(WHITE)
         .x_desc("env steps (millions)")
         .y_desc("success factor")
         .label_style(("sans-serif", 15))
         .draw()?;
     sf.draw_series(LineSeries::new(
-        rows.iter()
-            .map(|r| (r.env_steps as f64 / 1e6, f64::from(r.success_factor))),
+        binned(rows, |r| r.success_factor),
         BLUE.stroke_width(2),
     ))?;
 
-    let (lo, hi) = rows.iter().fold((f32::MAX, f32::MIN), |(lo, hi), r| {
-        (lo.min(r.mean_return), hi.max(r.mean_return))
-    });
+    let returns = binned(rows, |r| r.mean_return);
+    let (lo, hi) = returns
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &(_, y)| {
+            (lo.min(y), hi.max(y))
+        });
     let (lo, hi) = if lo < hi {
         (lo, hi)
     } else {
@@ -57,17 +77,14 @@ pub fn learning_curve(rows: &[MetricsRow], title: &str, path: &Path) -> Result<(
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..steps, f64::from(lo)..f64::from(hi))?;
+        .build_cartesian_2d(0.0..steps, lo..hi)?;
     ret.configure_mesh()
+        .light_line_style(WHITE)
         .x_desc("env steps (millions)")
         .y_desc("mean return")
         .label_style(("sans-serif", 15))
         .draw()?;
-    ret.draw_series(LineSeries::new(
-        rows.iter()
-            .map(|r| (r.env_steps as f64 / 1e6, f64::from(r.mean_return))),
-        RED.stroke_width(2),
-    ))?;
+    ret.draw_series(LineSeries::new(returns, RED.stroke_width(2)))?;
     root.present()?;
     Ok(())
 }

@@ -29,6 +29,8 @@ enum Command {
     Level(level::LevelCommand),
     /// Train an agent (A2C, PPO or DQN).
     Train(train::TrainArgs),
+    /// Redraw a run's learning curve from its metrics.csv.
+    Curve(train::CurveArgs),
 }
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
@@ -46,6 +48,10 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Some(Command::Level(command)) => level::run(command),
         Some(Command::Train(args)) => {
             train::run(args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Curve(args)) => {
+            train::curve(&args)?;
             Ok(ExitCode::SUCCESS)
         }
     }

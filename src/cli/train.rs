@@ -164,6 +164,40 @@ pub fn run(args: TrainArgs) -> Result<()> {
     Ok(())
 }
 
+const CURVE_FILE: &str = "learning_curve.png";
+
+#[derive(Args, Debug)]
+pub struct CurveArgs {
+    /// A training run directory.
+    pub run: PathBuf,
+    /// Output PNG (default: RUN/learning_curve.png).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn curve(args: &CurveArgs) -> Result<()> {
+    let run = quadseek::agent::checkpoint::read_config(&args.run)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.run.join(CURVE_FILE));
+    draw_curve(&args.run, &run, &out)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn draw_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()> {
+    let rows = read_metrics(&dir.join(METRICS_FILE))?;
+    let title = format!(
+        "{} on env {}, seed {}",
+        run.train.algorithm,
+        env_name(run),
+        run.seed
+    );
+    quadseek::plot::learning_curve(&rows, &title, out)
+        .with_context(|| format!("cannot draw {}", out.display()))
+}
+
 fn env_name(run: &RunConfig) -> String {
     match run.env {
         EnvSpec::Grid => "grid".into(),
