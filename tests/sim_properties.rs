@@ -344,3 +344,40 @@ fn every_generated_grid_cell_validates_and_most_are_feasible() {
         assert!(feasible >= 14, "env {preset}: {feasible}/20 feasible");
     }
 }
+
+#[test]
+fn a_snapshot_restores_the_same_trajectory() {
+    let config = SimConfig::default();
+    let mut env = Env::new(config.clone(), 11).unwrap();
+    let mut actions = (0..).map(|t: u32| (t * 5 + 3) % 12);
+    for a in actions.by_ref().take(137) {
+        env.step(a).unwrap();
+    }
+    let snapshot = env.snapshot();
+    let json = serde_json::to_string(&snapshot).unwrap();
+    let mut copy = Env::new(config, 999).unwrap();
+    copy.restore(&serde_json::from_str(&json).unwrap()).unwrap();
+    assert_eq!(copy.observation(), env.observation());
+    for a in actions.take(400) {
+        let (x, y) = (env.step(a).unwrap(), copy.step(a).unwrap().obs.to_vec());
+        assert_eq!(x.obs, y.as_slice());
+        if x.terminated || x.truncated {
+            env.reset(None).unwrap();
+            copy.reset(None).unwrap();
+        }
+    }
+}
+
+#[test]
+fn preset_environments_draw_every_grid_cell() {
+    use quadseek::sim::EnvPreset;
+    let mut env = Env::with_presets(SimConfig::default(), EnvPreset::grid().collect(), 5).unwrap();
+    let mut sizes = std::collections::BTreeSet::new();
+    for _ in 0..60 {
+        let level = env.level();
+        sizes.insert((level.width as u32, level.obstacles.len()));
+        env.reset(None).unwrap();
+    }
+    assert_eq!(sizes.len(), 9, "{sizes:?}");
+    assert!(Env::with_presets(SimConfig::default(), Vec::new(), 0).is_err());
+}

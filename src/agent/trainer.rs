@@ -191,7 +191,8 @@ impl Trainer {
         if venv.observation_size() != obs_size {
             bail!("config.json's observation size {obs_size} does not match the simulation's");
         }
-        // Weights first, then the sampling stream: both from the run's seed.
+        // Weights, action sampling and minibatch shuffling each draw from their own stream
+        // of the run's seed.
         let mut init_rng = rng_from_seed(derive_seed(run.seed, u64::MAX));
         let learner = match t.algorithm {
             Algorithm::A2c | Algorithm::Ppo => {

@@ -47,6 +47,12 @@ pub struct TrainArgs {
     /// Steps per environment between updates (default: the algorithm's).
     #[arg(long)]
     pub rollout_steps: Option<usize>,
+    /// PPO: passes over each rollout (default 4).
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// PPO: minibatches per pass (default 4).
+    #[arg(long)]
+    pub minibatches: Option<usize>,
     /// Updates between checkpoints.
     #[arg(long)]
     pub checkpoint_every: Option<u64>,
@@ -78,6 +84,12 @@ impl TrainArgs {
         }
         if let Some(v) = self.rollout_steps {
             t.rollout_steps = v;
+        }
+        if let Some(v) = self.epochs {
+            t.epochs = v;
+        }
+        if let Some(v) = self.minibatches {
+            t.minibatches = v;
         }
         if let Some(v) = self.checkpoint_every {
             t.checkpoint_every = v;
