@@ -28,7 +28,7 @@ enum Command {
     #[command(subcommand)]
     Level(level::LevelCommand),
     /// Train an agent (A2C, PPO or DQN).
-    Train(train::TrainArgs),
+    Train(Box<train::TrainArgs>),
     /// Redraw a run's learning curve from its metrics.csv.
     Curve(train::CurveArgs),
 }
@@ -47,7 +47,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
         Some(Command::Level(command)) => level::run(command),
         Some(Command::Train(args)) => {
-            train::run(args)?;
+            train::run(*args)?;
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Curve(args)) => {
