@@ -157,17 +157,8 @@ pub fn run(args: TrainArgs) -> Result<()> {
         last.update, last.env_steps, last.episodes, last.elapsed_s, last.success_factor
     );
 
-    let rows = read_metrics(&dir.join(METRICS_FILE))?;
-    let curve = dir.join("learning_curve.png");
-    quadseek::plot::learning_curve(
-        &rows,
-        &format!(
-            "{} on env {}",
-            trainer.run_config().train.algorithm,
-            env_name(trainer.run_config())
-        ),
-        &curve,
-    )?;
+    let curve = dir.join(CURVE_FILE);
+    draw_curve(&dir, trainer.run_config(), &curve)?;
     println!("wrote {}", curve.display());
 
     if args.eval_episodes > 0 {
