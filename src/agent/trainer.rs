@@ -115,7 +115,7 @@ pub struct Trainer {
     /// Minibatch shuffling and replay sampling.
     rng: SimRng,
     step: VecBuffers,
-    /// DQN: the observation each env is in.
+    /// The observation each env is in (the rollout's first row, DQN's current states).
     current: Vec<f32>,
     stats: Stats,
     counters: Counters,
@@ -191,6 +191,11 @@ impl Trainer {
         if venv.observation_size() != obs_size {
             bail!("config.json's observation size {obs_size} does not match the simulation's");
         }
+        let current: Vec<f32> = venv
+            .envs()
+            .iter()
+            .flat_map(|e| e.observation().to_vec())
+            .collect();
         // Weights, action sampling and minibatch shuffling each draw from their own stream
         // of the run's seed.
         let mut init_rng = rng_from_seed(derive_seed(run.seed, u64::MAX));
@@ -198,10 +203,7 @@ impl Trainer {
             Algorithm::A2c | Algorithm::Ppo => {
                 let net = ActorCritic::new(t, obs_size, actions, &mut init_rng)?;
                 let mut rollout = Rollout::new(t.rollout_steps, t.envs, obs_size);
-                for (i, env) in venv.envs().iter().enumerate() {
-                    rollout.obs[i * obs_size..(i + 1) * obs_size]
-                        .copy_from_slice(env.observation());
-                }
+                rollout.obs[..current.len()].copy_from_slice(&current);
                 Learner::OnPolicy { net, rollout }
             }
             Algorithm::Dqn => Learner::Dqn {
@@ -209,11 +211,6 @@ impl Trainer {
                 replay: Replay::new(t.replay_size, obs_size),
             },
         };
-        let current = venv
-            .envs()
-            .iter()
-            .flat_map(|e| e.observation().to_vec())
-            .collect();
         Ok(Trainer {
             step: VecBuffers::for_env(&venv),
             current,
