@@ -4,11 +4,14 @@
 //! Layers, each depending only on those before it:
 //! - [`sim`]: the deterministic simulation, levels and their feasibility check.
 //! - [`agent`]: A2C, PPO and DQN on candle, checkpoints and metrics.
-//! - [`eval`]: success factors of a policy on seeded levels.
+//! - [`eval`]: success factors of a policy on the seeded test grid and on level files.
+//! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
 //! - [`plot`]: PNG figures.
 
 pub mod agent;
 pub mod eval;
+pub mod experiment;
 pub mod fsutil;
 pub mod plot;
 pub mod sim;
+pub mod ued;

@@ -41,6 +41,9 @@ fn tiny_run(algorithm: Algorithm, seed: u64) -> RunConfig {
         height: 200.0,
         max_steps: Some(150),
         reward: "progress".into(),
+        // The walls in sight from anywhere in the small world (the default 40 px sees
+        // them only when close), which these short budgets were sized with.
+        lidar_range: 160.0,
         ..SimConfig::default()
     };
     let train = TrainConfig {

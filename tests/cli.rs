@@ -309,3 +309,186 @@ fn train_writes_a_run_and_resumes_it() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("hidden"), "{}", stderr(&o));
 }
+
+#[test]
+fn eval_writes_grid_and_suite_results() {
+    let dir = scratch("eval");
+    let run = dir.join("run");
+    let run = run.to_str().unwrap();
+    let o = quadseek(&[
+        "train",
+        "--env",
+        "1.1",
+        "--env-steps",
+        "2000",
+        "--eval-episodes",
+        "0",
+        "--out",
+        run,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let grid = dir.join("grid");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--grid",
+        "thesis",
+        "--levels-per-cell",
+        "3",
+        "--save-trajectories",
+        "2",
+        "--out",
+        grid.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(grid.join("results.json")).unwrap()).unwrap();
+    let cells = results["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 9);
+    let cell = &cells[5];
+    assert_eq!(cell["env"], "2.3");
+    assert_eq!(
+        (cell["width"].as_f64(), cell["height"].as_f64()),
+        (Some(400.0), Some(320.0))
+    );
+    assert_eq!(
+        cell["density"].as_f64().map(|d| (d * 1000.0).round()),
+        Some(75.0)
+    );
+    assert_eq!(cell["episodes"], 3);
+    let sf = cell["success_factor"].as_f64().unwrap();
+    let ci = cell["ci95"].as_array().unwrap();
+    assert!(ci[0].as_f64().unwrap() <= sf && sf <= ci[1].as_f64().unwrap());
+    assert!(results["mean_success_factor"].is_number());
+    for file in [
+        "heatmap.png",
+        "boxplot.png",
+        "summary.md",
+        "trajectories/0001.json",
+    ] {
+        assert!(
+            std::fs::metadata(grid.join(file)).unwrap().len() > 0,
+            "{file}"
+        );
+    }
+
+    let suite = dir.join("suite");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--levels",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+        "--episodes",
+        "2",
+        "--mode",
+        "sample",
+        "--out",
+        suite.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(suite.join("results.json")).unwrap())
+            .unwrap();
+    let levels = results["levels"].as_array().unwrap();
+    assert!(
+        levels.iter().any(|l| l["file"] == "u_trap.json"),
+        "{results}"
+    );
+    assert!(
+        levels
+            .iter()
+            .all(|l| l["episodes"] == 2 && l["steps"].is_number())
+    );
+
+    let compare = dir.join("compare");
+    let o = quadseek(&[
+        "eval",
+        "--compare",
+        grid.to_str().unwrap(),
+        grid.to_str().unwrap(),
+        "--out",
+        compare.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(compare.join("heatmaps.png").exists());
+
+    let o = quadseek(&["eval", "--policy", "/nonexistent/run", "--out", run]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent/run"), "{}", stderr(&o));
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--levels",
+        "/nonexistent/levels",
+        "--out",
+        run,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent/levels"), "{}", stderr(&o));
+}
+
+#[test]
+fn experiment_thesis_trains_evaluates_and_reports() {
+    let dir = scratch("experiment");
+    let out = dir.join("thesis");
+    let args = [
+        "experiment",
+        "thesis",
+        "--out",
+        out.to_str().unwrap(),
+        "--scale",
+        "0.001",
+        "--levels-per-cell",
+        "2",
+    ];
+    let o = quadseek(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in [
+        "| 50k | 2.2 |",
+        "| 35k | 3.3 |",
+        "64.7 %",
+        "not reported",
+        "heatmaps.png",
+    ] {
+        assert!(report.contains(needle), "{needle} missing from\n{report}");
+    }
+    for agent in ["normal-1.1-35k", "normal-2.2-50k", "normal-3.3-50k"] {
+        assert!(
+            out.join("agents")
+                .join(agent)
+                .join("policy.safetensors")
+                .exists()
+        );
+        assert!(out.join("eval").join(agent).join("results.json").exists());
+    }
+    assert!(std::fs::metadata(out.join("heatmaps.png")).unwrap().len() > 1000);
+    // Run again: every agent already reached its budget, so nothing is retrained and the
+    // report comes out the same.
+    let before = std::fs::read(out.join("agents/normal-2.2-35k/metrics.csv")).unwrap();
+    let o = quadseek(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(out.join("agents/normal-2.2-35k/metrics.csv")).unwrap(),
+        before
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.md")).unwrap(),
+        report
+    );
+
+    let o = quadseek(&[
+        "experiment",
+        "thesis",
+        "--out",
+        out.to_str().unwrap(),
+        "--scale",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--scale"), "{}", stderr(&o));
+}

@@ -68,7 +68,14 @@ pub struct TrainConfig {
     pub minibatches: usize,
     /// PPO: ratio clip ε.
     pub clip: f32,
+    /// Entropy bonus of A2C and PPO, annealed linearly to `entropy_coef_end` over the first
+    /// `entropy_decay_steps` env steps (0: constant). Absolute steps, like ε, so a resumed
+    /// run follows the same schedule.
     pub entropy_coef: f32,
+    #[serde(default = "default_entropy_coef_end")]
+    pub entropy_coef_end: f32,
+    #[serde(default)]
+    pub entropy_decay_steps: u64,
     pub value_coef: f32,
     pub max_grad_norm: f32,
     /// DQN: replay capacity, batch, steps before learning, gradient steps per env step
@@ -88,7 +95,20 @@ pub struct TrainConfig {
     pub stats_window: usize,
 }
 
+fn default_entropy_coef_end() -> f32 {
+    0.01
+}
+
 impl TrainConfig {
+    /// The entropy coefficient after `env_steps` steps of training.
+    pub fn entropy_coef_at(&self, env_steps: u64) -> f32 {
+        if self.entropy_decay_steps == 0 {
+            return self.entropy_coef;
+        }
+        let t = (env_steps as f64 / self.entropy_decay_steps as f64).min(1.0) as f32;
+        self.entropy_coef + (self.entropy_coef_end - self.entropy_coef) * t
+    }
+
     /// Defaults of each algorithm. PPO's follow CleanRL's `ppo.py` with a larger batch
     /// (64 envs × 64 steps) that suits candle's per-op cost; A2C's follow the thesis (small
     /// batches, one update per batch) and SB3; DQN's follow CleanRL's `dqn.py`.
@@ -106,6 +126,8 @@ impl TrainConfig {
             minibatches: 4,
             clip: 0.2,
             entropy_coef: 0.01,
+            entropy_coef_end: default_entropy_coef_end(),
+            entropy_decay_steps: 0,
             value_coef: 0.5,
             max_grad_norm: 0.5,
             replay_size: 100_000,
@@ -178,6 +200,14 @@ impl TrainConfig {
         {
             return fail("replay_size", "must hold at least one batch");
         }
+        for (field, v) in [
+            ("entropy_coef", self.entropy_coef),
+            ("entropy_coef_end", self.entropy_coef_end),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return fail(field, "must be a non-negative number");
+            }
+        }
         if self.checkpoint_every == 0 || self.stats_window == 0 {
             return fail(
                 "checkpoint_every",
@@ -234,5 +264,39 @@ impl RunConfig {
             sim,
             train,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_entropy_bonus_anneals_linearly_then_holds() {
+        let mut t = TrainConfig::defaults(Algorithm::Ppo);
+        assert_eq!(
+            t.entropy_coef_at(123_456_789),
+            t.entropy_coef,
+            "constant by default"
+        );
+        t.entropy_coef = 0.01;
+        t.entropy_coef_end = 0.002;
+        t.entropy_decay_steps = 1000;
+        assert_eq!(t.entropy_coef_at(0), 0.01);
+        assert!((t.entropy_coef_at(500) - 0.006).abs() < 1e-7);
+        assert!((t.entropy_coef_at(1000) - 0.002).abs() < 1e-7);
+        assert_eq!(t.entropy_coef_at(5000), t.entropy_coef_at(1000));
+        t.entropy_coef_end = -1.0;
+        assert!(t.validate().unwrap_err().contains("entropy_coef_end"));
+    }
+
+    #[test]
+    fn configs_written_before_the_schedule_still_load() {
+        let mut json = serde_json::to_value(TrainConfig::defaults(Algorithm::A2c)).unwrap();
+        let map = json.as_object_mut().unwrap();
+        map.remove("entropy_coef_end");
+        map.remove("entropy_decay_steps");
+        let t: TrainConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(t.entropy_coef_at(10_000_000), t.entropy_coef);
     }
 }

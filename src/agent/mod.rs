@@ -18,4 +18,4 @@ pub use checkpoint::load_policy;
 pub use config::{Algorithm, EnvSpec, RunConfig, TrainConfig};
 pub use metrics::MetricsRow;
 pub use policy::{ActionMode, MlpPolicy, Policy};
-pub use trainer::{Budget, Control, Diverged, Observer, Trainer};
+pub use trainer::{Budget, Control, Diverged, LevelScore, Observer, Trainer};

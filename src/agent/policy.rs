@@ -77,6 +77,14 @@ impl MlpPolicy {
         }
     }
 
+    /// The same network with its own sampling stream (one per evaluation episode).
+    pub fn with_seed(&self, seed: u64) -> MlpPolicy {
+        MlpPolicy {
+            rng: crate::sim::rng_from_seed(seed),
+            ..self.clone()
+        }
+    }
+
     /// Acts on one observation.
     pub fn act_one(&mut self, obs: &[f32], mode: ActionMode) -> u32 {
         self.net.forward(obs, &mut self.outputs);

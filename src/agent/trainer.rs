@@ -15,13 +15,13 @@ use super::checkpoint::{
     CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, json_tensor, load_tensors, policy_prefix,
     save_tensors, tensor_json, write_config,
 };
-use super::config::{Algorithm, EnvSpec, RunConfig};
+use super::config::{Algorithm, EnvSpec, RunConfig, TrainConfig};
 use super::dqn::{Dqn, Replay, epsilon};
-use super::metrics::{EpisodeTracker, EpisodeWindow, MetricsRow, MetricsWriter};
+use super::metrics::{EpisodeRecord, EpisodeTracker, EpisodeWindow, MetricsRow, MetricsWriter};
 use super::on_policy::{ActorCritic, Rollout};
 use super::policy::{MlpPolicy, OutputKind, argmax, sample_log_probs};
 use crate::sim::{
-    Env, EnvPreset, EnvSnapshot, SimRng, StepBuffers, VecBuffers, VecEnv, derive_seed,
+    Env, EnvPreset, EnvSnapshot, Level, SimRng, StepBuffers, VecBuffers, VecEnv, derive_seed,
     rng_from_seed,
 };
 
@@ -65,6 +65,76 @@ pub trait Observer {
 impl<F: FnMut(&MetricsRow) -> Control> Observer for F {
     fn on_update(&mut self, row: &MetricsRow) -> Control {
         self(row)
+    }
+}
+
+/// What one rollout says about the level an env flew: the learning-potential scores of
+/// prioritised level replay and the episodes it finished. Values are in the reward's own
+/// units (the learning scale undone).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LevelScore {
+    pub steps: u32,
+    positive_advantage_sum: f32,
+    value_sum: f32,
+    pub episodes: u32,
+    pub successes: u32,
+    discounted_return_sum: f32,
+    /// The best discounted return of the rollout's finished episodes.
+    pub max_discounted_return: Option<f32>,
+}
+
+impl LevelScore {
+    /// PLR's positive value loss: the mean of max(GAE advantage, 0) over the steps.
+    pub fn positive_value_loss(&self) -> f32 {
+        self.positive_advantage_sum / self.steps.max(1) as f32
+    }
+
+    /// The critic's mean value over the steps.
+    pub fn mean_value(&self) -> f32 {
+        self.value_sum / self.steps.max(1) as f32
+    }
+
+    pub fn mean_discounted_return(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.discounted_return_sum / self.episodes as f32)
+    }
+
+    pub fn success_factor(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.successes as f32 / self.episodes as f32)
+    }
+
+    /// Adds another env's score on the same level.
+    pub fn merge(&mut self, other: &LevelScore) {
+        self.steps += other.steps;
+        self.positive_advantage_sum += other.positive_advantage_sum;
+        self.value_sum += other.value_sum;
+        self.episodes += other.episodes;
+        self.successes += other.successes;
+        self.discounted_return_sum += other.discounted_return_sum;
+        self.max_discounted_return = match (self.max_discounted_return, other.max_discounted_return)
+        {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+    }
+
+    fn add_rollout(&mut self, rollout: &Rollout, env: usize, reward_scale: f32) {
+        for t in 0..rollout.steps {
+            let k = t * rollout.envs + env;
+            self.positive_advantage_sum += rollout.advantages[k].max(0.0) / reward_scale;
+            self.value_sum += rollout.values[k] / reward_scale;
+        }
+        self.steps += rollout.steps as u32;
+    }
+
+    /// Counts a finished episode on the level.
+    pub fn add_episode(&mut self, success: bool, discounted_return: f32) {
+        self.episodes += 1;
+        self.successes += u32::from(success);
+        self.discounted_return_sum += discounted_return;
+        self.max_discounted_return = Some(
+            self.max_discounted_return
+                .map_or(discounted_return, |m| m.max(discounted_return)),
+        );
     }
 }
 
@@ -130,8 +200,8 @@ struct Stats {
 }
 
 impl Stats {
-    /// Books env `i`'s last step; returns whether it finished an episode.
-    fn book(&mut self, step: &VecBuffers, i: usize, gamma: f32) -> bool {
+    /// Books env `i`'s last step; returns the episode it finished, if any.
+    fn book(&mut self, step: &VecBuffers, i: usize, gamma: f32) -> Option<EpisodeRecord> {
         let info = step.infos[i];
         let finished = self.tracker.record(
             i,
@@ -144,7 +214,7 @@ impl Stats {
         if let Some(record) = finished {
             self.window.push(record);
         }
-        finished.is_some()
+        finished
     }
 }
 
@@ -237,6 +307,56 @@ impl Trainer {
         self.counters.env_steps
     }
 
+    pub fn episodes(&self) -> u64 {
+        self.counters.episodes
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Puts env `i` on `levels[i % levels.len()]` from now on (every reset returns to it)
+    /// and starts fresh episodes there; the episodes in progress are dropped from the
+    /// statistics. Curricula call this between updates. A2C and PPO only.
+    pub fn set_levels(&mut self, levels: &[Level]) -> Result<()> {
+        if levels.is_empty() {
+            bail!("no levels to train on");
+        }
+        let Learner::OnPolicy { rollout, .. } = &mut self.learner else {
+            bail!("curricula train A2C or PPO agents; DQN is not supported");
+        };
+        let o = self.run.observation_size;
+        for (i, env) in self.venv.envs_mut().iter_mut().enumerate() {
+            env.load_level(levels[i % levels.len()].clone())?;
+            self.current[i * o..(i + 1) * o].copy_from_slice(env.observation());
+        }
+        rollout.obs[..self.current.len()].copy_from_slice(&self.current);
+        self.stats.tracker = EpisodeTracker::new(self.run.train.envs);
+        Ok(())
+    }
+
+    /// One rollout on the envs' current levels and, with `learn`, one update (robust PLR
+    /// scores new levels without learning from them). Returns the metrics row, also
+    /// written to `metrics.csv`, and each env's score over the rollout.
+    pub fn rollout(&mut self, learn: bool) -> Result<(MetricsRow, Vec<LevelScore>)> {
+        if !matches!(self.learner, Learner::OnPolicy { .. }) {
+            bail!("curricula train A2C or PPO agents; DQN is not supported");
+        }
+        let start = Instant::now();
+        let elapsed_before = self.counters.elapsed_s;
+        let steps_before = self.counters.env_steps;
+        let mut scores = vec![LevelScore::default(); self.run.train.envs];
+        let losses = self.on_policy_rollout(learn, Some(&mut scores))?;
+        let elapsed = elapsed_before + start.elapsed().as_secs_f64();
+        let row = self.finish_update(losses, steps_before, start, elapsed)?;
+        Ok((row, scores))
+    }
+
+    /// Writes a checkpoint now (a curriculum's own checkpoints call this).
+    pub fn save(&self) -> Result<()> {
+        self.checkpoint()
+    }
+
     /// The trained policy as it is now, for evaluation.
     pub fn policy(&self) -> Result<MlpPolicy> {
         let seed = self.run.seed;
@@ -261,30 +381,8 @@ impl Trainer {
                 Learner::OnPolicy { .. } => self.on_policy_update()?,
                 Learner::Dqn { .. } => self.dqn_update()?,
             };
-            if losses.non_finite {
-                return Err(Diverged {
-                    update: self.counters.update + 1,
-                    dir: self.dir.clone(),
-                }
-                .into());
-            }
-            self.counters.update += 1;
-            self.counters.elapsed_s = elapsed_before + start.elapsed().as_secs_f64();
-            let steps = self.counters.env_steps - steps_before;
-            last = MetricsRow {
-                update: self.counters.update,
-                env_steps: self.counters.env_steps,
-                episodes: self.counters.episodes,
-                mean_return: self.stats.window.mean_return(),
-                mean_discounted_return: self.stats.window.mean_discounted_return(),
-                success_factor: self.stats.window.success_factor(),
-                policy_loss: losses.policy,
-                value_loss: losses.value,
-                entropy: losses.entropy,
-                steps_per_s: (steps as f64 / update_start.elapsed().as_secs_f64()) as f32,
-                elapsed_s: self.counters.elapsed_s as f32,
-            };
-            self.metrics.write(&last)?;
+            let elapsed = elapsed_before + start.elapsed().as_secs_f64();
+            last = self.finish_update(losses, steps_before, update_start, elapsed)?;
             if self
                 .counters
                 .update
@@ -300,7 +398,54 @@ impl Trainer {
         Ok(last)
     }
 
+    /// Counts an update that started at `update_start` and writes its metrics row, with
+    /// `elapsed` seconds of training in all; a non-finite loss is [`Diverged`].
+    fn finish_update(
+        &mut self,
+        losses: super::on_policy::Losses,
+        steps_before: u64,
+        update_start: Instant,
+        elapsed: f64,
+    ) -> Result<MetricsRow> {
+        if losses.non_finite {
+            return Err(Diverged {
+                update: self.counters.update + 1,
+                dir: self.dir.clone(),
+            }
+            .into());
+        }
+        self.counters.update += 1;
+        let seconds = update_start.elapsed().as_secs_f64();
+        self.counters.elapsed_s = elapsed;
+        let steps = self.counters.env_steps - steps_before;
+        let row = MetricsRow {
+            update: self.counters.update,
+            env_steps: self.counters.env_steps,
+            episodes: self.counters.episodes,
+            mean_return: self.stats.window.mean_return(),
+            mean_discounted_return: self.stats.window.mean_discounted_return(),
+            success_factor: self.stats.window.success_factor(),
+            policy_loss: losses.policy,
+            value_loss: losses.value,
+            entropy: losses.entropy,
+            steps_per_s: (steps as f64 / seconds) as f32,
+            elapsed_s: self.counters.elapsed_s as f32,
+        };
+        self.metrics.write(&row)?;
+        Ok(row)
+    }
+
     fn on_policy_update(&mut self) -> Result<super::on_policy::Losses> {
+        self.on_policy_rollout(true, None)
+    }
+
+    /// One rollout of every env and, with `learn`, the update on it. With `scores`, also
+    /// each env's [`LevelScore`] over the rollout.
+    fn on_policy_rollout(
+        &mut self,
+        learn: bool,
+        mut scores: Option<&mut Vec<LevelScore>>,
+    ) -> Result<super::on_policy::Losses> {
         let Learner::OnPolicy { net, rollout } = &mut self.learner else {
             unreachable!("called for on-policy learners only")
         };
@@ -338,7 +483,11 @@ impl Trainer {
                 let k = t * envs + i;
                 rollout.rewards[k] = self.step.rewards[i] * self.run.train.reward_scale;
                 rollout.dones[k] = self.step.terminated[i] || self.step.truncated[i];
-                self.counters.episodes += u64::from(self.stats.book(&self.step, i, gamma));
+                let finished = self.stats.book(&self.step, i, gamma);
+                self.counters.episodes += u64::from(finished.is_some());
+                if let (Some(record), Some(scores)) = (finished, scores.as_deref_mut()) {
+                    scores[i].add_episode(record.success, record.discounted_return);
+                }
             }
             // Time limits are not part of the task: bootstrap through them with V(final).
             let truncated: Vec<usize> = (0..envs).filter(|&i| self.step.truncated[i]).collect();
@@ -359,7 +508,20 @@ impl Trainer {
         let values = net.critic.forward(&x)?.flatten_all()?.to_vec1::<f32>()?;
         rollout.values[last * envs..].copy_from_slice(&values);
         rollout.compute_advantages(gamma, self.run.train.gae_lambda);
-        let losses = net.update(rollout, &self.run.train, &mut self.rng)?;
+        let scheduled = TrainConfig {
+            entropy_coef: self.run.train.entropy_coef_at(self.counters.env_steps),
+            ..self.run.train.clone()
+        };
+        if let Some(scores) = scores {
+            for (i, score) in scores.iter_mut().enumerate() {
+                score.add_rollout(rollout, i, self.run.train.reward_scale);
+            }
+        }
+        let losses = if learn {
+            net.update(rollout, &scheduled, &mut self.rng)?
+        } else {
+            super::on_policy::Losses::default()
+        };
         if !losses.non_finite {
             rollout.carry_over();
             self.counters.env_steps += (rollout.steps * envs) as u64;
@@ -425,7 +587,8 @@ impl Trainer {
                 net.target.copy_from(&net.q)?;
             }
             for i in 0..envs {
-                self.counters.episodes += u64::from(self.stats.book(&self.step, i, t.gamma));
+                self.counters.episodes +=
+                    u64::from(self.stats.book(&self.step, i, t.gamma).is_some());
             }
         }
         if trained > 0.0 {

@@ -1,9 +1,12 @@
 //! The command line. Every subcommand is a thin layer over the library.
 
 mod bench;
+mod eval;
+mod experiment;
 mod level;
 mod sim_args;
 mod train;
+mod ued;
 
 use std::process::ExitCode;
 
@@ -29,8 +32,15 @@ enum Command {
     Level(level::LevelCommand),
     /// Train an agent (A2C, PPO or DQN).
     Train(Box<train::TrainArgs>),
+    /// Train a protagonist on a curriculum (UED): thesis, dr, paired, plr or accel.
+    Ued(Box<ued::UedArgs>),
     /// Redraw a run's learning curve from its metrics.csv.
     Curve(train::CurveArgs),
+    /// Evaluate a policy on the thesis grid or on level files, or compare evaluations.
+    Eval(Box<eval::EvalArgs>),
+    /// Whole experimental protocols: train, evaluate on the grid, report.
+    #[command(subcommand)]
+    Experiment(experiment::ExperimentCommand),
 }
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
@@ -48,6 +58,18 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Some(Command::Level(command)) => level::run(command),
         Some(Command::Train(args)) => {
             train::run(*args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Eval(args)) => {
+            eval::run(*args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Experiment(command)) => {
+            experiment::run(command)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Ued(args)) => {
+            ued::run(*args)?;
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Curve(args)) => {

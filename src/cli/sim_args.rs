@@ -161,3 +161,27 @@ impl SimArgs {
         Ok(c)
     }
 }
+
+/// A run's budget: whatever is reached first ends it (10 M env steps when none is given).
+#[derive(Args, Debug, Clone, Copy)]
+pub struct BudgetArgs {
+    /// Budget in environment steps (of all agents, for curricula).
+    #[arg(long)]
+    pub env_steps: Option<u64>,
+    /// Budget in finished (protagonist) episodes: the thesis's E_tot.
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Stop after this many minutes of wall time (with a final checkpoint).
+    #[arg(long)]
+    pub max_minutes: Option<f64>,
+}
+
+impl BudgetArgs {
+    pub fn budget(&self) -> quadseek::agent::Budget {
+        quadseek::agent::Budget {
+            env_steps: self.env_steps,
+            episodes: self.episodes,
+            max_minutes: self.max_minutes,
+        }
+    }
+}

@@ -12,10 +12,10 @@ use quadseek::agent::metrics::read_metrics;
 use quadseek::agent::{
     Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
 };
-use quadseek::eval::{evaluate, evaluate_grid};
-use quadseek::sim::{Level, SimConfig};
+use quadseek::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
+use quadseek::sim::Level;
 
-use super::sim_args::{EnvChoice, SimArgs};
+use super::sim_args::{BudgetArgs, EnvChoice, SimArgs};
 
 #[derive(Args, Debug)]
 pub struct TrainArgs {
@@ -24,15 +24,8 @@ pub struct TrainArgs {
     /// a2c (the thesis's), ppo or dqn.
     #[arg(long, default_value = "ppo")]
     pub algo: Algorithm,
-    /// Budget in environment steps (default 10,000,000 when no budget is given).
-    #[arg(long, conflicts_with = "episodes")]
-    pub env_steps: Option<u64>,
-    /// Budget in finished episodes.
-    #[arg(long)]
-    pub episodes: Option<u64>,
-    /// Stop after this many minutes of wall time (with a final checkpoint).
-    #[arg(long)]
-    pub max_minutes: Option<f64>,
+    #[command(flatten)]
+    pub budget: BudgetArgs,
     /// Parallel environments (default: the algorithm's).
     #[arg(long)]
     pub envs: Option<usize>,
@@ -44,6 +37,18 @@ pub struct TrainArgs {
     /// Learning rate (default: the algorithm's).
     #[arg(long)]
     pub lr: Option<f64>,
+    /// Discount factor (default 0.99).
+    #[arg(long)]
+    pub gamma: Option<f32>,
+    /// Entropy bonus coefficient of A2C and PPO (default: the algorithm's).
+    #[arg(long)]
+    pub entropy_coef: Option<f32>,
+    /// Anneal the entropy bonus linearly to this value…
+    #[arg(long, requires = "entropy_decay_steps")]
+    pub entropy_coef_end: Option<f32>,
+    /// …over this many env steps.
+    #[arg(long)]
+    pub entropy_decay_steps: Option<u64>,
     /// Steps per environment between updates (default: the algorithm's).
     #[arg(long)]
     pub rollout_steps: Option<usize>,
@@ -82,6 +87,18 @@ impl TrainArgs {
         if let Some(v) = self.lr {
             t.learning_rate = v;
         }
+        if let Some(v) = self.gamma {
+            t.gamma = v;
+        }
+        if let Some(v) = self.entropy_coef {
+            t.entropy_coef = v;
+        }
+        if let Some(v) = self.entropy_coef_end {
+            t.entropy_coef_end = v;
+        }
+        if let Some(v) = self.entropy_decay_steps {
+            t.entropy_decay_steps = v;
+        }
         if let Some(v) = self.rollout_steps {
             t.rollout_steps = v;
         }
@@ -95,14 +112,6 @@ impl TrainArgs {
             t.checkpoint_every = v;
         }
         t
-    }
-
-    fn budget(&self) -> Budget {
-        Budget {
-            env_steps: self.env_steps,
-            episodes: self.episodes,
-            max_minutes: self.max_minutes,
-        }
     }
 }
 
@@ -140,7 +149,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
         .clone()
         .or(args.resume.clone())
         .expect("one of them is set");
-    let budget = args.budget();
+    let budget = args.budget.budget();
     let bar = progress_bar(budget, trainer.env_steps());
     let mut observer = |row: &MetricsRow| {
         bar.set_position(row.env_steps);
@@ -194,19 +203,11 @@ fn draw_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()> {
     let title = format!(
         "{} on env {}, seed {}",
         run.train.algorithm,
-        env_name(run),
+        quadseek::eval::report::env_name(run),
         run.seed
     );
     quadseek::plot::learning_curve(&rows, &title, out)
         .with_context(|| format!("cannot draw {}", out.display()))
-}
-
-fn env_name(run: &RunConfig) -> String {
-    match run.env {
-        EnvSpec::Grid => "grid".into(),
-        EnvSpec::Single => format!("{}×{}/{}", run.sim.width, run.sim.height, run.sim.obstacles),
-        EnvSpec::Level(_) => "a level file".into(),
-    }
 }
 
 /// Greedy success on fresh levels (seeds the training never used).
@@ -234,28 +235,26 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
             println!("greedy_success_factor: {:.3}", tally.success_factor());
         }
         EnvSpec::Single => {
-            let tally = evaluate(
-                &mut policy,
-                &run.sim,
-                episodes,
-                seed,
-                quadseek::agent::ActionMode::Greedy,
-            )?;
+            let options = EvalOptions::default();
+            let tally =
+                evaluate_fresh(&run.sim, episodes, seed, &options, |s| policy.with_seed(s))?;
             println!(
-                "greedy evaluation on {episodes} fresh levels: {} successes, {} collisions, {} timeouts",
+                "greedy evaluation on {episodes} fresh feasible levels: {} successes, {} collisions, {} timeouts",
                 tally.successes, tally.collisions, tally.timeouts
             );
             println!("greedy_success_factor: {:.3}", tally.success_factor());
         }
         EnvSpec::Grid => {
-            let base: SimConfig = run.sim.clone();
-            let cells = evaluate_grid(&mut policy, &base, episodes, seed)?;
+            let grid = thesis_grid(episodes, run.sim.object_size, seed)?;
+            let cells = evaluate_grid(&run.sim, &grid, &EvalOptions::default(), |s| {
+                policy.with_seed(s)
+            })?;
             let mut sum = 0.0;
-            for (preset, tally) in &cells {
-                println!("env {preset}: {:.3}", tally.success_factor());
-                sum += tally.success_factor();
+            for cell in &cells {
+                println!("env {}: {:.3}", cell.preset, cell.tally.success_factor());
+                sum += cell.tally.success_factor();
             }
-            println!("greedy_success_factor: {:.3}", sum / cells.len() as f32);
+            println!("greedy_success_factor: {:.3}", sum / cells.len() as f64);
         }
     }
     Ok(())

@@ -1,116 +1,185 @@
 //! Evaluation: how often a policy reaches the target without a collision (the thesis's
-//! success factor) on fresh seeded levels.
+//! success factor), on the seeded 3×3 test grid or on level files, with Wilson intervals,
+//! figures and reports.
+//!
+//! - [`levels`]: which levels are flown (the grid's fixed seeds, the A* check, level files).
+//! - [`runner`]: flying them on all cores, deterministically.
+//! - [`stats`]: outcome counts and intervals.
+//! - [`report`]: `results.json`, `summary.md`, heatmaps, boxplots and comparisons.
+//! - [`trajectory`]: recorded episodes for the app and rerun.
+
+pub mod levels;
+pub mod report;
+pub mod runner;
+pub mod stats;
+pub mod trajectory;
+
+use std::path::PathBuf;
+
+use thiserror::Error;
 
 use crate::agent::{ActionMode, Policy};
-use crate::sim::{Env, EnvPreset, Outcome, SimConfig, SimError, derive_seed};
+use crate::sim::{Env, EnvPreset, Outcome, SimConfig, SimError};
 
-/// Outcomes of a batch of evaluation episodes.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Tally {
-    pub episodes: u32,
-    pub successes: u32,
-    pub collisions: u32,
-    pub timeouts: u32,
+pub use levels::{GridCell, NamedLevel, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, thesis_grid};
+pub use runner::{EvalOptions, fly_levels};
+pub use stats::{EpisodeSummary, Tally, wilson_interval};
+pub use trajectory::{Trajectory, TrajectoryStep};
+
+#[derive(Debug, Error)]
+pub enum EvalError {
+    #[error("{}: {message}", path.display())]
+    Io { path: PathBuf, message: String },
+    #[error("level file {}: {message}", path.display())]
+    Level { path: PathBuf, message: String },
+    #[error("cannot draw the test grid: {0}")]
+    Grid(String),
+    #[error("{0}")]
+    Policy(String),
+    #[error("cannot start the evaluation threads: {0}")]
+    Threads(String),
+    #[error(transparent)]
+    Sim(#[from] SimError),
 }
 
-impl Tally {
-    pub fn success_factor(&self) -> f32 {
-        if self.episodes == 0 {
-            0.0
-        } else {
-            self.successes as f32 / self.episodes as f32
-        }
-    }
+/// A grid cell's results.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellOutcome {
+    pub preset: EnvPreset,
+    pub obstacles: usize,
+    pub tally: Tally,
+    pub trajectories: Vec<Trajectory>,
 }
 
-/// Flies `episodes` levels of `config`, level `k` drawn from `derive_seed(seed, k)`, one
-/// episode each with the policy acting in `mode`.
-pub fn evaluate(
-    policy: &mut dyn Policy,
+/// A level file's results.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelOutcome {
+    pub name: String,
+    pub tally: Tally,
+    pub trajectories: Vec<Trajectory>,
+}
+
+/// Flies every level of `grid` under `config` (the policy's sensors, actions and reward).
+/// All cells share one job list, so every core stays busy to the end.
+pub fn evaluate_grid<P, F>(
     config: &SimConfig,
-    episodes: u32,
-    seed: u64,
-    mode: ActionMode,
-) -> Result<Tally, SimError> {
-    let mut env = Env::new(config.clone(), derive_seed(seed, 0))?;
-    let mut tally = Tally::default();
-    for k in 0..episodes {
-        if k > 0 {
-            env.reset(Some(derive_seed(seed, u64::from(k))))?;
-        }
-        tally.add(run_episode(policy, &mut env, mode)?);
-    }
-    Ok(tally)
+    grid: &[GridCell],
+    options: &EvalOptions,
+    make_policy: F,
+) -> Result<Vec<CellOutcome>, EvalError>
+where
+    P: Policy,
+    F: Fn(u64) -> P + Sync,
+{
+    let levels: Vec<(String, &crate::sim::Level)> = grid
+        .iter()
+        .flat_map(|cell| {
+            cell.levels
+                .iter()
+                .enumerate()
+                .map(move |(k, level)| (format!("env {} #{k}", cell.preset), level))
+        })
+        .collect();
+    let mut runs = fly_levels(config, &levels, options, make_policy)?.into_iter();
+    Ok(grid
+        .iter()
+        .map(|cell| {
+            let mut tally = Tally::default();
+            let mut trajectories = Vec::new();
+            for run in runs.by_ref().take(cell.levels.len()) {
+                run.episodes.iter().for_each(|e| tally.add(e));
+                trajectories.extend(run.trajectories);
+            }
+            CellOutcome {
+                preset: cell.preset,
+                obstacles: cell.obstacles,
+                tally,
+                trajectories,
+            }
+        })
+        .collect())
 }
 
-/// `episodes` episodes in `env` as it stands (a fixed level flies the same level each time).
+/// Flies every level of a suite under `config`.
+pub fn evaluate_suite<P, F>(
+    config: &SimConfig,
+    suite: &[NamedLevel],
+    options: &EvalOptions,
+    make_policy: F,
+) -> Result<Vec<LevelOutcome>, EvalError>
+where
+    P: Policy,
+    F: Fn(u64) -> P + Sync,
+{
+    let levels: Vec<(String, &crate::sim::Level)> =
+        suite.iter().map(|l| (l.name.clone(), &l.level)).collect();
+    let runs = fly_levels(config, &levels, options, make_policy)?;
+    Ok(suite
+        .iter()
+        .zip(runs)
+        .map(|(named, run)| LevelOutcome {
+            name: named.name.clone(),
+            tally: run.episodes.iter().collect(),
+            trajectories: run.trajectories,
+        })
+        .collect())
+}
+
+/// Greedy or sampled success on `count` fresh feasible levels of `config` drawn from `seed`
+/// (training's final report).
+pub fn evaluate_fresh<P, F>(
+    config: &SimConfig,
+    count: u32,
+    seed: u64,
+    options: &EvalOptions,
+    make_policy: F,
+) -> Result<Tally, EvalError>
+where
+    P: Policy,
+    F: Fn(u64) -> P + Sync,
+{
+    let levels = levels::fresh_levels(config, count, seed)?;
+    let named: Vec<(String, &crate::sim::Level)> = levels
+        .iter()
+        .enumerate()
+        .map(|(k, level)| (format!("level {k}"), level))
+        .collect();
+    let runs = fly_levels(config, &named, options, make_policy)?;
+    Ok(runs.iter().flat_map(|r| &r.episodes).collect())
+}
+
+/// `episodes` episodes in `env` as it stands, one after another on this thread (a fixed
+/// level flies the same level each time).
 pub fn evaluate_env(
     policy: &mut dyn Policy,
     env: &mut Env,
     episodes: u32,
     mode: ActionMode,
 ) -> Result<Tally, SimError> {
+    let gamma = EvalOptions::default().gamma;
     let mut tally = Tally::default();
+    let mut action = [0u32];
     for k in 0..episodes {
         if k > 0 {
             env.reset(None)?;
         }
-        tally.add(run_episode(policy, env, mode)?);
+        let (mut discounted, mut discount) = (0.0f32, 1.0f32);
+        loop {
+            policy.act(env.observation(), mode, &mut action);
+            let step = env.step(action[0])?;
+            discounted += discount * step.reward;
+            discount *= gamma;
+            let info = step.info;
+            if info.outcome != Outcome::Running {
+                tally.add(&EpisodeSummary {
+                    outcome: info.outcome,
+                    steps: info.episode_steps,
+                    episode_return: info.episode_return,
+                    discounted_return: discounted,
+                });
+                break;
+            }
+        }
     }
     Ok(tally)
-}
-
-/// Flies the episode `env` is in to its end.
-fn run_episode(
-    policy: &mut dyn Policy,
-    env: &mut Env,
-    mode: ActionMode,
-) -> Result<Outcome, SimError> {
-    let mut action = [0u32];
-    loop {
-        policy.act(env.observation(), mode, &mut action);
-        let step = env.step(action[0])?;
-        if step.terminated || step.truncated {
-            return Ok(step.info.outcome);
-        }
-    }
-}
-
-impl Tally {
-    fn add(&mut self, outcome: Outcome) {
-        self.episodes += 1;
-        match outcome {
-            Outcome::ReachedTarget => self.successes += 1,
-            Outcome::Collided => self.collisions += 1,
-            Outcome::TimedOut | Outcome::Running => self.timeouts += 1,
-        }
-    }
-}
-
-/// [`evaluate`] on every cell of the 3×3 grid (`base` gives all but size and density).
-pub fn evaluate_grid(
-    policy: &mut dyn Policy,
-    base: &SimConfig,
-    episodes_per_cell: u32,
-    seed: u64,
-) -> Result<Vec<(EnvPreset, Tally)>, SimError> {
-    EnvPreset::grid()
-        .enumerate()
-        .map(|(i, preset)| {
-            let config = SimConfig {
-                width: preset.width(),
-                height: preset.height(),
-                obstacles: preset.obstacle_count(base.object_size),
-                ..base.clone()
-            };
-            let tally = evaluate(
-                policy,
-                &config,
-                episodes_per_cell,
-                derive_seed(seed, i as u64),
-                ActionMode::Greedy,
-            )?;
-            Ok((preset, tally))
-        })
-        .collect()
 }

@@ -130,6 +130,11 @@ pub struct SimConfig {
     pub object_size: f32,
     /// Lidar rays: odd spreads them over 180° in front, even over 360°.
     pub rays: usize,
+    /// The thesis gives no value. 40 px (a little over one object) because the thesis
+    /// reward's laser term, 6 × (min reading − 1), reaches as far as the lidar does: at
+    /// 160 px it penalises nearly every step of env 2.2 and crashing early becomes the
+    /// cheaper way out. Trained agents: 0.73 / 0.79 / 0.90 success at 160 / 80 / 40 px
+    /// (BENCHMARKS.md).
     pub lidar_range: f32,
     /// Beyond this distance the target sensor gives only the direction.
     pub target_range: f32,
@@ -162,7 +167,7 @@ impl Default for SimConfig {
             obstacles: preset.obstacle_count(DEFAULT_OBJECT_SIZE),
             object_size: DEFAULT_OBJECT_SIZE,
             rays: 9,
-            lidar_range: 160.0,
+            lidar_range: 40.0,
             target_range: 400.0,
             action_set: ActionSet::Thesis12,
             reward: "thesis".to_owned(),

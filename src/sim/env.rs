@@ -585,7 +585,11 @@ mod tests {
             w: 32.0,
             h: 320.0,
         });
-        let mut env = Env::from_level(SimConfig::default(), level).unwrap();
+        let config = SimConfig {
+            lidar_range: 160.0,
+            ..SimConfig::default()
+        };
+        let mut env = Env::from_level(config, level).unwrap();
         let obs = env.observation().to_vec();
         // Straight ahead: forward = 300 / 400, lateral = 0; centre ray sees the wall 134 px away.
         assert!(

@@ -70,6 +70,17 @@ impl Nearby {
         self.max_y.clear();
     }
 
+    fn reserve(&mut self, n: usize) {
+        for v in [
+            &mut self.min_x,
+            &mut self.min_y,
+            &mut self.max_x,
+            &mut self.max_y,
+        ] {
+            v.reserve(n);
+        }
+    }
+
     fn push(&mut self, min: Vec2, max: Vec2) {
         self.min_x.push(min.x);
         self.min_y.push(min.y);
@@ -254,6 +265,9 @@ impl World {
         }
         out.key = key;
         out.clear();
+        // Room for every obstacle of the level up front: growing on the rare crowded
+        // spot would allocate mid-episode (the hot path allocates nothing).
+        out.reserve(self.len());
         self.any_in(range, |j| {
             let b = self.aabb(j);
             out.push(b.min, b.max);

@@ -1,0 +1,99 @@
+//! `quadseek experiment thesis`: the thesis's whole protocol in one command.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use quadseek::agent::Algorithm;
+use quadseek::eval::THESIS_LEVELS_PER_CELL;
+use quadseek::experiment::thesis::{Progress, agents};
+use quadseek::experiment::{ThesisExperiment, run_thesis};
+
+#[derive(Subcommand, Debug)]
+pub enum ExperimentCommand {
+    /// Section 5.1.1: agents trained at env 1.1, 2.2 and 3.3 for the thesis's 35k and 50k
+    /// episodes (mapped to env steps), each evaluated on the grid, one report.md.
+    Thesis(ThesisArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ThesisArgs {
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Multiplies every training budget (0.1 for a quick run).
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Training algorithm of the agents.
+    #[arg(long, default_value = "ppo")]
+    pub algo: Algorithm,
+    /// Feasible levels per grid cell.
+    #[arg(long, default_value_t = THESIS_LEVELS_PER_CELL)]
+    pub levels_per_cell: u32,
+    /// Evaluation threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+pub fn run(command: ExperimentCommand) -> Result<()> {
+    match command {
+        ExperimentCommand::Thesis(args) => thesis(args),
+    }
+}
+
+fn thesis(args: ThesisArgs) -> Result<()> {
+    let experiment = ThesisExperiment {
+        out: args.out,
+        scale: args.scale,
+        seed: args.seed,
+        algorithm: args.algo,
+        levels_per_cell: args.levels_per_cell,
+        threads: args.threads,
+    };
+    let total: u64 = if args.scale > 0.0 {
+        agents(args.scale).iter().map(|a| a.env_steps).sum()
+    } else {
+        0
+    };
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {human_pos}/{human_len} {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let mut before = 0u64;
+    let mut current = 0u64;
+    let report = run_thesis(&experiment, &mut |p| match p {
+        Progress::Training {
+            index,
+            count,
+            agent,
+        } => {
+            before += current;
+            current = 0;
+            bar.set_position(before);
+            bar.set_message(format!("agent {}/{count}: {}", index + 1, agent.name()));
+        }
+        Progress::Update(row) => {
+            current = row.env_steps;
+            bar.set_position(before + current);
+        }
+        Progress::Evaluated {
+            agent,
+            mean_success_factor,
+        } => {
+            bar.println(format!(
+                "{}: mean success factor {:.3} over the grid",
+                agent.name(),
+                mean_success_factor
+            ));
+        }
+    })?;
+    bar.finish_and_clear();
+    println!("wrote {}", report.display());
+    Ok(())
+}

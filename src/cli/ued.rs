@@ -1,0 +1,166 @@
+//! `quadseek ued`: train a protagonist on a curriculum.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use quadseek::agent::{Algorithm, Control, TrainConfig};
+use quadseek::ued::plr::ScoreFunction;
+use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
+
+use super::sim_args::{BudgetArgs, SimArgs};
+
+#[derive(Args, Debug)]
+pub struct UedArgs {
+    /// thesis, dr, paired, plr or accel.
+    #[arg(long, required_unless_present = "resume")]
+    pub method: Option<Method>,
+    /// The thesis method's pre-trained antagonist (a `train` run directory).
+    #[arg(long, value_name = "DIR")]
+    pub antagonist: Option<PathBuf>,
+    /// The antagonist's pre-training counts towards --env-steps.
+    #[command(flatten)]
+    pub budget: BudgetArgs,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory.
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the run in DIR from its last checkpoint.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["method", "out"])]
+    pub resume: Option<PathBuf>,
+    /// The agents' algorithm: ppo or a2c.
+    #[arg(long, default_value = "ppo")]
+    pub algo: Algorithm,
+    /// Parallel environments of each agent.
+    #[arg(long)]
+    pub envs: Option<usize>,
+    /// Hidden layer widths, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub hidden: Option<Vec<usize>>,
+    /// Steps each env flies a proposed level before the next proposal.
+    #[arg(long, default_value_t = 256)]
+    pub cycle_steps: usize,
+    /// Maximum obstacle density of generated levels (all methods).
+    #[arg(long, default_value_t = 0.075)]
+    pub density_max: f32,
+    /// Thesis: success factor that lets difficulty grow (SF).
+    #[arg(long)]
+    pub sf: Option<f32>,
+    /// Thesis: training episodes per level and iteration (E_train).
+    #[arg(long)]
+    pub e_train: Option<u32>,
+    /// Thesis: evaluation episodes per agent and iteration (E_val).
+    #[arg(long)]
+    pub e_val: Option<u32>,
+    /// Thesis: median regret at or above which difficulty drops (REGRET).
+    #[arg(long)]
+    pub regret: Option<f32>,
+    /// Thesis: iterations at one difficulty before the layout is redrawn.
+    #[arg(long)]
+    pub tries: Option<u32>,
+    /// Thesis: smallest and largest growth factor of width and height.
+    #[arg(long)]
+    pub increase_min: Option<f32>,
+    #[arg(long)]
+    pub increase_max: Option<f32>,
+    /// PLR/ACCEL: level buffer capacity.
+    #[arg(long)]
+    pub buffer_size: Option<usize>,
+    /// PLR/ACCEL: probability of replaying from the buffer.
+    #[arg(long)]
+    pub replay_prob: Option<f32>,
+    /// PLR/ACCEL: rank temperature β.
+    #[arg(long)]
+    pub temperature: Option<f32>,
+    /// PLR/ACCEL: staleness mixing ρ.
+    #[arg(long)]
+    pub staleness: Option<f32>,
+    /// PLR/ACCEL: level score, pvl (positive value loss) or maxmc.
+    #[arg(long)]
+    pub score: Option<ScoreFunction>,
+    /// ACCEL: edits per replayed level.
+    #[arg(long)]
+    pub num_edits: Option<u32>,
+    #[command(flatten)]
+    pub sim: SimArgs,
+}
+
+impl UedArgs {
+    fn config(&self, method: Method) -> Result<UedConfig> {
+        let mut c = UedConfig::new(method, self.seed);
+        c.sim = self.sim.config()?;
+        c.train = TrainConfig::defaults(self.algo);
+        if let Some(v) = self.envs {
+            c.train.envs = v;
+        }
+        if let Some(v) = &self.hidden {
+            c.train.hidden = v.clone();
+        }
+        c.cycle_steps = self.cycle_steps;
+        c.ranges.max_density = self.density_max;
+        c.antagonist = self.antagonist.clone();
+        let t = &mut c.thesis;
+        set(&mut t.target_sf, self.sf);
+        set(&mut t.train_episodes, self.e_train);
+        set(&mut t.eval_episodes, self.e_val);
+        set(&mut t.regret_threshold, self.regret);
+        set(&mut t.tries, self.tries);
+        set(&mut t.increase_min, self.increase_min);
+        set(&mut t.increase_max, self.increase_max);
+        let p = &mut c.plr;
+        set(&mut p.capacity, self.buffer_size);
+        set(&mut p.replay_prob, self.replay_prob);
+        set(&mut p.temperature, self.temperature);
+        set(&mut p.staleness, self.staleness);
+        set(&mut p.score, self.score);
+        set(&mut c.accel.num_edits, self.num_edits);
+        Ok(c)
+    }
+}
+
+fn set<T>(field: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *field = v;
+    }
+}
+
+pub fn run(args: UedArgs) -> Result<()> {
+    let mut run = match (&args.resume, args.method, &args.out) {
+        (Some(dir), ..) => UedRun::resume(dir)?,
+        (None, Some(method), Some(out)) => UedRun::new(args.config(method)?, out)?,
+        _ => bail!("give --method and --out for a new run, or --resume DIR"),
+    };
+    let budget = args.budget.budget();
+    let bar = match budget.env_steps {
+        Some(total) => ProgressBar::new(total),
+        None => ProgressBar::new_spinner(),
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {human_pos}/{human_len} {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let mut observer = |row: &UedRow, _: &quadseek::ued::Step| {
+        bar.set_position(row.env_steps);
+        bar.set_message(format!(
+            "it {} | {:.0}×{:.0}, {:.1} obstacles | SF {:.2} | regret {:.1}",
+            row.iteration, row.width, row.height, row.obstacles, row.protagonist_sf, row.regret
+        ));
+        Control::Continue
+    };
+    let last = run.run(budget, &mut observer)?;
+    bar.finish_and_clear();
+    println!(
+        "{}: {} iterations, {} env steps; last level {:.0}×{:.0} with {:.1} obstacles",
+        run.config().method,
+        last.iteration,
+        last.env_steps,
+        last.width,
+        last.height,
+        last.obstacles
+    );
+    Ok(())
+}

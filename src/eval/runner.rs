@@ -1,0 +1,151 @@
+//! Flying levels in parallel, deterministically.
+//!
+//! Every episode is a job with its own environment and its own policy instance, seeded from
+//! the evaluation seed and the job's index; rayon collects the results in job order. So the
+//! numbers depend on the seed alone, never on the thread count or on scheduling.
+
+use rayon::prelude::*;
+
+use super::EvalError;
+use super::stats::EpisodeSummary;
+use super::trajectory::{Trajectory, TrajectoryStep};
+use crate::agent::{ActionMode, Policy};
+use crate::sim::{Env, Level, SimConfig, derive_seed};
+
+/// How to fly a set of levels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvalOptions {
+    pub mode: ActionMode,
+    /// Episodes per level, each from the level's own start.
+    pub episodes_per_level: u32,
+    /// Seeds sampled actions (greedy episodes do not use it).
+    pub seed: u64,
+    /// Worker threads; 0 means one per core.
+    pub threads: usize,
+    /// Record the first this many episodes (in job order) as trajectories.
+    pub save_trajectories: usize,
+    /// Discount of the reported discounted returns.
+    pub gamma: f32,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            mode: ActionMode::Greedy,
+            episodes_per_level: 1,
+            seed: 0,
+            threads: 0,
+            save_trajectories: 0,
+            gamma: 0.99,
+        }
+    }
+}
+
+/// The results of one level: one summary per episode, and the recorded trajectories.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LevelRun {
+    pub episodes: Vec<EpisodeSummary>,
+    pub trajectories: Vec<Trajectory>,
+}
+
+/// Flies every level of `levels` `options.episodes_per_level` times under `config` (its
+/// sensors, actions and reward; the world size comes from each level). `make_policy(seed)`
+/// builds the policy of one episode.
+pub fn fly_levels<P, F>(
+    config: &SimConfig,
+    levels: &[(String, &Level)],
+    options: &EvalOptions,
+    make_policy: F,
+) -> Result<Vec<LevelRun>, EvalError>
+where
+    P: Policy,
+    F: Fn(u64) -> P + Sync,
+{
+    let per_level = options.episodes_per_level.max(1) as usize;
+    let jobs = levels.len() * per_level;
+    let pool = thread_pool(options.threads)?;
+    let results: Vec<Result<(EpisodeSummary, Option<Trajectory>), EvalError>> =
+        pool.install(|| {
+            (0..jobs)
+                .into_par_iter()
+                .map(|job| {
+                    let (name, level) = &levels[job / per_level];
+                    let episode = job % per_level;
+                    let mut policy = make_policy(derive_seed(options.seed, job as u64));
+                    let record = (job < options.save_trajectories)
+                        .then(|| format!("{name} episode {episode}"));
+                    fly(config, level, &mut policy, options, record)
+                })
+                .collect()
+        });
+    let mut runs = vec![LevelRun::default(); levels.len()];
+    for (job, result) in results.into_iter().enumerate() {
+        let (summary, trajectory) = result?;
+        let run = &mut runs[job / per_level];
+        run.episodes.push(summary);
+        run.trajectories.extend(trajectory);
+    }
+    Ok(runs)
+}
+
+/// A pool of `threads` workers (one per core for 0). A local pool, because the binary
+/// keeps the global one at a single thread for candle.
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, EvalError> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, usize::from)
+    } else {
+        threads
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| EvalError::Threads(e.to_string()))
+}
+
+/// One episode on `level` from its start; with `record`, its trajectory under that name.
+fn fly(
+    config: &SimConfig,
+    level: &Level,
+    policy: &mut dyn Policy,
+    options: &EvalOptions,
+    record: Option<String>,
+) -> Result<(EpisodeSummary, Option<Trajectory>), EvalError> {
+    let mut env = Env::from_level(config.clone(), level.clone())?;
+    if policy.observation_size() != env.observation_size() {
+        return Err(EvalError::Policy(format!(
+            "the policy takes {} observations, the environment gives {}",
+            policy.observation_size(),
+            env.observation_size()
+        )));
+    }
+    let mut steps = record
+        .as_ref()
+        .map(|_| vec![TrajectoryStep::of(&env, None, 0.0)]);
+    let mut action = [0u32];
+    let (mut discounted, mut discount) = (0.0f32, 1.0f32);
+    loop {
+        policy.act(env.observation(), options.mode, &mut action);
+        let step = env.step(action[0])?;
+        let (reward, info) = (step.reward, step.info);
+        discounted += discount * reward;
+        discount *= options.gamma;
+        if let Some(steps) = &mut steps {
+            steps.push(TrajectoryStep::of(&env, Some(action[0]), reward));
+        }
+        if info.outcome.done() {
+            let summary = EpisodeSummary {
+                outcome: info.outcome,
+                steps: info.episode_steps,
+                episode_return: info.episode_return,
+                discounted_return: discounted,
+            };
+            let trajectory = record.zip(steps).map(|(name, steps)| Trajectory {
+                name,
+                level: level.clone(),
+                outcome: info.outcome,
+                steps,
+            });
+            return Ok((summary, trajectory));
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! ACCEL (Parker-Holder et al. 2022, "Evolving Curricula with Regret-Based Environment
+//! Design"): PLR⊥ whose replayed levels are then edited, and the edits scored (without
+//! learning) and offered to the buffer, so difficulty grows from levels at the frontier.
+//!
+//! An edit is one of: move, add or remove an obstacle, move the target, move the start,
+//! resize the world. `num_edits` = 5 follows JaxUED's maze example. An edited level must
+//! still be a valid level; an edit that breaks it is redrawn.
+
+use std::path::Path;
+
+use anyhow::Result;
+use rand::RngExt;
+
+use super::params::{ParamRanges, uniform};
+use super::plr::{Plr, PlrParams};
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_json, save_json};
+use crate::sim::level::Obstacle;
+use crate::sim::{Level, SimConfig, SimRng};
+
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AccelParams {
+    pub num_edits: u32,
+}
+
+impl Default for AccelParams {
+    fn default() -> Self {
+        AccelParams { num_edits: 5 }
+    }
+}
+
+/// Tries per edit before it is skipped.
+const EDIT_TRIES: u32 = 20;
+
+pub struct Accel {
+    plr: Plr,
+    params: AccelParams,
+    ranges: ParamRanges,
+    object_size: f32,
+    /// Levels replayed last iteration, to edit in this one.
+    to_edit: Vec<Level>,
+}
+
+const STATE_FILE: &str = "accel.json";
+
+impl Accel {
+    pub fn new(
+        plr: PlrParams,
+        params: AccelParams,
+        ranges: ParamRanges,
+        base: SimConfig,
+        envs: usize,
+    ) -> Accel {
+        Accel {
+            object_size: base.object_size,
+            plr: Plr::new(plr, ranges, base, envs),
+            params,
+            ranges,
+            to_edit: Vec::new(),
+        }
+    }
+}
+
+/// `level` with `edits` random edits, each kept only if the level stays valid.
+pub fn edit_level(
+    level: &Level,
+    edits: u32,
+    ranges: &ParamRanges,
+    object_size: f32,
+    rng: &mut SimRng,
+) -> Level {
+    let mut out = level.clone();
+    for _ in 0..edits {
+        for _ in 0..EDIT_TRIES {
+            let mut candidate = out.clone();
+            apply_edit(&mut candidate, ranges, object_size, rng);
+            if candidate.validate(object_size).is_ok() {
+                out = candidate;
+                break;
+            }
+        }
+    }
+    out
+}
+
+fn random_point(level: &Level, object_size: f32, rng: &mut SimRng) -> (f32, f32) {
+    let h = object_size / 2.0;
+    (
+        uniform(rng, h, level.width - h),
+        uniform(rng, h, level.height - h),
+    )
+}
+
+fn apply_edit(level: &mut Level, ranges: &ParamRanges, object_size: f32, rng: &mut SimRng) {
+    match rng.random_range(0..6u8) {
+        0 if !level.obstacles.is_empty() => {
+            let i = rng.random_range(0..level.obstacles.len());
+            let (x, y) = random_point(level, object_size, rng);
+            (level.obstacles[i].x, level.obstacles[i].y) = (x, y);
+        }
+        1 if level.obstacles.len()
+            < ranges.max_obstacles(level.width, level.height, object_size) =>
+        {
+            let (x, y) = random_point(level, object_size, rng);
+            level.obstacles.push(Obstacle {
+                x,
+                y,
+                w: object_size,
+                h: object_size,
+            });
+        }
+        2 if !level.obstacles.is_empty() => {
+            let i = rng.random_range(0..level.obstacles.len());
+            level.obstacles.swap_remove(i);
+        }
+        3 => (level.target.x, level.target.y) = random_point(level, object_size, rng),
+        4 => {
+            (level.drone.x, level.drone.y) = random_point(level, object_size, rng);
+            level.drone.angle_deg = uniform(rng, 0.0, 360.0);
+        }
+        5 => {
+            // Resize by up to ±10 % within the ranges; what falls outside is dropped by
+            // validation and the edit redrawn.
+            let f = uniform(rng, 0.9, 1.1);
+            level.width = (level.width * f).clamp(ranges.min_width, ranges.max_width);
+            level.height = (level.height * f).clamp(
+                ranges.min_width * ranges.min_aspect,
+                ranges.max_width * ranges.max_aspect,
+            );
+        }
+        _ => {}
+    }
+}
+
+impl LevelGenerator for Accel {
+    fn method(&self) -> Method {
+        Method::Accel
+    }
+
+    fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
+        if self.to_edit.is_empty() {
+            return self.plr.propose_plr(rng);
+        }
+        let levels = std::mem::take(&mut self.to_edit)
+            .iter()
+            .map(|l| {
+                edit_level(
+                    l,
+                    self.params.num_edits,
+                    &self.ranges,
+                    self.object_size,
+                    rng,
+                )
+            })
+            .collect();
+        Ok(Step::Rollout {
+            levels,
+            learn: false,
+        })
+    }
+
+    fn observe(&mut self, step: &Step, feedback: &Feedback, _rng: &mut SimRng) -> Result<()> {
+        if self.plr.has_pending() {
+            let replayed = self.plr.observe_plr(step, feedback);
+            if !replayed.is_empty() {
+                self.to_edit = step.levels().to_vec();
+            }
+        } else {
+            // Edits were proposed here, not by PLR: score them into the buffer.
+            self.plr.admit(step.levels(), &feedback.protagonist);
+        }
+        Ok(())
+    }
+
+    fn stats(&self) -> GeneratorStats {
+        self.plr.stats()
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        self.plr.save_state(dir)?;
+        save_json(&dir.join(STATE_FILE), &self.to_edit)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        self.plr.load_state(dir)?;
+        self.to_edit = load_json(&dir.join(STATE_FILE))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edits_keep_levels_valid_and_change_them() {
+        let base = SimConfig::default();
+        let ranges = ParamRanges::default();
+        let mut rng = crate::sim::rng_from_seed(3);
+        let level = crate::sim::level::generate(&base, 5).unwrap();
+        let mut changed = 0;
+        for _ in 0..50 {
+            let edited = edit_level(&level, 5, &ranges, base.object_size, &mut rng);
+            assert!(edited.validate(base.object_size).is_ok());
+            assert!(edited.width >= ranges.min_width && edited.width <= ranges.max_width);
+            changed += usize::from(edited != level);
+        }
+        assert!(
+            changed >= 45,
+            "only {changed} of 50 edits changed the level"
+        );
+    }
+}

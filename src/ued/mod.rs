@@ -1,0 +1,183 @@
+//! Unsupervised environment design: curricula that choose the levels an agent trains on.
+//!
+//! Every method is a [`LevelGenerator`]. Each outer iteration it proposes a [`Step`] (the
+//! levels, and how the agents meet them), the [`runner`] carries the step out with the
+//! protagonist (and the antagonist where the method has one) and hands back
+//! [`Feedback`], and the generator updates itself from it. The methods:
+//!
+//! - [`thesis`]: the thesis's own (sections 2.7 and 4.3), a pre-trained antagonist, A*
+//!   feasibility and a density-then-size difficulty schedule;
+//! - [`dr`]: domain randomisation over the same parameter ranges;
+//! - [`paired`]: PAIRED, an adversary on candle that emits level parameters and is
+//!   rewarded with the regret between antagonist and protagonist;
+//! - [`plr`]: robust prioritised level replay (PLR⊥);
+//! - [`accel`]: ACCEL, PLR⊥ plus edits of the levels it replays.
+
+pub mod accel;
+pub mod dr;
+pub mod paired;
+pub mod params;
+pub mod plr;
+pub mod runner;
+pub mod thesis;
+
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::LevelScore;
+use crate::sim::{Level, SimRng};
+
+pub use runner::{UedConfig, UedRow, UedRun};
+
+/// What the agents do with the proposed levels in one outer iteration.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    /// One cycle of protagonist rollouts, env `i` on `levels[i % len]`; with `learn`, an
+    /// update after each rollout (robust PLR scores new levels without learning).
+    Rollout { levels: Vec<Level>, learn: bool },
+    /// PAIRED: protagonist and antagonist each train one cycle on the levels.
+    Adversarial { levels: Vec<Level> },
+    /// The thesis: both agents fly `eval_episodes` episodes of `level` without learning,
+    /// then each trains `train_episodes` episodes on it.
+    EvaluateThenTrain {
+        level: Level,
+        eval_episodes: u32,
+        train_episodes: u32,
+    },
+}
+
+impl Step {
+    pub fn levels(&self) -> &[Level] {
+        match self {
+            Step::Rollout { levels, .. } | Step::Adversarial { levels } => levels,
+            Step::EvaluateThenTrain { level, .. } => std::slice::from_ref(level),
+        }
+    }
+
+    /// A name for `metrics.csv`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Step::Rollout { learn: true, .. } => "train",
+            Step::Rollout { learn: false, .. } => "score",
+            Step::Adversarial { .. } => "adversarial",
+            Step::EvaluateThenTrain { .. } => "evaluate_train",
+        }
+    }
+}
+
+/// What happened on the levels of a [`Step`], one entry per level.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Feedback {
+    pub protagonist: Vec<LevelScore>,
+    /// Empty for methods without an antagonist.
+    pub antagonist: Vec<LevelScore>,
+    /// The method's regret estimate per level (antagonist − protagonist returns); empty
+    /// without an antagonist.
+    pub regret: Vec<f32>,
+}
+
+/// A generator's own numbers for `metrics.csv`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GeneratorStats {
+    pub buffer_size: usize,
+    pub buffer_mean_score: f32,
+}
+
+pub trait LevelGenerator: Send {
+    fn method(&self) -> Method;
+    /// The next iteration's levels.
+    fn propose(&mut self, rng: &mut SimRng) -> Result<Step>;
+    /// Learns from what the agents did on the levels of `step`.
+    fn observe(&mut self, step: &Step, feedback: &Feedback, rng: &mut SimRng) -> Result<()>;
+    fn stats(&self) -> GeneratorStats {
+        GeneratorStats::default()
+    }
+    /// Writes the generator's state into the run directory (atomically).
+    fn save(&self, dir: &Path) -> Result<()>;
+    /// Restores what [`LevelGenerator::save`] wrote.
+    fn load(&mut self, dir: &Path) -> Result<()>;
+}
+
+/// The UED methods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    Thesis,
+    Dr,
+    Paired,
+    Plr,
+    Accel,
+}
+
+impl Method {
+    pub const ALL: [Method; 5] = [
+        Method::Thesis,
+        Method::Dr,
+        Method::Paired,
+        Method::Plr,
+        Method::Accel,
+    ];
+
+    /// Whether the method trains against an antagonist.
+    pub fn has_antagonist(self) -> bool {
+        matches!(self, Method::Thesis | Method::Paired)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Thesis => "thesis",
+            Method::Dr => "dr",
+            Method::Paired => "paired",
+            Method::Plr => "plr",
+            Method::Accel => "accel",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("method: expected thesis, dr, paired, plr or accel, got `{s}`"))
+    }
+}
+
+/// The median of `values` (0 for none).
+pub fn median(values: &[f32]) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(f32::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// Writes `value` as pretty JSON, atomically.
+fn save_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    let json = serde_json::to_vec_pretty(value)?;
+    crate::fsutil::write_atomic(path, &json)
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+}
+
+fn load_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{} is malformed: {e}", path.display()))
+}

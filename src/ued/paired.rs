@@ -1,0 +1,343 @@
+//! PAIRED (Dennis et al. 2020, "Emergent Complexity and Zero-shot Transfer via
+//! Unsupervised Environment Design").
+//!
+//! An adversary proposes levels; protagonist and antagonist both train on them; the
+//! adversary is rewarded with the regret, the antagonist's best discounted return on a
+//! level minus the protagonist's mean (the paper's estimate). Our adversary emits the
+//! level's *parameters* rather than placing tiles one by one: a candle MLP maps a random
+//! noise vector (the paper's z) to three categorical heads — width, aspect ratio and
+//! obstacle density bins over the shared ranges — and the layout is placed at random.
+//! One proposal is a one-step episode, so the adversary learns by REINFORCE with a running
+//! regret baseline, an entropy bonus and gradient clipping, on our Adam.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use candle_core::{D, Device, Tensor};
+use candle_nn::ops::log_softmax;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::params::{LevelParams, ParamRanges};
+use super::{Feedback, LevelGenerator, Method, Step, load_json, save_json};
+use crate::agent::adam::Adam;
+use crate::agent::checkpoint::{load_tensors, save_tensors};
+use crate::agent::mlp::Mlp;
+use crate::agent::policy::sample_log_probs;
+use crate::sim::level::generate;
+use crate::sim::{Level, SimConfig, SimRng};
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairedParams {
+    pub noise_dim: usize,
+    pub hidden: usize,
+    pub learning_rate: f64,
+    pub entropy_coef: f32,
+    pub max_grad_norm: f32,
+    pub width_bins: usize,
+    pub aspect_bins: usize,
+    pub density_bins: usize,
+}
+
+impl Default for PairedParams {
+    /// The paper's adversary uses a noise vector of 50 for a 15×15 grid of tiles; ours
+    /// chooses three numbers, so 8 dimensions and one hidden layer of 32 suffice.
+    /// Learning rate and gradient clipping follow the paper's PPO (1e-4 is too slow for
+    /// REINFORCE at one sample per level; 1e-3 here), entropy 0.01 keeps it exploring.
+    fn default() -> Self {
+        PairedParams {
+            noise_dim: 8,
+            hidden: 32,
+            learning_rate: 1e-3,
+            entropy_coef: 0.01,
+            max_grad_norm: 0.5,
+            width_bins: 12,
+            aspect_bins: 5,
+            density_bins: 8,
+        }
+    }
+}
+
+impl PairedParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.noise_dim > 0
+            && self.hidden > 0
+            && self.width_bins > 0
+            && self.aspect_bins > 0
+            && self.density_bins > 0
+            && self.learning_rate > 0.0
+            && self.learning_rate.is_finite()
+            && self.entropy_coef >= 0.0
+            && self.max_grad_norm > 0.0
+        {
+            Ok(())
+        } else {
+            Err(format!("impossible PAIRED parameters: {self:?}"))
+        }
+    }
+
+    fn heads(&self) -> [usize; 3] {
+        [self.width_bins, self.aspect_bins, self.density_bins]
+    }
+}
+
+/// What the adversary chose, kept until the regret comes back.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct Pending {
+    noise: Vec<f32>,
+    choices: Vec<[u32; 3]>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct State {
+    baseline: f32,
+    updates: u64,
+    pending: Option<Pending>,
+}
+
+const WEIGHTS_FILE: &str = "adversary.safetensors";
+const STATE_FILE: &str = "adversary.json";
+
+pub struct Paired {
+    params: PairedParams,
+    ranges: ParamRanges,
+    base: SimConfig,
+    envs: usize,
+    net: Mlp,
+    adam: Adam,
+    state: State,
+}
+
+/// The centre of bin `i` of `n` over [lo, hi].
+fn bin_centre(i: u32, n: usize, lo: f32, hi: f32) -> f32 {
+    lo + (hi - lo) * (i as f32 + 0.5) / n as f32
+}
+
+impl Paired {
+    pub fn new(
+        params: PairedParams,
+        ranges: ParamRanges,
+        base: SimConfig,
+        envs: usize,
+        rng: &mut SimRng,
+    ) -> Result<Paired> {
+        let outputs: usize = params.heads().iter().sum();
+        let net = Mlp::init(&[params.noise_dim, params.hidden, outputs], 0.01, rng)?;
+        let adam = Adam::new(net.vars(), params.learning_rate)?;
+        Ok(Paired {
+            params,
+            ranges,
+            base,
+            envs,
+            net,
+            adam,
+            state: State::default(),
+        })
+    }
+
+    /// Log-probabilities of every head, `[rows, outputs]`.
+    fn log_probs(&self, noise: &[f32], rows: usize) -> candle_core::Result<Tensor> {
+        let x = Tensor::from_slice(noise, (rows, self.params.noise_dim), &Device::Cpu)?;
+        let logits = self.net.forward(&x)?;
+        let mut start = 0;
+        let mut heads = Vec::with_capacity(3);
+        for n in self.params.heads() {
+            heads.push(log_softmax(&logits.narrow(1, start, n)?, D::Minus1)?);
+            start += n;
+        }
+        Tensor::cat(&heads, 1)
+    }
+
+    fn params_of(&self, choice: [u32; 3]) -> LevelParams {
+        let r = &self.ranges;
+        let [w, a, d] = choice;
+        let width = bin_centre(w, self.params.width_bins, r.min_width, r.max_width);
+        let height = width * bin_centre(a, self.params.aspect_bins, r.min_aspect, r.max_aspect);
+        let density = bin_centre(d, self.params.density_bins, 0.0, r.max_density);
+        let size = self.base.object_size;
+        LevelParams {
+            width,
+            height,
+            obstacles: ((density * width * height) / (size * size)).round() as usize,
+        }
+    }
+
+    /// REINFORCE on the regrets of the pending proposal.
+    fn learn(&mut self, regret: &[f32]) -> Result<()> {
+        let Some(pending) = self.state.pending.take() else {
+            return Ok(());
+        };
+        let rows = pending.choices.len();
+        anyhow::ensure!(
+            regret.len() == rows,
+            "expected {rows} regrets, got {}",
+            regret.len()
+        );
+        let mean = regret.iter().sum::<f32>() / rows as f32;
+        let advantages: Vec<f32> = regret.iter().map(|r| r - self.state.baseline).collect();
+        let log_probs = self.log_probs(&pending.noise, rows)?;
+        let mut columns = Vec::with_capacity(rows * 3);
+        let mut offset = 0u32;
+        let offsets: Vec<u32> = self
+            .params
+            .heads()
+            .iter()
+            .map(|&n| {
+                let o = offset;
+                offset += n as u32;
+                o
+            })
+            .collect();
+        for c in &pending.choices {
+            for (k, &o) in offsets.iter().enumerate() {
+                columns.push(c[k] + o);
+            }
+        }
+        let index = Tensor::from_vec(columns, (rows, 3), &Device::Cpu)?;
+        let chosen = log_probs.gather(&index, 1)?.sum(1)?;
+        let adv = Tensor::from_vec(advantages, rows, &Device::Cpu)?;
+        let policy_loss = (chosen * adv)?.mean_all()?.neg()?;
+        // Entropy of the three heads, summed.
+        let entropy = (log_probs.exp()? * &log_probs)?.sum(1)?.neg()?.mean_all()?;
+        let loss = (policy_loss - (entropy * f64::from(self.params.entropy_coef))?)?;
+        let value = loss.to_scalar::<f32>()?;
+        anyhow::ensure!(
+            value.is_finite(),
+            "the PAIRED adversary's loss became {value}"
+        );
+        let grads = loss.backward()?;
+        let norm = self.adam.grad_norm(&grads)?;
+        let scale = (f64::from(self.params.max_grad_norm) / (f64::from(norm) + 1e-6)).min(1.0);
+        self.adam.step(&grads, scale)?;
+        self.state.baseline = if self.state.updates == 0 {
+            mean
+        } else {
+            0.9 * self.state.baseline + 0.1 * mean
+        };
+        self.state.updates += 1;
+        Ok(())
+    }
+}
+
+/// A standard normal draw (Box–Muller).
+fn normal(rng: &mut SimRng) -> f32 {
+    let u1: f32 = rng.random::<f32>().max(f32::MIN_POSITIVE);
+    let u2: f32 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}
+
+/// A level of `params`; a layout that cannot be placed loses an obstacle.
+fn place(params: LevelParams, base: &SimConfig, rng: &mut SimRng) -> Result<Level> {
+    let mut p = params;
+    loop {
+        match generate(&p.config(base), rng.random()) {
+            Ok(level) => return Ok(level),
+            Err(e) if p.obstacles == 0 => return Err(e.into()),
+            Err(_) => p.obstacles -= 1,
+        }
+    }
+}
+
+impl LevelGenerator for Paired {
+    fn method(&self) -> Method {
+        Method::Paired
+    }
+
+    fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
+        let rows = self.envs;
+        let noise: Vec<f32> = (0..rows * self.params.noise_dim)
+            .map(|_| normal(rng))
+            .collect();
+        let log_probs = self.log_probs(&noise, rows)?.to_vec2::<f32>()?;
+        let heads = self.params.heads();
+        let mut choices = Vec::with_capacity(rows);
+        let mut levels = Vec::with_capacity(rows);
+        for row in &log_probs {
+            let mut choice = [0u32; 3];
+            let mut start = 0;
+            for (k, &n) in heads.iter().enumerate() {
+                choice[k] = sample_log_probs(&row[start..start + n], rng);
+                start += n;
+            }
+            levels.push(place(self.params_of(choice), &self.base, rng)?);
+            choices.push(choice);
+        }
+        self.state.pending = Some(Pending { noise, choices });
+        Ok(Step::Adversarial { levels })
+    }
+
+    fn observe(&mut self, _step: &Step, feedback: &Feedback, _rng: &mut SimRng) -> Result<()> {
+        self.learn(&feedback.regret)
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        let mut tensors = self.net.named_tensors("adversary");
+        tensors.extend(self.adam.state("adam")?);
+        save_tensors(&dir.join(WEIGHTS_FILE), tensors)?;
+        save_json(&dir.join(STATE_FILE), &self.state)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        let path = dir.join(WEIGHTS_FILE);
+        let tensors = load_tensors(&path)?;
+        self.net
+            .load_named("adversary", &tensors)
+            .with_context(|| format!("in {}", path.display()))?;
+        self.adam.load_state("adam", &tensors)?;
+        self.state = load_json(&dir.join(STATE_FILE))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_adversary_learns_to_propose_what_it_is_rewarded_for() {
+        let base = SimConfig::default();
+        let mut rng = crate::sim::rng_from_seed(4);
+        let params = PairedParams {
+            learning_rate: 0.02,
+            ..PairedParams::default()
+        };
+        let mut paired = Paired::new(params, ParamRanges::default(), base, 32, &mut rng).unwrap();
+        let widest =
+            |step: &Step| step.levels().iter().filter(|l| l.width > 700.0).count() as f32 / 32.0;
+        let first = paired.propose(&mut rng).unwrap();
+        let before = widest(&first);
+        let reward =
+            |step: &Step| -> Vec<f32> { step.levels().iter().map(|l| l.width / 100.0).collect() };
+        let mut step = first;
+        for _ in 0..150 {
+            let feedback = Feedback {
+                regret: reward(&step),
+                ..Feedback::default()
+            };
+            paired.observe(&step, &feedback, &mut rng).unwrap();
+            step = paired.propose(&mut rng).unwrap();
+        }
+        let after = widest(&step);
+        assert!(after > before + 0.3, "wide levels {before} → {after}");
+        // A save and load round-trips the adversary.
+        let dir = std::env::temp_dir().join(format!("quadseek-paired-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        paired.save(&dir).unwrap();
+        let mut copy = Paired::new(
+            params,
+            ParamRanges::default(),
+            SimConfig::default(),
+            32,
+            &mut rng,
+        )
+        .unwrap();
+        copy.load(&dir).unwrap();
+        let mut a = crate::sim::rng_from_seed(9);
+        let mut b = crate::sim::rng_from_seed(9);
+        assert_eq!(
+            paired.propose(&mut a).unwrap(),
+            copy.propose(&mut b).unwrap()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,627 @@
+//! Running a curriculum: the agents, the outer loop, `metrics.csv`, level samples,
+//! checkpoints and resume.
+//!
+//! A run directory holds `ued.json` (the whole config), `protagonist/` and, for methods
+//! with one, `antagonist/` (ordinary training runs), the generator's state, `metrics.csv`
+//! (one row per outer iteration), `levels/` (a sample of the proposed levels) and, copied
+//! at every checkpoint, the protagonist's `config.json` and `policy.safetensors`, so the
+//! directory loads in `eval` and the app like any trained policy.
+//!
+//! Budgets count every env step of every agent, evaluation episodes included, and the
+//! antagonist's pre-training for the thesis method (section 5.2 compares at equal cost).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+use super::accel::{Accel, AccelParams};
+use super::dr::DomainRandomisation;
+use super::paired::{Paired, PairedParams};
+use super::params::{LevelParams, ParamRanges};
+use super::plr::{Plr, PlrParams};
+use super::thesis::{ThesisCurriculum, ThesisParams};
+use super::{Feedback, LevelGenerator, Method, Step, load_json, save_json};
+use crate::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, read_config};
+use crate::agent::{
+    ActionMode, Algorithm, Budget, Control, EnvSpec, LevelScore, RunConfig, TrainConfig, Trainer,
+};
+use crate::eval::{EvalOptions, fly_levels};
+use crate::sim::{Level, SimConfig, SimRng, derive_seed, rng_from_seed};
+
+pub const UED_CONFIG_FILE: &str = "ued.json";
+const STATE_FILE: &str = "ued_state.json";
+pub const UED_METRICS_FILE: &str = "metrics.csv";
+pub const LEVELS_DIR: &str = "levels";
+const PROTAGONIST_DIR: &str = "protagonist";
+const ANTAGONIST_DIR: &str = "antagonist";
+
+/// Everything a UED run is made of.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UedConfig {
+    pub quadseek_version: String,
+    pub method: Method,
+    pub seed: u64,
+    /// The agents' sensors, actions and reward (sizes and counts come from the levels).
+    pub sim: SimConfig,
+    /// Both agents' training (A2C or PPO).
+    pub train: TrainConfig,
+    pub ranges: ParamRanges,
+    /// Steps each env flies the same level before the next proposal (several rollouts, so
+    /// that episodes of the largest levels finish).
+    pub cycle_steps: usize,
+    pub thesis: ThesisParams,
+    pub plr: PlrParams,
+    pub accel: AccelParams,
+    pub paired: PairedParams,
+    /// Outer iterations between checkpoints.
+    pub checkpoint_every: u64,
+    /// Outer iterations between saved level samples.
+    pub sample_every: u64,
+    /// The thesis method's pre-trained antagonist (a training run directory).
+    pub antagonist: Option<PathBuf>,
+}
+
+impl UedConfig {
+    /// The defaults of `method` (see each module for where they come from).
+    pub fn new(method: Method, seed: u64) -> UedConfig {
+        UedConfig {
+            quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
+            method,
+            seed,
+            sim: SimConfig::default(),
+            train: TrainConfig::defaults(Algorithm::Ppo),
+            ranges: ParamRanges::default(),
+            cycle_steps: 256,
+            thesis: ThesisParams::default(),
+            plr: PlrParams::default(),
+            accel: AccelParams::default(),
+            paired: PairedParams::default(),
+            checkpoint_every: 20,
+            sample_every: 10,
+            antagonist: None,
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.sim.validate()?;
+        self.train.validate().map_err(anyhow::Error::msg)?;
+        if self.train.algorithm == Algorithm::Dqn {
+            bail!("UED trains A2C or PPO agents; DQN is not supported");
+        }
+        self.ranges.validate().map_err(anyhow::Error::msg)?;
+        let smallest = self.ranges.min_width * self.ranges.min_aspect;
+        if smallest < 3.0 * self.sim.object_size {
+            bail!(
+                "levels as small as {}×{smallest} cannot hold a drone and a target of {} px apart",
+                self.ranges.min_width,
+                self.sim.object_size
+            );
+        }
+        self.thesis.validate().map_err(anyhow::Error::msg)?;
+        self.plr.validate().map_err(anyhow::Error::msg)?;
+        self.paired.validate().map_err(anyhow::Error::msg)?;
+        if self.cycle_steps == 0 || self.checkpoint_every == 0 || self.sample_every == 0 {
+            bail!("cycle_steps, checkpoint_every and sample_every must be at least 1");
+        }
+        match (self.method, &self.antagonist) {
+            (Method::Thesis, None) => {
+                bail!("the thesis method needs a pre-trained antagonist: --antagonist DIR")
+            }
+            (m, Some(_)) if m != Method::Thesis => {
+                bail!("--antagonist is for the thesis method; {m} trains its own or none")
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Rollouts in one cycle.
+    fn rollouts_per_cycle(&self) -> usize {
+        self.cycle_steps.div_ceil(self.train.rollout_steps)
+    }
+}
+
+/// One row of a UED run's `metrics.csv`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UedRow {
+    pub iteration: u64,
+    /// All agents' env steps, evaluation and antagonist pre-training included.
+    pub env_steps: u64,
+    pub protagonist_env_steps: u64,
+    pub protagonist_episodes: u64,
+    /// `train`, `score`, `adversarial` or `evaluate_train`.
+    pub step: String,
+    pub levels: usize,
+    /// Means over the iteration's levels.
+    pub width: f32,
+    pub height: f32,
+    pub obstacles: f32,
+    pub density: f32,
+    /// Mean regret estimate (0 without an antagonist).
+    pub regret: f32,
+    /// Success factors over the iteration's finished episodes (NaN: none finished).
+    pub protagonist_sf: f32,
+    pub antagonist_sf: f32,
+    pub buffer_size: usize,
+    pub buffer_mean_score: f32,
+    pub elapsed_s: f32,
+}
+
+const CSV_HEADER: &str = "iteration,env_steps,protagonist_env_steps,protagonist_episodes,step,\
+levels,width,height,obstacles,density,regret,protagonist_sf,antagonist_sf,buffer_size,\
+buffer_mean_score,elapsed_s";
+
+impl UedRow {
+    fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            self.iteration,
+            self.env_steps,
+            self.protagonist_env_steps,
+            self.protagonist_episodes,
+            self.step,
+            self.levels,
+            self.width,
+            self.height,
+            self.obstacles,
+            self.density,
+            self.regret,
+            self.protagonist_sf,
+            self.antagonist_sf,
+            self.buffer_size,
+            self.buffer_mean_score,
+            self.elapsed_s
+        )
+    }
+
+    /// Parses a line of `metrics.csv` (None for the header or a malformed line).
+    pub fn parse(line: &str) -> Option<UedRow> {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 16 {
+            return None;
+        }
+        Some(UedRow {
+            iteration: f[0].parse().ok()?,
+            env_steps: f[1].parse().ok()?,
+            protagonist_env_steps: f[2].parse().ok()?,
+            protagonist_episodes: f[3].parse().ok()?,
+            step: f[4].to_owned(),
+            levels: f[5].parse().ok()?,
+            width: f[6].parse().ok()?,
+            height: f[7].parse().ok()?,
+            obstacles: f[8].parse().ok()?,
+            density: f[9].parse().ok()?,
+            regret: f[10].parse().ok()?,
+            protagonist_sf: f[11].parse().ok()?,
+            antagonist_sf: f[12].parse().ok()?,
+            buffer_size: f[13].parse().ok()?,
+            buffer_mean_score: f[14].parse().ok()?,
+            elapsed_s: f[15].parse().ok()?,
+        })
+    }
+}
+
+/// The rows of a UED `metrics.csv`.
+pub fn read_ued_metrics(path: &Path) -> Result<Vec<UedRow>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(text.lines().skip(1).filter_map(UedRow::parse).collect())
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct RunState {
+    iteration: u64,
+    /// Env steps of evaluation episodes (the thesis method's E_val).
+    eval_steps: u64,
+    rng: SimRng,
+    elapsed_s: f64,
+}
+
+pub struct UedRun {
+    config: UedConfig,
+    dir: PathBuf,
+    protagonist: Trainer,
+    antagonist: Option<Trainer>,
+    generator: Box<dyn LevelGenerator>,
+    state: RunState,
+    metrics: std::fs::File,
+}
+
+fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn LevelGenerator>> {
+    let (ranges, base, envs) = (config.ranges, config.sim.clone(), config.train.envs);
+    Ok(match config.method {
+        Method::Thesis => Box::new(ThesisCurriculum::new(config.thesis, ranges, base)),
+        Method::Dr => Box::new(DomainRandomisation::new(ranges, base, envs)),
+        Method::Plr => Box::new(Plr::new(config.plr, ranges, base, envs)),
+        Method::Accel => Box::new(Accel::new(config.plr, config.accel, ranges, base, envs)),
+        Method::Paired => Box::new(Paired::new(config.paired, ranges, base, envs, rng)?),
+    })
+}
+
+/// Copies a training run's files into `to` (the thesis's antagonist joins the run).
+fn copy_run(from: &Path, to: &Path) -> Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
+    for name in [
+        CONFIG_FILE,
+        POLICY_FILE,
+        crate::agent::checkpoint::CHECKPOINT_FILE,
+        crate::agent::checkpoint::METRICS_FILE,
+    ] {
+        let source = from.join(name);
+        let bytes =
+            std::fs::read(&source).with_context(|| format!("cannot read {}", source.display()))?;
+        crate::fsutil::write_atomic(&to.join(name), &bytes)
+            .with_context(|| format!("cannot write {}", to.join(name).display()))?;
+    }
+    Ok(())
+}
+
+fn open_metrics(path: &Path, keep_through: Option<u64>) -> Result<std::fs::File> {
+    let kept: Vec<UedRow> = match keep_through {
+        Some(last) if path.exists() => read_ued_metrics(path)?
+            .into_iter()
+            .filter(|r| r.iteration <= last)
+            .collect(),
+        _ => Vec::new(),
+    };
+    let mut text = format!("{CSV_HEADER}\n");
+    for row in &kept {
+        text.push_str(&row.csv());
+        text.push('\n');
+    }
+    crate::fsutil::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .with_context(|| format!("cannot open {}", path.display()))
+}
+
+impl UedRun {
+    /// A fresh run in `dir`.
+    pub fn new(config: UedConfig, dir: &Path) -> Result<UedRun> {
+        config.validate()?;
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let mut rng = rng_from_seed(derive_seed(config.seed, 0x0ED));
+        let antagonist = match (config.method, &config.antagonist) {
+            (Method::Thesis, Some(from)) => {
+                let pre = read_config(from)
+                    .with_context(|| format!("cannot load the antagonist in {}", from.display()))?;
+                if pre.observation_layout != config.sim.observation_layout()
+                    || pre.action_count != config.sim.action_set.len()
+                {
+                    bail!(
+                        "the antagonist in {} observes `{}` with {} actions, but this run's agents observe `{}` with {}",
+                        from.display(),
+                        pre.observation_layout,
+                        pre.action_count,
+                        config.sim.observation_layout(),
+                        config.sim.action_set.len()
+                    );
+                }
+                let to = dir.join(ANTAGONIST_DIR);
+                copy_run(from, &to)?;
+                Some(Trainer::resume(&to)?)
+            }
+            (Method::Paired, _) => {
+                let run = RunConfig::new(
+                    derive_seed(config.seed, 2),
+                    EnvSpec::Single,
+                    config.sim.clone(),
+                    config.train.clone(),
+                );
+                Some(Trainer::new(run, &dir.join(ANTAGONIST_DIR))?)
+            }
+            _ => None,
+        };
+        let run = RunConfig::new(
+            derive_seed(config.seed, 1),
+            EnvSpec::Single,
+            config.sim.clone(),
+            config.train.clone(),
+        );
+        let protagonist = Trainer::new(run, &dir.join(PROTAGONIST_DIR))?;
+        let generator = build_generator(&config, &mut rng)?;
+        save_json(&dir.join(UED_CONFIG_FILE), &config)?;
+        let mut run = UedRun {
+            metrics: open_metrics(&dir.join(UED_METRICS_FILE), None)?,
+            config,
+            dir: dir.to_path_buf(),
+            protagonist,
+            antagonist,
+            generator,
+            state: RunState {
+                iteration: 0,
+                eval_steps: 0,
+                rng,
+                elapsed_s: 0.0,
+            },
+        };
+        run.checkpoint()?;
+        Ok(run)
+    }
+
+    /// Continues the run in `dir` from its last checkpoint.
+    pub fn resume(dir: &Path) -> Result<UedRun> {
+        let config: UedConfig = load_json(&dir.join(UED_CONFIG_FILE))?;
+        config.validate()?;
+        let state: RunState = load_json(&dir.join(STATE_FILE))?;
+        let protagonist = Trainer::resume(&dir.join(PROTAGONIST_DIR))?;
+        let antagonist = if config.method.has_antagonist() {
+            Some(Trainer::resume(&dir.join(ANTAGONIST_DIR))?)
+        } else {
+            None
+        };
+        let mut scratch = rng_from_seed(0);
+        let mut generator = build_generator(&config, &mut scratch)?;
+        generator.load(dir)?;
+        Ok(UedRun {
+            metrics: open_metrics(&dir.join(UED_METRICS_FILE), Some(state.iteration))?,
+            config,
+            dir: dir.to_path_buf(),
+            protagonist,
+            antagonist,
+            generator,
+            state,
+        })
+    }
+
+    pub fn config(&self) -> &UedConfig {
+        &self.config
+    }
+
+    pub fn iteration(&self) -> u64 {
+        self.state.iteration
+    }
+
+    /// Every agent's env steps so far.
+    pub fn env_steps(&self) -> u64 {
+        self.protagonist.env_steps()
+            + self.antagonist.as_ref().map_or(0, Trainer::env_steps)
+            + self.state.eval_steps
+    }
+
+    pub fn protagonist(&self) -> &Trainer {
+        &self.protagonist
+    }
+
+    /// Runs outer iterations until `budget` is spent (env steps of all agents, protagonist
+    /// episodes, wall time) or `observer` stops it, then checkpoints.
+    pub fn run(
+        &mut self,
+        budget: Budget,
+        observer: &mut dyn FnMut(&UedRow, &Step) -> Control,
+    ) -> Result<UedRow> {
+        let start = Instant::now();
+        let elapsed_before = self.state.elapsed_s;
+        let mut last = UedRow::default();
+        let spent = |run: &UedRun| {
+            let steps_cap = match (budget.env_steps, budget.episodes, budget.max_minutes) {
+                (None, None, None) => Some(crate::agent::trainer::DEFAULT_ENV_STEPS),
+                (s, ..) => s,
+            };
+            steps_cap.is_some_and(|s| run.env_steps() >= s)
+                || budget
+                    .episodes
+                    .is_some_and(|e| run.protagonist.episodes() >= e)
+                || budget
+                    .max_minutes
+                    .is_some_and(|m| start.elapsed().as_secs_f64() >= m * 60.0)
+        };
+        while !spent(self) {
+            let (row, step) = self.iterate(|| elapsed_before + start.elapsed().as_secs_f64())?;
+            last = row;
+            if self
+                .state
+                .iteration
+                .is_multiple_of(self.config.checkpoint_every)
+            {
+                self.checkpoint()?;
+            }
+            if observer(&last, &step) == Control::Stop {
+                break;
+            }
+        }
+        self.state.elapsed_s = elapsed_before + start.elapsed().as_secs_f64();
+        self.checkpoint()?;
+        Ok(last)
+    }
+
+    /// One outer iteration: propose, fly, observe, log.
+    fn iterate(&mut self, elapsed: impl Fn() -> f64) -> Result<(UedRow, Step)> {
+        let step = self.generator.propose(&mut self.state.rng)?;
+        let feedback = self.carry_out(&step)?;
+        self.generator
+            .observe(&step, &feedback, &mut self.state.rng)?;
+        self.state.iteration += 1;
+        self.state.elapsed_s = elapsed();
+        let row = self.row(&step, &feedback);
+        writeln!(self.metrics, "{}", row.csv())?;
+        self.metrics.flush()?;
+        if (self.state.iteration - 1).is_multiple_of(self.config.sample_every) {
+            let dir = self.dir.join(LEVELS_DIR);
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            let path = dir.join(format!("iteration_{:06}.json", self.state.iteration));
+            step.levels()[0]
+                .save(&path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        Ok((row, step))
+    }
+
+    fn carry_out(&mut self, step: &Step) -> Result<Feedback> {
+        let rollouts = self.config.rollouts_per_cycle();
+        match step {
+            Step::Rollout { levels, learn } => Ok(Feedback {
+                protagonist: cycle(&mut self.protagonist, levels, *learn, rollouts)?,
+                ..Feedback::default()
+            }),
+            Step::Adversarial { levels } => {
+                let antagonist = self
+                    .antagonist
+                    .as_mut()
+                    .context("PAIRED needs an antagonist")?;
+                let protagonist = cycle(&mut self.protagonist, levels, true, rollouts)?;
+                let antagonist = cycle(antagonist, levels, true, rollouts)?;
+                let regret = protagonist
+                    .iter()
+                    .zip(&antagonist)
+                    .map(|(p, a)| {
+                        let best = a.max_discounted_return.unwrap_or(a.mean_value());
+                        best - p.mean_discounted_return().unwrap_or(p.mean_value())
+                    })
+                    .collect();
+                Ok(Feedback {
+                    protagonist,
+                    antagonist,
+                    regret,
+                })
+            }
+            Step::EvaluateThenTrain {
+                level,
+                eval_episodes,
+                train_episodes,
+            } => self.evaluate_then_train(level, *eval_episodes, *train_episodes),
+        }
+    }
+
+    fn evaluate_then_train(
+        &mut self,
+        level: &Level,
+        eval_episodes: u32,
+        train_episodes: u32,
+    ) -> Result<Feedback> {
+        let antagonist = self
+            .antagonist
+            .as_mut()
+            .context("the thesis method needs an antagonist")?;
+        let options = EvalOptions {
+            mode: ActionMode::Sample,
+            episodes_per_level: eval_episodes,
+            seed: rand::RngExt::random(&mut self.state.rng),
+            threads: 1,
+            save_trajectories: 0,
+            gamma: self.config.train.gamma,
+        };
+        let levels = [("ued".to_owned(), level)];
+        let mut scores = Vec::with_capacity(2);
+        let mut returns = Vec::with_capacity(2);
+        for trainer in [&self.protagonist, &*antagonist] {
+            let policy = trainer.policy()?;
+            let run = fly_levels(&self.config.sim, &levels, &options, |s| policy.with_seed(s))?;
+            let mut score = LevelScore::default();
+            let mut discounted = Vec::new();
+            for e in &run[0].episodes {
+                score.add_episode(
+                    e.outcome == crate::sim::Outcome::ReachedTarget,
+                    e.discounted_return,
+                );
+                discounted.push(e.discounted_return);
+                self.state.eval_steps += u64::from(e.steps);
+            }
+            scores.push(score);
+            returns.push(discounted);
+        }
+        let regret = returns[1]
+            .iter()
+            .zip(&returns[0])
+            .map(|(a, p)| a - p)
+            .collect();
+        for trainer in [&mut self.protagonist, antagonist] {
+            trainer.set_levels(std::slice::from_ref(level))?;
+            let target = trainer.episodes() + u64::from(train_episodes);
+            let budget = Budget {
+                episodes: Some(target),
+                ..Budget::default()
+            };
+            trainer.train(budget, &mut |_: &crate::agent::MetricsRow| {
+                Control::Continue
+            })?;
+        }
+        let antagonist = scores.pop().expect("two agents were evaluated");
+        Ok(Feedback {
+            protagonist: scores,
+            antagonist: vec![antagonist],
+            regret,
+        })
+    }
+
+    fn row(&self, step: &Step, feedback: &Feedback) -> UedRow {
+        let levels = step.levels();
+        let n = levels.len().max(1) as f32;
+        let params: Vec<LevelParams> = levels.iter().map(LevelParams::of_level).collect();
+        let mean = |f: &dyn Fn(&LevelParams) -> f32| params.iter().map(f).sum::<f32>() / n;
+        let size = self.config.sim.object_size;
+        let sf = |scores: &[LevelScore]| {
+            let mut total = LevelScore::default();
+            scores.iter().for_each(|s| total.merge(s));
+            total.success_factor().unwrap_or(f32::NAN)
+        };
+        let stats = self.generator.stats();
+        UedRow {
+            iteration: self.state.iteration,
+            env_steps: self.env_steps(),
+            protagonist_env_steps: self.protagonist.env_steps(),
+            protagonist_episodes: self.protagonist.episodes(),
+            step: step.kind().to_owned(),
+            levels: levels.len(),
+            width: mean(&|p| p.width),
+            height: mean(&|p| p.height),
+            obstacles: mean(&|p| p.obstacles as f32),
+            density: mean(&|p| p.density(size)),
+            regret: if feedback.regret.is_empty() {
+                0.0
+            } else {
+                feedback.regret.iter().sum::<f32>() / feedback.regret.len() as f32
+            },
+            protagonist_sf: sf(&feedback.protagonist),
+            antagonist_sf: if feedback.antagonist.is_empty() {
+                f32::NAN
+            } else {
+                sf(&feedback.antagonist)
+            },
+            buffer_size: stats.buffer_size,
+            buffer_mean_score: stats.buffer_mean_score,
+            elapsed_s: self.state.elapsed_s as f32,
+        }
+    }
+
+    /// Checkpoints every part and exports the protagonist's policy to the run directory.
+    fn checkpoint(&mut self) -> Result<()> {
+        self.protagonist.save()?;
+        if let Some(a) = &self.antagonist {
+            a.save()?;
+        }
+        self.generator.save(&self.dir)?;
+        save_json(&self.dir.join(STATE_FILE), &self.state)?;
+        for name in [CONFIG_FILE, POLICY_FILE] {
+            let source = self.protagonist.dir().join(name);
+            let bytes = std::fs::read(&source)
+                .with_context(|| format!("cannot read {}", source.display()))?;
+            crate::fsutil::write_atomic(&self.dir.join(name), &bytes)
+                .with_context(|| format!("cannot write {}", self.dir.join(name).display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// One cycle of `trainer` on `levels`; the scores merged per level.
+fn cycle(
+    trainer: &mut Trainer,
+    levels: &[Level],
+    learn: bool,
+    rollouts: usize,
+) -> Result<Vec<LevelScore>> {
+    trainer.set_levels(levels)?;
+    let mut per_level = vec![LevelScore::default(); levels.len()];
+    for _ in 0..rollouts {
+        let (_, scores) = trainer.rollout(learn)?;
+        for (i, s) in scores.iter().enumerate() {
+            per_level[i % levels.len()].merge(s);
+        }
+    }
+    Ok(per_level)
+}

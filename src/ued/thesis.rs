@@ -1,0 +1,267 @@
+//! The thesis's method (sections 2.7 and 4.3, Algorithms 7 and 13).
+//!
+//! A pre-trained antagonist and a fresh protagonist meet one level at a time. The level
+//! starts small with one obstacle and is kept only if A* finds a path (three layouts,
+//! then one obstacle fewer). Each iteration both agents fly it `eval_episodes` times
+//! without learning; regret = antagonist's discounted return − the protagonist's. Both
+//! then train `train_episodes` episodes on it. A median regret at or above the threshold
+//! makes the next level easier (one obstacle fewer); otherwise, once the protagonist's
+//! success factor reaches the target, harder: one obstacle more up to the maximum
+//! density, then width and height each grow by a random factor in [increase_min,
+//! increase_max] and the count restarts at one. After `tries` iterations without a change
+//! the layout is redrawn at the same difficulty.
+//!
+//! The evaluation episodes sample actions: on a fixed level greedy episodes would all be
+//! the same episode.
+
+use std::path::Path;
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+
+use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
+use super::{Feedback, LevelGenerator, Method, Step, load_json, median, save_json};
+use crate::sim::{Level, SimConfig, SimRng};
+
+/// The thesis method's flags.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ThesisParams {
+    /// SF: the protagonist's success factor that lets difficulty grow.
+    pub target_sf: f32,
+    /// E_train: episodes each agent trains on a level per iteration.
+    pub train_episodes: u32,
+    /// E_val: evaluation episodes of each agent per iteration.
+    pub eval_episodes: u32,
+    /// REGRET: median regret (discounted return) at or above which difficulty drops.
+    pub regret_threshold: f32,
+    /// Iterations at one difficulty before the layout is redrawn.
+    pub tries: u32,
+    /// Layouts tried before an obstacle is removed (the thesis: three).
+    pub placement_tries: u32,
+    pub increase_min: f32,
+    pub increase_max: f32,
+    /// The first level's size.
+    pub start_width: f32,
+    pub start_height: f32,
+}
+
+impl Default for ThesisParams {
+    /// The thesis gives the procedure but not its numbers; these keep an iteration short
+    /// (a few hundred episodes) and let the size reach the grid's largest within a few
+    /// million steps.
+    fn default() -> Self {
+        ThesisParams {
+            target_sf: 0.8,
+            train_episodes: 200,
+            eval_episodes: 10,
+            regret_threshold: 20.0,
+            tries: 10,
+            placement_tries: 3,
+            increase_min: 1.1,
+            increase_max: 1.4,
+            start_width: 250.0,
+            start_height: 200.0,
+        }
+    }
+}
+
+impl ThesisParams {
+    pub fn validate(&self) -> Result<(), String> {
+        let ok = (0.0..=1.0).contains(&self.target_sf)
+            && self.train_episodes > 0
+            && self.eval_episodes > 0
+            && self.regret_threshold.is_finite()
+            && self.tries > 0
+            && self.placement_tries > 0
+            && self.increase_min >= 1.0
+            && self.increase_min <= self.increase_max
+            && self.increase_max.is_finite()
+            && self.start_width > 0.0
+            && self.start_height > 0.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("impossible thesis-method parameters: {self:?}"))
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct State {
+    difficulty: LevelParams,
+    level: Option<Level>,
+    iterations_here: u32,
+}
+
+pub struct ThesisCurriculum {
+    params: ThesisParams,
+    ranges: ParamRanges,
+    base: SimConfig,
+    state: State,
+}
+
+const STATE_FILE: &str = "curriculum.json";
+
+impl ThesisCurriculum {
+    pub fn new(params: ThesisParams, ranges: ParamRanges, base: SimConfig) -> ThesisCurriculum {
+        ThesisCurriculum {
+            state: State {
+                difficulty: LevelParams {
+                    width: params.start_width,
+                    height: params.start_height,
+                    obstacles: 1,
+                },
+                level: None,
+                iterations_here: 0,
+            },
+            params,
+            ranges,
+            base,
+        }
+    }
+
+    pub fn difficulty(&self) -> LevelParams {
+        self.state.difficulty
+    }
+
+    fn set(&mut self, difficulty: LevelParams) {
+        self.state.difficulty = difficulty;
+        self.state.level = None;
+        self.state.iterations_here = 0;
+    }
+
+    fn easier(&mut self) {
+        let mut d = self.state.difficulty;
+        d.obstacles = d.obstacles.saturating_sub(1).max(1);
+        self.set(d);
+    }
+
+    fn harder(&mut self, rng: &mut SimRng) {
+        let mut d = self.state.difficulty;
+        let size = self.base.object_size;
+        if d.obstacles < self.ranges.max_obstacles(d.width, d.height, size) {
+            d.obstacles += 1;
+        } else {
+            let max_height = self.ranges.max_width * self.ranges.max_aspect;
+            let (lo, hi) = (self.params.increase_min, self.params.increase_max);
+            d.width = (d.width * uniform(rng, lo, hi)).min(self.ranges.max_width);
+            d.height = (d.height * uniform(rng, lo, hi)).min(max_height);
+            d.obstacles = 1;
+        }
+        self.set(d);
+    }
+}
+
+impl LevelGenerator for ThesisCurriculum {
+    fn method(&self) -> Method {
+        Method::Thesis
+    }
+
+    fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
+        let level = match &self.state.level {
+            Some(level) => level.clone(),
+            None => {
+                let level = feasible_level_lowering(
+                    &self.state.difficulty,
+                    &self.base,
+                    self.params.placement_tries,
+                    rng,
+                )
+                .map_err(anyhow::Error::msg)?;
+                // Removing obstacles to make it feasible lowers the difficulty itself.
+                self.state.difficulty.obstacles = level.obstacles.len().max(1);
+                self.state.level = Some(level.clone());
+                level
+            }
+        };
+        Ok(Step::EvaluateThenTrain {
+            level,
+            eval_episodes: self.params.eval_episodes,
+            train_episodes: self.params.train_episodes,
+        })
+    }
+
+    fn observe(&mut self, _step: &Step, feedback: &Feedback, rng: &mut SimRng) -> Result<()> {
+        let sf = feedback
+            .protagonist
+            .first()
+            .and_then(|s| s.success_factor())
+            .unwrap_or(0.0);
+        if median(&feedback.regret) >= self.params.regret_threshold {
+            self.easier();
+        } else if sf >= self.params.target_sf {
+            self.harder(rng);
+        } else {
+            self.state.iterations_here += 1;
+            if self.state.iterations_here >= self.params.tries {
+                self.state.level = None;
+                self.state.iterations_here = 0;
+            }
+        }
+        Ok(())
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        save_json(&dir.join(STATE_FILE), &self.state)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        self.state = load_json(&dir.join(STATE_FILE))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::LevelScore;
+
+    fn feedback(success: bool, regret: f32) -> Feedback {
+        let mut score = LevelScore::default();
+        score.add_episode(success, 0.0);
+        Feedback {
+            protagonist: vec![score],
+            antagonist: vec![score],
+            regret: vec![regret],
+        }
+    }
+
+    #[test]
+    fn difficulty_follows_density_then_size() {
+        let base = SimConfig::default();
+        let mut c = ThesisCurriculum::new(ThesisParams::default(), ParamRanges::default(), base);
+        let mut rng = crate::sim::rng_from_seed(1);
+        let step = c.propose(&mut rng).unwrap();
+        let Step::EvaluateThenTrain { level, .. } = &step else {
+            panic!("the thesis evaluates then trains")
+        };
+        assert_eq!(
+            (level.width, level.height, level.obstacles.len()),
+            (250.0, 200.0, 1)
+        );
+        // Succeeding with low regret adds obstacles up to 7.5 % of 250×200 (3 of 32²)…
+        for expected in [2, 3] {
+            c.observe(&step, &feedback(true, 0.0), &mut rng).unwrap();
+            assert_eq!(c.difficulty().obstacles, expected);
+        }
+        // …then grows the world and restarts at one obstacle.
+        c.observe(&step, &feedback(true, 0.0), &mut rng).unwrap();
+        let d = c.difficulty();
+        assert_eq!(d.obstacles, 1);
+        assert!(d.width >= 275.0 && d.width <= 350.0, "{d:?}");
+        assert!(d.height >= 220.0 && d.height <= 280.0, "{d:?}");
+        // High regret removes an obstacle (never below one).
+        c.observe(&step, &feedback(true, 100.0), &mut rng).unwrap();
+        assert_eq!(c.difficulty().obstacles, 1);
+        // Failing without regret keeps the difficulty; after `tries` the layout changes.
+        let before = c.difficulty();
+        let first = c.propose(&mut rng).unwrap();
+        for _ in 0..ThesisParams::default().tries - 1 {
+            c.observe(&first, &feedback(false, 0.0), &mut rng).unwrap();
+            assert_eq!(c.propose(&mut rng).unwrap(), first, "same layout");
+        }
+        c.observe(&first, &feedback(false, 0.0), &mut rng).unwrap();
+        assert_eq!(c.difficulty(), before);
+        assert_ne!(c.propose(&mut rng).unwrap(), first, "redrawn layout");
+    }
+}

@@ -1,0 +1,280 @@
+//! Evaluation: scripted policies give known success factors, the grid and the results do
+//! not depend on the thread count, and every output file is written.
+
+use std::path::{Path, PathBuf};
+
+use quadseek::agent::{ActionMode, Policy};
+use quadseek::eval::levels::{NamedLevel, load_suite};
+use quadseek::eval::report::{self, GridHeader, GridResults, Results, SuiteResults};
+use quadseek::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid};
+use quadseek::sim::level::{DroneStart, TargetSpec};
+use quadseek::sim::{ActionSet, Level, SimConfig, SimRng, rng_from_seed};
+use rand::RngExt;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadseek-eval-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn action(name: &str) -> u32 {
+    (0..12)
+        .find(|&i| ActionSet::Thesis12.action_name(i) == Some(name))
+        .unwrap() as u32
+}
+
+/// Always the same action.
+struct Constant(u32);
+
+impl Policy for Constant {
+    fn observation_size(&self) -> usize {
+        SimConfig::default().observation_size()
+    }
+    fn action_count(&self) -> usize {
+        12
+    }
+    fn probabilities(&mut self, _obs: &[f32], out: &mut [f32]) {
+        out.fill(0.0);
+        out[self.0 as usize] = 1.0;
+    }
+    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [u32]) {
+        actions.fill(self.0);
+    }
+}
+
+/// Uniformly random actions from its own seeded stream.
+struct Random(SimRng);
+
+impl Policy for Random {
+    fn observation_size(&self) -> usize {
+        SimConfig::default().observation_size()
+    }
+    fn action_count(&self) -> usize {
+        12
+    }
+    fn probabilities(&mut self, _obs: &[f32], out: &mut [f32]) {
+        out.fill(1.0 / 12.0);
+    }
+    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [u32]) {
+        for a in actions {
+            *a = self.0.random_range(0..12);
+        }
+    }
+}
+
+/// An empty 400×320 level: the drone at the left facing +x, the target straight ahead.
+fn straight_level(ahead: bool) -> Level {
+    let target_x = if ahead { 340.0 } else { 20.0 };
+    Level::empty(
+        400.0,
+        320.0,
+        DroneStart {
+            x: 60.0,
+            y: 160.0,
+            angle_deg: 0.0,
+        },
+        TargetSpec {
+            x: target_x,
+            y: 160.0,
+        },
+    )
+}
+
+fn suite(ahead: bool, n: usize) -> Vec<NamedLevel> {
+    (0..n)
+        .map(|i| NamedLevel {
+            name: format!("level {i}"),
+            level: straight_level(ahead),
+        })
+        .collect()
+}
+
+#[test]
+fn flying_straight_at_the_target_always_succeeds() {
+    let config = SimConfig::default();
+    let options = EvalOptions {
+        episodes_per_level: 3,
+        ..EvalOptions::default()
+    };
+    let out = evaluate_suite(&config, &suite(true, 4), &options, |_| {
+        Constant(action("forward"))
+    })
+    .unwrap();
+    for level in &out {
+        assert_eq!((level.tally.episodes, level.tally.successes), (3, 3));
+        assert_eq!(level.tally.success_factor(), 1.0);
+        // 280 px apart, reached within 32 px, at 4 px/step.
+        assert_eq!(level.tally.mean_steps_to_success(), Some(63.0));
+    }
+}
+
+#[test]
+fn flying_away_from_the_target_always_crashes() {
+    let config = SimConfig::default();
+    let out = evaluate_suite(&config, &suite(false, 5), &EvalOptions::default(), |_| {
+        Constant(action("forward"))
+    })
+    .unwrap();
+    for level in &out {
+        assert_eq!(level.tally.success_factor(), 0.0);
+        assert_eq!(level.tally.collision_rate(), 1.0);
+    }
+    // On the grid, a drone that only rotates never arrives (unless it spawns on target,
+    // which the generator forbids): every episode times out.
+    let grid = thesis_grid(3, 32.0, THESIS_GRID_SEED).unwrap();
+    let cells = evaluate_grid(&config, &grid, &EvalOptions::default(), |_| {
+        Constant(action("rotate cw"))
+    })
+    .unwrap();
+    for cell in &cells {
+        assert_eq!(
+            (cell.tally.successes, cell.tally.timeouts),
+            (0, 3),
+            "env {}",
+            cell.preset
+        );
+    }
+}
+
+#[test]
+fn the_grid_and_its_results_do_not_depend_on_threads() {
+    let one = thesis_grid(4, 32.0, THESIS_GRID_SEED).unwrap();
+    let again = thesis_grid(4, 32.0, THESIS_GRID_SEED).unwrap();
+    assert_eq!(one, again);
+    assert_eq!(one.len(), 9);
+    for cell in &one {
+        assert_eq!(cell.levels.len(), 4);
+        assert_eq!(cell.levels[0].width, cell.preset.width());
+        assert_eq!(cell.levels[0].obstacles.len(), cell.obstacles);
+        assert!(cell.levels.iter().all(quadseek::sim::level::feasible));
+    }
+    assert_ne!(one, thesis_grid(4, 32.0, 1).unwrap(), "the seed matters");
+
+    let config = SimConfig::default();
+    let run = |threads| {
+        let options = EvalOptions {
+            mode: ActionMode::Sample,
+            episodes_per_level: 2,
+            seed: 9,
+            threads,
+            save_trajectories: 5,
+            ..EvalOptions::default()
+        };
+        evaluate_grid(&config, &one, &options, |s| Random(rng_from_seed(s))).unwrap()
+    };
+    let serial = run(1);
+    assert_eq!(serial, run(2));
+    assert_eq!(serial, run(3));
+    let trajectories: usize = serial.iter().map(|c| c.trajectories.len()).sum();
+    assert_eq!(trajectories, 5);
+}
+
+#[test]
+fn trajectories_record_every_step() {
+    let config = SimConfig::default();
+    let options = EvalOptions {
+        save_trajectories: 1,
+        ..EvalOptions::default()
+    };
+    let out = evaluate_suite(&config, &suite(true, 2), &options, |_| {
+        Constant(action("forward"))
+    })
+    .unwrap();
+    let t = &out[0].trajectories[0];
+    assert_eq!(t.steps.len(), 64, "the start and 63 steps");
+    assert_eq!(t.steps[0].action, None);
+    assert_eq!((t.steps[0].x, t.steps[63].x), (60.0, 312.0));
+    assert_eq!(t.steps[1].lidar_hits.len(), config.rays);
+    assert!(out[1].trajectories.is_empty());
+    let dir = scratch("trajectory");
+    let path = dir.join("t.json");
+    t.save(&path).unwrap();
+    assert_eq!(&quadseek::eval::Trajectory::load(&path).unwrap(), t);
+}
+
+fn is_png(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(bytes.len() > 1000, "{} is nearly empty", path.display());
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let image = image::load_from_memory(&bytes).unwrap();
+    (image.width(), image.height())
+}
+
+#[test]
+fn reports_and_figures_are_written_and_compared() {
+    let config = SimConfig::default();
+    let grid = thesis_grid(2, 32.0, THESIS_GRID_SEED).unwrap();
+    let dir = scratch("report");
+    let mut outs = Vec::new();
+    for (name, a) in [
+        ("forward", action("forward")),
+        ("rotate", action("rotate cw")),
+    ] {
+        let cells =
+            evaluate_grid(&config, &grid, &EvalOptions::default(), |_| Constant(a)).unwrap();
+        let header = GridHeader {
+            policy: name.into(),
+            grid_seed: THESIS_GRID_SEED,
+            levels_per_cell: 2,
+            episodes_per_level: 1,
+            mode: ActionMode::Greedy,
+            training: None,
+        };
+        let results = GridResults::new(header, &cells);
+        let out = dir.join(name);
+        report::write_grid(&out, &results, &[]).unwrap();
+        let (w, h) = is_png(&out.join("heatmap.png"));
+        assert!(w > 300 && h > 300);
+        is_png(&out.join("boxplot.png"));
+        let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+        assert!(summary.contains("| 2 (400×320) |"), "{summary}");
+        match report::read_results(&out).unwrap() {
+            Results::Grid(g) => assert_eq!(g, results),
+            Results::Suite(_) => panic!("a grid reads back as a grid"),
+        }
+        outs.push(out);
+    }
+    let compared = dir.join("compare");
+    report::compare(&outs, &compared).unwrap();
+    let (two_wide, _) = is_png(&compared.join("heatmaps.png"));
+    let (one_wide, _) = is_png(&outs[0].join("heatmap.png"));
+    assert_eq!(two_wide, 2 * one_wide, "side by side");
+    is_png(&compared.join("boxplot.png"));
+    let summary = std::fs::read_to_string(compared.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("| forward |") && summary.contains("| rotate |"),
+        "{summary}"
+    );
+    assert!(report::compare(&outs[..1], &compared).is_err());
+
+    let suite_out = dir.join("suite");
+    let levels = evaluate_suite(&config, &suite(true, 2), &EvalOptions::default(), |_| {
+        Constant(action("forward"))
+    })
+    .unwrap();
+    let results = SuiteResults::new("forward".into(), 1, ActionMode::Greedy, None, &levels);
+    assert_eq!(results.mean_success_factor, 1.0);
+    report::write_suite(&suite_out, &results, &[]).unwrap();
+    let err = report::compare(&[outs[0].clone(), suite_out], &compared).unwrap_err();
+    assert!(err.to_string().contains("cannot compare grid"), "{err}");
+}
+
+#[test]
+fn bad_level_folders_are_clear_errors() {
+    let dir = scratch("bad-suite");
+    let err = load_suite(&dir, 32.0).unwrap_err().to_string();
+    assert!(err.contains("no .json level files"), "{err}");
+    let err = load_suite(&dir.join("missing"), 32.0)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("missing"), "{err}");
+    std::fs::write(dir.join("a.json"), straight_level(true).to_json()).unwrap();
+    std::fs::write(dir.join("b.json"), "{\"width\": 100").unwrap();
+    let err = load_suite(&dir, 32.0).unwrap_err().to_string();
+    assert!(err.contains("b.json"), "{err}");
+    std::fs::remove_file(dir.join("b.json")).unwrap();
+    let levels = load_suite(&dir, 32.0).unwrap();
+    assert_eq!(levels.len(), 1);
+    assert_eq!(levels[0].name, "a.json");
+}

@@ -1,0 +1,180 @@
+//! UED: every method runs, writes its files and resumes; bad configurations are errors.
+
+use std::path::{Path, PathBuf};
+
+use quadseek::agent::Algorithm;
+use quadseek::agent::{Budget, Control, EnvSpec, RunConfig, TrainConfig, Trainer, load_policy};
+use quadseek::ued::runner::{LEVELS_DIR, UED_METRICS_FILE, read_ued_metrics};
+use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadseek-ued-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Small agents and short cycles so that a test iteration takes milliseconds.
+fn small(method: Method, seed: u64) -> UedConfig {
+    let mut c = UedConfig::new(method, seed);
+    c.train = TrainConfig {
+        envs: 8,
+        hidden: vec![16],
+        rollout_steps: 32,
+        minibatches: 2,
+        epochs: 2,
+        ..TrainConfig::defaults(Algorithm::Ppo)
+    };
+    c.cycle_steps = 64;
+    c.plr.capacity = 16;
+    c.thesis.train_episodes = 10;
+    c.thesis.eval_episodes = 3;
+    c.checkpoint_every = 3;
+    c.sample_every = 2;
+    c
+}
+
+fn iterations(n: u64) -> impl FnMut(&UedRow, &quadseek::ued::Step) -> Control {
+    move |row, _| {
+        if row.iteration >= n {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+}
+
+fn budget() -> Budget {
+    Budget {
+        env_steps: Some(u64::MAX),
+        ..Budget::default()
+    }
+}
+
+/// A short pre-training run to serve as the thesis method's antagonist.
+fn antagonist(dir: &Path) -> PathBuf {
+    let out = dir.join("pretrained");
+    let c = small(Method::Dr, 0);
+    let run = RunConfig::new(7, EnvSpec::Single, c.sim.clone(), c.train.clone());
+    let mut t = Trainer::new(run, &out).unwrap();
+    t.train(
+        Budget {
+            env_steps: Some(5_000),
+            ..Budget::default()
+        },
+        &mut |_: &quadseek::agent::MetricsRow| Control::Continue,
+    )
+    .unwrap();
+    out
+}
+
+#[test]
+fn every_method_runs_and_writes_its_files() {
+    let dir = scratch("all");
+    let pretrained = antagonist(&dir);
+    for method in Method::ALL {
+        let mut c = small(method, 1);
+        if method == Method::Thesis {
+            c.antagonist = Some(pretrained.clone());
+        }
+        let out = dir.join(method.name());
+        let mut run = UedRun::new(c, &out).unwrap();
+        let last = run.run(budget(), &mut iterations(6)).unwrap();
+        assert_eq!(last.iteration, 6, "{method}");
+        let rows = read_ued_metrics(&out.join(UED_METRICS_FILE)).unwrap();
+        assert_eq!(rows.len(), 6, "{method}");
+        assert!(
+            rows.windows(2).all(|w| w[0].env_steps < w[1].env_steps),
+            "{method}"
+        );
+        for row in &rows {
+            assert!(
+                row.width >= 250.0 && row.width <= 800.0,
+                "{method}: {row:?}"
+            );
+            assert!(
+                row.density >= 0.0 && row.density <= 0.08,
+                "{method}: {row:?}"
+            );
+        }
+        if method.has_antagonist() {
+            assert!(rows.iter().all(|r| r.antagonist_sf.is_finite()), "{method}");
+        }
+        if matches!(method, Method::Plr | Method::Accel) {
+            assert!(rows.last().unwrap().buffer_size > 0, "{method}");
+        }
+        // The protagonist loads like any trained policy.
+        let (config, _) = load_policy(&out, Some(&quadseek::sim::SimConfig::default()), 0).unwrap();
+        assert_eq!(config.train.hidden, vec![16]);
+        let samples = std::fs::read_dir(out.join(LEVELS_DIR)).unwrap().count();
+        assert_eq!(samples, 3, "{method}: iterations 1, 3 and 5 are sampled");
+    }
+    // The thesis's antagonist pre-training counts towards the budget.
+    let rows = read_ued_metrics(&dir.join("thesis").join(UED_METRICS_FILE)).unwrap();
+    assert!(rows[0].env_steps > rows[0].protagonist_env_steps + 5_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_resumed_run_continues_as_if_uninterrupted() {
+    let dir = scratch("resume");
+    for method in [Method::Dr, Method::Plr, Method::Paired] {
+        let straight = dir.join(format!("{method}-straight"));
+        UedRun::new(small(method, 3), &straight)
+            .unwrap()
+            .run(budget(), &mut iterations(6))
+            .unwrap();
+        let split = dir.join(format!("{method}-split"));
+        UedRun::new(small(method, 3), &split)
+            .unwrap()
+            .run(budget(), &mut iterations(3))
+            .unwrap();
+        UedRun::resume(&split)
+            .unwrap()
+            .run(budget(), &mut iterations(6))
+            .unwrap();
+        let strip = |rows: Vec<UedRow>| -> Vec<UedRow> {
+            rows.into_iter()
+                .map(|r| UedRow {
+                    elapsed_s: 0.0,
+                    ..r
+                })
+                .collect()
+        };
+        let a = strip(read_ued_metrics(&straight.join(UED_METRICS_FILE)).unwrap());
+        let b = strip(read_ued_metrics(&split.join(UED_METRICS_FILE)).unwrap());
+        assert_eq!(a.len(), 6);
+        // NaN ≠ NaN: compare the rows as text.
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "{method}");
+        assert_eq!(
+            std::fs::read(straight.join("policy.safetensors")).unwrap(),
+            std::fs::read(split.join("policy.safetensors")).unwrap(),
+            "{method}: the same protagonist"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_configurations_are_clear_errors() {
+    let dir = scratch("bad");
+    let err = UedRun::new(small(Method::Thesis, 0), &dir).err().unwrap();
+    assert!(err.to_string().contains("--antagonist"), "{err}");
+    let mut c = small(Method::Plr, 0);
+    c.plr.replay_prob = 2.0;
+    let err = UedRun::new(c, &dir).err().unwrap();
+    assert!(err.to_string().contains("PLR"), "{err}");
+    let mut c = small(Method::Dr, 0);
+    c.train = TrainConfig::defaults(Algorithm::Dqn);
+    let err = UedRun::new(c, &dir).err().unwrap();
+    assert!(err.to_string().contains("DQN"), "{err}");
+    // An antagonist that observes something else.
+    let pretrained = antagonist(&dir);
+    let mut c = small(Method::Thesis, 0);
+    c.antagonist = Some(pretrained);
+    c.sim.rays = 5;
+    let err = UedRun::new(c, &dir.join("run")).err().unwrap();
+    assert!(err.to_string().contains("observes"), "{err}");
+    let err = UedRun::resume(&dir.join("nothing")).err().unwrap();
+    assert!(err.to_string().contains("ued.json"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
