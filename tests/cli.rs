@@ -492,3 +492,100 @@ fn experiment_thesis_trains_evaluates_and_reports() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--scale"), "{}", stderr(&o));
 }
+
+#[test]
+fn experiment_ued_compares_every_method() {
+    let dir = scratch("experiment-ued");
+    let out = dir.join("ued");
+    let o = quadseek(&[
+        "experiment",
+        "ued",
+        "--out",
+        out.to_str().unwrap(),
+        "--scale",
+        "0.0005",
+        "--seeds",
+        "1",
+        "--levels-per-cell",
+        "2",
+        "--levels",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for method in ["thesis", "dr", "paired", "plr", "accel"] {
+        assert!(
+            report.contains(&format!("| {method} |")),
+            "{method} missing from\n{report}"
+        );
+        let run = out.join("runs").join(format!("{method}-s0"));
+        assert!(run.join("policy.safetensors").exists(), "{method}");
+        assert!(run.join("metrics.csv").exists(), "{method}");
+        assert!(
+            out.join("eval")
+                .join(format!("{method}-s0"))
+                .join("results.json")
+                .exists()
+        );
+        assert!(
+            out.join("suite")
+                .join(format!("{method}-s0"))
+                .join("results.json")
+                .exists()
+        );
+    }
+    for png in [
+        "heatmaps.png",
+        "boxplot.png",
+        "difficulty_density.png",
+        "test_success.png",
+    ] {
+        assert!(
+            std::fs::metadata(out.join(png)).unwrap().len() > 1000,
+            "{png}"
+        );
+    }
+    let o = quadseek(&[
+        "experiment",
+        "ued",
+        "--out",
+        out.to_str().unwrap(),
+        "--levels",
+        "/nonexistent",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent"), "{}", stderr(&o));
+}
+
+#[test]
+fn ued_cli_runs_and_resumes() {
+    let dir = scratch("ued");
+    let out = dir.join("plr");
+    let out = out.to_str().unwrap();
+    let o = quadseek(&[
+        "ued",
+        "--method",
+        "plr",
+        "--env-steps",
+        "40000",
+        "--envs",
+        "8",
+        "--buffer-size",
+        "8",
+        "--out",
+        out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("plr: "), "{}", stdout(&o));
+    let o = quadseek(&["ued", "--resume", out, "--env-steps", "80000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = std::fs::read_to_string(Path::new(out).join("metrics.csv")).unwrap();
+    let last = rows.lines().last().unwrap();
+    let steps: u64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    assert!(steps >= 80_000, "{last}");
+    let o = quadseek(&["ued", "--method", "thesis", "--out", out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--antagonist"), "{}", stderr(&o));
+    let o = quadseek(&["ued", "--method", "bogus", "--out", out]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -9,13 +9,42 @@ use indicatif::{ProgressBar, ProgressStyle};
 use quadseek::agent::Algorithm;
 use quadseek::eval::THESIS_LEVELS_PER_CELL;
 use quadseek::experiment::thesis::{Progress, agents};
-use quadseek::experiment::{ThesisExperiment, run_thesis};
+use quadseek::experiment::ued::UedProgress;
+use quadseek::experiment::{ThesisExperiment, UedExperiment, run_thesis, run_ued_comparison};
+use quadseek::ued::Method;
 
 #[derive(Subcommand, Debug)]
 pub enum ExperimentCommand {
     /// Section 5.1.1: agents trained at env 1.1, 2.2 and 3.3 for the thesis's 35k and 50k
     /// episodes (mapped to env steps), each evaluated on the grid, one report.md.
     Thesis(ThesisArgs),
+    /// The five UED methods (thesis, dr, paired, plr, accel) at the same env-step budget,
+    /// every protagonist on the grid and the level suite, several seeds, one report.md.
+    Ued(UedArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct UedArgs {
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Multiplies the budget of 20 M env steps per method and seed.
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u32,
+    /// The agents' algorithm: ppo or a2c.
+    #[arg(long, default_value = "ppo")]
+    pub algo: Algorithm,
+    /// Feasible levels per grid cell of the final evaluation.
+    #[arg(long, default_value_t = THESIS_LEVELS_PER_CELL)]
+    pub levels_per_cell: u32,
+    /// The hand-designed level suite.
+    #[arg(long, default_value = "assets/levels")]
+    pub levels: PathBuf,
+    /// Evaluation threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
 }
 
 #[derive(Args, Debug)]
@@ -42,7 +71,56 @@ pub struct ThesisArgs {
 pub fn run(command: ExperimentCommand) -> Result<()> {
     match command {
         ExperimentCommand::Thesis(args) => thesis(args),
+        ExperimentCommand::Ued(args) => ued(args),
     }
+}
+
+fn ued(args: UedArgs) -> Result<()> {
+    let experiment = UedExperiment {
+        out: args.out,
+        scale: args.scale,
+        seeds: args.seeds,
+        algorithm: args.algo,
+        levels_per_cell: args.levels_per_cell,
+        suite: args.levels,
+        threads: args.threads,
+    };
+    let runs = u64::from(args.seeds) * Method::ALL.len() as u64;
+    let bar = ProgressBar::new(runs);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} runs {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    let mut current = String::new();
+    let report = run_ued_comparison(&experiment, &mut |p| match p {
+        UedProgress::Started { method, seed, .. } => {
+            current = format!("{method} seed {seed}");
+            bar.set_message(current.clone());
+        }
+        UedProgress::Iteration(row) => {
+            bar.set_message(format!(
+                "{current}: {:.1} M steps, {:.0}×{:.0}, {:.1} obstacles",
+                row.env_steps as f64 / 1e6,
+                row.width,
+                row.height,
+                row.obstacles
+            ));
+        }
+        UedProgress::Finished {
+            method,
+            seed,
+            mean_success_factor,
+        } => {
+            bar.inc(1);
+            bar.println(format!(
+                "{method} seed {seed}: mean success factor {mean_success_factor:.3} over the grid"
+            ));
+        }
+    })?;
+    bar.finish_and_clear();
+    println!("wrote {}", report.display());
+    Ok(())
 }
 
 fn thesis(args: ThesisArgs) -> Result<()> {

@@ -56,22 +56,25 @@ pub fn cell_config(preset: EnvPreset, object_size: f32) -> SimConfig {
 /// only on the seed and the object size, never on the thread count.
 pub fn thesis_grid(per_cell: u32, object_size: f32, seed: u64) -> Result<Vec<GridCell>, EvalError> {
     let presets: Vec<EnvPreset> = EnvPreset::grid().collect();
-    presets
-        .par_iter()
-        .enumerate()
-        .map(|(c, &preset)| {
-            let config = cell_config(preset, object_size);
-            let levels = draw_feasible(&config, per_cell, |draw| {
-                derive_seed(seed, ((c as u64) << 32) | draw)
+    // The A* checks dominate; every core takes a cell.
+    super::runner::thread_pool(0)?.install(|| {
+        presets
+            .par_iter()
+            .enumerate()
+            .map(|(c, &preset)| {
+                let config = cell_config(preset, object_size);
+                let levels = draw_feasible(&config, per_cell, |draw| {
+                    derive_seed(seed, ((c as u64) << 32) | draw)
+                })
+                .map_err(|e| EvalError::Grid(format!("env {preset}: {e}")))?;
+                Ok(GridCell {
+                    preset,
+                    obstacles: config.obstacles,
+                    levels,
+                })
             })
-            .map_err(|e| EvalError::Grid(format!("env {preset}: {e}")))?;
-            Ok(GridCell {
-                preset,
-                obstacles: config.obstacles,
-                levels,
-            })
-        })
-        .collect()
+            .collect()
+    })
 }
 
 /// `count` fresh feasible levels of `config` from `seed` (training's final report).

@@ -90,7 +90,7 @@ where
 
 /// A pool of `threads` workers (one per core for 0). A local pool, because the binary
 /// keeps the global one at a single thread for candle.
-fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, EvalError> {
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, EvalError> {
     let threads = if threads == 0 {
         std::thread::available_parallelism().map_or(1, usize::from)
     } else {

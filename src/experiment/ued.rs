@@ -1,0 +1,395 @@
+//! The comparison users come for: the five UED methods trained with the same total
+//! env-step budget (the thesis method's antagonist pre-training included, as in section
+//! 5.2), each protagonist evaluated on the 3×3 grid and on the level suite, over several
+//! seeds, in one `report.md`.
+//!
+//! The thesis method's antagonist is a normal agent trained at env 2.2 for 70 % of the
+//! budget — the thesis's 35k of 50k episodes — and UED uses the rest. While training, every
+//! protagonist is tested every tenth of the budget on a small grid (10 levels per cell) for
+//! the test-success curves. A run that finished is not repeated when the command runs
+//! again.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use crate::agent::{
+    Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer, load_policy,
+};
+use crate::eval::levels::{GridCell, NamedLevel, load_suite};
+use crate::eval::report::{self, GridHeader, GridResults, SuiteResults, Training};
+use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid};
+use crate::plot::{Heatmap, boxplot, curves, heatmaps};
+use crate::sim::{EnvPreset, SimConfig, derive_seed};
+use crate::ued::runner::{UED_METRICS_FILE, read_ued_metrics};
+use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
+
+/// Env steps per method and seed at scale 1.
+pub const BUDGET: u64 = 20_000_000;
+/// The thesis method's share of the budget spent pre-training its antagonist.
+pub const ANTAGONIST_SHARE: f64 = 0.7;
+/// Test points along each run.
+const TEST_POINTS: u64 = 10;
+/// A finished run's test-success curve, also the mark that it finished.
+const CURVE_FILE: &str = "test_curve.json";
+/// Levels per cell of the test-success curves.
+const CURVE_LEVELS_PER_CELL: u32 = 10;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct UedExperiment {
+    pub out: PathBuf,
+    pub scale: f64,
+    pub seeds: u32,
+    pub algorithm: Algorithm,
+    /// Levels per cell of the final grid evaluation.
+    pub levels_per_cell: u32,
+    /// The level suite (the repository's `assets/levels`).
+    pub suite: PathBuf,
+    pub threads: usize,
+}
+
+/// What the caller hears while the comparison runs.
+pub enum UedProgress<'a> {
+    Started {
+        method: Method,
+        seed: u32,
+        budget: u64,
+    },
+    Iteration(&'a UedRow),
+    Finished {
+        method: Method,
+        seed: u32,
+        mean_success_factor: f64,
+    },
+}
+
+/// One method and seed's results.
+struct Outcome {
+    method: Method,
+    grid: GridResults,
+    suite: SuiteResults,
+    /// `(env steps, mean test success)` along the run.
+    test_curve: Vec<(f64, f64)>,
+    metrics: Vec<UedRow>,
+}
+
+pub fn run_ued_comparison(
+    experiment: &UedExperiment,
+    progress: &mut dyn FnMut(UedProgress<'_>),
+) -> Result<PathBuf> {
+    anyhow::ensure!(
+        experiment.scale > 0.0 && experiment.scale.is_finite(),
+        "--scale must be a positive number, got {}",
+        experiment.scale
+    );
+    anyhow::ensure!(experiment.seeds > 0, "--seeds must be at least 1");
+    let budget = ((BUDGET as f64 * experiment.scale).round() as u64).max(1);
+    let size = SimConfig::default().object_size;
+    let grid = thesis_grid(experiment.levels_per_cell, size, THESIS_GRID_SEED)?;
+    let curve_grid = thesis_grid(
+        CURVE_LEVELS_PER_CELL,
+        size,
+        derive_seed(THESIS_GRID_SEED, 1),
+    )?;
+    let suite = load_suite(&experiment.suite, size)
+        .with_context(|| format!("cannot load the level suite {}", experiment.suite.display()))?;
+    let mut outcomes = Vec::new();
+    for method in Method::ALL {
+        for seed in 0..experiment.seeds {
+            progress(UedProgress::Started {
+                method,
+                seed,
+                budget,
+            });
+            let name = format!("{method}-s{seed}");
+            let dir = experiment.out.join("runs").join(&name);
+            let test_curve = train_method(
+                experiment,
+                method,
+                seed,
+                budget,
+                &dir,
+                &curve_grid,
+                progress,
+            )?;
+            let outcome = evaluate(experiment, method, &name, &dir, &grid, &suite, test_curve)?;
+            progress(UedProgress::Finished {
+                method,
+                seed,
+                mean_success_factor: outcome.grid.mean_success_factor,
+            });
+            outcomes.push(outcome);
+        }
+    }
+    write_report(experiment, budget, &outcomes)
+}
+
+fn train_method(
+    experiment: &UedExperiment,
+    method: Method,
+    seed: u32,
+    budget: u64,
+    dir: &Path,
+    curve_grid: &[GridCell],
+    progress: &mut dyn FnMut(UedProgress<'_>),
+) -> Result<Vec<(f64, f64)>> {
+    let curve_file = dir.join(CURVE_FILE);
+    if let Ok(text) = std::fs::read_to_string(&curve_file)
+        && let Ok(curve) = serde_json::from_str::<Vec<(f64, f64)>>(&text)
+        && curve.len() as u64 == TEST_POINTS
+    {
+        // This run finished in an earlier invocation.
+        return Ok(curve);
+    }
+    let mut config = UedConfig::new(method, u64::from(seed));
+    config.train = TrainConfig::defaults(experiment.algorithm);
+    if method == Method::Thesis {
+        let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
+        let steps = (budget as f64 * ANTAGONIST_SHARE).round() as u64;
+        let sim = SimConfig::preset(EnvPreset {
+            size: 2,
+            density: 2,
+        });
+        let run = RunConfig::new(
+            derive_seed(u64::from(seed), 0xA5),
+            EnvSpec::Single,
+            sim,
+            config.train.clone(),
+        );
+        let mut trainer = Trainer::new(run, &pre)?;
+        trainer.train(
+            Budget {
+                env_steps: Some(steps),
+                ..Budget::default()
+            },
+            &mut |_: &MetricsRow| Control::Continue,
+        )?;
+        config.antagonist = Some(pre);
+    }
+    let mut run = UedRun::new(config, dir)?;
+    let mut curve = Vec::new();
+    for point in 1..=TEST_POINTS {
+        let target = budget * point / TEST_POINTS;
+        if run.env_steps() < target {
+            let chunk = Budget {
+                env_steps: Some(target),
+                ..Budget::default()
+            };
+            run.run(chunk, &mut |row: &UedRow, _: &Step| {
+                progress(UedProgress::Iteration(row));
+                Control::Continue
+            })?;
+        }
+        let policy = run.protagonist().policy()?;
+        let sim = run.config().sim.clone();
+        let options = EvalOptions {
+            threads: experiment.threads,
+            ..EvalOptions::default()
+        };
+        let cells = evaluate_grid(&sim, curve_grid, &options, |s| policy.with_seed(s))?;
+        let mean = cells.iter().map(|c| c.tally.success_factor()).sum::<f64>() / cells.len() as f64;
+        curve.push((run.env_steps() as f64 / 1e6, mean));
+    }
+    crate::fsutil::write_atomic(&curve_file, serde_json::to_string(&curve)?.as_bytes())
+        .with_context(|| format!("cannot write {}", curve_file.display()))?;
+    Ok(curve)
+}
+
+fn evaluate(
+    experiment: &UedExperiment,
+    method: Method,
+    name: &str,
+    dir: &Path,
+    grid: &[GridCell],
+    suite: &[NamedLevel],
+    test_curve: Vec<(f64, f64)>,
+) -> Result<Outcome> {
+    let (run, policy) = load_policy(dir, None, 0)?;
+    let options = EvalOptions {
+        threads: experiment.threads,
+        gamma: run.train.gamma,
+        ..EvalOptions::default()
+    };
+    let cells = evaluate_grid(&run.sim, grid, &options, |s| policy.with_seed(s))?;
+    let training = Training::of_run(&dir.join("protagonist"), &run).map(|t| Training {
+        env: method.to_string(),
+        ..t
+    });
+    let header = GridHeader {
+        policy: name.to_owned(),
+        grid_seed: THESIS_GRID_SEED,
+        levels_per_cell: experiment.levels_per_cell,
+        episodes_per_level: 1,
+        mode: options.mode,
+        training: training.clone(),
+    };
+    let grid_results = GridResults::new(header, &cells);
+    report::write_grid(&experiment.out.join("eval").join(name), &grid_results, &[])?;
+    let levels = evaluate_suite(&run.sim, suite, &options, |s| policy.with_seed(s))?;
+    let suite_results = SuiteResults::new(name.to_owned(), 1, options.mode, training, &levels);
+    report::write_suite(
+        &experiment.out.join("suite").join(name),
+        &suite_results,
+        &[],
+    )?;
+    Ok(Outcome {
+        method,
+        grid: grid_results,
+        suite: suite_results,
+        test_curve,
+        metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
+    })
+}
+
+/// Two-sided 95 % Student-t quantiles for 1–10 degrees of freedom.
+const T95: [f64; 10] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+];
+
+/// Mean and the half-width of its 95 % interval across seeds (none for one seed).
+pub fn mean_interval(values: &[f64]) -> (f64, Option<f64>) {
+    let n = values.len();
+    let mean = values.iter().sum::<f64>() / n.max(1) as f64;
+    if n < 2 {
+        return (mean, None);
+    }
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let t = T95.get(n - 2).copied().unwrap_or(1.96);
+    (mean, Some(t * (var / n as f64).sqrt()))
+}
+
+fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -> Result<PathBuf> {
+    let out = &experiment.out;
+    let of = |m: Method| outcomes.iter().filter(move |o| o.method == m);
+    let mut maps = Vec::new();
+    let mut groups = Vec::new();
+    let mut s = String::from("# UED methods compared at equal budgets\n\n");
+    let _ = writeln!(
+        s,
+        "Each method trains a {} protagonist for {budget} env steps of all its agents (the thesis \
+         method's antagonist pre-training at env 2.2, {:.0} % of it, included), {} seed(s). Every \
+         protagonist is evaluated greedily on the thesis grid ({} feasible levels per cell) and on \
+         the {} levels of `{}`.\n",
+        experiment.algorithm,
+        ANTAGONIST_SHARE * 100.0,
+        experiment.seeds,
+        experiment.levels_per_cell,
+        outcomes.first().map_or(0, |o| o.suite.levels.len()),
+        experiment.suite.display()
+    );
+    s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |\n| --- | ---: | --- | --- | ---: |\n");
+    for method in Method::ALL {
+        let grid: Vec<f64> = of(method).map(|o| o.grid.mean_success_factor).collect();
+        let suite: Vec<f64> = of(method).map(|o| o.suite.mean_success_factor).collect();
+        let (mean, half) = mean_interval(&grid);
+        let interval = half.map_or_else(
+            || "–".into(),
+            |h| {
+                format!(
+                    "[{:.1}, {:.1}]",
+                    (mean - h).max(0.0) * 100.0,
+                    (mean + h).min(1.0) * 100.0
+                )
+            },
+        );
+        let per_seed: Vec<String> = grid.iter().map(|v| format!("{:.1}", v * 100.0)).collect();
+        let _ = writeln!(
+            s,
+            "| {method} | **{:.1} %** | {interval} | {} | {:.1} % |",
+            mean * 100.0,
+            per_seed.join(", "),
+            mean_interval(&suite).0 * 100.0
+        );
+        let mut matrix = [[0.0; 3]; 3];
+        let runs: Vec<&Outcome> = of(method).collect();
+        for o in &runs {
+            for (row, r) in matrix.iter_mut().zip(o.grid.matrix()) {
+                for (v, x) in row.iter_mut().zip(r) {
+                    *v += x / runs.len() as f64;
+                }
+            }
+        }
+        maps.push(Heatmap {
+            title: format!("{method}: mean {:.1} %", mean * 100.0),
+            values: matrix,
+        });
+        groups.push((
+            method.to_string(),
+            runs.iter()
+                .flat_map(|o| o.grid.cells.iter().map(|c| c.success_factor))
+                .collect(),
+        ));
+    }
+    heatmaps(&maps, &out.join("heatmaps.png"))?;
+    boxplot(
+        &groups,
+        "success factor per cell (all seeds)",
+        &out.join("boxplot.png"),
+    )?;
+    let seed0 = |m: Method| outcomes.iter().find(|o| o.method == m);
+    let series = |f: &dyn Fn(&UedRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+        Method::ALL
+            .iter()
+            .filter_map(|&m| seed0(m).map(|o| (m.to_string(), binned(&o.metrics, f))))
+            .collect()
+    };
+    curves(
+        &series(&|r| f64::from(r.density) * 100.0),
+        "curriculum: obstacle density of the proposed levels (seed 0)",
+        "env steps (millions)",
+        "density (%)",
+        &out.join("difficulty_density.png"),
+    )?;
+    curves(
+        &series(&|r| f64::from(r.width)),
+        "curriculum: width of the proposed levels (seed 0)",
+        "env steps (millions)",
+        "width (px)",
+        &out.join("difficulty_width.png"),
+    )?;
+    let test: Vec<(String, Vec<(f64, f64)>)> = Method::ALL
+        .iter()
+        .filter_map(|&m| seed0(m).map(|o| (m.to_string(), o.test_curve.clone())))
+        .collect();
+    curves(
+        &test,
+        "test success on a small grid (10 levels per cell) over training (seed 0)",
+        "env steps (millions)",
+        "mean success factor",
+        &out.join("test_success.png"),
+    )?;
+    s.push_str("\n## Heatmaps (seed mean; size down, density across)\n\n![heatmaps](heatmaps.png)\n\n![box plots](boxplot.png)\n\n");
+    s.push_str("## Curricula and test success over training\n\n![density](difficulty_density.png)\n\n![width](difficulty_width.png)\n\n![test success](test_success.png)\n\n");
+    s.push_str("Per run: `runs/METHOD-sSEED/` (the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
+    let path = out.join("report.md");
+    crate::fsutil::write_atomic(&path, s.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(path)
+}
+
+/// `(env steps in millions, value)` averaged over at most 200 bins of rows.
+fn binned(rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Vec<(f64, f64)> {
+    let per_bin = rows.len().div_ceil(200).max(1);
+    rows.chunks(per_bin)
+        .map(|bin| {
+            let n = bin.len() as f64;
+            let x = bin.iter().map(|r| r.env_steps as f64).sum::<f64>() / n / 1e6;
+            (x, bin.iter().map(value).sum::<f64>() / n)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intervals_across_seeds_use_student_t() {
+        assert_eq!(mean_interval(&[0.5]), (0.5, None));
+        let (mean, half) = mean_interval(&[0.6, 0.7, 0.8]);
+        assert!((mean - 0.7).abs() < 1e-12);
+        // sd 0.1, n 3: 4.303 × 0.1 / √3.
+        assert!((half.unwrap() - 0.248_434).abs() < 1e-5);
+    }
+}
