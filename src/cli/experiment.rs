@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::{Args, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
 
 use quadseek::agent::Algorithm;
 use quadseek::eval::THESIS_LEVELS_PER_CELL;
@@ -86,12 +85,7 @@ fn ued(args: UedArgs) -> Result<()> {
         threads: args.threads,
     };
     let runs = u64::from(args.seeds) * Method::ALL.len() as u64;
-    let bar = ProgressBar::new(runs);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} runs {msg}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(Some(runs), " runs");
     let mut current = String::new();
     let report = run_ued_comparison(&experiment, &mut |p| match p {
         UedProgress::Started { method, seed, .. } => {
@@ -137,12 +131,7 @@ fn thesis(args: ThesisArgs) -> Result<()> {
     } else {
         0
     };
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {human_pos}/{human_len} {msg}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(Some(total), "");
     let mut before = 0u64;
     let mut current = 0u64;
     let report = run_thesis(&experiment, &mut |p| match p {

@@ -12,6 +12,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::{CommandFactory, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
 
 /// A 2D quadrotor that learns to seek a target among obstacles, and the machinery to
 /// design its training levels.
@@ -77,4 +78,20 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// A progress bar over `total` (a spinner when unknown), `unit` after the counts.
+fn progress_bar(total: Option<u64>, unit: &str) -> ProgressBar {
+    let bar = match total {
+        Some(total) => ProgressBar::new(total),
+        None => ProgressBar::new_spinner(),
+    };
+    let template =
+        format!("{{elapsed_precise}} [{{bar:30}}] {{human_pos}}/{{human_len}}{unit} {{msg}}");
+    bar.set_style(
+        ProgressStyle::with_template(&template)
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 
 use quadseek::agent::checkpoint::{CHECKPOINT_FILE, CONFIG_FILE, METRICS_FILE, POLICY_FILE};
 use quadseek::agent::metrics::read_metrics;
@@ -261,15 +261,7 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
 }
 
 fn progress_bar(budget: Budget, done: u64) -> ProgressBar {
-    let bar = match budget.env_steps {
-        Some(total) => ProgressBar::new(total),
-        None => ProgressBar::new_spinner(),
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {human_pos}/{human_len} {msg}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(budget.env_steps, "");
     bar.set_position(done);
     bar
 }

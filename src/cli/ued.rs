@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use quadseek::agent::{Algorithm, Control, TrainConfig};
 use quadseek::ued::plr::ScoreFunction;
@@ -52,13 +51,13 @@ pub struct UedArgs {
     /// Thesis: training episodes per level and iteration (E_train).
     #[arg(long)]
     pub e_train: Option<u32>,
-    /// Thesis: evaluation episodes per agent and iteration (E_val).
+    /// Thesis: evaluation episodes (a fresh level each) per agent and iteration (E_val).
     #[arg(long)]
     pub e_val: Option<u32>,
     /// Thesis: median regret at or above which difficulty drops (REGRET).
     #[arg(long)]
     pub regret: Option<f32>,
-    /// Thesis: iterations at one difficulty before the layout is redrawn.
+    /// Thesis: iterations at one difficulty before its shape changes.
     #[arg(long)]
     pub tries: Option<u32>,
     /// Thesis: smallest and largest growth factor of width and height.
@@ -134,15 +133,7 @@ pub fn run(args: UedArgs) -> Result<()> {
         _ => bail!("give --method and --out for a new run, or --resume DIR"),
     };
     let budget = args.budget.budget();
-    let bar = match budget.env_steps {
-        Some(total) => ProgressBar::new(total),
-        None => ProgressBar::new_spinner(),
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {human_pos}/{human_len} {msg}")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(budget.env_steps, "");
     let mut observer = |row: &UedRow, _: &quadseek::ued::Step| {
         bar.set_position(row.env_steps);
         bar.set_message(format!(

@@ -41,11 +41,12 @@ pub enum Step {
     Rollout { levels: Vec<Level>, learn: bool },
     /// PAIRED: protagonist and antagonist each train one cycle on the levels.
     Adversarial { levels: Vec<Level> },
-    /// The thesis: both agents fly `eval_episodes` episodes of `level` without learning,
-    /// then each trains `train_episodes` episodes on it.
+    /// The thesis: both agents fly each of `eval_levels` once, greedily and without
+    /// learning; then each trains `train_episodes` episodes on `train_levels` (env `i` on
+    /// level `i % len`), all of the same difficulty.
     EvaluateThenTrain {
-        level: Level,
-        eval_episodes: u32,
+        eval_levels: Vec<Level>,
+        train_levels: Vec<Level>,
         train_episodes: u32,
     },
 }
@@ -54,7 +55,7 @@ impl Step {
     pub fn levels(&self) -> &[Level] {
         match self {
             Step::Rollout { levels, .. } | Step::Adversarial { levels } => levels,
-            Step::EvaluateThenTrain { level, .. } => std::slice::from_ref(level),
+            Step::EvaluateThenTrain { eval_levels, .. } => eval_levels,
         }
     }
 
@@ -69,7 +70,7 @@ impl Step {
     }
 }
 
-/// What happened on the levels of a [`Step`], one entry per level.
+/// What happened on the levels of a [`Step`] ([`Step::levels`]), one entry per level.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Feedback {
     pub protagonist: Vec<LevelScore>,

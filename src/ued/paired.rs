@@ -154,12 +154,7 @@ impl Paired {
         let width = bin_centre(w, self.params.width_bins, r.min_width, r.max_width);
         let height = width * bin_centre(a, self.params.aspect_bins, r.min_aspect, r.max_aspect);
         let density = bin_centre(d, self.params.density_bins, 0.0, r.max_density);
-        let size = self.base.object_size;
-        LevelParams {
-            width,
-            height,
-            obstacles: ((density * width * height) / (size * size)).round() as usize,
-        }
+        r.params_at(width, height, density, self.base.object_size)
     }
 
     /// REINFORCE on the regrets of the pending proposal.
@@ -306,6 +301,18 @@ mod tests {
             |step: &Step| step.levels().iter().filter(|l| l.width > 700.0).count() as f32 / 32.0;
         let first = paired.propose(&mut rng).unwrap();
         let before = widest(&first);
+        let ranges = ParamRanges::default();
+        for _ in 0..10 {
+            for level in paired.propose(&mut rng).unwrap().levels() {
+                assert!(level.validate(32.0).is_ok(), "an invalid level");
+                assert!(level.width >= ranges.min_width && level.width <= ranges.max_width);
+                assert!(
+                    level.density() <= ranges.max_density + 1e-3,
+                    "{}",
+                    level.density()
+                );
+            }
+        }
         let reward =
             |step: &Step| -> Vec<f32> { step.levels().iter().map(|l| l.width / 100.0).collect() };
         let mut step = first;

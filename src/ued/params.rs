@@ -94,10 +94,22 @@ impl ParamRanges {
         let width = uniform(rng, self.min_width, self.max_width);
         let height = width * uniform(rng, self.min_aspect, self.max_aspect);
         let density = uniform(rng, 0.0, self.max_density);
+        self.params_at(width, height, density, object_size)
+    }
+
+    /// The level of `width`×`height` closest to `density`, never above the maximum.
+    pub fn params_at(
+        &self,
+        width: f32,
+        height: f32,
+        density: f32,
+        object_size: f32,
+    ) -> LevelParams {
+        let count = ((density * width * height) / (object_size * object_size)).round() as usize;
         LevelParams {
             width,
             height,
-            obstacles: ((density * width * height) / (object_size * object_size)).round() as usize,
+            obstacles: count.min(self.max_obstacles(width, height, object_size)),
         }
     }
 }

@@ -26,7 +26,7 @@ use super::thesis::{ThesisCurriculum, ThesisParams};
 use super::{Feedback, LevelGenerator, Method, Step, load_json, save_json};
 use crate::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, read_config};
 use crate::agent::{
-    ActionMode, Algorithm, Budget, Control, EnvSpec, LevelScore, RunConfig, TrainConfig, Trainer,
+    Algorithm, Budget, Control, EnvSpec, LevelScore, RunConfig, TrainConfig, Trainer,
 };
 use crate::eval::{EvalOptions, fly_levels};
 use crate::sim::{Level, SimConfig, SimRng, derive_seed, rng_from_seed};
@@ -232,7 +232,7 @@ pub struct UedRun {
 fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn LevelGenerator>> {
     let (ranges, base, envs) = (config.ranges, config.sim.clone(), config.train.envs);
     Ok(match config.method {
-        Method::Thesis => Box::new(ThesisCurriculum::new(config.thesis, ranges, base)),
+        Method::Thesis => Box::new(ThesisCurriculum::new(config.thesis, ranges, base, envs)),
         Method::Dr => Box::new(DomainRandomisation::new(ranges, base, envs)),
         Method::Plr => Box::new(Plr::new(config.plr, ranges, base, envs)),
         Method::Accel => Box::new(Accel::new(config.plr, config.accel, ranges, base, envs)),
@@ -481,57 +481,64 @@ impl UedRun {
                 })
             }
             Step::EvaluateThenTrain {
-                level,
-                eval_episodes,
+                eval_levels,
+                train_levels,
                 train_episodes,
-            } => self.evaluate_then_train(level, *eval_episodes, *train_episodes),
+            } => self.evaluate_then_train(eval_levels, train_levels, *train_episodes),
         }
     }
 
     fn evaluate_then_train(
         &mut self,
-        level: &Level,
-        eval_episodes: u32,
+        eval_levels: &[Level],
+        train_levels: &[Level],
         train_episodes: u32,
     ) -> Result<Feedback> {
         let antagonist = self
             .antagonist
             .as_mut()
             .context("the thesis method needs an antagonist")?;
+        // Greedy, as the thesis tests its agents (eq. 4.5).
         let options = EvalOptions {
-            mode: ActionMode::Sample,
-            episodes_per_level: eval_episodes,
-            seed: rand::RngExt::random(&mut self.state.rng),
             threads: 1,
-            save_trajectories: 0,
             gamma: self.config.train.gamma,
+            ..EvalOptions::default()
         };
-        let levels = [("ued".to_owned(), level)];
-        let mut scores = Vec::with_capacity(2);
-        let mut returns = Vec::with_capacity(2);
+        let levels: Vec<(String, &Level)> = eval_levels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (format!("ued {i}"), l))
+            .collect();
+        let mut per_agent = Vec::with_capacity(2);
         for trainer in [&self.protagonist, &*antagonist] {
             let policy = trainer.policy()?;
-            let run = fly_levels(&self.config.sim, &levels, &options, |s| policy.with_seed(s))?;
-            let mut score = LevelScore::default();
-            let mut discounted = Vec::new();
-            for e in &run[0].episodes {
-                score.add_episode(
-                    e.outcome == crate::sim::Outcome::ReachedTarget,
-                    e.discounted_return,
-                );
-                discounted.push(e.discounted_return);
-                self.state.eval_steps += u64::from(e.steps);
-            }
-            scores.push(score);
-            returns.push(discounted);
+            let runs = fly_levels(&self.config.sim, &levels, &options, |s| policy.with_seed(s))?;
+            let scores: Vec<LevelScore> = runs
+                .iter()
+                .map(|run| {
+                    let mut score = LevelScore::default();
+                    for e in &run.episodes {
+                        let success = e.outcome == crate::sim::Outcome::ReachedTarget;
+                        score.add_episode(success, e.discounted_return);
+                        self.state.eval_steps += u64::from(e.steps);
+                    }
+                    score
+                })
+                .collect();
+            per_agent.push(scores);
         }
-        let regret = returns[1]
+        let antagonist_scores = per_agent.pop().expect("two agents were evaluated");
+        let protagonist_scores = per_agent.pop().expect("two agents were evaluated");
+        let regret = protagonist_scores
             .iter()
-            .zip(&returns[0])
-            .map(|(a, p)| a - p)
+            .zip(&antagonist_scores)
+            .map(|(p, a)| {
+                a.mean_discounted_return().unwrap_or(0.0)
+                    - p.mean_discounted_return().unwrap_or(0.0)
+            })
             .collect();
         for trainer in [&mut self.protagonist, antagonist] {
-            trainer.set_levels(std::slice::from_ref(level))?;
+            trainer.set_levels(train_levels)?;
             let target = trainer.episodes() + u64::from(train_episodes);
             let budget = Budget {
                 episodes: Some(target),
@@ -541,10 +548,9 @@ impl UedRun {
                 Control::Continue
             })?;
         }
-        let antagonist = scores.pop().expect("two agents were evaluated");
         Ok(Feedback {
-            protagonist: scores,
-            antagonist: vec![antagonist],
+            protagonist: protagonist_scores,
+            antagonist: antagonist_scores,
             regret,
         })
     }

@@ -1,18 +1,17 @@
 //! The thesis's method (sections 2.7 and 4.3, Algorithms 7 and 13).
 //!
-//! A pre-trained antagonist and a fresh protagonist meet one level at a time. The level
-//! starts small with one obstacle and is kept only if A* finds a path (three layouts,
-//! then one obstacle fewer). Each iteration both agents fly it `eval_episodes` times
-//! without learning; regret = antagonist's discounted return − the protagonist's. Both
-//! then train `train_episodes` episodes on it. A median regret at or above the threshold
-//! makes the next level easier (one obstacle fewer); otherwise, once the protagonist's
-//! success factor reaches the target, harder: one obstacle more up to the maximum
-//! density, then width and height each grow by a random factor in [increase_min,
-//! increase_max] and the count restarts at one. After `tries` iterations without a change
-//! the layout is redrawn at the same difficulty.
-//!
-//! The evaluation episodes sample actions: on a fixed level greedy episodes would all be
-//! the same episode.
+//! A pre-trained antagonist and a fresh protagonist. The difficulty (size and obstacle
+//! count) starts small with one obstacle. Each iteration draws levels of the current
+//! difficulty that A* can solve (three layouts, then one obstacle fewer): `eval_episodes`
+//! of them which both agents fly once, greedily (eq. 4.5) and without learning, and one
+//! per env — "this set of environments" — which both then train on for `train_episodes`
+//! episodes. Regret = antagonist's discounted return − the protagonist's, per evaluation
+//! level. A median regret at or above the threshold makes the next iteration easier (one
+//! obstacle fewer); otherwise, once the protagonist's success factor reaches the target,
+//! harder: one obstacle more up to the maximum density, then width and height each grow
+//! by a random factor in [increase_min, increase_max] and the count restarts at one.
+//! After `tries` iterations without a change the configuration changes at the same
+//! difficulty: a new aspect ratio with the same area and obstacle count.
 
 use std::path::Path;
 
@@ -21,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
 use super::{Feedback, LevelGenerator, Method, Step, load_json, median, save_json};
+use crate::agent::LevelScore;
 use crate::sim::{Level, SimConfig, SimRng};
 
 /// The thesis method's flags.
@@ -30,11 +30,11 @@ pub struct ThesisParams {
     pub target_sf: f32,
     /// E_train: episodes each agent trains on a level per iteration.
     pub train_episodes: u32,
-    /// E_val: evaluation episodes of each agent per iteration.
+    /// E_val: evaluation episodes (one level each) of each agent per iteration.
     pub eval_episodes: u32,
     /// REGRET: median regret (discounted return) at or above which difficulty drops.
     pub regret_threshold: f32,
-    /// Iterations at one difficulty before the layout is redrawn.
+    /// Iterations at one difficulty before the configuration changes.
     pub tries: u32,
     /// Layouts tried before an obstacle is removed (the thesis: three).
     pub placement_tries: u32,
@@ -89,7 +89,6 @@ impl ThesisParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct State {
     difficulty: LevelParams,
-    level: Option<Level>,
     iterations_here: u32,
 }
 
@@ -97,13 +96,19 @@ pub struct ThesisCurriculum {
     params: ThesisParams,
     ranges: ParamRanges,
     base: SimConfig,
+    envs: usize,
     state: State,
 }
 
 const STATE_FILE: &str = "curriculum.json";
 
 impl ThesisCurriculum {
-    pub fn new(params: ThesisParams, ranges: ParamRanges, base: SimConfig) -> ThesisCurriculum {
+    pub fn new(
+        params: ThesisParams,
+        ranges: ParamRanges,
+        base: SimConfig,
+        envs: usize,
+    ) -> ThesisCurriculum {
         ThesisCurriculum {
             state: State {
                 difficulty: LevelParams {
@@ -111,12 +116,12 @@ impl ThesisCurriculum {
                     height: params.start_height,
                     obstacles: 1,
                 },
-                level: None,
                 iterations_here: 0,
             },
             params,
             ranges,
             base,
+            envs,
         }
     }
 
@@ -126,8 +131,37 @@ impl ThesisCurriculum {
 
     fn set(&mut self, difficulty: LevelParams) {
         self.state.difficulty = difficulty;
-        self.state.level = None;
         self.state.iterations_here = 0;
+    }
+
+    /// Same area and obstacle count, a new aspect ratio within the ranges.
+    fn reshape(&mut self, rng: &mut SimRng) {
+        let mut d = self.state.difficulty;
+        let area = d.width * d.height;
+        let aspect = uniform(rng, self.ranges.min_aspect, self.ranges.max_aspect);
+        d.width = (area / aspect)
+            .sqrt()
+            .clamp(self.ranges.min_width, self.ranges.max_width);
+        d.height = area / d.width;
+        self.set(d);
+    }
+
+    /// A feasible level of the current difficulty; three blocked layouts in a row lower
+    /// the difficulty itself by an obstacle.
+    fn draw(&mut self, rng: &mut SimRng) -> Result<Level> {
+        let level = feasible_level_lowering(
+            &self.state.difficulty,
+            &self.base,
+            self.params.placement_tries,
+            rng,
+        )
+        .map_err(anyhow::Error::msg)?;
+        self.state.difficulty.obstacles = level
+            .obstacles
+            .len()
+            .max(1)
+            .min(self.state.difficulty.obstacles);
+        Ok(level)
     }
 
     fn easier(&mut self) {
@@ -158,35 +192,23 @@ impl LevelGenerator for ThesisCurriculum {
     }
 
     fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
-        let level = match &self.state.level {
-            Some(level) => level.clone(),
-            None => {
-                let level = feasible_level_lowering(
-                    &self.state.difficulty,
-                    &self.base,
-                    self.params.placement_tries,
-                    rng,
-                )
-                .map_err(anyhow::Error::msg)?;
-                // Removing obstacles to make it feasible lowers the difficulty itself.
-                self.state.difficulty.obstacles = level.obstacles.len().max(1);
-                self.state.level = Some(level.clone());
-                level
-            }
-        };
+        let eval_levels = (0..self.params.eval_episodes)
+            .map(|_| self.draw(rng))
+            .collect::<Result<_>>()?;
+        let train_levels = (0..self.envs)
+            .map(|_| self.draw(rng))
+            .collect::<Result<_>>()?;
         Ok(Step::EvaluateThenTrain {
-            level,
-            eval_episodes: self.params.eval_episodes,
+            eval_levels,
+            train_levels,
             train_episodes: self.params.train_episodes,
         })
     }
 
     fn observe(&mut self, _step: &Step, feedback: &Feedback, rng: &mut SimRng) -> Result<()> {
-        let sf = feedback
-            .protagonist
-            .first()
-            .and_then(|s| s.success_factor())
-            .unwrap_or(0.0);
+        let mut total = LevelScore::default();
+        feedback.protagonist.iter().for_each(|s| total.merge(s));
+        let sf = total.success_factor().unwrap_or(0.0);
         if median(&feedback.regret) >= self.params.regret_threshold {
             self.easier();
         } else if sf >= self.params.target_sf {
@@ -194,8 +216,7 @@ impl LevelGenerator for ThesisCurriculum {
         } else {
             self.state.iterations_here += 1;
             if self.state.iterations_here >= self.params.tries {
-                self.state.level = None;
-                self.state.iterations_here = 0;
+                self.reshape(rng);
             }
         }
         Ok(())
@@ -214,7 +235,6 @@ impl LevelGenerator for ThesisCurriculum {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::LevelScore;
 
     fn feedback(success: bool, regret: f32) -> Feedback {
         let mut score = LevelScore::default();
@@ -226,19 +246,63 @@ mod tests {
         }
     }
 
+    fn all_levels(step: &Step) -> Vec<Level> {
+        let Step::EvaluateThenTrain {
+            eval_levels,
+            train_levels,
+            ..
+        } = step
+        else {
+            panic!("the thesis evaluates then trains")
+        };
+        eval_levels.iter().chain(train_levels).cloned().collect()
+    }
+
+    #[test]
+    fn only_feasible_levels_reach_the_agents() {
+        // A tiny, crowded world: many layouts block the way, so the A* check must reject
+        // them (and drop an obstacle when three layouts in a row fail).
+        let base = SimConfig::default();
+        let params = ThesisParams {
+            start_width: 200.0,
+            start_height: 120.0,
+            eval_episodes: 5,
+            ..ThesisParams::default()
+        };
+        let ranges = ParamRanges {
+            max_density: 0.3,
+            ..ParamRanges::default()
+        };
+        let mut rng = crate::sim::rng_from_seed(8);
+        let mut lowered = false;
+        for obstacles in [4, 6, 7] {
+            let mut c = ThesisCurriculum::new(params, ranges, base.clone(), 16);
+            c.state.difficulty.obstacles = obstacles;
+            let levels = all_levels(&c.propose(&mut rng).unwrap());
+            assert_eq!(levels.len(), 21);
+            for level in &levels {
+                assert!(
+                    crate::sim::level::feasible(level),
+                    "an infeasible level was proposed"
+                );
+            }
+            lowered |= c.difficulty().obstacles < obstacles;
+        }
+        assert!(lowered, "the crowded layouts were never lowered");
+    }
+
     #[test]
     fn difficulty_follows_density_then_size() {
         let base = SimConfig::default();
-        let mut c = ThesisCurriculum::new(ThesisParams::default(), ParamRanges::default(), base);
+        let mut c = ThesisCurriculum::new(ThesisParams::default(), ParamRanges::default(), base, 4);
         let mut rng = crate::sim::rng_from_seed(1);
         let step = c.propose(&mut rng).unwrap();
-        let Step::EvaluateThenTrain { level, .. } = &step else {
-            panic!("the thesis evaluates then trains")
-        };
-        assert_eq!(
-            (level.width, level.height, level.obstacles.len()),
-            (250.0, 200.0, 1)
-        );
+        for level in all_levels(&step) {
+            assert_eq!(
+                (level.width, level.height, level.obstacles.len()),
+                (250.0, 200.0, 1)
+            );
+        }
         // Succeeding with low regret adds obstacles up to 7.5 % of 250×200 (3 of 32²)…
         for expected in [2, 3] {
             c.observe(&step, &feedback(true, 0.0), &mut rng).unwrap();
@@ -253,15 +317,20 @@ mod tests {
         // High regret removes an obstacle (never below one).
         c.observe(&step, &feedback(true, 100.0), &mut rng).unwrap();
         assert_eq!(c.difficulty().obstacles, 1);
-        // Failing without regret keeps the difficulty; after `tries` the layout changes.
+        c.state.difficulty.obstacles = 2;
+        c.observe(&step, &feedback(true, 100.0), &mut rng).unwrap();
+        assert_eq!(c.difficulty().obstacles, 1);
+        // Failing without regret keeps the difficulty; after `tries` iterations the shape
+        // changes, keeping the area and the count.
         let before = c.difficulty();
-        let first = c.propose(&mut rng).unwrap();
         for _ in 0..ThesisParams::default().tries - 1 {
-            c.observe(&first, &feedback(false, 0.0), &mut rng).unwrap();
-            assert_eq!(c.propose(&mut rng).unwrap(), first, "same layout");
+            c.observe(&step, &feedback(false, 0.0), &mut rng).unwrap();
+            assert_eq!(c.difficulty(), before);
         }
-        c.observe(&first, &feedback(false, 0.0), &mut rng).unwrap();
-        assert_eq!(c.difficulty(), before);
-        assert_ne!(c.propose(&mut rng).unwrap(), first, "redrawn layout");
+        c.observe(&step, &feedback(false, 0.0), &mut rng).unwrap();
+        let after = c.difficulty();
+        assert_ne!(after, before);
+        assert_eq!(after.obstacles, before.obstacles);
+        assert!((after.width * after.height - before.width * before.height).abs() < 1.0);
     }
 }
