@@ -37,6 +37,11 @@ impl Adam {
         })
     }
 
+    /// Changes the step size (learning-rate schedules).
+    pub fn set_learning_rate(&mut self, lr: f64) {
+        self.lr = lr;
+    }
+
     pub fn steps(&self) -> u64 {
         self.steps
     }

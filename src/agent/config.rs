@@ -58,7 +58,13 @@ pub struct TrainConfig {
     /// thesis's ±50 and per-step penalties give value errors in the thousands, whose
     /// gradients swamp the actor's under one global clipping norm; 0.02 maps ±50 to ±1.
     pub reward_scale: f32,
+    /// Adam's step size, annealed (A2C and PPO) linearly to `learning_rate_end` over the first
+    /// `lr_decay_steps` env steps (0: constant), as CleanRL's `--anneal-lr` does over a run.
     pub learning_rate: f64,
+    #[serde(default)]
+    pub learning_rate_end: Option<f64>,
+    #[serde(default)]
+    pub lr_decay_steps: u64,
     /// Steps per environment between updates (A2C's n of n-step returns).
     pub rollout_steps: usize,
     /// GAE λ (1.0 gives A2C's plain n-step returns).
@@ -109,6 +115,17 @@ impl TrainConfig {
         self.entropy_coef + (self.entropy_coef_end - self.entropy_coef) * t
     }
 
+    /// The learning rate after `env_steps` steps of training.
+    pub fn learning_rate_at(&self, env_steps: u64) -> f64 {
+        match self.learning_rate_end {
+            Some(end) if self.lr_decay_steps > 0 => {
+                let t = (env_steps as f64 / self.lr_decay_steps as f64).min(1.0);
+                self.learning_rate + (end - self.learning_rate) * t
+            }
+            _ => self.learning_rate,
+        }
+    }
+
     /// Defaults of each algorithm. PPO's follow CleanRL's `ppo.py` with a larger batch
     /// (64 envs × 64 steps) that suits candle's per-op cost; A2C's follow the thesis (small
     /// batches, one update per batch) and SB3; DQN's follow CleanRL's `dqn.py`.
@@ -120,6 +137,8 @@ impl TrainConfig {
             gamma: 0.99,
             reward_scale: 0.02,
             learning_rate: 2.5e-4,
+            learning_rate_end: None,
+            lr_decay_steps: 0,
             rollout_steps: 64,
             gae_lambda: 0.95,
             epochs: 4,
@@ -182,6 +201,12 @@ impl TrainConfig {
         }
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
             return fail("learning_rate", "must be a positive number");
+        }
+        if self
+            .learning_rate_end
+            .is_some_and(|v| !(v >= 0.0 && v.is_finite()))
+        {
+            return fail("learning_rate_end", "must be a non-negative number");
         }
         if self.rollout_steps == 0 {
             return fail("rollout_steps", "must be at least 1");
@@ -291,11 +316,27 @@ mod tests {
     }
 
     #[test]
+    fn the_learning_rate_anneals_when_asked() {
+        let mut t = TrainConfig::defaults(Algorithm::Ppo);
+        assert_eq!(t.learning_rate_at(10_000_000), 1e-3);
+        t.learning_rate_end = Some(0.0);
+        t.lr_decay_steps = 100;
+        assert!((t.learning_rate_at(25) - 7.5e-4).abs() < 1e-12);
+        assert_eq!(t.learning_rate_at(1000), 0.0);
+    }
+
+    #[test]
     fn configs_written_before_the_schedule_still_load() {
         let mut json = serde_json::to_value(TrainConfig::defaults(Algorithm::A2c)).unwrap();
         let map = json.as_object_mut().unwrap();
-        map.remove("entropy_coef_end");
-        map.remove("entropy_decay_steps");
+        for key in [
+            "entropy_coef_end",
+            "entropy_decay_steps",
+            "learning_rate_end",
+            "lr_decay_steps",
+        ] {
+            map.remove(key);
+        }
         let t: TrainConfig = serde_json::from_value(json).unwrap();
         assert_eq!(t.entropy_coef_at(10_000_000), t.entropy_coef);
     }

@@ -518,6 +518,8 @@ impl Trainer {
             }
         }
         let losses = if learn {
+            net.adam
+                .set_learning_rate(self.run.train.learning_rate_at(self.counters.env_steps));
             net.update(rollout, &scheduled, &mut self.rng)?
         } else {
             super::on_policy::Losses::default()

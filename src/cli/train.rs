@@ -37,6 +37,12 @@ pub struct TrainArgs {
     /// Learning rate (default: the algorithm's).
     #[arg(long)]
     pub lr: Option<f64>,
+    /// Anneal the learning rate linearly to this value…
+    #[arg(long, requires = "lr_decay_steps")]
+    pub lr_end: Option<f64>,
+    /// …over this many env steps.
+    #[arg(long)]
+    pub lr_decay_steps: Option<u64>,
     /// Discount factor (default 0.99).
     #[arg(long)]
     pub gamma: Option<f32>,
@@ -86,6 +92,12 @@ impl TrainArgs {
         }
         if let Some(v) = self.lr {
             t.learning_rate = v;
+        }
+        if self.lr_end.is_some() {
+            t.learning_rate_end = self.lr_end;
+        }
+        if let Some(v) = self.lr_decay_steps {
+            t.lr_decay_steps = v;
         }
         if let Some(v) = self.gamma {
             t.gamma = v;
