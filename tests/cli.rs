@@ -454,10 +454,19 @@ fn experiment_thesis_trains_evaluates_and_reports() {
         "64.7 %",
         "not reported",
         "heatmaps.png",
+        "| normal 2.2 50k | 15k |",
+        "normal-2.2-50k |",
+        "heatmaps_ued.png",
     ] {
         assert!(report.contains(needle), "{needle} missing from\n{report}");
     }
-    for agent in ["normal-1.1-35k", "normal-2.2-50k", "normal-3.3-50k"] {
+    for agent in [
+        "normal-1.1-35k",
+        "normal-2.2-50k",
+        "normal-3.3-50k",
+        "ued-1.1-15k-antagonist-35k",
+        "ued-3.3-35k-antagonist-35k",
+    ] {
         assert!(
             out.join("agents")
                 .join(agent)
@@ -466,7 +475,12 @@ fn experiment_thesis_trains_evaluates_and_reports() {
         );
         assert!(out.join("eval").join(agent).join("results.json").exists());
     }
-    assert!(std::fs::metadata(out.join("heatmaps.png")).unwrap().len() > 1000);
+    for png in ["heatmaps.png", "heatmaps_ued.png", "boxplot.png"] {
+        assert!(
+            std::fs::metadata(out.join(png)).unwrap().len() > 1000,
+            "{png}"
+        );
+    }
     // Run again: every agent already reached its budget, so nothing is retrained and the
     // report comes out the same.
     let before = std::fs::read(out.join("agents/normal-2.2-35k/metrics.csv")).unwrap();

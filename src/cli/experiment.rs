@@ -14,8 +14,9 @@ use quadseek::ued::Method;
 
 #[derive(Subcommand, Debug)]
 pub enum ExperimentCommand {
-    /// Section 5.1.1: agents trained at env 1.1, 2.2 and 3.3 for the thesis's 35k and 50k
-    /// episodes (mapped to env steps), each evaluated on the grid, one report.md.
+    /// Section 5.1.1: normal agents trained at env 1.1, 2.2 and 3.3 for the thesis's 35k
+    /// and 50k episodes (mapped to env steps), UED agents with them as antagonists, every
+    /// agent evaluated on the grid, one report.md.
     Thesis(ThesisArgs),
     /// The five UED methods (thesis, dr, paired, plr, accel) at the same env-step budget,
     /// every protagonist on the grid and the level suite, several seeds, one report.md.
@@ -126,28 +127,27 @@ fn thesis(args: ThesisArgs) -> Result<()> {
         levels_per_cell: args.levels_per_cell,
         threads: args.threads,
     };
-    let total: u64 = if args.scale > 0.0 {
-        agents(args.scale).iter().map(|a| a.env_steps).sum()
+    let count = if args.scale > 0.0 {
+        agents(args.scale).len()
     } else {
         0
     };
-    let bar = super::progress_bar(Some(total), "");
-    let mut before = 0u64;
-    let mut current = 0u64;
+    let bar = super::progress_bar(Some(count as u64), " agents");
+    let mut name = String::new();
     let report = run_thesis(&experiment, &mut |p| match p {
-        Progress::Training {
-            index,
-            count,
-            agent,
-        } => {
-            before += current;
-            current = 0;
-            bar.set_position(before);
-            bar.set_message(format!("agent {}/{count}: {}", index + 1, agent.name()));
+        Progress::Training { index, agent, .. } => {
+            bar.set_position(index as u64);
+            name = agent.name();
+            bar.set_message(name.clone());
         }
         Progress::Update(row) => {
-            current = row.env_steps;
-            bar.set_position(before + current);
+            bar.set_message(format!("{name}: {:.2} M steps", row.env_steps as f64 / 1e6));
+        }
+        Progress::Curriculum(row) => {
+            bar.set_message(format!(
+                "{name}: {} episodes, {:.0}×{:.0} with {:.0} obstacles",
+                row.protagonist_episodes, row.width, row.height, row.obstacles
+            ));
         }
         Progress::Evaluated {
             agent,
