@@ -9,6 +9,7 @@
 //! - [`plot`]: PNG figures.
 
 pub mod agent;
+pub mod csvlog;
 pub mod eval;
 pub mod experiment;
 pub mod fsutil;

@@ -1,12 +1,11 @@
 //! Episode statistics over a sliding window and the rows of `metrics.csv`.
 
 use std::collections::VecDeque;
-use std::fs::File;
-use std::io::{BufRead, BufReader, Write};
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::csvlog::{CsvLog, CsvRow, read_rows};
 use crate::sim::Outcome;
 
 /// One finished episode.
@@ -122,8 +121,10 @@ pub struct MetricsRow {
 pub const CSV_HEADER: &str = "update,env_steps,episodes,mean_return,mean_discounted_return,\
 success_factor,policy_loss,value_loss,entropy,steps_per_s,elapsed_s";
 
-impl MetricsRow {
-    pub fn csv(&self) -> String {
+impl CsvRow for MetricsRow {
+    const HEADER: &'static str = CSV_HEADER;
+
+    fn csv(&self) -> String {
         format!(
             "{},{},{},{},{},{},{},{},{},{},{}",
             self.update,
@@ -140,7 +141,7 @@ impl MetricsRow {
         )
     }
 
-    pub fn parse(line: &str) -> Option<MetricsRow> {
+    fn parse(line: &str) -> Option<MetricsRow> {
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 11 {
             return None;
@@ -159,55 +160,19 @@ impl MetricsRow {
             elapsed_s: f[10].parse().ok()?,
         })
     }
+
+    fn key(&self) -> u64 {
+        self.update
+    }
 }
 
 /// Reads a `metrics.csv`.
 pub fn read_metrics(path: &Path) -> anyhow::Result<Vec<MetricsRow>> {
-    let file =
-        File::open(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
-    let mut rows = Vec::new();
-    for (n, line) in BufReader::new(file).lines().enumerate().skip(1) {
-        let line = line?;
-        rows.push(MetricsRow::parse(&line).ok_or_else(|| {
-            anyhow::anyhow!("{} line {}: not a metrics row", path.display(), n + 1)
-        })?);
-    }
-    Ok(rows)
+    read_rows(path)
 }
 
-/// Appends rows to `metrics.csv`, one line and one flush per update, so a run killed
-/// mid-way leaves every finished row readable.
-pub struct MetricsWriter {
-    file: File,
-}
-
-impl MetricsWriter {
-    /// Starts the file, keeping only the rows of updates up to `keep_through` (a resumed
-    /// run drops the rows logged after its checkpoint). The kept rows are rewritten
-    /// atomically first.
-    pub fn open(path: &Path, keep_through: Option<u64>) -> anyhow::Result<MetricsWriter> {
-        let kept = match keep_through {
-            Some(last) if path.exists() => read_metrics(path)?
-                .into_iter()
-                .filter(|r| r.update <= last)
-                .collect(),
-            _ => Vec::new(),
-        };
-        let mut text = format!("{CSV_HEADER}\n");
-        for row in &kept {
-            text.push_str(&row.csv());
-            text.push('\n');
-        }
-        crate::fsutil::write_atomic(path, text.as_bytes())?;
-        let file = std::fs::OpenOptions::new().append(true).open(path)?;
-        Ok(MetricsWriter { file })
-    }
-
-    pub fn write(&mut self, row: &MetricsRow) -> std::io::Result<()> {
-        writeln!(self.file, "{}", row.csv())?;
-        self.file.flush()
-    }
-}
+/// `metrics.csv` of a training run, one row per update.
+pub type MetricsWriter = CsvLog<MetricsRow>;
 
 #[cfg(test)]
 mod tests {

@@ -10,7 +10,6 @@
 //! Budgets count every env step of every agent, evaluation episodes included, and the
 //! antagonist's pre-training for the thesis method (section 5.2 compares at equal cost).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -28,6 +27,7 @@ use crate::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, read_config};
 use crate::agent::{
     Algorithm, Budget, Control, EnvSpec, LevelScore, RunConfig, TrainConfig, Trainer,
 };
+use crate::csvlog::{CsvLog, CsvRow, read_rows};
 use crate::eval::{EvalOptions, fly_levels};
 use crate::sim::{Level, SimConfig, SimRng, derive_seed, rng_from_seed};
 
@@ -153,7 +153,9 @@ const CSV_HEADER: &str = "iteration,env_steps,protagonist_env_steps,protagonist_
 levels,width,height,obstacles,density,regret,protagonist_sf,antagonist_sf,buffer_size,\
 buffer_mean_score,elapsed_s";
 
-impl UedRow {
+impl CsvRow for UedRow {
+    const HEADER: &'static str = CSV_HEADER;
+
     fn csv(&self) -> String {
         format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
@@ -176,8 +178,7 @@ impl UedRow {
         )
     }
 
-    /// Parses a line of `metrics.csv` (None for the header or a malformed line).
-    pub fn parse(line: &str) -> Option<UedRow> {
+    fn parse(line: &str) -> Option<UedRow> {
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 16 {
             return None;
@@ -201,13 +202,15 @@ impl UedRow {
             elapsed_s: f[15].parse().ok()?,
         })
     }
+
+    fn key(&self) -> u64 {
+        self.iteration
+    }
 }
 
 /// The rows of a UED `metrics.csv`.
 pub fn read_ued_metrics(path: &Path) -> Result<Vec<UedRow>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    Ok(text.lines().skip(1).filter_map(UedRow::parse).collect())
+    read_rows(path)
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -226,7 +229,7 @@ pub struct UedRun {
     antagonist: Option<Trainer>,
     generator: Box<dyn LevelGenerator>,
     state: RunState,
-    metrics: std::fs::File,
+    metrics: CsvLog<UedRow>,
 }
 
 fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn LevelGenerator>> {
@@ -256,27 +259,6 @@ fn copy_run(from: &Path, to: &Path) -> Result<()> {
             .with_context(|| format!("cannot write {}", to.join(name).display()))?;
     }
     Ok(())
-}
-
-fn open_metrics(path: &Path, keep_through: Option<u64>) -> Result<std::fs::File> {
-    let kept: Vec<UedRow> = match keep_through {
-        Some(last) if path.exists() => read_ued_metrics(path)?
-            .into_iter()
-            .filter(|r| r.iteration <= last)
-            .collect(),
-        _ => Vec::new(),
-    };
-    let mut text = format!("{CSV_HEADER}\n");
-    for row in &kept {
-        text.push_str(&row.csv());
-        text.push('\n');
-    }
-    crate::fsutil::write_atomic(path, text.as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    std::fs::OpenOptions::new()
-        .append(true)
-        .open(path)
-        .with_context(|| format!("cannot open {}", path.display()))
 }
 
 impl UedRun {
@@ -326,7 +308,7 @@ impl UedRun {
         let generator = build_generator(&config, &mut rng)?;
         save_json(&dir.join(UED_CONFIG_FILE), &config)?;
         let mut run = UedRun {
-            metrics: open_metrics(&dir.join(UED_METRICS_FILE), None)?,
+            metrics: CsvLog::open(&dir.join(UED_METRICS_FILE), None)?,
             config,
             dir: dir.to_path_buf(),
             protagonist,
@@ -358,7 +340,7 @@ impl UedRun {
         let mut generator = build_generator(&config, &mut scratch)?;
         generator.load(dir)?;
         Ok(UedRun {
-            metrics: open_metrics(&dir.join(UED_METRICS_FILE), Some(state.iteration))?,
+            metrics: CsvLog::open(&dir.join(UED_METRICS_FILE), Some(state.iteration))?,
             config,
             dir: dir.to_path_buf(),
             protagonist,
@@ -438,8 +420,7 @@ impl UedRun {
         self.state.iteration += 1;
         self.state.elapsed_s = elapsed();
         let row = self.row(&step, &feedback);
-        writeln!(self.metrics, "{}", row.csv())?;
-        self.metrics.flush()?;
+        self.metrics.write(&row)?;
         if (self.state.iteration - 1).is_multiple_of(self.config.sample_every) {
             let dir = self.dir.join(LEVELS_DIR);
             std::fs::create_dir_all(&dir)
