@@ -5,8 +5,11 @@
 //! - [`sim`]: the deterministic simulation, levels and their feasibility check.
 //! - [`agent`]: A2C, PPO and DQN on candle, checkpoints and metrics.
 //! - [`eval`]: success factors of a policy on the seeded test grid and on level files.
+//! - [`ued`]: curricula (the thesis's UED method, DR, PAIRED, PLR⊥, ACCEL).
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
-//! - [`plot`]: PNG figures.
+//!
+//! Shared by all: [`plot`] (PNG figures), [`csvlog`] (per-step CSV logs) and [`fsutil`]
+//! (atomic writes).
 
 pub mod agent;
 pub mod csvlog;
