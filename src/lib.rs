@@ -7,11 +7,13 @@
 //! - [`eval`]: success factors of a policy on the seeded test grid and on level files.
 //! - [`ued`]: curricula (the thesis's UED method, DR, PAIRED, PLR⊥, ACCEL).
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
+//! - [`app`]: the interactive sandbox (winit, egui, wgpu) and its offscreen renders.
 //!
 //! Shared by all: [`plot`] (PNG figures), [`csvlog`] (per-step CSV logs) and [`fsutil`]
 //! (atomic writes).
 
 pub mod agent;
+pub mod app;
 pub mod csvlog;
 pub mod eval;
 pub mod experiment;

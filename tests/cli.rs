@@ -229,10 +229,103 @@ fn a_config_file_sets_parameters_and_flags_override_it() {
 }
 
 #[test]
-fn no_subcommand_prints_usage() {
-    let o = quadseek(&[]);
+fn no_subcommand_and_no_display_is_a_clear_error() {
+    let o = Command::new(env!("CARGO_BIN_EXE_quadseek"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("no display"), "{err}");
+    assert!(err.contains("quadseek render"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn help_lists_the_subcommands() {
+    let o = quadseek(&["--help"]);
     assert!(o.status.success());
-    assert!(stdout(&o).contains("Usage"));
+    for command in ["train", "ued", "eval", "bench", "render", "screenshots"] {
+        assert!(stdout(&o).contains(command), "{command}");
+    }
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG", "{} is a PNG", path.display());
+    let word = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (word(16), word(20))
+}
+
+#[test]
+fn render_draws_levels_policies_and_the_panel_offscreen() {
+    let dir = scratch("render");
+    let world = dir.join("world.png");
+    let o = quadseek(&[
+        "render",
+        "--env",
+        "1.1",
+        "--seed",
+        "3",
+        "--size",
+        "320x256",
+        "--path",
+        "--out",
+        world.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("adapter: "), "names the adapter");
+    assert_eq!(png_size(&world), (320, 256));
+
+    let policy = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/policies/ppo_grid");
+    let level = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/levels/zigzag.json");
+    let app = dir.join("app.png");
+    let o = quadseek(&[
+        "render",
+        "--level",
+        level.to_str().unwrap(),
+        "--policy",
+        policy.to_str().unwrap(),
+        "--steps",
+        "40",
+        "--with-panel",
+        "--size",
+        "1024x640",
+        "--out",
+        app.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&app), (1024, 640));
+}
+
+#[test]
+fn render_rejects_bad_input_by_name() {
+    let dir = scratch("render-bad");
+    let out = dir.join("x.png");
+    let out = out.to_str().unwrap();
+    let bad = write(&dir, "bad.json", "{ \"width\": 10 }");
+    for (args, needle) in [
+        (vec!["render", "--size", "12x", "--out", out], "size"),
+        (
+            vec!["render", "--level", bad.as_str(), "--out", out],
+            "bad.json",
+        ),
+        (
+            vec!["render", "--policy", "/no/such/run", "--out", out],
+            "/no/such/run",
+        ),
+        (
+            vec!["render", "--adapter", "metal", "--out", out],
+            "adapter",
+        ),
+    ] {
+        let o = quadseek(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+    assert!(!Path::new(out).exists(), "no image on failure");
 }
 
 #[test]

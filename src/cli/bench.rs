@@ -29,6 +29,27 @@ pub enum BenchCommand {
     /// The full training loop (stepping, acting, forward, backward, optimiser); the last
     /// line is `steps_per_s: N`.
     Train(TrainBench),
+    /// Frame times of the app (UI pass, scene, GPU render) on a large world, offscreen.
+    Frame(FrameBench),
+}
+
+#[derive(Args, Debug)]
+pub struct FrameBench {
+    #[arg(long, default_value_t = 4000.0)]
+    pub width: f32,
+    #[arg(long, default_value_t = 3200.0)]
+    pub height: f32,
+    #[arg(long, default_value_t = 1000)]
+    pub obstacles: usize,
+    /// Frame size in pixels.
+    #[arg(long, default_value_t = 1440)]
+    pub frame_width: u32,
+    #[arg(long, default_value_t = 900)]
+    pub frame_height: u32,
+    #[arg(long, default_value_t = 100)]
+    pub frames: usize,
+    #[arg(long, default_value = "auto")]
+    pub adapter: quadseek::app::AdapterChoice,
 }
 
 #[derive(Args, Debug)]
@@ -87,6 +108,7 @@ pub fn run(command: BenchCommand) -> Result<()> {
         BenchCommand::Lidar(args) => bench_lidar(&args),
         BenchCommand::Policy(args) => bench_policy(&args),
         BenchCommand::Train(args) => bench_train(&args),
+        BenchCommand::Frame(args) => bench_frame(&args),
     }
 }
 
@@ -307,5 +329,70 @@ fn bench_train(args: &TrainBench) -> Result<()> {
         last.update, last.env_steps
     );
     println!("steps_per_s: {:.0}", last.env_steps as f64 / elapsed);
+    Ok(())
+}
+
+/// One app frame per iteration, the drone stepping forward each frame so rays and trail
+/// change. Timed apart: building the world's scene, drawing the world alone (upload, draw,
+/// read-back), the egui pass of the whole app (which builds the scene again), and the whole
+/// frame (pass, tessellation, upload, drawing, read-back). egui renders with the window's
+/// options, not the predictable filtering of snapshots. The read-back is extra work a
+/// window does not do, so the GPU figures are an upper bound of a windowed frame on the
+/// same adapter.
+fn bench_frame(args: &FrameBench) -> Result<()> {
+    use quadseek::app::scene::{Layers, Scene};
+    use quadseek::app::{Offscreen, Sandbox, SandboxApp};
+    use quadseek::sim::SimConfig;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let config = SimConfig {
+        width: args.width,
+        height: args.height,
+        obstacles: args.obstacles,
+        ..SimConfig::default()
+    };
+    let offscreen = Offscreen::with_options(args.adapter, egui_wgpu::RendererOptions::default())?;
+    println!("adapter: {}", offscreen.adapter());
+    let mut app = SandboxApp::new(Sandbox::new(config, 0)?);
+    let ctx = egui::Context::default();
+    let (w, h) = (args.frame_width, args.frame_height);
+    offscreen.render_ui(&ctx, w, h, 1.0, 3, |ui| app.ui(ui))?;
+    let mut ui_ms = Vec::with_capacity(args.frames);
+    let mut frame_ms = Vec::with_capacity(args.frames);
+    let mut world_ms = Vec::with_capacity(args.frames);
+    let mut scene_ms = Vec::with_capacity(args.frames);
+    for _ in 0..args.frames {
+        app.sandbox.step(2)?; // thesis action 2: forward
+        let start = Instant::now();
+        let scene = Scene::of_env(
+            app.sandbox.env(),
+            &app.sandbox.trail,
+            None,
+            Layers::default(),
+        );
+        scene_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        let start = Instant::now();
+        offscreen.render_world(&scene, None, w, h)?;
+        world_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        let start = Instant::now();
+        offscreen.run_frames(&ctx, w, h, 1.0, 1, |ui| app.ui(ui));
+        ui_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        let start = Instant::now();
+        offscreen.render_ui(&ctx, w, h, 1.0, 1, |ui| app.ui(ui))?;
+        frame_ms.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "world {}x{} with {} obstacles, frame {w}x{h}, {} frames",
+        args.width, args.height, args.obstacles, args.frames
+    );
+    println!("scene_ms_median: {:.3}", median(&mut scene_ms));
+    println!("world_render_ms_median: {:.2}", median(&mut world_ms));
+    println!("ui_pass_ms_median: {:.2}", median(&mut ui_ms));
+    println!("frame_ms_median: {:.2}", median(&mut frame_ms));
     Ok(())
 }

@@ -4,6 +4,7 @@ mod bench;
 mod eval;
 mod experiment;
 mod level;
+mod render;
 mod sim_args;
 mod train;
 mod ued;
@@ -11,7 +12,7 @@ mod ued;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use clap::{CommandFactory, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// A 2D quadrotor that learns to seek a target among obstacles, and the machinery to
@@ -42,14 +43,39 @@ enum Command {
     /// Whole experimental protocols: train, evaluate on the grid, report.
     #[command(subcommand)]
     Experiment(experiment::ExperimentCommand),
+    /// Draw a level (and a policy flying it, and optionally the app's panels) to a PNG,
+    /// offscreen: no window or GPU needed.
+    Render(Box<render::RenderArgs>),
+    /// Regenerate the README's screenshots.
+    Screenshots(render::ScreenshotsArgs),
 }
+
+/// The sandbox window, on env 2.2 with the bundled policy ready to load.
+fn open_window() -> Result<()> {
+    use quadseek::app::{Sandbox, SandboxApp};
+    let mut app = SandboxApp::new(Sandbox::new(quadseek::sim::SimConfig::default(), 0)?);
+    let demo = std::path::Path::new(DEMO_POLICY);
+    if demo.is_dir() {
+        app.policy_path = DEMO_POLICY.to_owned();
+    }
+    quadseek::app::window::run(app)
+}
+
+/// A small policy trained on the whole grid, shipped so the app has one to fly at once.
+const DEMO_POLICY: &str = "assets/policies/ppo_grid";
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         None => {
-            // Reserved for the interactive app; until it lands, say how to use the CLI.
-            Cli::command().print_help()?;
-            println!("\nThe interactive app is not part of this build yet; use a subcommand.");
+            open_window()?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Render(args)) => {
+            render::run(*args)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Screenshots(args)) => {
+            render::screenshots(args)?;
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Bench(command)) => {

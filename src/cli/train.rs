@@ -8,10 +8,10 @@ use clap::Args;
 use indicatif::ProgressBar;
 
 use quadseek::agent::checkpoint::{CHECKPOINT_FILE, CONFIG_FILE, METRICS_FILE, POLICY_FILE};
-use quadseek::agent::metrics::read_metrics;
 use quadseek::agent::{
     Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
 };
+use quadseek::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
 use quadseek::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
 use quadseek::sim::Level;
 
@@ -178,8 +178,8 @@ pub fn run(args: TrainArgs) -> Result<()> {
         last.update, last.env_steps, last.episodes, last.elapsed_s, last.success_factor
     );
 
-    let curve = dir.join(CURVE_FILE);
-    draw_curve(&dir, trainer.run_config(), &curve)?;
+    let curve = dir.join(LEARNING_CURVE_FILE);
+    draw_learning_curve(&dir, trainer.run_config(), &curve)?;
     println!("wrote {}", curve.display());
 
     if args.eval_episodes > 0 {
@@ -187,8 +187,6 @@ pub fn run(args: TrainArgs) -> Result<()> {
     }
     Ok(())
 }
-
-const CURVE_FILE: &str = "learning_curve.png";
 
 #[derive(Args, Debug)]
 pub struct CurveArgs {
@@ -204,22 +202,10 @@ pub fn curve(args: &CurveArgs) -> Result<()> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| args.run.join(CURVE_FILE));
-    draw_curve(&args.run, &run, &out)?;
+        .unwrap_or_else(|| args.run.join(LEARNING_CURVE_FILE));
+    draw_learning_curve(&args.run, &run, &out)?;
     println!("wrote {}", out.display());
     Ok(())
-}
-
-fn draw_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()> {
-    let rows = read_metrics(&dir.join(METRICS_FILE))?;
-    let title = format!(
-        "{} on env {}, seed {}",
-        run.train.algorithm,
-        quadseek::eval::report::env_name(run),
-        run.seed
-    );
-    quadseek::plot::learning_curve(&rows, &title, out)
-        .with_context(|| format!("cannot draw {}", out.display()))
 }
 
 /// Greedy success on fresh levels (seeds the training never used).

@@ -46,6 +46,22 @@ impl Training {
 }
 
 /// A run's training env: its grid cell's name when it matches one.
+/// The learning curve a training run writes next to its metrics.
+pub const LEARNING_CURVE_FILE: &str = "learning_curve.png";
+
+/// Draws a run's learning curve from its `metrics.csv` into `out`.
+pub fn draw_learning_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()> {
+    let rows = read_metrics(&dir.join(METRICS_FILE))?;
+    let title = format!(
+        "{} on env {}, seed {}",
+        run.train.algorithm,
+        env_name(run),
+        run.seed
+    );
+    crate::plot::learning_curve(&rows, &title, out)
+        .with_context(|| format!("cannot draw {}", out.display()))
+}
+
 pub fn env_name(run: &RunConfig) -> String {
     match &run.env {
         EnvSpec::Grid => "grid".into(),

@@ -14,7 +14,7 @@ use std::path::Path;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-pub use feasible::{Feasibility, feasible, feasible_with};
+pub use feasible::{Feasibility, feasible, feasible_with, shortest_path};
 pub use generate::generate;
 pub(crate) use generate::generate_into;
 

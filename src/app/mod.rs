@@ -1,0 +1,25 @@
+//! The interactive sandbox: the world drawn by our own wgpu pipeline inside an egui layout,
+//! keyboard flight, policy playback, and training or UED runs on a background thread.
+//!
+//! - [`scene`] and [`camera`]: what a frame shows and where (pure, tested without a GPU).
+//! - [`render`]: the instanced wgpu pipeline (`shaders/world.wgsl`) and its egui callback.
+//! - [`gpu`] and [`offscreen`]: headless devices with an explicit adapter, and renders to
+//!   images through the same pipeline and egui renderer as the window.
+//! - [`sandbox`], [`controls`], [`runner`]: the model, the key mapping and the run worker.
+//! - [`ui`]: the egui frame; [`window`]: winit plumbing around it.
+
+pub mod camera;
+pub mod controls;
+pub mod gpu;
+pub mod offscreen;
+pub mod render;
+pub mod runner;
+pub mod sandbox;
+pub mod scene;
+pub mod ui;
+pub mod window;
+
+pub use gpu::AdapterChoice;
+pub use offscreen::Offscreen;
+pub use sandbox::Sandbox;
+pub use ui::SandboxApp;

@@ -1,0 +1,290 @@
+//! Training and UED runs on a background thread, so the UI never waits on them.
+//!
+//! The worker owns the [`Trainer`] or [`UedRun`] and talks to the UI through a channel of
+//! [`Progress`] messages; the UI controls it through two atomic flags (pause, stop) read
+//! between updates. Runs are split into short chunks so the worker can hand the UI a fresh
+//! copy of the policy (the live policy flying in the sandbox) between them; every chunk ends
+//! with the run's usual checkpoint, so a run started here writes the same files as the CLI
+//! and can be resumed by it.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+
+use crate::agent::{Budget, Control, MetricsRow, MlpPolicy, RunConfig, Trainer};
+use crate::sim::Level;
+use crate::ued::{UedConfig, UedRow, UedRun};
+
+/// Env steps between two copies of the live policy.
+const POLICY_EVERY_STEPS: u64 = 100_000;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub enum JobSpec {
+    Train {
+        run: Box<RunConfig>,
+        budget: Budget,
+        dir: PathBuf,
+    },
+    Ued {
+        config: Box<UedConfig>,
+        budget: Budget,
+        dir: PathBuf,
+    },
+}
+
+impl JobSpec {
+    pub fn dir(&self) -> &PathBuf {
+        match self {
+            JobSpec::Train { dir, .. } | JobSpec::Ued { dir, .. } => dir,
+        }
+    }
+}
+
+/// A message from the worker.
+#[derive(Debug)]
+pub enum Progress {
+    Train(MetricsRow),
+    /// A UED iteration and the first level it proposed.
+    Ued(Box<UedRow>, Box<Level>),
+    /// The policy as trained so far, with the run it belongs to.
+    Policy(Box<MlpPolicy>, Box<RunConfig>),
+    /// The run ended (budget spent or stopped); its files are complete.
+    Finished {
+        env_steps: u64,
+    },
+    Failed(String),
+}
+
+#[derive(Default)]
+struct Flags {
+    pause: AtomicBool,
+    stop: AtomicBool,
+}
+
+/// A run in progress.
+pub struct Job {
+    pub spec: JobSpec,
+    receiver: Receiver<Progress>,
+    flags: Arc<Flags>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Job {
+    pub fn spawn(spec: JobSpec) -> Job {
+        let (sender, receiver) = channel();
+        let flags = Arc::new(Flags::default());
+        let worker = Worker {
+            sender,
+            flags: Arc::clone(&flags),
+        };
+        let job_spec = spec.clone();
+        let handle = std::thread::Builder::new()
+            .name("quadseek-run".to_owned())
+            .spawn(move || {
+                let sender = worker.sender.clone();
+                let message = match worker.run(job_spec) {
+                    Ok(env_steps) => Progress::Finished { env_steps },
+                    Err(e) => Progress::Failed(format!("{e:#}")),
+                };
+                let _ = sender.send(message);
+            })
+            .expect("the OS can start a thread");
+        Job {
+            spec,
+            receiver,
+            flags,
+            handle: Some(handle),
+        }
+    }
+
+    /// Messages since the last call (never blocks).
+    pub fn poll(&self) -> Vec<Progress> {
+        self.receiver.try_iter().collect()
+    }
+
+    /// Waits up to `timeout` for the next message (tests, headless screenshots).
+    pub fn next(&self, timeout: Duration) -> Option<Progress> {
+        self.receiver.recv_timeout(timeout).ok()
+    }
+
+    pub fn set_paused(&self, paused: bool) {
+        self.flags.pause.store(paused, Ordering::Relaxed);
+    }
+
+    pub fn paused(&self) -> bool {
+        self.flags.pause.load(Ordering::Relaxed)
+    }
+
+    /// Asks the worker to stop after the current update (it checkpoints first).
+    pub fn stop(&self) {
+        self.flags.stop.store(true, Ordering::Relaxed);
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.handle.as_ref().is_none_or(JoinHandle::is_finished)
+    }
+}
+
+impl Drop for Job {
+    /// Closing the app stops the run cleanly rather than killing it mid-write.
+    fn drop(&mut self) {
+        self.stop();
+        if let Some(handle) = self.handle.take() {
+            let _ = handle.join();
+        }
+    }
+}
+
+struct Worker {
+    sender: Sender<Progress>,
+    flags: Arc<Flags>,
+}
+
+impl Worker {
+    /// Pauses while asked to; says whether to stop.
+    fn control(&self) -> Control {
+        while self.flags.pause.load(Ordering::Relaxed) && !self.flags.stop.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        if self.flags.stop.load(Ordering::Relaxed) {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+
+    fn stopped(&self) -> bool {
+        self.flags.stop.load(Ordering::Relaxed)
+    }
+
+    fn send(&self, message: Progress) -> Control {
+        match self.sender.send(message) {
+            Ok(()) => self.control(),
+            // The UI is gone.
+            Err(_) => Control::Stop,
+        }
+    }
+
+    fn run(&self, spec: JobSpec) -> Result<u64> {
+        match spec {
+            JobSpec::Train { run, budget, dir } => {
+                let mut trainer = Trainer::new(*run, &dir)?;
+                let chunks = Chunks::new(budget);
+                while !self.stopped() {
+                    let Some(chunk) = chunks.next(trainer.env_steps(), trainer.episodes()) else {
+                        break;
+                    };
+                    let mut observer = |row: &MetricsRow| self.send(Progress::Train(row.clone()));
+                    trainer.train(chunk, &mut observer)?;
+                    let policy = trainer.policy()?;
+                    let run = trainer.run_config().clone();
+                    self.send(Progress::Policy(Box::new(policy), Box::new(run)));
+                }
+                let curve = dir.join(crate::eval::report::LEARNING_CURVE_FILE);
+                crate::eval::report::draw_learning_curve(&dir, trainer.run_config(), &curve)?;
+                Ok(trainer.env_steps())
+            }
+            JobSpec::Ued {
+                config,
+                budget,
+                dir,
+            } => {
+                let mut run = UedRun::new(*config, &dir)?;
+                let chunks = Chunks::new(budget);
+                while !self.stopped() {
+                    let Some(chunk) = chunks.next(run.env_steps(), run.protagonist().episodes())
+                    else {
+                        break;
+                    };
+                    let mut observer = |row: &UedRow, step: &crate::ued::Step| {
+                        let level = step.levels().first().cloned();
+                        match level {
+                            Some(level) => {
+                                self.send(Progress::Ued(Box::new(row.clone()), Box::new(level)))
+                            }
+                            None => self.control(),
+                        }
+                    };
+                    run.run(chunk, &mut observer)?;
+                    let protagonist = run.protagonist();
+                    self.send(Progress::Policy(
+                        Box::new(protagonist.policy()?),
+                        Box::new(protagonist.run_config().clone()),
+                    ));
+                }
+                Ok(run.env_steps())
+            }
+        }
+    }
+}
+
+/// Splits a budget into chunks of [`POLICY_EVERY_STEPS`] env steps.
+struct Chunks {
+    budget: Budget,
+    start: Instant,
+}
+
+impl Chunks {
+    fn new(budget: Budget) -> Chunks {
+        Chunks {
+            budget,
+            start: Instant::now(),
+        }
+    }
+
+    /// The next chunk for a run at `env_steps` and `episodes`, or `None` when spent.
+    fn next(&self, env_steps: u64, episodes: u64) -> Option<Budget> {
+        let steps_cap = match (
+            self.budget.env_steps,
+            self.budget.episodes,
+            self.budget.max_minutes,
+        ) {
+            (None, None, None) => Some(crate::agent::trainer::DEFAULT_ENV_STEPS),
+            (s, ..) => s,
+        };
+        let minutes_left = self
+            .budget
+            .max_minutes
+            .map(|m| m - self.start.elapsed().as_secs_f64() / 60.0);
+        let spent = steps_cap.is_some_and(|s| env_steps >= s)
+            || self.budget.episodes.is_some_and(|e| episodes >= e)
+            || minutes_left.is_some_and(|m| m <= 0.0);
+        if spent {
+            return None;
+        }
+        let chunk_end = env_steps + POLICY_EVERY_STEPS;
+        Some(Budget {
+            env_steps: Some(steps_cap.map_or(chunk_end, |s| s.min(chunk_end))),
+            episodes: self.budget.episodes,
+            max_minutes: minutes_left,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunks_end_at_the_budget() {
+        let chunks = Chunks::new(Budget {
+            env_steps: Some(250_000),
+            ..Budget::default()
+        });
+        assert_eq!(chunks.next(0, 0).unwrap().env_steps, Some(100_000));
+        assert_eq!(chunks.next(200_000, 9).unwrap().env_steps, Some(250_000));
+        assert!(chunks.next(250_000, 10).is_none());
+        let episodes = Chunks::new(Budget {
+            episodes: Some(50),
+            ..Budget::default()
+        });
+        assert_eq!(episodes.next(10, 0).unwrap().episodes, Some(50));
+        assert!(episodes.next(10, 50).is_none());
+    }
+}

@@ -1,0 +1,341 @@
+//! The sandbox's model: the env on screen, who flies it (keyboard or a policy) and what the
+//! last step reported. No egui or wgpu here, so flight and playback are tested directly.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use glam::Vec2;
+
+use crate::agent::{ActionMode, MlpPolicy, Policy, RunConfig, checkpoint};
+use crate::sim::level::{Feasibility, shortest_path};
+use crate::sim::{Env, Level, Outcome, SimConfig, StepInfo};
+
+/// Who picks the actions.
+pub enum Pilot {
+    Keyboard,
+    Policy(Box<LoadedPolicy>),
+}
+
+/// A trained policy and where it came from.
+pub struct LoadedPolicy {
+    pub policy: MlpPolicy,
+    pub run: RunConfig,
+    pub source: PathBuf,
+    pub mode: ActionMode,
+    /// The action distribution at the current observation.
+    pub probabilities: Vec<f32>,
+}
+
+/// How the last episode ended, for the panel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeEnd {
+    pub outcome: Outcome,
+    pub steps: u32,
+    pub episode_return: f32,
+}
+
+pub struct Sandbox {
+    /// The parameters being edited; `env` is rebuilt from them by [`Sandbox::apply`].
+    pub config: SimConfig,
+    pub seed: u64,
+    env: Env,
+    pub pilot: Pilot,
+    /// Positions flown this episode.
+    pub trail: Vec<Vec2>,
+    /// The A* path of the current level, computed when first asked for.
+    path: Option<Option<Vec<Vec2>>>,
+    /// Last step's report (`None` right after a reset).
+    pub last: Option<StepInfo>,
+    pub last_reward: f32,
+    pub last_end: Option<EpisodeEnd>,
+    pub episodes: u32,
+    /// Start the next episode by itself when one ends (policy playback).
+    pub auto_reset: bool,
+}
+
+impl Sandbox {
+    pub fn new(config: SimConfig, seed: u64) -> Result<Sandbox> {
+        let env = Env::new(config.clone(), seed)?;
+        let mut sandbox = Sandbox {
+            config,
+            seed,
+            env,
+            pilot: Pilot::Keyboard,
+            trail: Vec::new(),
+            path: None,
+            last: None,
+            last_reward: 0.0,
+            last_end: None,
+            episodes: 0,
+            auto_reset: true,
+        };
+        sandbox.start_episode();
+        Ok(sandbox)
+    }
+
+    pub fn env(&self) -> &Env {
+        &self.env
+    }
+
+    /// Rebuilds the env from the edited config and seed; on error the old env stays.
+    pub fn apply(&mut self) -> Result<()> {
+        self.env = Env::new(self.config.clone(), self.seed)?;
+        self.start_episode();
+        Ok(())
+    }
+
+    /// Draws a new level with the next seed.
+    pub fn regenerate(&mut self) -> Result<()> {
+        self.seed = self.seed.wrapping_add(1);
+        self.apply()
+    }
+
+    /// A new episode: a new layout if the config re-places obstacles.
+    pub fn reset(&mut self) -> Result<()> {
+        self.env.reset(None)?;
+        self.start_episode();
+        Ok(())
+    }
+
+    fn start_episode(&mut self) {
+        self.trail.clear();
+        self.trail.push(self.env.drone().position);
+        self.path = None;
+        self.last = None;
+        self.last_reward = 0.0;
+        self.refresh_probabilities();
+    }
+
+    /// Flies this level (its size replaces the config's).
+    pub fn load_level(&mut self, level: Level) -> Result<()> {
+        let mut config = self.config.clone();
+        (config.width, config.height) = (level.width, level.height);
+        config.obstacles = level.obstacles.len();
+        self.env = Env::from_level(config.clone(), level)?;
+        self.config = config;
+        self.start_episode();
+        Ok(())
+    }
+
+    pub fn load_level_file(&mut self, path: &Path) -> Result<()> {
+        let level = Level::load(path, self.config.object_size)?;
+        self.load_level(level)
+    }
+
+    pub fn save_level(&self, path: &Path) -> Result<()> {
+        self.env
+            .level()
+            .save(path)
+            .with_context(|| format!("cannot write {}", path.display()))
+    }
+
+    /// Loads the policy of a training run (its directory or its `policy.safetensors`).
+    /// A policy trained on other sensors brings its own: the env takes the policy's
+    /// sensor, action and reward settings and keeps its world.
+    pub fn load_policy(&mut self, path: &Path) -> Result<String> {
+        let dir = if path.is_file() {
+            path.parent().unwrap_or(Path::new(".")).to_path_buf()
+        } else {
+            path.to_path_buf()
+        };
+        let (run, policy) = checkpoint::load_policy(&dir, None, self.seed)?;
+        let mut note = format!(
+            "loaded {} policy from {}",
+            run.train.algorithm,
+            dir.display()
+        );
+        if run.observation_layout != self.config.observation_layout()
+            || run.action_count != self.config.action_set.len()
+        {
+            let adopted = SimConfig {
+                width: self.config.width,
+                height: self.config.height,
+                obstacles: self.config.obstacles,
+                spawn: self.config.spawn,
+                max_steps: self.config.max_steps,
+                ..run.sim.clone()
+            };
+            self.config = adopted;
+            self.apply()?;
+            note.push_str("; switched to the sensors and actions it was trained with");
+        }
+        self.install_policy(policy, run, dir);
+        Ok(note)
+    }
+
+    /// Flies `policy` from now on (also used for the live policy of a training run).
+    pub fn install_policy(&mut self, policy: MlpPolicy, run: RunConfig, source: PathBuf) {
+        let mode = match &self.pilot {
+            Pilot::Policy(p) => p.mode,
+            Pilot::Keyboard => ActionMode::Greedy,
+        };
+        let probabilities = vec![0.0; policy.action_count()];
+        self.pilot = Pilot::Policy(Box::new(LoadedPolicy {
+            policy,
+            run,
+            source,
+            mode,
+            probabilities,
+        }));
+        self.refresh_probabilities();
+    }
+
+    /// Whether the current policy (if any) reads this env's observations.
+    pub fn policy_fits(&self) -> bool {
+        match &self.pilot {
+            Pilot::Keyboard => true,
+            Pilot::Policy(p) => {
+                p.run.observation_layout == self.config.observation_layout()
+                    && p.run.action_count == self.env.action_count()
+            }
+        }
+    }
+
+    fn refresh_probabilities(&mut self) {
+        let fits = self.policy_fits();
+        if let Pilot::Policy(p) = &mut self.pilot {
+            if fits {
+                p.policy
+                    .probabilities(self.env.observation(), &mut p.probabilities);
+            } else {
+                p.probabilities.fill(0.0);
+            }
+        }
+    }
+
+    /// One step with `action`; ends the episode (and starts the next with `auto_reset`)
+    /// when it terminates or is truncated.
+    pub fn step(&mut self, action: u32) -> Result<StepInfo> {
+        let result = self.env.step(action)?;
+        let (reward, done, info) = (
+            result.reward,
+            result.terminated || result.truncated,
+            result.info,
+        );
+        self.last = Some(info);
+        self.last_reward = reward;
+        self.trail.push(self.env.drone().position);
+        if done {
+            self.episodes += 1;
+            self.last_end = Some(EpisodeEnd {
+                outcome: info.outcome,
+                steps: info.episode_steps,
+                episode_return: info.episode_return,
+            });
+            if self.auto_reset {
+                self.reset()?;
+                return Ok(info);
+            }
+        }
+        self.refresh_probabilities();
+        Ok(info)
+    }
+
+    /// Whether the episode on screen has ended (and waits for a reset).
+    pub fn episode_over(&self) -> bool {
+        self.last.is_some_and(|info| info.outcome.done())
+    }
+
+    /// One step chosen by the policy; `None` with a keyboard pilot, an ended episode or a
+    /// policy that does not fit the env.
+    pub fn policy_step(&mut self) -> Result<Option<StepInfo>> {
+        if self.episode_over() || !self.policy_fits() {
+            return Ok(None);
+        }
+        let Pilot::Policy(p) = &mut self.pilot else {
+            return Ok(None);
+        };
+        let mut action = [0u32];
+        p.policy.act(self.env.observation(), p.mode, &mut action);
+        self.step(action[0]).map(Some)
+    }
+
+    /// The A* path from the drone's start to the target (cached per level).
+    pub fn path(&mut self) -> Option<&[Vec2]> {
+        let env = &self.env;
+        self.path
+            .get_or_insert_with(|| {
+                let side = env.config().object_size;
+                shortest_path(
+                    env.level(),
+                    &Feasibility {
+                        drone_size: side,
+                        target_size: side,
+                        resolution: None,
+                    },
+                )
+            })
+            .as_deref()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::level::{DroneStart, TargetSpec};
+
+    fn open_level() -> Level {
+        Level::empty(
+            250.0,
+            200.0,
+            DroneStart {
+                x: 40.0,
+                y: 100.0,
+                angle_deg: 0.0,
+            },
+            TargetSpec { x: 200.0, y: 100.0 },
+        )
+    }
+
+    #[test]
+    fn steps_move_the_drone_and_book_the_episode() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        sandbox.load_level(open_level()).unwrap();
+        sandbox.auto_reset = false;
+        let forward = 2; // thesis action 2
+        let mut info = sandbox.step(forward).unwrap();
+        assert_eq!(sandbox.env().drone().position, Vec2::new(44.0, 100.0));
+        assert_eq!(sandbox.trail.len(), 2);
+        while !info.outcome.done() {
+            info = sandbox.step(forward).unwrap();
+        }
+        assert_eq!(info.outcome, Outcome::ReachedTarget);
+        assert!(sandbox.episode_over());
+        assert_eq!(sandbox.episodes, 1);
+        assert_eq!(sandbox.last_end.unwrap().outcome, Outcome::ReachedTarget);
+        // An ended episode waits for a reset.
+        sandbox.reset().unwrap();
+        assert!(!sandbox.episode_over());
+        assert_eq!(sandbox.trail.len(), 1);
+    }
+
+    #[test]
+    fn bad_config_keeps_the_old_env() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        let before = sandbox.env().level().clone();
+        sandbox.config.rays = 0;
+        let err = sandbox.apply().unwrap_err().to_string();
+        assert!(err.contains("rays"), "{err}");
+        assert_eq!(sandbox.env().level(), &before);
+    }
+
+    #[test]
+    fn a_bad_policy_path_is_an_error_not_a_crash() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        let dir = std::env::temp_dir().join("quadseek-sandbox-no-policy");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("config.json"), "{ not json").unwrap();
+        assert!(sandbox.load_policy(&dir).is_err());
+        assert!(matches!(sandbox.pilot, Pilot::Keyboard));
+        assert!(sandbox.load_policy(Path::new("/no/such/run")).is_err());
+    }
+
+    #[test]
+    fn the_path_overlay_reaches_the_target() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        sandbox.load_level(open_level()).unwrap();
+        let path = sandbox.path().expect("an open level has a path").to_vec();
+        assert_eq!(path[0], Vec2::new(40.0, 100.0));
+        assert!(path.last().unwrap().distance(Vec2::new(200.0, 100.0)) <= 32.0);
+    }
+}

@@ -1,0 +1,324 @@
+//! The app without a window: offscreen renders checked pixel by pixel, the panel against a
+//! snapshot, keyboard flight through synthesised egui events, and background runs.
+//!
+//! Rendering uses Mesa's software rasterisers (lavapipe, else llvmpipe), which CI installs;
+//! the adapter is printed so a failing snapshot names the rasteriser that drew it.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use egui::Key;
+use egui_kittest::{Harness, SnapshotOptions};
+use glam::Vec2;
+
+use quadseek::agent::{Algorithm, Budget, EnvSpec, RunConfig, TrainConfig};
+use quadseek::app::camera::Camera;
+use quadseek::app::runner::{Job, JobSpec, Progress};
+use quadseek::app::scene::{Layers, Scene, palette};
+use quadseek::app::ui::Tab;
+use quadseek::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
+use quadseek::sim::level::{DroneStart, Obstacle, TargetSpec};
+use quadseek::sim::{Level, SimConfig, Spawn};
+
+fn level() -> Level {
+    Level {
+        width: 250.0,
+        height: 200.0,
+        drone: DroneStart {
+            x: 40.0,
+            y: 100.0,
+            angle_deg: 0.0,
+        },
+        target: TargetSpec { x: 210.0, y: 40.0 },
+        obstacles: vec![Obstacle {
+            x: 130.0,
+            y: 100.0,
+            w: 32.0,
+            h: 32.0,
+        }],
+    }
+}
+
+fn sim() -> SimConfig {
+    SimConfig {
+        lidar_range: 160.0,
+        ..SimConfig::default()
+    }
+}
+
+fn offscreen() -> Offscreen {
+    let o = Offscreen::new(AdapterChoice::Auto).expect("a software rasteriser (Mesa)");
+    eprintln!("adapter: {}", o.adapter());
+    o
+}
+
+fn close(actual: [u8; 4], expected: [f32; 4], what: &str, at: Vec2) {
+    let expected = palette::to_rgba8(expected);
+    let ok = actual
+        .iter()
+        .zip(expected)
+        .take(3)
+        .all(|(a, e)| (i16::from(*a) - i16::from(e)).abs() <= 3);
+    assert!(ok, "{what} at {at}: got {actual:?}, expected {expected:?}");
+}
+
+#[test]
+fn rendered_level_has_each_colour_where_the_level_puts_it() {
+    let o = offscreen();
+    let mut sandbox = Sandbox::new(sim(), 0).unwrap();
+    sandbox.load_level(level()).unwrap();
+    let scene = Scene::of_env(sandbox.env(), &sandbox.trail, None, Layers::default());
+    let (w, h) = (500, 400);
+    let view = Vec2::new(w as f32, h as f32);
+    let camera = Camera::fit(scene.world, view);
+    let image = o.render_world(&scene, Some(camera), w, h).unwrap();
+    assert_eq!(image.dimensions(), (w, h));
+    let pixel = |world: Vec2| {
+        let s = camera.world_to_screen(world, view);
+        image.get_pixel(s.x as u32, s.y as u32).0
+    };
+    let check = |world: Vec2, colour, what| close(pixel(world), colour, what, world);
+    check(Vec2::new(130.0, 110.0), palette::OBSTACLE, "obstacle");
+    check(Vec2::new(210.0, 40.0), palette::TARGET, "target centre");
+    check(Vec2::new(40.0, 100.0), palette::DRONE, "drone body");
+    check(Vec2::new(80.0, 100.0), palette::RAY, "forward ray");
+    check(
+        Vec2::new(114.0, 100.0),
+        palette::RAY_HIT,
+        "the forward ray's hit on the obstacle",
+    );
+    check(Vec2::new(150.0, 180.0), palette::FLOOR, "floor");
+    check(Vec2::new(125.0, -3.0), palette::WALL, "top wall");
+    check(
+        Vec2::new(-10.0, 100.0),
+        palette::OUTSIDE,
+        "outside the world",
+    );
+}
+
+#[test]
+fn a_large_world_renders() {
+    let o = offscreen();
+    let config = SimConfig {
+        width: 4000.0,
+        height: 3200.0,
+        obstacles: 1000,
+        ..SimConfig::default()
+    };
+    let sandbox = Sandbox::new(config, 1).unwrap();
+    let scene = Scene::of_env(sandbox.env(), &sandbox.trail, None, Layers::default());
+    assert_eq!(scene.under.len(), 1000 + 6);
+    let image = o.render_world(&scene, None, 800, 640).unwrap();
+    let obstacle = palette::to_rgba8(palette::OBSTACLE);
+    let obstacle_pixels = image
+        .pixels()
+        .filter(|p| p.0.iter().zip(obstacle).all(|(a, b)| a.abs_diff(b) <= 2))
+        .count();
+    assert!(
+        obstacle_pixels > 10_000,
+        "{obstacle_pixels} obstacle pixels"
+    );
+}
+
+/// A harness rendering with our own device, so the world's paint callback finds its renderer.
+fn harness(app: SandboxApp, size: egui::Vec2) -> Harness<'static, SandboxApp> {
+    let state =
+        gpu::headless(AdapterChoice::Auto, egui_wgpu::RendererOptions::PREDICTABLE).unwrap();
+    eprintln!("adapter: {}", gpu::adapter_summary(&state));
+    offscreen::install_world_renderer(&state);
+    Harness::builder()
+        .with_size(size)
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(
+            state,
+        ))
+        .with_accessibility_check(false)
+        .build_ui_state(|ui, app: &mut SandboxApp| app.ui(ui), app)
+}
+
+fn keyboard_app() -> SandboxApp {
+    let config = SimConfig {
+        spawn: Spawn::Fixed {
+            x: 60.0,
+            y: 100.0,
+            angle_deg: 0.0,
+        },
+        obstacles: 0,
+        width: 400.0,
+        height: 200.0,
+        ..sim()
+    };
+    let mut sandbox = Sandbox::new(config, 0).unwrap();
+    let mut level = sandbox.env().level().clone();
+    level.target = TargetSpec { x: 360.0, y: 170.0 };
+    sandbox.load_level(level).unwrap();
+    SandboxApp::new(sandbox)
+}
+
+#[test]
+fn keys_fly_the_drone_as_the_mapping_says() {
+    let mut h = harness(keyboard_app(), egui::vec2(1100.0, 700.0));
+    h.run();
+    let drone = |h: &Harness<'_, SandboxApp>| *h.state().sandbox.env().drone();
+    assert_eq!(drone(&h).position, Vec2::new(60.0, 100.0));
+
+    h.key_press(Key::W);
+    h.run();
+    assert_eq!(
+        drone(&h).position,
+        Vec2::new(64.0, 100.0),
+        "W flies forward one step"
+    );
+
+    h.key_press(Key::ArrowDown);
+    h.run();
+    assert_eq!(
+        drone(&h).position,
+        Vec2::new(60.0, 100.0),
+        "↓ flies backward"
+    );
+
+    h.key_press(Key::A);
+    h.run();
+    assert_eq!(
+        drone(&h).position,
+        Vec2::new(60.0, 96.0),
+        "A moves left (up on screen)"
+    );
+
+    h.key_press(Key::E);
+    h.run();
+    assert_eq!(drone(&h).angle_deg, 345.0, "E rotates clockwise");
+    h.key_press(Key::Q);
+    h.run();
+    assert_eq!(drone(&h).angle_deg, 0.0, "Q rotates back");
+
+    h.key_press(Key::Plus);
+    h.run();
+    assert_eq!(drone(&h).speed, 5.0, "+ speeds up");
+    h.key_press(Key::Minus);
+    h.run();
+    assert_eq!(drone(&h).speed, 4.0, "- slows down");
+
+    assert!(h.state().sandbox.trail.len() > 1);
+    h.key_press(Key::R);
+    h.run();
+    assert_eq!(drone(&h).position, Vec2::new(60.0, 100.0), "R resets");
+    assert_eq!(h.state().sandbox.trail.len(), 1);
+
+    // Space toggles playback; with no policy loaded nothing flies.
+    h.key_press(Key::Space);
+    h.run();
+    assert!(!h.state().playing, "nothing plays without a policy");
+    assert!(
+        h.state()
+            .notice
+            .as_ref()
+            .unwrap()
+            .text
+            .contains("load a policy")
+    );
+}
+
+#[test]
+fn the_panel_matches_its_snapshot() {
+    let app = SandboxApp::new(Sandbox::new(SimConfig::default(), 7).unwrap());
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    h.run();
+    // Software rasterisers differ in the last bit of anti-aliased edges and text.
+    let options = SnapshotOptions::new().threshold(1.5).max_failed_pixels(800);
+    h.snapshot_options("panel_simulation", &options);
+    h.state_mut().tab = Tab::Flight;
+    h.run();
+    h.snapshot_options("panel_flight", &options);
+}
+
+#[test]
+fn a_bad_policy_file_is_a_message_in_the_panel() {
+    let mut app = SandboxApp::new(Sandbox::new(SimConfig::default(), 7).unwrap());
+    app.tab = Tab::Flight;
+    app.policy_path = "/no/such/run".to_owned();
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    h.run();
+    use egui_kittest::kittest::Queryable;
+    h.get_by_label("Load").click();
+    h.run();
+    let notice = h.state().notice.clone().expect("a notice");
+    assert!(notice.error);
+    assert!(notice.text.contains("/no/such/run"), "{}", notice.text);
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("quadseek-app-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
+    let mut train = TrainConfig::defaults(Algorithm::Ppo);
+    train.envs = 8;
+    train.rollout_steps = 32;
+    JobSpec::Train {
+        run: Box::new(RunConfig::new(3, EnvSpec::Single, sim(), train)),
+        budget: Budget {
+            env_steps: Some(steps),
+            ..Budget::default()
+        },
+        dir,
+    }
+}
+
+#[test]
+fn a_background_run_reports_progress_and_writes_the_cli_files() {
+    let dir = temp_dir("train");
+    let job = Job::spawn(tiny_run(1024, dir.clone()));
+    let (mut rows, mut policies) = (0, 0);
+    loop {
+        match job.next(Duration::from_secs(120)).expect("the run reports") {
+            Progress::Train(row) => {
+                rows += 1;
+                assert_eq!(row.env_steps, rows * 256);
+            }
+            Progress::Policy(..) => policies += 1,
+            Progress::Finished { env_steps } => {
+                assert_eq!(env_steps, 1024);
+                break;
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+    assert_eq!(rows, 4);
+    assert!(policies >= 1);
+    for file in [
+        "config.json",
+        "metrics.csv",
+        "policy.safetensors",
+        "checkpoint.safetensors",
+        "learning_curve.png",
+    ] {
+        assert!(dir.join(file).exists(), "{file} is written");
+    }
+    // The CLI's loader reads what the app wrote.
+    quadseek::agent::load_policy(&dir, Some(&sim()), 0).unwrap();
+}
+
+#[test]
+fn a_background_run_can_be_paused_and_stopped() {
+    let dir = temp_dir("stop");
+    let job = Job::spawn(tiny_run(100_000_000, dir));
+    assert!(matches!(
+        job.next(Duration::from_secs(120)),
+        Some(Progress::Train(_))
+    ));
+    job.set_paused(true);
+    assert!(job.paused());
+    job.stop();
+    let mut finished = None;
+    while let Some(message) = job.next(Duration::from_secs(120)) {
+        if let Progress::Finished { env_steps } = message {
+            finished = Some(env_steps);
+            break;
+        }
+    }
+    let steps = finished.expect("a stopped run finishes");
+    assert!(steps < 100_000_000, "{steps}");
+}
