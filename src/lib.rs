@@ -20,4 +20,5 @@ pub mod experiment;
 pub mod fsutil;
 pub mod plot;
 pub mod sim;
+pub mod telemetry;
 pub mod ued;

@@ -13,7 +13,7 @@ use glam::Vec2;
 
 use quadseek::agent::{Algorithm, Budget, EnvSpec, RunConfig, TrainConfig};
 use quadseek::app::camera::Camera;
-use quadseek::app::runner::{Job, JobSpec, Progress};
+use quadseek::app::runner::{Job, JobKind, JobSpec, Progress};
 use quadseek::app::scene::{Layers, Scene, palette};
 use quadseek::app::ui::Tab;
 use quadseek::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
@@ -257,13 +257,14 @@ fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
     let mut train = TrainConfig::defaults(Algorithm::Ppo);
     train.envs = 8;
     train.rollout_steps = 32;
-    JobSpec::Train {
-        run: Box::new(RunConfig::new(3, EnvSpec::Single, sim(), train)),
+    JobSpec {
+        kind: JobKind::Train(Box::new(RunConfig::new(3, EnvSpec::Single, sim(), train))),
         budget: Budget {
             env_steps: Some(steps),
             ..Budget::default()
         },
         dir,
+        rerun: None,
     }
 }
 
@@ -321,4 +322,57 @@ fn a_background_run_can_be_paused_and_stopped() {
     }
     let steps = finished.expect("a stopped run finishes");
     assert!(steps < 100_000_000, "{steps}");
+}
+
+#[test]
+fn a_background_ued_run_reports_its_levels() {
+    use quadseek::ued::{Method, UedConfig};
+    let dir = temp_dir("ued");
+    let mut config = UedConfig::new(Method::Plr, 5);
+    config.train = TrainConfig {
+        envs: 8,
+        hidden: vec![16],
+        rollout_steps: 32,
+        minibatches: 2,
+        epochs: 2,
+        ..TrainConfig::defaults(Algorithm::Ppo)
+    };
+    config.cycle_steps = 64;
+    config.plr.capacity = 16;
+    let job = Job::spawn(JobSpec {
+        kind: JobKind::Ued(Box::new(config)),
+        budget: Budget {
+            env_steps: Some(3_000),
+            ..Budget::default()
+        },
+        dir: dir.clone(),
+        rerun: None,
+    });
+    let mut iterations = 0;
+    loop {
+        match job.next(Duration::from_secs(120)).expect("the run reports") {
+            Progress::Ued(row, level) => {
+                iterations += 1;
+                assert_eq!(row.iteration, iterations);
+                // One of the step's levels, within the curriculum's ranges.
+                assert!((250.0..=800.0).contains(&level.width), "{}", level.width);
+                assert!(level.validate(32.0).is_ok());
+            }
+            Progress::Policy(..) => {}
+            Progress::Finished { env_steps } => {
+                assert!(env_steps >= 3_000);
+                break;
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+    assert!(iterations > 0);
+    for file in [
+        "ued.json",
+        "metrics.csv",
+        "policy.safetensors",
+        "config.json",
+    ] {
+        assert!(dir.join(file).exists(), "{file} is written");
+    }
 }

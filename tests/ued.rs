@@ -33,8 +33,10 @@ fn small(method: Method, seed: u64) -> UedConfig {
     c
 }
 
-fn iterations(n: u64) -> impl FnMut(&UedRow, &quadseek::ued::Step) -> Control {
-    move |row, _| {
+fn iterations(
+    n: u64,
+) -> impl FnMut(&UedRow, &quadseek::ued::Step, &quadseek::agent::Trainer) -> Control {
+    move |row, _, _| {
         if row.iteration >= n {
             Control::Stop
         } else {

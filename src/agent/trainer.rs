@@ -57,9 +57,20 @@ pub enum Control {
     Stop,
 }
 
-/// Sees every metrics row (the CLI's progress bar, the app's live curves).
+/// Sees every metrics row (the CLI's progress bar, the app's live curves, telemetry).
 pub trait Observer {
     fn on_update(&mut self, row: &MetricsRow) -> Control;
+
+    /// Whether [`Observer::on_policy`] should get a copy of the policy after this row
+    /// (telemetry records an episode of it now and then). Copying costs one read of the
+    /// weights, so only say yes when it is used.
+    fn wants_policy(&mut self, _row: &MetricsRow) -> bool {
+        false
+    }
+
+    fn on_policy(&mut self, _row: &MetricsRow, _policy: MlpPolicy) -> Result<()> {
+        Ok(())
+    }
 }
 
 impl<F: FnMut(&MetricsRow) -> Control> Observer for F {
@@ -390,7 +401,11 @@ impl Trainer {
             {
                 self.checkpoint()?;
             }
-            if observer.on_update(&last) == Control::Stop {
+            let control = observer.on_update(&last);
+            if observer.wants_policy(&last) {
+                observer.on_policy(&last, self.policy()?)?;
+            }
+            if control == Control::Stop {
                 break;
             }
         }

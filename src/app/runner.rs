@@ -18,6 +18,7 @@ use anyhow::Result;
 
 use crate::agent::{Budget, Control, MetricsRow, MlpPolicy, RunConfig, Trainer};
 use crate::sim::Level;
+use crate::telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
 use crate::ued::{UedConfig, UedRow, UedRun};
 
 /// Env steps between two copies of the live policy.
@@ -25,26 +26,22 @@ const POLICY_EVERY_STEPS: u64 = 100_000;
 
 /// What to run.
 #[derive(Clone, Debug)]
-pub enum JobSpec {
-    Train {
-        run: Box<RunConfig>,
-        budget: Budget,
-        dir: PathBuf,
-    },
-    Ued {
-        config: Box<UedConfig>,
-        budget: Budget,
-        dir: PathBuf,
-    },
+pub struct JobSpec {
+    pub kind: JobKind,
+    pub budget: Budget,
+    pub dir: PathBuf,
+    /// Also record the run for the rerun viewer.
+    pub rerun: Option<Destination>,
 }
 
-impl JobSpec {
-    pub fn dir(&self) -> &PathBuf {
-        match self {
-            JobSpec::Train { dir, .. } | JobSpec::Ued { dir, .. } => dir,
-        }
-    }
+#[derive(Clone, Debug)]
+pub enum JobKind {
+    Train(Box<RunConfig>),
+    Ued(Box<UedConfig>),
 }
+
+/// Training episodes between two recorded episodes (as `--rerun-episode-every`).
+const RERUN_EPISODE_EVERY: u64 = 5000;
 
 /// A message from the worker.
 #[derive(Debug)]
@@ -172,51 +169,76 @@ impl Worker {
     }
 
     fn run(&self, spec: JobSpec) -> Result<u64> {
-        match spec {
-            JobSpec::Train { run, budget, dir } => {
+        let JobSpec {
+            kind,
+            budget,
+            dir,
+            rerun,
+        } = spec;
+        let telemetry = match &rerun {
+            Some(destination) => Some(Telemetry::open(
+                destination,
+                &format!("app run {}", dir.display()),
+            )?),
+            None => None,
+        };
+        match kind {
+            JobKind::Train(run) => {
                 let mut trainer = Trainer::new(*run, &dir)?;
+                let mut log = telemetry
+                    .map(|t| TrainLog::new(t, trainer.run_config(), RERUN_EPISODE_EVERY, 0));
                 let chunks = Chunks::new(budget);
                 while !self.stopped() {
                     let Some(chunk) = chunks.next(trainer.env_steps(), trainer.episodes()) else {
                         break;
                     };
-                    let mut observer = |row: &MetricsRow| self.send(Progress::Train(row.clone()));
+                    let mut observer = Logged {
+                        inner: |row: &MetricsRow| self.send(Progress::Train(row.clone())),
+                        log: log.as_mut(),
+                    };
                     trainer.train(chunk, &mut observer)?;
                     let policy = trainer.policy()?;
                     let run = trainer.run_config().clone();
                     self.send(Progress::Policy(Box::new(policy), Box::new(run)));
                 }
+                if let Some(log) = &mut log {
+                    log.finish();
+                }
                 let curve = dir.join(crate::eval::report::LEARNING_CURVE_FILE);
                 crate::eval::report::draw_learning_curve(&dir, trainer.run_config(), &curve)?;
                 Ok(trainer.env_steps())
             }
-            JobSpec::Ued {
-                config,
-                budget,
-                dir,
-            } => {
+            JobKind::Ued(config) => {
                 let mut run = UedRun::new(*config, &dir)?;
+                let mut log = telemetry
+                    .map(|t| UedLog::new(t, run.config(), run.protagonist(), RERUN_EPISODE_EVERY));
                 let chunks = Chunks::new(budget);
                 while !self.stopped() {
                     let Some(chunk) = chunks.next(run.env_steps(), run.protagonist().episodes())
                     else {
                         break;
                     };
-                    let mut observer = |row: &UedRow, step: &crate::ued::Step| {
-                        let level = step.levels().first().cloned();
-                        match level {
-                            Some(level) => {
-                                self.send(Progress::Ued(Box::new(row.clone()), Box::new(level)))
+                    let mut observer =
+                        |row: &UedRow, step: &crate::ued::Step, protagonist: &Trainer| {
+                            if let Some(log) = &mut log {
+                                log.iteration(row, step, protagonist);
                             }
-                            None => self.control(),
-                        }
-                    };
+                            match step.levels().first().cloned() {
+                                Some(level) => {
+                                    self.send(Progress::Ued(Box::new(row.clone()), Box::new(level)))
+                                }
+                                None => self.control(),
+                            }
+                        };
                     run.run(chunk, &mut observer)?;
                     let protagonist = run.protagonist();
                     self.send(Progress::Policy(
                         Box::new(protagonist.policy()?),
                         Box::new(protagonist.run_config().clone()),
                     ));
+                }
+                if let Some(log) = &mut log {
+                    log.finish();
                 }
                 Ok(run.env_steps())
             }

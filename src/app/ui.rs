@@ -14,13 +14,14 @@ use glam::Vec2;
 use super::camera::Camera;
 use super::controls::{KEY_HELP, action_for, held_command};
 use super::render::WorldCallback;
-use super::runner::{Job, JobSpec, Progress};
+use super::runner::{Job, JobKind, JobSpec, Progress};
 use super::sandbox::{Pilot, Sandbox};
 use super::scene::{Layers, Scene};
 use crate::agent::{ActionMode, Algorithm, Budget, EnvSpec, MetricsRow, RunConfig, TrainConfig};
 use crate::sim::config::obstacles_for_density;
 use crate::sim::reward::REWARD_NAMES;
 use crate::sim::{ActionSet, EnvPreset, Level, Outcome, SimConfig, Spawn, StateType};
+use crate::telemetry::Destination;
 use crate::ued::{Method, UedConfig, UedRow};
 
 /// Policy steps per second at 1× playback.
@@ -72,6 +73,9 @@ pub struct TrainingPanel {
     pub watch_live: bool,
     pub save_to: String,
     pub status: String,
+    /// Record the run for the rerun viewer, into `rerun_path`.
+    pub record: bool,
+    pub rerun_path: String,
 }
 
 impl Default for TrainingPanel {
@@ -95,6 +99,8 @@ impl Default for TrainingPanel {
             watch_live: true,
             save_to: String::new(),
             status: String::new(),
+            record: false,
+            rerun_path: "runs/app/run.rrd".to_owned(),
         }
     }
 }
@@ -833,6 +839,12 @@ impl SandboxApp {
             ui.label("Output");
             ui.text_edit_singleline(&mut t.out_dir);
             ui.end_row();
+            ui.checkbox(&mut t.record, "Rerun log");
+            ui.add_enabled(
+                t.record,
+                egui::TextEdit::singleline(&mut t.rerun_path).hint_text("FILE.rrd"),
+            );
+            ui.end_row();
         });
         ui.label(RichText::new("Sensors, actions and reward come from the Simulation tab.").weak());
     }
@@ -852,7 +864,10 @@ impl SandboxApp {
         }
         let mut train = TrainConfig::defaults(t.algorithm);
         train.validate().map_err(anyhow::Error::msg)?;
-        Ok(match t.kind {
+        let rerun = t
+            .record
+            .then(|| Destination::File(PathBuf::from(&t.rerun_path)));
+        let kind = match t.kind {
             RunKind::Train => {
                 let (env, sim) = match t.env {
                     Some(preset) => (
@@ -867,11 +882,7 @@ impl SandboxApp {
                     None => (EnvSpec::Grid, sensors),
                 };
                 sim.validate()?;
-                JobSpec::Train {
-                    run: Box::new(RunConfig::new(t.seed, env, sim, train)),
-                    budget,
-                    dir,
-                }
+                JobKind::Train(Box::new(RunConfig::new(t.seed, env, sim, train)))
             }
             RunKind::Ued(method) => {
                 if t.algorithm == Algorithm::Dqn {
@@ -884,12 +895,14 @@ impl SandboxApp {
                     config.antagonist = Some(PathBuf::from(&t.antagonist));
                 }
                 config.validate()?;
-                JobSpec::Ued {
-                    config: Box::new(config),
-                    budget,
-                    dir,
-                }
+                JobKind::Ued(Box::new(config))
             }
+        };
+        Ok(JobSpec {
+            kind,
+            budget,
+            dir,
+            rerun,
         })
     }
 
@@ -900,7 +913,7 @@ impl SandboxApp {
                 t.metrics.clear();
                 t.ued_rows.clear();
                 t.live_level = None;
-                t.status = format!("running into {}", spec.dir().display());
+                t.status = format!("running into {}", spec.dir.display());
                 t.job = Some(Job::spawn(spec));
             }
             Err(e) => self.training.status = format!("{e:#}"),
@@ -912,7 +925,7 @@ impl SandboxApp {
             return;
         };
         let messages = job.poll();
-        let dir = job.spec.dir().clone();
+        let dir = job.spec.dir.clone();
         let mut finished = false;
         for message in messages {
             match message {

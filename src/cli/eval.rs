@@ -7,6 +7,9 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
 use quadseek::agent::{ActionMode, MlpPolicy, RunConfig, load_policy};
+use quadseek::telemetry::Telemetry;
+
+use super::rerun_args::RerunArgs;
 use quadseek::eval::report::{self, GridHeader, GridResults, SuiteResults, Training};
 use quadseek::eval::{
     EvalOptions, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, evaluate_grid, evaluate_suite,
@@ -57,6 +60,8 @@ pub struct EvalArgs {
     /// Compare earlier evaluation folders instead.
     #[arg(long, num_args = 2.., value_name = "OUT", conflicts_with_all = ["policy", "levels", "grid"])]
     pub compare: Option<Vec<PathBuf>>,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 pub fn run(args: EvalArgs) -> Result<()> {
@@ -76,7 +81,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
     if args.episodes == 0 || args.levels_per_cell == 0 {
         bail!("--episodes and --levels-per-cell must be at least 1");
     }
+    let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;
     let (run, policy) = load_policy(&dir, None, args.seed)?;
+    if let Some(t) = &telemetry {
+        t.config(&serde_json::to_string_pretty(&run)?)?;
+    }
     let options = EvalOptions {
         mode: args.mode,
         episodes_per_level: args.episodes,
@@ -91,6 +100,13 @@ pub fn run(args: EvalArgs) -> Result<()> {
         Some(path) => {
             let results = suite(&run, &policy, path, &options, name, training)?;
             report::write_suite(&out, &results.0, &results.1)?;
+            if let Some(t) = &mut telemetry {
+                for l in &results.0.levels {
+                    t.scalar(&format!("eval/{}/success_factor", l.file), l.success_factor)?;
+                }
+                t.scalar("eval/mean_success_factor", results.0.mean_success_factor)?;
+                log_figures(t, &out, &results.1, run.sim.object_size)?;
+            }
             for l in &results.0.levels {
                 println!(
                     "{}: {}/{} ({:.0} steps)",
@@ -113,6 +129,16 @@ pub fn run(args: EvalArgs) -> Result<()> {
             let results = GridResults::new(header, &cells);
             let trajectories: Vec<_> = cells.into_iter().flat_map(|c| c.trajectories).collect();
             report::write_grid(&out, &results, &trajectories)?;
+            if let Some(t) = &mut telemetry {
+                for c in &results.cells {
+                    t.scalar(
+                        &format!("eval/env_{}/success_factor", c.env),
+                        c.success_factor,
+                    )?;
+                }
+                t.scalar("eval/mean_success_factor", results.mean_success_factor)?;
+                log_figures(t, &out, &trajectories, run.sim.object_size)?;
+            }
             for c in &results.cells {
                 println!(
                     "env {}: {:.3} [{:.2}, {:.2}]",
@@ -124,6 +150,30 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     println!("wrote {}", out.join(report::RESULTS_FILE).display());
     Ok(())
+}
+
+/// The report's figures as images and each kept trajectory as an episode, the k-th at
+/// `eval_episode` = k.
+fn log_figures(
+    t: &mut Telemetry,
+    out: &Path,
+    trajectories: &[quadseek::eval::Trajectory],
+    object_size: f32,
+) -> Result<()> {
+    for (name, file) in [
+        ("heatmap", report::HEATMAP_FILE),
+        ("boxplot", report::BOXPLOT_FILE),
+    ] {
+        let png = out.join(file);
+        if png.exists() {
+            t.image(name, &png)?;
+        }
+    }
+    for (k, trajectory) in trajectories.iter().enumerate() {
+        t.set_time("eval_episode", k as u64);
+        t.episode(trajectory, object_size)?;
+    }
+    t.finish()
 }
 
 fn suite(

@@ -12,6 +12,8 @@ use quadseek::experiment::ued::UedProgress;
 use quadseek::experiment::{ThesisExperiment, UedExperiment, run_thesis, run_ued_comparison};
 use quadseek::ued::Method;
 
+use super::rerun_args::RerunArgs;
+
 #[derive(Subcommand, Debug)]
 pub enum ExperimentCommand {
     /// Section 5.1.1: normal agents trained at env 1.1, 2.2 and 3.3 for the thesis's 35k
@@ -45,6 +47,8 @@ pub struct UedArgs {
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 #[derive(Args, Debug)]
@@ -66,6 +70,8 @@ pub struct ThesisArgs {
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 pub fn run(command: ExperimentCommand) -> Result<()> {
@@ -76,6 +82,9 @@ pub fn run(command: ExperimentCommand) -> Result<()> {
 }
 
 fn ued(args: UedArgs) -> Result<()> {
+    let mut telemetry = args
+        .rerun
+        .open(&format!("experiment ued {}", args.out.display()))?;
     let experiment = UedExperiment {
         out: args.out,
         scale: args.scale,
@@ -94,6 +103,9 @@ fn ued(args: UedArgs) -> Result<()> {
             bar.set_message(current.clone());
         }
         UedProgress::Iteration(row) => {
+            if let Some(t) = &mut telemetry {
+                warn(t.ued_row(Some(&current.replace(' ', "_")), row, None));
+            }
             bar.set_message(format!(
                 "{current}: {:.1} M steps, {:.0}×{:.0}, {:.1} obstacles",
                 row.env_steps as f64 / 1e6,
@@ -114,11 +126,24 @@ fn ued(args: UedArgs) -> Result<()> {
         }
     })?;
     bar.finish_and_clear();
+    if let Some(t) = &mut telemetry {
+        t.experiment(&experiment.out)?;
+    }
     println!("wrote {}", report.display());
     Ok(())
 }
 
+/// Live rows of an experiment are best effort: a failed write is reported, not fatal.
+fn warn(result: Result<()>) {
+    if let Err(e) = result {
+        eprintln!("warning: rerun logging failed: {e:#}");
+    }
+}
+
 fn thesis(args: ThesisArgs) -> Result<()> {
+    let mut telemetry = args
+        .rerun
+        .open(&format!("experiment thesis {}", args.out.display()))?;
     let experiment = ThesisExperiment {
         out: args.out,
         scale: args.scale,
@@ -141,9 +166,15 @@ fn thesis(args: ThesisArgs) -> Result<()> {
             bar.set_message(name.clone());
         }
         Progress::Update(row) => {
+            if let Some(t) = &mut telemetry {
+                warn(t.train_row(Some(&name), row));
+            }
             bar.set_message(format!("{name}: {:.2} M steps", row.env_steps as f64 / 1e6));
         }
         Progress::Curriculum(row) => {
+            if let Some(t) = &mut telemetry {
+                warn(t.ued_row(Some(&name), row, None));
+            }
             bar.set_message(format!(
                 "{name}: {} episodes, {:.0}×{:.0} with {:.0} obstacles",
                 row.protagonist_episodes, row.width, row.height, row.obstacles
@@ -161,6 +192,9 @@ fn thesis(args: ThesisArgs) -> Result<()> {
         }
     })?;
     bar.finish_and_clear();
+    if let Some(t) = &mut telemetry {
+        t.experiment(&experiment.out)?;
+    }
     println!("wrote {}", report.display());
     Ok(())
 }

@@ -5,6 +5,7 @@ mod eval;
 mod experiment;
 mod level;
 mod render;
+mod rerun_args;
 mod sim_args;
 mod train;
 mod ued;

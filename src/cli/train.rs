@@ -15,6 +15,9 @@ use quadseek::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
 use quadseek::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
 use quadseek::sim::Level;
 
+use quadseek::telemetry::{Logged, TrainLog};
+
+use super::rerun_args::RerunArgs;
 use super::sim_args::{BudgetArgs, EnvChoice, SimArgs};
 
 #[derive(Args, Debug)]
@@ -79,6 +82,8 @@ pub struct TrainArgs {
     /// Greedy evaluation episodes after training (per grid cell with `--env grid`).
     #[arg(long, default_value_t = 200)]
     pub eval_episodes: u32,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
 }
 
 impl TrainArgs {
@@ -128,6 +133,12 @@ impl TrainArgs {
 }
 
 pub fn run(args: TrainArgs) -> Result<()> {
+    let name = args
+        .out
+        .as_ref()
+        .or(args.resume.as_ref())
+        .map_or("train".to_owned(), |d| format!("train {}", d.display()));
+    let telemetry = args.rerun.open(&name)?;
     let mut trainer = match &args.resume {
         Some(from) => {
             let dir = args.out.clone().unwrap_or_else(|| from.clone());
@@ -163,7 +174,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
         .expect("one of them is set");
     let budget = args.budget.budget();
     let bar = progress_bar(budget, trainer.env_steps());
-    let mut observer = |row: &MetricsRow| {
+    let progress = |row: &MetricsRow| {
         bar.set_position(row.env_steps);
         bar.set_message(format!(
             "SF {:.2} | return {:.1} | {:.0} steps/s",
@@ -171,7 +182,22 @@ pub fn run(args: TrainArgs) -> Result<()> {
         ));
         Control::Continue
     };
+    let mut log = telemetry.map(|t| {
+        TrainLog::new(
+            t,
+            trainer.run_config(),
+            args.rerun.rerun_episode_every,
+            trainer.episodes(),
+        )
+    });
+    let mut observer = Logged {
+        inner: progress,
+        log: log.as_mut(),
+    };
     let last = trainer.train(budget, &mut observer)?;
+    if let Some(log) = &mut log {
+        log.finish();
+    }
     bar.finish_and_clear();
     println!(
         "trained: {} updates, {} env steps, {} episodes, {:.0} s; last training SF {:.3}",

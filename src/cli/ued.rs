@@ -5,10 +5,12 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use quadseek::agent::{Algorithm, Control, TrainConfig};
+use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
+use quadseek::telemetry::UedLog;
 use quadseek::ued::plr::ScoreFunction;
 use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
 
+use super::rerun_args::RerunArgs;
 use super::sim_args::{BudgetArgs, SimArgs};
 
 #[derive(Args, Debug)]
@@ -22,6 +24,8 @@ pub struct UedArgs {
     /// The antagonist's pre-training counts towards --env-steps.
     #[command(flatten)]
     pub budget: BudgetArgs,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output directory.
@@ -127,6 +131,12 @@ fn set<T>(field: &mut T, value: Option<T>) {
 }
 
 pub fn run(args: UedArgs) -> Result<()> {
+    let name = args
+        .out
+        .as_ref()
+        .or(args.resume.as_ref())
+        .map_or("ued".to_owned(), |d| format!("ued {}", d.display()));
+    let telemetry = args.rerun.open(&name)?;
     let mut run = match (&args.resume, args.method, &args.out) {
         (Some(dir), ..) => UedRun::resume(dir)?,
         (None, Some(method), Some(out)) => UedRun::new(args.config(method)?, out)?,
@@ -134,7 +144,18 @@ pub fn run(args: UedArgs) -> Result<()> {
     };
     let budget = args.budget.budget();
     let bar = super::progress_bar(budget.env_steps, "");
-    let mut observer = |row: &UedRow, _: &quadseek::ued::Step| {
+    let mut log = telemetry.map(|t| {
+        UedLog::new(
+            t,
+            run.config(),
+            run.protagonist(),
+            args.rerun.rerun_episode_every,
+        )
+    });
+    let mut observer = |row: &UedRow, step: &quadseek::ued::Step, protagonist: &Trainer| {
+        if let Some(log) = &mut log {
+            log.iteration(row, step, protagonist);
+        }
         bar.set_position(row.env_steps);
         bar.set_message(format!(
             "it {} | {:.0}×{:.0}, {:.1} obstacles | SF {:.2} | regret {:.1}",
@@ -143,6 +164,9 @@ pub fn run(args: UedArgs) -> Result<()> {
         Control::Continue
     };
     let last = run.run(budget, &mut observer)?;
+    if let Some(log) = &mut log {
+        log.finish();
+    }
     bar.finish_and_clear();
     println!(
         "{}: {} iterations, {} env steps; last level {:.0}×{:.0} with {:.1} obstacles",

@@ -102,6 +102,22 @@ pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, EvalError
         .map_err(|e| EvalError::Threads(e.to_string()))
 }
 
+/// One episode of `policy` on `level` from its start, recorded step by step.
+pub fn record_episode(
+    config: &SimConfig,
+    level: &Level,
+    policy: &mut dyn Policy,
+    mode: ActionMode,
+    name: String,
+) -> Result<Trajectory, EvalError> {
+    let options = EvalOptions {
+        mode,
+        ..EvalOptions::default()
+    };
+    let (_, trajectory) = fly(config, level, policy, &options, Some(name))?;
+    Ok(trajectory.expect("a named episode is recorded"))
+}
+
 /// One episode on `level` from its start; with `record`, its trajectory under that name.
 fn fly(
     config: &SimConfig,

@@ -300,7 +300,7 @@ fn train_ued(
         episodes: Some(episodes),
         ..Budget::default()
     };
-    run.run(budget, &mut |row: &UedRow, _: &Step| {
+    run.run(budget, &mut |row: &UedRow, _: &Step, _: &Trainer| {
         progress(Progress::Curriculum(row));
         Control::Continue
     })

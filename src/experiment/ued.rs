@@ -176,7 +176,7 @@ fn train_method(
                 env_steps: Some(target),
                 ..Budget::default()
             };
-            run.run(chunk, &mut |row: &UedRow, _: &Step| {
+            run.run(chunk, &mut |row: &UedRow, _: &Step, _: &Trainer| {
                 progress(UedProgress::Iteration(row));
                 Control::Continue
             })?;

@@ -370,11 +370,12 @@ impl UedRun {
     }
 
     /// Runs outer iterations until `budget` is spent (env steps of all agents, protagonist
-    /// episodes, wall time) or `observer` stops it, then checkpoints.
+    /// episodes, wall time) or `observer` stops it, then checkpoints. The observer also sees
+    /// the protagonist, to take a copy of its policy.
     pub fn run(
         &mut self,
         budget: Budget,
-        observer: &mut dyn FnMut(&UedRow, &Step) -> Control,
+        observer: &mut dyn FnMut(&UedRow, &Step, &Trainer) -> Control,
     ) -> Result<UedRow> {
         let start = Instant::now();
         let elapsed_before = self.state.elapsed_s;
@@ -402,7 +403,7 @@ impl UedRun {
             {
                 self.checkpoint()?;
             }
-            if observer(&last, &step) == Control::Stop {
+            if observer(&last, &step, &self.protagonist) == Control::Stop {
                 break;
             }
         }
