@@ -271,7 +271,10 @@ fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
 #[test]
 fn a_background_run_reports_progress_and_writes_the_cli_files() {
     let dir = temp_dir("train");
-    let job = Job::spawn(tiny_run(1024, dir.clone()));
+    let mut spec = tiny_run(1024, dir.clone());
+    // The Training tab's "Rerun log" switch.
+    spec.rerun = Some(quadseek::telemetry::Destination::File(dir.join("run.rrd")));
+    let job = Job::spawn(spec);
     let (mut rows, mut policies) = (0, 0);
     loop {
         match job.next(Duration::from_secs(120)).expect("the run reports") {
@@ -298,6 +301,8 @@ fn a_background_run_reports_progress_and_writes_the_cli_files() {
     ] {
         assert!(dir.join(file).exists(), "{file} is written");
     }
+    let rrd = std::fs::metadata(dir.join("run.rrd")).expect("the rerun recording");
+    assert!(rrd.len() > 1000, "{} bytes", rrd.len());
     // The CLI's loader reads what the app wrote.
     quadseek::agent::load_policy(&dir, Some(&sim()), 0).unwrap();
 }

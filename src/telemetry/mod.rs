@@ -64,15 +64,41 @@ pub struct Telemetry {
     last_flush: Instant,
 }
 
-/// The layout a recording opens on: the world on the left, curves on the right.
+/// The layout a recording opens on: the world on the left, curves on the right, grouped
+/// so that series of one scale share a plot (step counters would flatten the rest).
 fn blueprint() -> Blueprint {
+    let plot = |name: &str, series: &[&str]| {
+        TimeSeriesView::new(name)
+            .with_contents(series.iter().map(|s| format!("+ /metrics/{s}")))
+            .into()
+    };
     Blueprint::new(Horizontal::new([
-        Spatial2DView::new("world").with_origin("world").into(),
+        Spatial2DView::new("world").with_origin("/world").into(),
         Vertical::new([
-            TimeSeriesView::new("metrics").with_origin("metrics").into(),
+            plot(
+                "success",
+                &[
+                    "success_factor",
+                    "protagonist_sf",
+                    "antagonist_sf",
+                    "**/success_factor",
+                ],
+            ),
+            plot(
+                "returns and losses",
+                &[
+                    "mean_return",
+                    "mean_discounted_return",
+                    "policy_loss",
+                    "value_loss",
+                    "entropy",
+                    "regret",
+                ],
+            ),
             TimeSeriesView::new("curriculum")
-                .with_origin("curriculum")
+                .with_origin("/curriculum")
                 .into(),
+            plot("throughput", &["steps_per_s"]),
         ])
         .into(),
     ]))
@@ -126,7 +152,7 @@ impl Telemetry {
         &mut self,
         run: Option<&str>,
         row: &UedRow,
-        level: Option<&Level>,
+        level: Option<(&Level, f32)>,
     ) -> Result<()> {
         self.rec.set_time_sequence("env_step", row.env_steps as i64);
         self.rec
@@ -144,8 +170,8 @@ impl Telemetry {
                 &rerun::Scalars::single(f64::from(value)),
             )?;
         }
-        if let Some(level) = level {
-            self.level(level)?;
+        if let Some((level, object_size)) = level {
+            self.level(level, object_size)?;
         }
         self.maybe_flush();
         Ok(())
@@ -164,7 +190,7 @@ impl Telemetry {
     }
 
     /// A level's walls, obstacles and target at the current time.
-    pub fn level(&self, level: &Level) -> Result<()> {
+    pub fn level(&self, level: &Level, object_size: f32) -> Result<()> {
         self.rec.log(
             "world/bounds",
             &rerun::Boxes2D::from_centers_and_sizes(
@@ -181,7 +207,7 @@ impl Telemetry {
             )
             .with_colors([rgb(OBSTACLE)]),
         )?;
-        let side = crate::sim::config::DEFAULT_OBJECT_SIZE;
+        let side = object_size;
         self.rec.log(
             "world/target",
             &rerun::Boxes2D::from_centers_and_sizes(
@@ -195,7 +221,7 @@ impl Telemetry {
 
     /// A whole episode: its level now, then one row per step on `episode_step`.
     pub fn episode(&mut self, trajectory: &Trajectory, object_size: f32) -> Result<()> {
-        self.level(&trajectory.level)?;
+        self.level(&trajectory.level, object_size)?;
         let mut trail: Vec<[f32; 2]> = Vec::with_capacity(trajectory.steps.len());
         for (i, step) in trajectory.steps.iter().enumerate() {
             self.rec.set_time_sequence("episode_step", i as i64);
@@ -463,7 +489,9 @@ impl UedLog {
         protagonist: &crate::agent::Trainer,
     ) {
         let level = step.levels().first();
-        self.log.attempt(|t, _| t.ued_row(None, row, level));
+        let object_size = protagonist.run_config().sim.object_size;
+        self.log
+            .attempt(|t, _| t.ued_row(None, row, level.map(|l| (l, object_size))));
         if self.log.telemetry.is_some()
             && self.log.episodes.due(protagonist.episodes())
             && let Some(level) = level
