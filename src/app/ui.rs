@@ -924,6 +924,8 @@ impl SandboxApp {
         let Some(job) = &self.training.job else {
             return;
         };
+        // Read before polling: a worker that had ended has sent all it ever will.
+        let ended = job.is_finished();
         let messages = job.poll();
         let dir = job.spec.dir.clone();
         let mut finished = false;
@@ -952,7 +954,12 @@ impl SandboxApp {
                 }
             }
         }
-        if finished {
+        // A worker that ended without a last word panicked; say so rather than wait.
+        let vanished = ended && !finished;
+        if vanished {
+            self.training.status = "the run stopped unexpectedly (see the terminal)".to_owned();
+        }
+        if finished || vanished {
             self.training.job = None;
         }
     }
