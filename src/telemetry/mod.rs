@@ -535,3 +535,41 @@ impl Telemetry {
         self.finish()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viewer_addresses_become_grpc_urls() {
+        let url = |a| match Destination::connect(a) {
+            Destination::Connect(url) => url,
+            Destination::File(_) => unreachable!(),
+        };
+        assert_eq!(url(None), rerun::DEFAULT_CONNECT_URL);
+        assert_eq!(url(Some("")), rerun::DEFAULT_CONNECT_URL);
+        assert_eq!(
+            url(Some("10.0.0.2:9876")),
+            "rerun+http://10.0.0.2:9876/proxy"
+        );
+        assert_eq!(
+            url(Some("rerun+http://host:1234/proxy")),
+            "rerun+http://host:1234/proxy"
+        );
+    }
+
+    #[test]
+    fn recorded_episodes_come_every_k_training_episodes() {
+        let run = RunConfig::new(
+            0,
+            EnvSpec::Single,
+            SimConfig::default(),
+            crate::agent::TrainConfig::defaults(crate::agent::Algorithm::Ppo),
+        );
+        let recorder = EpisodeRecorder::new(&run, 100, 250);
+        assert!(!recorder.due(299));
+        assert!(recorder.due(300));
+        let fresh = EpisodeRecorder::new(&run, 100, 0);
+        assert!(!fresh.due(99) && fresh.due(100));
+    }
+}
