@@ -75,12 +75,7 @@ impl Offscreen {
     ) -> Result<RgbaImage> {
         let viewport = Vec2::new(width as f32, height as f32);
         let camera = camera.unwrap_or_else(|| Camera::fit(scene.world, viewport));
-        let texture = gpu::target_texture(&self.state, width, height);
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let mut encoder = self
-            .state
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        let (texture, view, mut encoder) = self.frame(width, height);
         {
             let mut renderer = self.state.renderer.write();
             let world = renderer
@@ -152,12 +147,7 @@ impl Offscreen {
             size_in_pixels: [width, height],
             pixels_per_point,
         };
-        let texture = gpu::target_texture(&self.state, width, height);
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let mut encoder = self
-            .state
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        let (texture, view, mut encoder) = self.frame(width, height);
         let mut renderer = self.state.renderer.write();
         let user_buffers = renderer.update_buffers(
             &self.state.device,
@@ -175,6 +165,21 @@ impl Offscreen {
             .queue
             .submit(user_buffers.into_iter().chain([encoder.finish()]));
         gpu::read_back(&self.state, &texture)
+    }
+
+    /// A fresh target of `width`×`height`, its view, and an encoder to draw into it.
+    fn frame(
+        &self,
+        width: u32,
+        height: u32,
+    ) -> (wgpu::Texture, wgpu::TextureView, wgpu::CommandEncoder) {
+        let texture = gpu::target_texture(&self.state, width, height);
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let encoder = self
+            .state
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        (texture, view, encoder)
     }
 
     /// Applies (and empties) a frame's texture changes.

@@ -240,6 +240,7 @@ impl Telemetry {
                     .with_origins([at])
                     .with_colors([rgb(DRONE)]),
             )?;
+            // Each row holds the whole path so far, so scrubbing to any step shows it.
             self.rec.log(
                 "world/drone/trail",
                 &rerun::LineStrips2D::new([trail.clone()]).with_colors([rgb(DRONE)]),
