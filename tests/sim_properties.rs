@@ -228,6 +228,7 @@ fn vec_env_auto_resets_and_keeps_the_final_observation() {
     let config = SimConfig::default();
     let mut env = VecEnv::new(&config, 4, 1).unwrap();
     let mut b = VecBuffers::for_env(&env);
+    let o = config.observation_size();
     let mut ended = 0;
     for _ in 0..2000 {
         env.step(&[2, 2, 10, 11], b.step_buffers()).unwrap();
@@ -236,7 +237,7 @@ fn vec_env_auto_resets_and_keeps_the_final_observation() {
                 ended += 1;
                 let fresh = env.envs()[i].observation();
                 assert_eq!(
-                    &b.obs[i * 12..(i + 1) * 12],
+                    &b.obs[i * o..(i + 1) * o],
                     fresh,
                     "row holds the new episode"
                 );

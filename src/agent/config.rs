@@ -163,6 +163,10 @@ impl TrainConfig {
         match algorithm {
             Algorithm::Ppo => TrainConfig {
                 learning_rate: 1e-3,
+                // Careful flight pays off only over long horizons: the thesis reward charges
+                // a detour at once (0.8 per px flown away) and pays the +50 at the end. At
+                // 0.99 agents crash about twice as often as at 0.999 (BENCHMARKS.md).
+                gamma: 0.999,
                 ..base
             },
             Algorithm::A2c => TrainConfig {

@@ -488,6 +488,9 @@ impl SandboxApp {
                     ui.label("State");
                     ui.horizontal(|ui| {
                         changed |= ui
+                            .radio_value(&mut c.state, StateType::LidarStuck, "lidar + spread")
+                            .changed();
+                        changed |= ui
                             .radio_value(&mut c.state, StateType::Lidar, "lidar")
                             .changed();
                         changed |= ui
@@ -1247,13 +1250,14 @@ fn is_motion_key(key: Key) -> bool {
 /// Names of the observation's entries, in the env's order.
 pub fn observation_names(config: &SimConfig) -> Vec<String> {
     match config.state {
-        StateType::Lidar => (0..config.rays)
+        StateType::Lidar | StateType::LidarStuck => (0..config.rays)
             .map(|i| format!("ray {i}"))
             .chain([
                 "speed".to_owned(),
                 "target fwd".to_owned(),
                 "target lat".to_owned(),
             ])
+            .chain((config.state == StateType::LidarStuck).then(|| "spread".to_owned()))
             .collect(),
         StateType::Position => ["x", "y", "cos", "sin", "speed", "target x", "target y"]
             .map(str::to_owned)

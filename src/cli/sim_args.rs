@@ -86,7 +86,8 @@ pub struct SimArgs {
     /// Drone spawn: random, corner or X,Y,ANGLE_DEG.
     #[arg(long)]
     pub spawn: Option<Spawn>,
-    /// Observation: lidar or position.
+    /// Observation: lidar_stuck (the thesis's lidar state plus the recent spread of
+    /// positions), lidar (the thesis's 12 floats) or position.
     #[arg(long)]
     pub state: Option<StateType>,
     /// Step limit per episode (default: 3 × (width + height) / initial speed).

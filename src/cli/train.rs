@@ -46,7 +46,7 @@ pub struct TrainArgs {
     /// …over this many env steps.
     #[arg(long)]
     pub lr_decay_steps: Option<u64>,
-    /// Discount factor (default 0.99).
+    /// Discount factor (default: the algorithm's, 0.999 for PPO and 0.99 for A2C and DQN).
     #[arg(long)]
     pub gamma: Option<f32>,
     /// Entropy bonus coefficient of A2C and PPO (default: the algorithm's).

@@ -2,7 +2,8 @@
 //! for 35k and 50k episodes, and UED agents (the thesis's method) trained for 15k episodes
 //! with each 35k and each 50k normal agent as antagonist and for 35k episodes with each 35k
 //! one; every agent evaluated on the 3×3 grid, summarised like Table 5.5 with the thesis's
-//! own figures beside ours, the heatmaps side by side like Tables 5.1–5.4.
+//! own figures beside ours, the heatmaps side by side like Tables 5.1–5.4. Every agent
+//! observes the thesis's own 12 floats (`StateType::Lidar`).
 //!
 //! Normal budgets are in env steps: an episode of the thesis maps to `(width + height) /
 //! (2 × initial speed)` steps of its cell, the time to fly half the world's perimeter at the
@@ -23,7 +24,7 @@ use crate::agent::{
 use crate::eval::report::{self, GridHeader, GridResults, Training};
 use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, thesis_grid};
 use crate::plot::{Heatmap, boxplot, heatmaps};
-use crate::sim::{EnvPreset, SimConfig};
+use crate::sim::{EnvPreset, SimConfig, StateType};
 use crate::ued::runner::UED_CONFIG_FILE;
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
 
@@ -290,6 +291,7 @@ fn train_ued(
         let seed = crate::sim::derive_seed(experiment.seed, index as u64);
         let mut config = UedConfig::new(Method::Thesis, seed);
         config.train = TrainConfig::defaults(experiment.algorithm);
+        config.sim.state = StateType::Lidar;
         config.antagonist = Some(antagonist.to_path_buf());
         UedRun::new(config, dir)?
     };
@@ -325,7 +327,10 @@ fn train_normal(
     let mut trainer = if done > 0 && dir.join(CHECKPOINT_FILE).exists() {
         Trainer::resume(dir)?
     } else {
-        let sim = SimConfig::preset(spec.cell);
+        let sim = SimConfig {
+            state: StateType::Lidar,
+            ..SimConfig::preset(spec.cell)
+        };
         let train = TrainConfig::defaults(experiment.algorithm);
         let seed = crate::sim::derive_seed(experiment.seed, env_steps);
         Trainer::new(RunConfig::new(seed, EnvSpec::Single, sim, train), dir)?

@@ -60,8 +60,21 @@ impl FromStr for Spawn {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StateType {
-    /// `rays` normalised lidar readings, normalised speed, forward and lateral target distance.
+    /// The thesis's state: `rays` normalised lidar readings, normalised speed, forward and
+    /// lateral target distance (12 floats with 9 rays).
     Lidar,
+    /// The thesis's state plus one float: how far the drone has wandered over the stuck
+    /// test's window (the larger mean absolute deviation of its last
+    /// [`STUCK_WINDOW`](super::reward::STUCK_WINDOW) positions ÷ twice
+    /// [`STUCK_RADIUS`](super::reward::STUCK_RADIUS), at most 1; 1 until the window fills;
+    /// under 0.5 the stuck penalty fires).
+    ///
+    /// Why: the thesis's reward depends on the position history (eq. 4.3), which its 12
+    /// floats do not carry. A memoryless policy cannot tell it is dithering, and greedy
+    /// action selection (eq. 4.5) then loops forever: rotate left, rotate right, or
+    /// "accelerate" at full speed, which changes nothing. Those loops were a quarter of the
+    /// greedy failures of careful agents; with this float they vanish (BENCHMARKS.md).
+    LidarStuck,
     /// Absolute pose: x/width, y/height, cos and sin of the heading, normalised speed,
     /// target x/width, target y/height.
     Position,
@@ -72,6 +85,7 @@ impl StateType {
     pub fn observation_size(self, rays: usize) -> usize {
         match self {
             StateType::Lidar => rays + 3,
+            StateType::LidarStuck => rays + 4,
             StateType::Position => 7,
         }
     }
@@ -82,8 +96,11 @@ impl FromStr for StateType {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "lidar" => Ok(StateType::Lidar),
+            "lidar_stuck" => Ok(StateType::LidarStuck),
             "position" => Ok(StateType::Position),
-            _ => Err(format!("state: expected `lidar` or `position`, got `{s}`")),
+            _ => Err(format!(
+                "state: expected `lidar_stuck`, `lidar` or `position`, got `{s}`"
+            )),
         }
     }
 }
@@ -93,7 +110,9 @@ impl FromStr for StateType {
 /// The defaults make all three test sizes flyable: at the initial 4 px/step a 250×200 world
 /// is crossed in ~60 steps and an 800×640 one in ~250; a 90° turn takes 6 steps. The maximum
 /// speed stays below the object size so the drone can never tunnel through an obstacle
-/// (validated).
+/// (validated). It is 5 px/step because the 40 px lidar sees 24 px past the drone's box:
+/// at 8 px/step that is three steps of warning, and most crashes of trained agents were at
+/// full speed (agents trained at a maximum of 5 crash about a third less, BENCHMARKS.md).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Kinematics {
@@ -110,7 +129,7 @@ impl Default for Kinematics {
         Kinematics {
             initial_speed: 4.0,
             min_speed: 2.0,
-            max_speed: 8.0,
+            max_speed: 5.0,
             speed_step: 1.0,
             turn_rate_deg: 15.0,
         }
@@ -175,7 +194,7 @@ impl Default for SimConfig {
             easy_radius: 128.0,
             replace_obstacles: true,
             spawn: Spawn::Random,
-            state: StateType::Lidar,
+            state: StateType::LidarStuck,
             max_steps: None,
             kinematics: Kinematics::default(),
             placement_tries: 1000,
@@ -206,6 +225,15 @@ impl SimConfig {
             StateType::Lidar => format!(
                 "lidar{}x{}:speed/{}:target/{}",
                 self.rays, self.lidar_range, self.kinematics.max_speed, self.target_range
+            ),
+            StateType::LidarStuck => format!(
+                "lidar{}x{}:speed/{}:target/{}:spread{}/{}",
+                self.rays,
+                self.lidar_range,
+                self.kinematics.max_speed,
+                self.target_range,
+                super::reward::STUCK_WINDOW,
+                2.0 * super::reward::STUCK_RADIUS
             ),
             StateType::Position => format!("position:speed/{}", self.kinematics.max_speed),
         }
@@ -440,11 +468,21 @@ mod tests {
     }
 
     #[test]
-    fn default_config_is_valid_and_has_twelve_inputs() {
+    fn default_config_is_valid_and_the_thesis_state_has_twelve_inputs() {
         let c = SimConfig::default();
         c.validate().unwrap();
-        assert_eq!(c.observation_size(), 12);
+        assert_eq!(c.observation_size(), 13);
         assert_eq!(c.max_steps(), 540);
+        let thesis = SimConfig {
+            state: StateType::Lidar,
+            ..c.clone()
+        };
+        assert_eq!(thesis.observation_size(), 12);
+        assert_ne!(thesis.observation_layout(), c.observation_layout());
+        assert_eq!(
+            "lidar_stuck".parse::<StateType>(),
+            Ok(StateType::LidarStuck)
+        );
     }
 
     #[test]

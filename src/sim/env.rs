@@ -14,7 +14,9 @@ use super::config::{EnvPreset, SimConfig, StateType};
 use super::error::{ConfigError, SimError};
 use super::level::{DroneStart, Level, TargetSpec, generate_into};
 use super::lidar::Lidar;
-use super::reward::{self, Outcome, RewardContext, RewardFunction, RewardTerms};
+use super::reward::{
+    self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms, STUCK_RADIUS,
+};
 use super::world::{Nearby, World};
 use super::{SimRng, rng_from_seed};
 
@@ -100,6 +102,10 @@ pub struct EnvSnapshot {
     steps: u32,
     episode_return: f32,
     reward_state: Vec<f32>,
+    /// The observation's position window; absent in snapshots that predate it, which
+    /// then start a fresh window.
+    #[serde(default)]
+    recent: Vec<f32>,
 }
 
 #[derive(Debug)]
@@ -116,6 +122,8 @@ pub struct Env {
     reach: f32,
     lidar: Lidar,
     reward_fn: Box<dyn RewardFunction>,
+    /// The recent positions the `lidar_stuck` observation reads, whatever the reward.
+    recent: PositionWindow,
     drone: Drone,
     max_steps: u32,
     steps: u32,
@@ -185,6 +193,7 @@ impl Env {
             reach: config.lidar_range.max(config.object_size / 2.0),
             lidar: Lidar::new(config.rays, config.lidar_range),
             reward_fn: reward::by_name(&config.reward)?,
+            recent: PositionWindow::default(),
             drone,
             max_steps: config.max_steps(),
             steps: 0,
@@ -255,6 +264,7 @@ impl Env {
         self.steps = 0;
         self.episode_return = 0.0;
         self.reward_fn.reset(self.drone.position);
+        self.recent.reset(self.drone.position);
         self.last_info = StepInfo::default();
         self.sense();
         self.write_observation();
@@ -273,6 +283,7 @@ impl Env {
             steps: self.steps,
             episode_return: self.episode_return,
             reward_state: self.reward_fn.state(),
+            recent: self.recent.state(),
         }
     }
 
@@ -306,6 +317,9 @@ impl Env {
         self.steps = snapshot.steps;
         self.episode_return = snapshot.episode_return;
         self.reward_fn.restore(&snapshot.reward_state);
+        if !self.recent.restore(&snapshot.recent) {
+            self.recent.reset(self.drone.position);
+        }
         self.last_info = StepInfo::default();
         self.sense();
         self.write_observation();
@@ -367,6 +381,7 @@ impl Env {
             })?;
         self.apply(command);
         self.steps += 1;
+        self.recent.push(self.drone.position);
 
         let previous_distance = self.distance;
         let half = self.config.object_size / 2.0;
@@ -466,7 +481,7 @@ impl Env {
         let d = &self.drone;
         let speed = d.speed / self.config.kinematics.max_speed;
         match self.config.state {
-            StateType::Lidar => {
+            StateType::Lidar | StateType::LidarStuck => {
                 let rays = self.config.rays;
                 obs[..rays].copy_from_slice(self.lidar.readings());
                 let delta = self.level.target_position() - d.position;
@@ -482,6 +497,12 @@ impl Env {
                 obs[rays] = speed;
                 obs[rays + 1] = forward;
                 obs[rays + 2] = lateral;
+                if self.config.state == StateType::LidarStuck {
+                    obs[rays + 3] = self
+                        .recent
+                        .spread()
+                        .map_or(1.0, |s| (s / (2.0 * STUCK_RADIUS)).min(1.0));
+                }
             }
             StateType::Position => {
                 let (w, h) = (self.level.width, self.level.height);
@@ -542,6 +563,7 @@ impl Env {
 mod tests {
     use super::*;
     use crate::sim::level::Obstacle;
+    use crate::sim::reward::STUCK_WINDOW;
 
     fn open_level() -> Level {
         Level::empty(
@@ -557,6 +579,49 @@ mod tests {
     }
 
     const FORWARD: u32 = 2;
+
+    #[test]
+    fn the_spread_reading_falls_while_hovering_and_stays_full_in_flight() {
+        const ROTATE_CW: u32 = 6;
+        let config = SimConfig {
+            state: StateType::LidarStuck,
+            ..SimConfig::default()
+        };
+        let mut env = Env::from_level(config, open_level()).unwrap();
+        assert_eq!(env.observation().len(), 13);
+        let spread = |env: &Env| *env.observation().last().unwrap();
+        for _ in 0..40 {
+            let step = env.step(FORWARD).unwrap();
+            assert!(!step.terminated);
+            assert_eq!(
+                *step.obs.last().unwrap(),
+                1.0,
+                "straight flight is no dithering"
+            );
+        }
+        env.reset(None).unwrap();
+        let mut readings = Vec::new();
+        for _ in 0..STUCK_WINDOW {
+            let step = env.step(ROTATE_CW).unwrap();
+            readings.push(*step.obs.last().unwrap());
+            if step.info.reward_terms.stuck < 0.0 {
+                break;
+            }
+        }
+        // Full (1) until the window fills, then 0: the drone never moved; the penalty fires
+        // exactly when the reading is under one half.
+        assert!(
+            readings[..STUCK_WINDOW - 2].iter().all(|&r| r == 1.0),
+            "{readings:?}"
+        );
+        assert_eq!(spread(&env), 0.0);
+        assert_eq!(env.last_info().reward_terms.stuck, -10.0);
+        // The reading survives a snapshot.
+        let snapshot = env.snapshot();
+        let mut other = Env::from_level(env.config().clone(), open_level()).unwrap();
+        other.restore(&snapshot).unwrap();
+        assert_eq!(other.observation(), env.observation());
+    }
 
     #[test]
     fn flying_straight_at_the_target_reaches_it() {

@@ -122,10 +122,17 @@ fn closer(previous: f32, current: f32) -> f32 {
 ///
 /// Terminal steps get only the finish term (eq. 4.4). A truncated step is not a real end of
 /// the task, so it is rewarded like any running step and bootstrapping stays unbiased.
-/// The stuck penalty (eq. 4.3) keeps the last [`STUCK_WINDOW`] positions and fires while
-/// their mean absolute deviation from their mean is under [`STUCK_RADIUS`] px on both axes.
-#[derive(Clone, Debug)]
+/// The stuck penalty (eq. 4.3) fires while the [`PositionWindow`] is stuck.
+#[derive(Clone, Debug, Default)]
 pub struct ThesisReward {
+    window: PositionWindow,
+}
+
+/// The last [`STUCK_WINDOW`] positions of the drone: the stuck test of eq. 4.3 (the
+/// positions' mean absolute deviation from their mean under [`STUCK_RADIUS`] px on both
+/// axes), and what the `lidar_stuck` observation reads.
+#[derive(Clone, Debug)]
+pub struct PositionWindow {
     xs: [f32; STUCK_WINDOW],
     ys: [f32; STUCK_WINDOW],
     filled: usize,
@@ -139,9 +146,9 @@ pub const STUCK_WINDOW: usize = 32;
 /// Mean absolute deviation (px) under which the drone counts as stuck (eq. 4.3).
 pub const STUCK_RADIUS: f32 = 7.0;
 
-impl Default for ThesisReward {
+impl Default for PositionWindow {
     fn default() -> Self {
-        ThesisReward {
+        PositionWindow {
             xs: [0.0; STUCK_WINDOW],
             ys: [0.0; STUCK_WINDOW],
             filled: 0,
@@ -167,29 +174,34 @@ fn mean_abs_deviation(v: &[f32; STUCK_WINDOW]) -> f32 {
     lane_sum(v, |x| (x - mean).abs()) / n
 }
 
-impl ThesisReward {
-    fn push(&mut self, p: Vec2) {
+impl PositionWindow {
+    /// Starts over with only `start` in the window.
+    pub fn reset(&mut self, start: Vec2) {
+        self.filled = 0;
+        self.next = 0;
+        self.push(start);
+    }
+
+    pub fn push(&mut self, p: Vec2) {
         self.xs[self.next] = p.x;
         self.ys[self.next] = p.y;
         self.next = (self.next + 1) % STUCK_WINDOW;
         self.filled = (self.filled + 1).min(STUCK_WINDOW);
     }
 
-    fn stuck(&self) -> bool {
-        self.filled == STUCK_WINDOW
-            && mean_abs_deviation(&self.xs) < STUCK_RADIUS
-            && mean_abs_deviation(&self.ys) < STUCK_RADIUS
-    }
-}
-
-impl RewardFunction for ThesisReward {
-    fn reset(&mut self, start: Vec2) {
-        self.filled = 0;
-        self.next = 0;
-        self.push(start);
+    /// The larger of the positions' mean absolute deviations on x and y, in px, once the
+    /// window is full.
+    pub fn spread(&self) -> Option<f32> {
+        (self.filled == STUCK_WINDOW)
+            .then(|| mean_abs_deviation(&self.xs).max(mean_abs_deviation(&self.ys)))
     }
 
-    fn state(&self) -> Vec<f32> {
+    pub fn stuck(&self) -> bool {
+        self.spread().is_some_and(|s| s < STUCK_RADIUS)
+    }
+
+    /// The window as plain numbers, for checkpoints.
+    pub fn state(&self) -> Vec<f32> {
         let mut state = Vec::with_capacity(2 * STUCK_WINDOW + 2);
         state.extend_from_slice(&self.xs);
         state.extend_from_slice(&self.ys);
@@ -197,14 +209,32 @@ impl RewardFunction for ThesisReward {
         state
     }
 
-    fn restore(&mut self, state: &[f32]) {
-        if state.len() == 2 * STUCK_WINDOW + 2 {
-            self.xs.copy_from_slice(&state[..STUCK_WINDOW]);
-            self.ys
-                .copy_from_slice(&state[STUCK_WINDOW..2 * STUCK_WINDOW]);
-            self.filled = (state[2 * STUCK_WINDOW] as usize).min(STUCK_WINDOW);
-            self.next = state[2 * STUCK_WINDOW + 1] as usize % STUCK_WINDOW;
+    /// Restores what [`PositionWindow::state`] returned; false (and unchanged) if `state`
+    /// is not such a list.
+    pub fn restore(&mut self, state: &[f32]) -> bool {
+        if state.len() != 2 * STUCK_WINDOW + 2 {
+            return false;
         }
+        self.xs.copy_from_slice(&state[..STUCK_WINDOW]);
+        self.ys
+            .copy_from_slice(&state[STUCK_WINDOW..2 * STUCK_WINDOW]);
+        self.filled = (state[2 * STUCK_WINDOW] as usize).min(STUCK_WINDOW);
+        self.next = state[2 * STUCK_WINDOW + 1] as usize % STUCK_WINDOW;
+        true
+    }
+}
+
+impl RewardFunction for ThesisReward {
+    fn reset(&mut self, start: Vec2) {
+        self.window.reset(start);
+    }
+
+    fn state(&self) -> Vec<f32> {
+        self.window.state()
+    }
+
+    fn restore(&mut self, state: &[f32]) {
+        self.window.restore(state);
     }
 
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
@@ -214,13 +244,13 @@ impl RewardFunction for ThesisReward {
                 ..RewardTerms::default()
             };
         }
-        self.push(ctx.position);
+        self.window.push(ctx.position);
         let min_laser = ctx.lidar.iter().copied().fold(1.0f32, f32::min);
         RewardTerms {
             finish: 0.0,
             closer: closer(ctx.previous_distance, ctx.distance),
             laser: 6.0 * (min_laser - 1.0),
-            stuck: if self.stuck() { -10.0 } else { 0.0 },
+            stuck: if self.window.stuck() { -10.0 } else { 0.0 },
         }
     }
 }
