@@ -72,8 +72,9 @@ pub enum StateType {
     /// Why: the thesis's reward depends on the position history (eq. 4.3), which its 12
     /// floats do not carry. A memoryless policy cannot tell it is dithering, and greedy
     /// action selection (eq. 4.5) then loops forever: rotate left, rotate right, or
-    /// "accelerate" at full speed, which changes nothing. Those loops were a quarter of the
-    /// greedy failures of careful agents; with this float they vanish (BENCHMARKS.md).
+    /// "accelerate" at full speed, which changes nothing. Those loops were 48 of the 54
+    /// greedy failures of a careful agent (γ 0.998); with this float they vanish
+    /// (BENCHMARKS.md).
     LidarStuck,
     /// Absolute pose: x/width, y/height, cos and sin of the heading, normalised speed,
     /// target x/width, target y/height.
