@@ -102,8 +102,7 @@ pub struct EnvSnapshot {
     steps: u32,
     episode_return: f32,
     reward_state: Vec<f32>,
-    /// The observation's position window; absent in snapshots that predate it, which
-    /// then start a fresh window.
+    /// The position window; older snapshots kept it in `reward_state`.
     #[serde(default)]
     recent: Vec<f32>,
 }
@@ -122,8 +121,10 @@ pub struct Env {
     reach: f32,
     lidar: Lidar,
     reward_fn: Box<dyn RewardFunction>,
-    /// The recent positions the `lidar_stuck` observation reads, whatever the reward.
+    /// The recent positions and their spread, computed once a step: the stuck penalty and
+    /// the `lidar_stuck` observation read it.
     recent: PositionWindow,
+    spread: Option<f32>,
     drone: Drone,
     max_steps: u32,
     steps: u32,
@@ -194,6 +195,7 @@ impl Env {
             lidar: Lidar::new(config.rays, config.lidar_range),
             reward_fn: reward::by_name(&config.reward)?,
             recent: PositionWindow::default(),
+            spread: None,
             drone,
             max_steps: config.max_steps(),
             steps: 0,
@@ -265,6 +267,7 @@ impl Env {
         self.episode_return = 0.0;
         self.reward_fn.reset(self.drone.position);
         self.recent.reset(self.drone.position);
+        self.spread = self.recent.spread();
         self.last_info = StepInfo::default();
         self.sense();
         self.write_observation();
@@ -317,9 +320,11 @@ impl Env {
         self.steps = snapshot.steps;
         self.episode_return = snapshot.episode_return;
         self.reward_fn.restore(&snapshot.reward_state);
-        if !self.recent.restore(&snapshot.recent) {
+        // Snapshots from before the window moved here kept it as the thesis reward's state.
+        if !self.recent.restore(&snapshot.recent) && !self.recent.restore(&snapshot.reward_state) {
             self.recent.reset(self.drone.position);
         }
+        self.spread = self.recent.spread();
         self.last_info = StepInfo::default();
         self.sense();
         self.write_observation();
@@ -382,6 +387,7 @@ impl Env {
         self.apply(command);
         self.steps += 1;
         self.recent.push(self.drone.position);
+        self.spread = self.recent.spread();
 
         let previous_distance = self.distance;
         let half = self.config.object_size / 2.0;
@@ -415,6 +421,7 @@ impl Env {
             distance: self.distance,
             lidar: self.lidar.readings(),
             position: self.drone.position,
+            spread: self.spread,
         });
         self.episode_return += terms.total();
         self.write_observation();
@@ -499,8 +506,7 @@ impl Env {
                 obs[rays + 2] = lateral;
                 if self.config.state == StateType::LidarStuck {
                     obs[rays + 3] = self
-                        .recent
-                        .spread()
+                        .spread
                         .map_or(1.0, |s| (s / (2.0 * STUCK_RADIUS)).min(1.0));
                 }
             }

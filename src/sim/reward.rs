@@ -46,6 +46,9 @@ pub struct RewardContext<'a> {
     /// Normalised lidar readings after the step.
     pub lidar: &'a [f32],
     pub position: Vec2,
+    /// The spread of the drone's recent positions ([`PositionWindow::spread`]), which the
+    /// environment keeps for every reward and observation.
+    pub spread: Option<f32>,
 }
 
 /// The reward of one step, split into the thesis's terms so the app can show each.
@@ -92,7 +95,7 @@ pub fn check_name(name: &str) -> Result<(), ConfigError> {
 pub fn by_name(name: &str) -> Result<Box<dyn RewardFunction>, ConfigError> {
     check_name(name)?;
     Ok(match name {
-        "thesis" => Box::new(ThesisReward::default()),
+        "thesis" => Box::new(ThesisReward),
         "progress" => Box::new(ProgressReward),
         _ => Box::new(SparseReward),
     })
@@ -122,11 +125,10 @@ fn closer(previous: f32, current: f32) -> f32 {
 ///
 /// Terminal steps get only the finish term (eq. 4.4). A truncated step is not a real end of
 /// the task, so it is rewarded like any running step and bootstrapping stays unbiased.
-/// The stuck penalty (eq. 4.3) fires while the [`PositionWindow`] is stuck.
-#[derive(Clone, Debug, Default)]
-pub struct ThesisReward {
-    window: PositionWindow,
-}
+/// The stuck penalty (eq. 4.3) fires while the spread of the last [`STUCK_WINDOW`]
+/// positions is under [`STUCK_RADIUS`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ThesisReward;
 
 /// The last [`STUCK_WINDOW`] positions of the drone: the stuck test of eq. 4.3 (the
 /// positions' mean absolute deviation from their mean under [`STUCK_RADIUS`] px on both
@@ -196,10 +198,6 @@ impl PositionWindow {
             .then(|| mean_abs_deviation(&self.xs).max(mean_abs_deviation(&self.ys)))
     }
 
-    pub fn stuck(&self) -> bool {
-        self.spread().is_some_and(|s| s < STUCK_RADIUS)
-    }
-
     /// The window as plain numbers, for checkpoints.
     pub fn state(&self) -> Vec<f32> {
         let mut state = Vec::with_capacity(2 * STUCK_WINDOW + 2);
@@ -224,18 +222,13 @@ impl PositionWindow {
     }
 }
 
+/// Eq. 4.3's test on a [`PositionWindow::spread`].
+fn is_stuck(spread: Option<f32>) -> bool {
+    spread.is_some_and(|s| s < STUCK_RADIUS)
+}
+
 impl RewardFunction for ThesisReward {
-    fn reset(&mut self, start: Vec2) {
-        self.window.reset(start);
-    }
-
-    fn state(&self) -> Vec<f32> {
-        self.window.state()
-    }
-
-    fn restore(&mut self, state: &[f32]) {
-        self.window.restore(state);
-    }
+    fn reset(&mut self, _start: Vec2) {}
 
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
         if ctx.outcome.terminated() {
@@ -244,13 +237,12 @@ impl RewardFunction for ThesisReward {
                 ..RewardTerms::default()
             };
         }
-        self.window.push(ctx.position);
         let min_laser = ctx.lidar.iter().copied().fold(1.0f32, f32::min);
         RewardTerms {
             finish: 0.0,
             closer: closer(ctx.previous_distance, ctx.distance),
             laser: 6.0 * (min_laser - 1.0),
-            stuck: if self.window.stuck() { -10.0 } else { 0.0 },
+            stuck: if is_stuck(ctx.spread) { -10.0 } else { 0.0 },
         }
     }
 }
@@ -301,13 +293,13 @@ mod tests {
             distance: now,
             lidar,
             position: p,
+            spread: None,
         }
     }
 
     #[test]
     fn thesis_terms_match_the_equations() {
-        let mut r = ThesisReward::default();
-        r.reset(Vec2::ZERO);
+        let mut r = ThesisReward;
         let lidar = [1.0, 0.5, 0.75];
         let t = r.reward(&ctx(Outcome::Running, 100.0, 96.0, &lidar, Vec2::X));
         assert!((t.closer - 0.8).abs() < 1e-6, "0.2 × 4 px closer");
@@ -323,21 +315,32 @@ mod tests {
 
     #[test]
     fn hovering_is_stuck_and_flying_straight_is_not() {
-        let mut r = ThesisReward::default();
-        r.reset(Vec2::ZERO);
+        let mut r = ThesisReward;
+        let mut window = PositionWindow::default();
         let lidar = [1.0];
+        let mut fly = |window: &mut PositionWindow, p: Vec2| {
+            window.push(p);
+            r.reward(&RewardContext {
+                spread: window.spread(),
+                ..ctx(Outcome::Running, 10.0, 10.0, &lidar, p)
+            })
+        };
+        window.reset(Vec2::ZERO);
         let mut last = RewardTerms::default();
-        for i in 0..STUCK_WINDOW {
-            let p = Vec2::new((i % 2) as f32 * 3.0, 0.0);
-            last = r.reward(&ctx(Outcome::Running, 10.0, 10.0, &lidar, p));
+        for i in 1..STUCK_WINDOW {
+            last = fly(&mut window, Vec2::new((i % 2) as f32 * 3.0, 0.0));
+            assert_eq!(last.stuck == 0.0, i + 1 < STUCK_WINDOW, "step {i}");
         }
         assert_eq!(last.stuck, -10.0);
-        r.reset(Vec2::ZERO);
-        for i in 0..3 * STUCK_WINDOW {
-            let p = Vec2::splat(i as f32 * 2.0_f32.sqrt());
-            last = r.reward(&ctx(Outcome::Running, 10.0, 10.0, &lidar, p));
+        window.reset(Vec2::ZERO);
+        for i in 1..3 * STUCK_WINDOW {
+            last = fly(&mut window, Vec2::splat(i as f32 * 2.0_f32.sqrt()));
         }
         assert_eq!(last.stuck, 0.0, "2 px/step diagonal flight");
+        let mut copy = PositionWindow::default();
+        assert!(copy.restore(&window.state()));
+        assert_eq!(copy.spread(), window.spread());
+        assert!(!copy.restore(&[1.0, 2.0]), "not a window");
     }
 
     #[test]
