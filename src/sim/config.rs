@@ -65,8 +65,8 @@ pub enum StateType {
     Lidar,
     /// The thesis's state plus one float: how far the drone has wandered over the stuck
     /// test's window (the larger mean absolute deviation of its last
-    /// [`STUCK_WINDOW`](super::reward::STUCK_WINDOW) positions ÷ twice
-    /// [`STUCK_RADIUS`](super::reward::STUCK_RADIUS), at most 1; 1 until the window fills;
+    /// [`STUCK_WINDOW`](super::reward::STUCK_WINDOW) positions ÷
+    /// [`SPREAD_SCALE`](super::reward::SPREAD_SCALE), at most 1; 1 until the window fills;
     /// under 0.5 the stuck penalty fires).
     ///
     /// Why: the thesis's reward depends on the position history (eq. 4.3), which its 12
@@ -234,7 +234,7 @@ impl SimConfig {
                 self.kinematics.max_speed,
                 self.target_range,
                 super::reward::STUCK_WINDOW,
-                2.0 * super::reward::STUCK_RADIUS
+                super::reward::SPREAD_SCALE
             ),
             StateType::Position => format!("position:speed/{}", self.kinematics.max_speed),
         }

@@ -15,7 +15,7 @@ use super::error::{ConfigError, SimError};
 use super::level::{DroneStart, Level, TargetSpec, generate_into};
 use super::lidar::Lidar;
 use super::reward::{
-    self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms, STUCK_RADIUS,
+    self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms, SPREAD_SCALE,
 };
 use super::world::{Nearby, World};
 use super::{SimRng, rng_from_seed};
@@ -505,9 +505,7 @@ impl Env {
                 obs[rays + 1] = forward;
                 obs[rays + 2] = lateral;
                 if self.config.state == StateType::LidarStuck {
-                    obs[rays + 3] = self
-                        .spread
-                        .map_or(1.0, |s| (s / (2.0 * STUCK_RADIUS)).min(1.0));
+                    obs[rays + 3] = self.spread.map_or(1.0, |s| (s / SPREAD_SCALE).min(1.0));
                 }
             }
             StateType::Position => {

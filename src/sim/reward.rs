@@ -68,7 +68,7 @@ impl RewardTerms {
 
 pub trait RewardFunction: Send + std::fmt::Debug {
     /// Called at every reset with the drone's start.
-    fn reset(&mut self, start: Vec2);
+    fn reset(&mut self, _start: Vec2) {}
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms;
     /// The function's memory within an episode, for checkpoints (empty if stateless).
     fn state(&self) -> Vec<f32> {
@@ -147,6 +147,8 @@ pub struct PositionWindow {
 pub const STUCK_WINDOW: usize = 32;
 /// Mean absolute deviation (px) under which the drone counts as stuck (eq. 4.3).
 pub const STUCK_RADIUS: f32 = 7.0;
+/// What the `lidar_stuck` observation divides the spread by, so that stuck reads under 0.5.
+pub const SPREAD_SCALE: f32 = 2.0 * STUCK_RADIUS;
 
 impl Default for PositionWindow {
     fn default() -> Self {
@@ -228,8 +230,6 @@ fn is_stuck(spread: Option<f32>) -> bool {
 }
 
 impl RewardFunction for ThesisReward {
-    fn reset(&mut self, _start: Vec2) {}
-
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
         if ctx.outcome.terminated() {
             return RewardTerms {
@@ -252,8 +252,6 @@ impl RewardFunction for ThesisReward {
 pub struct ProgressReward;
 
 impl RewardFunction for ProgressReward {
-    fn reset(&mut self, _start: Vec2) {}
-
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
         RewardTerms {
             finish: finish(ctx.outcome),
@@ -272,8 +270,6 @@ impl RewardFunction for ProgressReward {
 pub struct SparseReward;
 
 impl RewardFunction for SparseReward {
-    fn reset(&mut self, _start: Vec2) {}
-
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
         RewardTerms {
             finish: finish(ctx.outcome),
