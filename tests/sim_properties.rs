@@ -9,7 +9,7 @@ use quadseek::sim::level::{
     DroneStart, Feasibility, Obstacle, TargetSpec, feasible_with, generate,
 };
 use quadseek::sim::lidar::reference_scan;
-use quadseek::sim::{Env, Level, Outcome, SimConfig, SimError, VecBuffers, VecEnv};
+use quadseek::sim::{Env, Level, LidarMode, Outcome, SimConfig, SimError, VecBuffers, VecEnv};
 
 const SIZE: f32 = 32.0;
 
@@ -77,19 +77,58 @@ proptest! {
         level in arb_level(),
         rays in 1usize..24,
         range in 20.0f32..400.0,
+        lidar_mode in prop::sample::select(LidarMode::ALL.to_vec()),
         actions in prop::collection::vec(0u32..12, 1..40),
     ) {
-        let config = SimConfig { rays, lidar_range: range, ..SimConfig::default() };
+        let config = SimConfig { rays, lidar_range: range, lidar_mode, ..SimConfig::default() };
+        let margin = config.lidar_margin();
         let mut env = Env::from_level(config, level.clone()).unwrap();
         for a in actions {
             let d = *env.drone();
             let reference = reference_scan(
-                rays, range, d.position, d.angle_deg, Vec2::new(level.width, level.height),
-                &level.obstacles,
+                rays, range, margin, d.position, d.angle_deg,
+                Vec2::new(level.width, level.height), &level.obstacles,
             );
             for (got, want) in env.lidar().readings().iter().zip(&reference) {
                 prop_assert!((0.0..=1.0).contains(got), "reading {got}");
                 prop_assert!((got - want).abs() < 1e-3, "got {got}, parry {want} at {d:?}");
+            }
+            if env.step(a).unwrap().info.outcome.done() {
+                break;
+            }
+        }
+    }
+
+    /// A swept reading is the free flight distance: the drone's box can move that far along
+    /// the ray (less the half side the reading adds) without touching anything, and a
+    /// little further it would collide, unless the ray ran out of range.
+    #[test]
+    fn swept_readings_are_how_far_the_drone_can_fly(
+        level in arb_level(),
+        rays in 1usize..24,
+        actions in prop::collection::vec(0u32..12, 1..40),
+    ) {
+        let config = SimConfig { rays, lidar_mode: LidarMode::Swept, ..SimConfig::default() };
+        let (range, margin) = (config.lidar_range, config.lidar_margin());
+        let mut env = Env::from_level(config, level.clone()).unwrap();
+        for a in actions {
+            let d = *env.drone();
+            let offsets = quadseek::sim::lidar::ray_offsets_deg(rays);
+            for (&reading, offset) in env.lidar().readings().iter().zip(offsets) {
+                let dir = quadseek::sim::geometry::heading_vector(d.angle_deg + offset);
+                let free = reading * range - margin;
+                if free > 0.01 {
+                    prop_assert!(
+                        !overlaps_anything(&level, d.position + dir * (free - 0.01)),
+                        "reading {reading} at {d:?}, offset {offset}: blocked short of it"
+                    );
+                }
+                if reading < 0.999 {
+                    prop_assert!(
+                        overlaps_anything(&level, d.position + dir * (free + 0.01)),
+                        "reading {reading} at {d:?}, offset {offset}: free beyond it"
+                    );
+                }
             }
             if env.step(a).unwrap().info.outcome.done() {
                 break;

@@ -20,7 +20,7 @@ use super::scene::{Layers, Scene};
 use crate::agent::{ActionMode, Algorithm, Budget, EnvSpec, MetricsRow, RunConfig, TrainConfig};
 use crate::sim::config::obstacles_for_density;
 use crate::sim::reward::REWARD_NAMES;
-use crate::sim::{ActionSet, EnvPreset, Level, Outcome, SimConfig, Spawn, StateType};
+use crate::sim::{ActionSet, EnvPreset, Level, LidarMode, Outcome, SimConfig, Spawn, StateType};
 use crate::telemetry::Destination;
 use crate::ued::{Method, UedConfig, UedRow};
 
@@ -508,6 +508,18 @@ impl SandboxApp {
                         } else {
                             "360°"
                         });
+                    });
+                    ui.end_row();
+                    ui.label("Lidar");
+                    ui.horizontal(|ui| {
+                        changed |= ui
+                            .radio_value(&mut c.lidar_mode, LidarMode::Swept, "swept")
+                            .on_hover_text("How far the drone's box can fly along each ray")
+                            .changed();
+                        changed |= ui
+                            .radio_value(&mut c.lidar_mode, LidarMode::Ray, "ray")
+                            .on_hover_text("The thesis's distance from the drone's centre")
+                            .changed();
                     });
                     ui.end_row();
                     ui.label("Lidar range");

@@ -218,7 +218,7 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
         level.width, level.height, config.obstacles, config.rays, args.scans
     );
 
-    let mut lidar = Lidar::new(config.rays, config.lidar_range);
+    let mut lidar = Lidar::new(config.rays, config.lidar_range, config.lidar_margin());
     let nearby = Nearby::from_obstacles(&level.obstacles);
     let mut checksum = 0.0f32;
     let start = Instant::now();
@@ -236,6 +236,7 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
         let r = reference_scan(
             config.rays,
             config.lidar_range,
+            config.lidar_margin(),
             p,
             angle,
             world,

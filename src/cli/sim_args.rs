@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use quadseek::sim::config::obstacles_for_density;
-use quadseek::sim::{ActionSet, EnvPreset, SimConfig, Spawn, StateType};
+use quadseek::sim::{ActionSet, EnvPreset, LidarMode, SimConfig, Spawn, StateType};
 
 /// A grid cell, or the whole grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,6 +68,10 @@ pub struct SimArgs {
     /// Lidar range in pixels.
     #[arg(long)]
     pub lidar_range: Option<f32>,
+    /// What a lidar reading measures: swept (how far the drone's box can fly along the
+    /// ray) or ray (the thesis's distance from the drone's centre).
+    #[arg(long)]
+    pub lidar_mode: Option<LidarMode>,
     /// Target sensor range in pixels (beyond it only the direction is given).
     #[arg(long)]
     pub target_range: Option<f32>,
@@ -137,6 +141,9 @@ impl SimArgs {
         }
         if let Some(v) = self.lidar_range {
             c.lidar_range = v;
+        }
+        if let Some(v) = self.lidar_mode {
+            c.lidar_mode = v;
         }
         if let Some(v) = self.target_range {
             c.target_range = v;

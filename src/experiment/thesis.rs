@@ -3,7 +3,8 @@
 //! with each 35k and each 50k normal agent as antagonist and for 35k episodes with each 35k
 //! one; every agent evaluated on the 3×3 grid, summarised like Table 5.5 with the thesis's
 //! own figures beside ours, the heatmaps side by side like Tables 5.1–5.4. Every agent
-//! observes the thesis's own 12 floats (`StateType::Lidar`).
+//! observes the thesis's own 12 floats (`StateType::Lidar`) from centre rays
+//! (`LidarMode::Ray`).
 //!
 //! Normal budgets are in env steps: an episode of the thesis maps to `(width + height) /
 //! (2 × initial speed)` steps of its cell, the time to fly half the world's perimeter at the
@@ -24,7 +25,7 @@ use crate::agent::{
 use crate::eval::report::{self, GridHeader, GridResults, Training};
 use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, thesis_grid};
 use crate::plot::{Heatmap, boxplot, heatmaps};
-use crate::sim::{EnvPreset, SimConfig, StateType};
+use crate::sim::{EnvPreset, LidarMode, SimConfig, StateType};
 use crate::ued::runner::UED_CONFIG_FILE;
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
 
@@ -292,6 +293,7 @@ fn train_ued(
         let mut config = UedConfig::new(Method::Thesis, seed);
         config.train = TrainConfig::defaults(experiment.algorithm);
         config.sim.state = StateType::Lidar;
+        config.sim.lidar_mode = LidarMode::Ray;
         config.antagonist = Some(antagonist.to_path_buf());
         UedRun::new(config, dir)?
     };
@@ -329,6 +331,7 @@ fn train_normal(
     } else {
         let sim = SimConfig {
             state: StateType::Lidar,
+            lidar_mode: LidarMode::Ray,
             ..SimConfig::preset(spec.cell)
         };
         let train = TrainConfig::defaults(experiment.algorithm);

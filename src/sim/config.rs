@@ -56,6 +56,49 @@ impl FromStr for Spawn {
     }
 }
 
+/// What a lidar reading measures along its ray.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LidarMode {
+    /// The thesis's lidar: the distance from the drone's centre to the first obstacle or
+    /// wall.
+    Ray,
+    /// How far the drone can fly along the ray before its box touches an obstacle or a
+    /// wall, plus half its side, so that an obstacle dead ahead of an axis-aligned drone
+    /// reads the same as [`LidarMode::Ray`] (and the reward's laser term keeps its scale).
+    ///
+    /// Why: collisions are axis-aligned boxes (thesis 3.2.1), so the drone's box does not
+    /// turn with its heading, but its rays do. Flying diagonally, a corner of the box
+    /// reaches up to 6.6 px further out than a centre ray suggests, and almost every crash
+    /// of trained `Ray` agents was such a corner clipping an obstacle beside or just
+    /// behind the drone while the ray towards it still read 20–30 px. The swept reading is
+    /// the free flight distance itself. Agents trained with it crash about half as often
+    /// (BENCHMARKS.md, "The swept lidar").
+    #[default]
+    Swept,
+}
+
+impl LidarMode {
+    pub const ALL: [LidarMode; 2] = [LidarMode::Swept, LidarMode::Ray];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LidarMode::Ray => "ray",
+            LidarMode::Swept => "swept",
+        }
+    }
+}
+
+impl FromStr for LidarMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        LidarMode::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("lidar mode: expected `swept` or `ray`, got `{s}`"))
+    }
+}
+
 /// What the agent observes (thesis 3.2.3, "agent state type").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -156,6 +199,9 @@ pub struct SimConfig {
     /// cheaper way out. Trained agents: 0.73 / 0.79 / 0.90 success at 160 / 80 / 40 px
     /// (BENCHMARKS.md).
     pub lidar_range: f32,
+    /// What a reading measures: the free flight distance of the drone's box (default) or
+    /// the thesis's centre ray.
+    pub lidar_mode: LidarMode,
     /// Beyond this distance the target sensor gives only the direction.
     pub target_range: f32,
     pub action_set: ActionSet,
@@ -188,6 +234,7 @@ impl Default for SimConfig {
             object_size: DEFAULT_OBJECT_SIZE,
             rays: 9,
             lidar_range: 40.0,
+            lidar_mode: LidarMode::Swept,
             target_range: 400.0,
             action_set: ActionSet::Thesis12,
             reward: "thesis".to_owned(),
@@ -224,19 +271,38 @@ impl SimConfig {
     pub fn observation_layout(&self) -> String {
         match self.state {
             StateType::Lidar => format!(
-                "lidar{}x{}:speed/{}:target/{}",
-                self.rays, self.lidar_range, self.kinematics.max_speed, self.target_range
+                "{}:speed/{}:target/{}",
+                self.lidar_layout(),
+                self.kinematics.max_speed,
+                self.target_range
             ),
             StateType::LidarStuck => format!(
-                "lidar{}x{}:speed/{}:target/{}:spread{}/{}",
-                self.rays,
-                self.lidar_range,
+                "{}:speed/{}:target/{}:spread{}/{}",
+                self.lidar_layout(),
                 self.kinematics.max_speed,
                 self.target_range,
                 super::reward::STUCK_WINDOW,
                 super::reward::SPREAD_SCALE
             ),
             StateType::Position => format!("position:speed/{}", self.kinematics.max_speed),
+        }
+    }
+
+    /// `lidar9x40` for the thesis's centre rays, `swept9x40` for swept readings.
+    fn lidar_layout(&self) -> String {
+        let kind = match self.lidar_mode {
+            LidarMode::Ray => "lidar",
+            LidarMode::Swept => "swept",
+        };
+        format!("{kind}{}x{}", self.rays, self.lidar_range)
+    }
+
+    /// How far out of the drone's centre the lidar's readings start: half the drone's side
+    /// for swept readings (see [`LidarMode::Swept`]), 0 for centre rays.
+    pub fn lidar_margin(&self) -> f32 {
+        match self.lidar_mode {
+            LidarMode::Ray => 0.0,
+            LidarMode::Swept => self.object_size / 2.0,
         }
     }
 
@@ -282,6 +348,16 @@ impl SimConfig {
             ));
         }
         positive("lidar_range", self.lidar_range)?;
+        if self.lidar_range <= self.lidar_margin() {
+            return Err(ConfigError::new(
+                "lidar_range",
+                format!(
+                    "a swept lidar must reach past half the drone's side ({}), got {}",
+                    self.lidar_margin(),
+                    self.lidar_range
+                ),
+            ));
+        }
         positive("target_range", self.target_range)?;
         positive("easy_radius", self.easy_radius)?;
         super::reward::check_name(&self.reward)?;
@@ -484,15 +560,31 @@ mod tests {
             "lidar_stuck".parse::<StateType>(),
             Ok(StateType::LidarStuck)
         );
+        assert_eq!(
+            c.observation_layout(),
+            "swept9x40:speed/5:target/400:spread32/14"
+        );
+        let rays = SimConfig {
+            lidar_mode: LidarMode::Ray,
+            ..thesis
+        };
+        // The thesis's sensors keep the layout their checkpoints were saved with.
+        assert_eq!(rays.observation_layout(), "lidar9x40:speed/5:target/400");
+        assert_eq!(rays.lidar_margin(), 0.0);
+        rays.validate().unwrap();
+        assert_eq!("ray".parse::<LidarMode>(), Ok(LidarMode::Ray));
+        assert!("box".parse::<LidarMode>().is_err());
     }
 
     #[test]
     fn bad_fields_are_named() {
         type Case = (&'static str, fn(&mut SimConfig));
-        let cases: [Case; 7] = [
+        let cases: [Case; 8] = [
             ("width", |c| c.width = f32::NAN),
             ("rays", |c| c.rays = 0),
             ("lidar_range", |c| c.lidar_range = -1.0),
+            // A swept reading starts at the drone's half side (16 px).
+            ("lidar_range", |c| c.lidar_range = 12.0),
             ("reward", |c| c.reward = "nope".into()),
             ("kinematics.max_speed", |c| c.kinematics.max_speed = 40.0),
             ("kinematics.initial_speed", |c| {

@@ -192,7 +192,7 @@ impl Env {
             world: World::default(),
             nearby: Nearby::default(),
             reach: config.lidar_range.max(config.object_size / 2.0),
-            lidar: Lidar::new(config.rays, config.lidar_range),
+            lidar: Lidar::new(config.rays, config.lidar_range, config.lidar_margin()),
             reward_fn: reward::by_name(&config.reward)?,
             recent: PositionWindow::default(),
             spread: None,

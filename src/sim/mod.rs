@@ -18,7 +18,7 @@ pub mod world;
 use rand::SeedableRng;
 
 pub use action::{ActionSet, Command};
-pub use config::{EnvPreset, Kinematics, SimConfig, Spawn, StateType};
+pub use config::{EnvPreset, Kinematics, LidarMode, SimConfig, Spawn, StateType};
 pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult};
 pub use error::{ConfigError, LevelError, PlacementError, SimError};
 pub use level::Level;
