@@ -336,11 +336,14 @@ fn shipped_levels_load_and_are_feasible() {
     let mut count = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue; // the suite's README
+        }
         let level = Level::load(&path, 32.0).unwrap();
         assert!(feasible(&level), "{}", path.display());
         count += 1;
     }
-    assert!(count >= 5);
+    assert_eq!(count, 14);
 }
 
 #[test]
@@ -606,23 +609,32 @@ fn experiment_thesis_trains_evaluates_and_reports() {
 fn experiment_ued_compares_every_method() {
     let dir = scratch("experiment-ued");
     let out = dir.join("ued");
-    let o = quadseek(&[
-        "experiment",
-        "ued",
-        "--out",
-        out.to_str().unwrap(),
-        "--scale",
-        "0.0005",
-        "--seeds",
-        "1",
-        "--levels-per-cell",
-        "2",
-        "--levels",
-        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
-    ]);
+    let tiny = |extra: &[&str]| {
+        let mut args = vec![
+            "experiment",
+            "ued",
+            "--out",
+            out.to_str().unwrap(),
+            "--scale",
+            "0.0005",
+            "--seeds",
+            "1",
+            "--levels-per-cell",
+            "2",
+            "--levels",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+        ];
+        args.extend_from_slice(extra);
+        quadseek(&args)
+    };
+    let o = tiny(&[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    for method in ["thesis", "dr", "paired", "plr", "accel"] {
+    assert!(
+        report.contains("| u_trap |"),
+        "the per-level suite table\n{report}"
+    );
+    for method in ["thesis", "dr", "paired", "plr", "accel", "sfl"] {
         assert!(
             report.contains(&format!("| {method} |")),
             "{method} missing from\n{report}"
@@ -654,6 +666,15 @@ fn experiment_ued_compares_every_method() {
             "{png}"
         );
     }
+    // A subset reuses the finished runs and reports only its own methods.
+    let o = tiny(&["--methods", "sfl,dr"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let subset = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(subset.contains("| sfl |") && subset.contains("| dr |"));
+    assert!(!subset.contains("| paired |"), "{subset}");
+    let o = quadseek(&["experiment", "ued", "--out", "x", "--methods", "sfl,bogus"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bogus"), "{}", stderr(&o));
     let o = quadseek(&[
         "experiment",
         "ued",

@@ -26,6 +26,9 @@ fn small(method: Method, seed: u64) -> UedConfig {
     };
     c.cycle_steps = 64;
     c.plr.capacity = 16;
+    c.sfl.scored_levels = 4;
+    c.sfl.keep = 2;
+    c.sfl.refresh_every = 2;
     c.thesis.train_episodes = 10;
     c.thesis.eval_episodes = 3;
     c.checkpoint_every = 3;
@@ -101,7 +104,7 @@ fn every_method_runs_and_writes_its_files() {
         if method.has_antagonist() {
             assert!(rows.iter().all(|r| r.antagonist_sf.is_finite()), "{method}");
         }
-        if matches!(method, Method::Plr | Method::Accel) {
+        if matches!(method, Method::Plr | Method::Accel | Method::Sfl) {
             assert!(rows.last().unwrap().buffer_size > 0, "{method}");
         }
         // The protagonist loads like any trained policy.
@@ -119,7 +122,7 @@ fn every_method_runs_and_writes_its_files() {
 #[test]
 fn a_resumed_run_continues_as_if_uninterrupted() {
     let dir = scratch("resume");
-    for method in [Method::Dr, Method::Plr, Method::Paired] {
+    for method in [Method::Dr, Method::Plr, Method::Paired, Method::Sfl] {
         let straight = dir.join(format!("{method}-straight"));
         UedRun::new(small(method, 3), &straight)
             .unwrap()
@@ -165,6 +168,10 @@ fn bad_configurations_are_clear_errors() {
     c.plr.replay_prob = 2.0;
     let err = UedRun::new(c, &dir).err().unwrap();
     assert!(err.to_string().contains("PLR"), "{err}");
+    let mut c = small(Method::Sfl, 0);
+    c.sfl.sampled_fraction = -0.5;
+    let err = UedRun::new(c, &dir).err().unwrap();
+    assert!(err.to_string().contains("SFL"), "{err}");
     let mut c = small(Method::Dr, 0);
     c.train = TrainConfig::defaults(Algorithm::Dqn);
     let err = UedRun::new(c, &dir).err().unwrap();

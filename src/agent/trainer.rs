@@ -92,6 +92,10 @@ pub struct LevelScore {
     discounted_return_sum: f32,
     /// The best discounted return of the rollout's finished episodes.
     pub max_discounted_return: Option<f32>,
+    /// Envs that flew the level a whole cycle without finishing an episode: trapped,
+    /// failures to a curriculum that counts successes ([`LevelScore::learnability`]).
+    #[serde(default)]
+    pub stalled: u32,
 }
 
 impl LevelScore {
@@ -113,6 +117,17 @@ impl LevelScore {
         (self.episodes > 0).then(|| self.successes as f32 / self.episodes as f32)
     }
 
+    /// Rutherford et al.'s (2024) learnability p·(1 − p), p the success rate with the
+    /// stalled envs counted as failures: highest where the agent succeeds half the time.
+    /// `None` before any attempt ended or stalled.
+    pub fn learnability(&self) -> Option<f32> {
+        let attempts = self.episodes + self.stalled;
+        (attempts > 0).then(|| {
+            let p = self.successes as f32 / attempts as f32;
+            p * (1.0 - p)
+        })
+    }
+
     /// Adds another env's score on the same level.
     pub fn merge(&mut self, other: &LevelScore) {
         self.steps += other.steps;
@@ -121,6 +136,7 @@ impl LevelScore {
         self.episodes += other.episodes;
         self.successes += other.successes;
         self.discounted_return_sum += other.discounted_return_sum;
+        self.stalled += other.stalled;
         self.max_discounted_return = match (self.max_discounted_return, other.max_discounted_return)
         {
             (Some(a), Some(b)) => Some(a.max(b)),

@@ -20,7 +20,7 @@ pub enum ExperimentCommand {
     /// and 50k episodes (mapped to env steps), UED agents with them as antagonists, every
     /// agent evaluated on the grid, one report.md.
     Thesis(ThesisArgs),
-    /// The five UED methods (thesis, dr, paired, plr, accel) at the same env-step budget,
+    /// The six UED methods (thesis, dr, paired, plr, accel, sfl) at the same env-step budget,
     /// every protagonist on the grid and the level suite, several seeds, one report.md.
     Ued(UedArgs),
 }
@@ -35,6 +35,11 @@ pub struct UedArgs {
     pub scale: f64,
     #[arg(long, default_value_t = 3)]
     pub seeds: u32,
+    /// The methods to train, comma-separated (default: all six). Finished runs in OUT are
+    /// kept, so `--methods` can split a comparison across processes; the report covers the
+    /// methods of the invocation that writes it.
+    #[arg(long, value_delimiter = ',', default_values_t = Method::ALL)]
+    pub methods: Vec<Method>,
     /// The agents' algorithm: ppo or a2c.
     #[arg(long, default_value = "ppo")]
     pub algo: Algorithm,
@@ -89,12 +94,13 @@ fn ued(args: UedArgs) -> Result<()> {
         out: args.out,
         scale: args.scale,
         seeds: args.seeds,
+        methods: args.methods.clone(),
         algorithm: args.algo,
         levels_per_cell: args.levels_per_cell,
         suite: args.levels,
         threads: args.threads,
     };
-    let runs = u64::from(args.seeds) * Method::ALL.len() as u64;
+    let runs = u64::from(args.seeds) * args.methods.len() as u64;
     let bar = super::progress_bar(Some(runs), " runs");
     let mut current = String::new();
     let report = run_ued_comparison(&experiment, &mut |p| match p {

@@ -35,7 +35,7 @@ enum Command {
     Level(level::LevelCommand),
     /// Train an agent (A2C, PPO or DQN).
     Train(Box<train::TrainArgs>),
-    /// Train a protagonist on a curriculum (UED): thesis, dr, paired, plr or accel.
+    /// Train a protagonist on a curriculum (UED): thesis, dr, paired, plr, accel or sfl.
     Ued(Box<ued::UedArgs>),
     /// Redraw a run's learning curve from its metrics.csv.
     Curve(train::CurveArgs),

@@ -15,7 +15,7 @@ use super::sim_args::{BudgetArgs, SimArgs};
 
 #[derive(Args, Debug)]
 pub struct UedArgs {
-    /// thesis, dr, paired, plr or accel.
+    /// thesis, dr, paired, plr, accel or sfl.
     #[arg(long, required_unless_present = "resume")]
     pub method: Option<Method>,
     /// The thesis method's pre-trained antagonist (a `train` run directory).
@@ -81,9 +81,24 @@ pub struct UedArgs {
     /// PLR/ACCEL: staleness mixing ρ.
     #[arg(long)]
     pub staleness: Option<f32>,
-    /// PLR/ACCEL: level score, pvl (positive value loss) or maxmc.
+    /// PLR/ACCEL: level score, pvl (positive value loss), maxmc or learnability.
     #[arg(long)]
     pub score: Option<ScoreFunction>,
+    /// PLR/ACCEL/SFL: envs flying each proposed (SFL: scored) level together.
+    #[arg(long)]
+    pub envs_per_level: Option<usize>,
+    /// SFL: random levels scored at each refresh.
+    #[arg(long)]
+    pub scored_levels: Option<usize>,
+    /// SFL: the most learnable levels kept.
+    #[arg(long)]
+    pub keep: Option<usize>,
+    /// SFL: training iterations between refreshes.
+    #[arg(long)]
+    pub refresh_every: Option<u32>,
+    /// SFL: fraction of each training batch drawn from the kept levels.
+    #[arg(long)]
+    pub sampled_fraction: Option<f32>,
     /// ACCEL: edits per replayed level.
     #[arg(long)]
     pub num_edits: Option<u32>,
@@ -119,6 +134,13 @@ impl UedArgs {
         set(&mut p.temperature, self.temperature);
         set(&mut p.staleness, self.staleness);
         set(&mut p.score, self.score);
+        set(&mut p.envs_per_level, self.envs_per_level);
+        let f = &mut c.sfl;
+        set(&mut f.envs_per_level, self.envs_per_level);
+        set(&mut f.scored_levels, self.scored_levels);
+        set(&mut f.keep, self.keep);
+        set(&mut f.refresh_every, self.refresh_every);
+        set(&mut f.sampled_fraction, self.sampled_fraction);
         set(&mut c.accel.num_edits, self.num_edits);
         Ok(c)
     }

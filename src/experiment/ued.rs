@@ -41,6 +41,8 @@ pub struct UedExperiment {
     pub out: PathBuf,
     pub scale: f64,
     pub seeds: u32,
+    /// The methods compared, in the report's order.
+    pub methods: Vec<Method>,
     pub algorithm: Algorithm,
     /// Levels per cell of the final grid evaluation.
     pub levels_per_cell: u32,
@@ -84,6 +86,7 @@ pub fn run_ued_comparison(
         experiment.scale
     );
     anyhow::ensure!(experiment.seeds > 0, "--seeds must be at least 1");
+    anyhow::ensure!(!experiment.methods.is_empty(), "--methods names no method");
     let budget = ((BUDGET as f64 * experiment.scale).round() as u64).max(1);
     let size = SimConfig::default().object_size;
     let grid = thesis_grid(experiment.levels_per_cell, size, THESIS_GRID_SEED)?;
@@ -95,7 +98,7 @@ pub fn run_ued_comparison(
     let suite = load_suite(&experiment.suite, size)
         .with_context(|| format!("cannot load the level suite {}", experiment.suite.display()))?;
     let mut outcomes = Vec::new();
-    for method in Method::ALL {
+    for &method in &experiment.methods {
         for seed in 0..experiment.seeds {
             progress(UedProgress::Started {
                 method,
@@ -259,6 +262,36 @@ pub fn mean_interval(values: &[f64]) -> (f64, Option<f64>) {
     (mean, Some(t * (var / n as f64).sqrt()))
 }
 
+/// Each suite level's successes per method, summed over seeds: which levels set the
+/// methods apart, which the suite's mean hides.
+fn suite_table(experiment: &UedExperiment, outcomes: &[Outcome]) -> String {
+    let Some(first) = outcomes.first() else {
+        return String::new();
+    };
+    let mut s = String::from(
+        "\n## The level suite, level by level\n\nSuccessful episodes over all seeds.\n\n| level |",
+    );
+    for method in &experiment.methods {
+        let _ = write!(s, " {method} |");
+    }
+    s.push_str("\n| --- |");
+    s.push_str(&" ---: |".repeat(experiment.methods.len()));
+    s.push('\n');
+    for (i, level) in first.suite.levels.iter().enumerate() {
+        let _ = write!(s, "| {} |", level.file.trim_end_matches(".json"));
+        for &method in &experiment.methods {
+            let (successes, episodes) = outcomes
+                .iter()
+                .filter(|o| o.method == method)
+                .filter_map(|o| o.suite.levels.get(i))
+                .fold((0, 0), |(s, e), l| (s + l.successes, e + l.episodes));
+            let _ = write!(s, " {successes}/{episodes} |");
+        }
+        s.push('\n');
+    }
+    s
+}
+
 fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -> Result<PathBuf> {
     let out = &experiment.out;
     let of = |m: Method| outcomes.iter().filter(move |o| o.method == m);
@@ -279,7 +312,7 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
         experiment.suite.display()
     );
     s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |\n| --- | ---: | --- | --- | ---: |\n");
-    for method in Method::ALL {
+    for &method in &experiment.methods {
         let grid: Vec<f64> = of(method).map(|o| o.grid.mean_success_factor).collect();
         let suite: Vec<f64> = of(method).map(|o| o.suite.mean_success_factor).collect();
         let (mean, half) = mean_interval(&grid);
@@ -321,6 +354,7 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
                 .collect(),
         ));
     }
+    s.push_str(&suite_table(experiment, outcomes));
     heatmaps(&maps, &out.join("heatmaps.png"))?;
     boxplot(
         &groups,
@@ -329,7 +363,8 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
     )?;
     let seed0 = |m: Method| outcomes.iter().find(|o| o.method == m);
     let series = |f: &dyn Fn(&UedRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
-        Method::ALL
+        experiment
+            .methods
             .iter()
             .filter_map(|&m| seed0(m).map(|o| (m.to_string(), binned(&o.metrics, f))))
             .collect()
@@ -348,7 +383,8 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
         "width (px)",
         &out.join("difficulty_width.png"),
     )?;
-    let test: Vec<(String, Vec<(f64, f64)>)> = Method::ALL
+    let test: Vec<(String, Vec<(f64, f64)>)> = experiment
+        .methods
         .iter()
         .filter_map(|&m| seed0(m).map(|o| (m.to_string(), o.test_curve.clone())))
         .collect();

@@ -11,7 +11,9 @@
 //! - [`paired`]: PAIRED, an adversary on candle that emits level parameters and is
 //!   rewarded with the regret between antagonist and protagonist;
 //! - [`plr`]: robust prioritised level replay (PLR⊥);
-//! - [`accel`]: ACCEL, PLR⊥ plus edits of the levels it replays.
+//! - [`accel`]: ACCEL, PLR⊥ plus edits of the levels it replays;
+//! - [`sfl`]: sampling for learnability, domain randomisation mixed with the random
+//!   levels the agent succeeds on about half the time.
 
 pub mod accel;
 pub mod dr;
@@ -19,6 +21,7 @@ pub mod paired;
 pub mod params;
 pub mod plr;
 pub mod runner;
+pub mod sfl;
 pub mod thesis;
 
 use std::fmt;
@@ -112,15 +115,17 @@ pub enum Method {
     Paired,
     Plr,
     Accel,
+    Sfl,
 }
 
 impl Method {
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 6] = [
         Method::Thesis,
         Method::Dr,
         Method::Paired,
         Method::Plr,
         Method::Accel,
+        Method::Sfl,
     ];
 
     /// Whether the method trains against an antagonist.
@@ -135,6 +140,7 @@ impl Method {
             Method::Paired => "paired",
             Method::Plr => "plr",
             Method::Accel => "accel",
+            Method::Sfl => "sfl",
         }
     }
 }
@@ -151,7 +157,9 @@ impl FromStr for Method {
         Method::ALL
             .into_iter()
             .find(|m| m.name() == s)
-            .ok_or_else(|| format!("method: expected thesis, dr, paired, plr or accel, got `{s}`"))
+            .ok_or_else(|| {
+                format!("method: expected thesis, dr, paired, plr, accel or sfl, got `{s}`")
+            })
     }
 }
 

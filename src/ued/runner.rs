@@ -21,6 +21,7 @@ use super::dr::DomainRandomisation;
 use super::paired::{Paired, PairedParams};
 use super::params::{LevelParams, ParamRanges};
 use super::plr::{Plr, PlrParams};
+use super::sfl::{Sfl, SflParams};
 use super::thesis::{ThesisCurriculum, ThesisParams};
 use super::{Feedback, LevelGenerator, Method, Step, load_json, save_json};
 use crate::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, read_config};
@@ -56,6 +57,8 @@ pub struct UedConfig {
     pub plr: PlrParams,
     pub accel: AccelParams,
     pub paired: PairedParams,
+    #[serde(default)]
+    pub sfl: SflParams,
     /// Outer iterations between checkpoints.
     pub checkpoint_every: u64,
     /// Outer iterations between saved level samples.
@@ -79,6 +82,7 @@ impl UedConfig {
             plr: PlrParams::default(),
             accel: AccelParams::default(),
             paired: PairedParams::default(),
+            sfl: SflParams::default(),
             checkpoint_every: 20,
             sample_every: 10,
             antagonist: None,
@@ -103,6 +107,7 @@ impl UedConfig {
         self.thesis.validate().map_err(anyhow::Error::msg)?;
         self.plr.validate().map_err(anyhow::Error::msg)?;
         self.paired.validate().map_err(anyhow::Error::msg)?;
+        self.sfl.validate().map_err(anyhow::Error::msg)?;
         if self.cycle_steps == 0 || self.checkpoint_every == 0 || self.sample_every == 0 {
             bail!("cycle_steps, checkpoint_every and sample_every must be at least 1");
         }
@@ -240,6 +245,7 @@ fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn Level
         Method::Plr => Box::new(Plr::new(config.plr, ranges, base, envs)),
         Method::Accel => Box::new(Accel::new(config.plr, config.accel, ranges, base, envs)),
         Method::Paired => Box::new(Paired::new(config.paired, ranges, base, envs, rng)?),
+        Method::Sfl => Box::new(Sfl::new(config.sfl, ranges, base, envs)),
     })
 }
 
@@ -596,7 +602,8 @@ impl UedRun {
     }
 }
 
-/// One cycle of `trainer` on `levels`; the scores merged per level.
+/// One cycle of `trainer` on `levels`; the scores merged per level, with every env that
+/// finished no episode in the whole cycle counted as stalled.
 fn cycle(
     trainer: &mut Trainer,
     levels: &[Level],
@@ -604,12 +611,18 @@ fn cycle(
     rollouts: usize,
 ) -> Result<Vec<LevelScore>> {
     trainer.set_levels(levels)?;
-    let mut per_level = vec![LevelScore::default(); levels.len()];
+    let mut per_env: Vec<LevelScore> = Vec::new();
     for _ in 0..rollouts {
         let (_, scores) = trainer.rollout(learn)?;
-        for (i, s) in scores.iter().enumerate() {
-            per_level[i % levels.len()].merge(s);
+        per_env.resize(scores.len(), LevelScore::default());
+        for (total, s) in per_env.iter_mut().zip(&scores) {
+            total.merge(s);
         }
+    }
+    let mut per_level = vec![LevelScore::default(); levels.len()];
+    for (i, mut s) in per_env.into_iter().enumerate() {
+        s.stalled = u32::from(s.episodes == 0);
+        per_level[i % levels.len()].merge(&s);
     }
     Ok(per_level)
 }

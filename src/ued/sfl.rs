@@ -1,0 +1,298 @@
+//! Sampling for learnability (SFL; Rutherford et al. 2024, "No Regrets: Investigating and
+//! Improving Regret Approximations for Curriculum Discovery").
+//!
+//! The paper finds that the regret estimates of PLR and ACCEL track a level's success rate
+//! rather than its regret, and replaces them with learnability p·(1 − p), the success rate
+//! p measured by flying the level: highest where the agent succeeds half the time, zero
+//! where it always or never does. Every so often SFL flies a batch of random levels
+//! without learning, keeps the most learnable, and then trains on a mix: part of every
+//! batch uniformly from that set, the rest fresh random levels (which keep it as broad as
+//! domain randomisation).
+//!
+//! The reference (`sfl/train/config/jaxnav-sfl.yaml`, on JaxNav, a 2D lidar navigation
+//! task like ours) scores 5 × 1000 levels for 1000 steps, keeps the 100 best and fills
+//! 128 of 256 envs from them. Our budget is a hundredth of theirs, so the batch shrinks
+//! with it: 256 levels scored by four envs each for one cycle (4 × 256 = 1024 steps of
+//! attempts per level, as theirs), the best 32 kept, refreshed every 64 training
+//! iterations, so that scoring costs a fifth of the steps, as robust PLR's fresh levels
+//! do. The sampled half is theirs.
+
+use std::path::Path;
+
+use anyhow::Result;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+
+use super::dr::random_level;
+use super::params::ParamRanges;
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_json, save_json};
+use crate::sim::{Level, SimConfig, SimRng};
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SflParams {
+    /// Random levels scored at each refresh.
+    pub scored_levels: usize,
+    /// Envs that fly each scored level together.
+    pub envs_per_level: usize,
+    /// The most learnable levels kept.
+    pub keep: usize,
+    /// Training iterations between refreshes.
+    pub refresh_every: u32,
+    /// Fraction of each training batch drawn from the kept levels.
+    pub sampled_fraction: f32,
+}
+
+impl Default for SflParams {
+    fn default() -> Self {
+        SflParams {
+            scored_levels: 256,
+            envs_per_level: 4,
+            keep: 32,
+            refresh_every: 64,
+            sampled_fraction: 0.5,
+        }
+    }
+}
+
+impl SflParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.scored_levels > 0
+            && self.envs_per_level > 0
+            && self.keep > 0
+            && self.refresh_every > 0
+            && (0.0..=1.0).contains(&self.sampled_fraction)
+        {
+            Ok(())
+        } else {
+            Err(format!("impossible SFL parameters: {self:?}"))
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Scored {
+    level: Level,
+    learnability: f32,
+}
+
+/// Where the schedule stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+enum Phase {
+    /// Scoring fresh levels; the count scored so far in this refresh.
+    Scoring(usize),
+    /// Training; the iterations done since the last refresh.
+    Training(u32),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct State {
+    phase: Phase,
+    /// The most learnable levels of the last refresh, best first.
+    kept: Vec<Scored>,
+    /// This refresh's scored levels.
+    candidates: Vec<Scored>,
+}
+
+const STATE_FILE: &str = "sfl.json";
+
+pub struct Sfl {
+    params: SflParams,
+    ranges: ParamRanges,
+    base: SimConfig,
+    envs: usize,
+    state: State,
+}
+
+impl Sfl {
+    pub fn new(params: SflParams, ranges: ParamRanges, base: SimConfig, envs: usize) -> Sfl {
+        Sfl {
+            params,
+            ranges,
+            base,
+            envs,
+            state: State {
+                phase: Phase::Scoring(0),
+                kept: Vec::new(),
+                candidates: Vec::new(),
+            },
+        }
+    }
+
+    /// The kept levels' learnability, best first.
+    pub fn kept_scores(&self) -> Vec<f32> {
+        self.state.kept.iter().map(|s| s.learnability).collect()
+    }
+
+    fn fresh(&self, count: usize, rng: &mut SimRng) -> Result<Vec<Level>> {
+        (0..count)
+            .map(|_| random_level(&self.ranges, &self.base, rng))
+            .collect()
+    }
+
+    /// Ends a refresh: the best `keep` candidates replace the kept set.
+    fn select(&mut self) {
+        let mut candidates = std::mem::take(&mut self.state.candidates);
+        candidates.sort_by(|a, b| b.learnability.total_cmp(&a.learnability));
+        candidates.truncate(self.params.keep);
+        self.state.kept = candidates;
+    }
+}
+
+impl LevelGenerator for Sfl {
+    fn method(&self) -> Method {
+        Method::Sfl
+    }
+
+    fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
+        match self.state.phase {
+            Phase::Scoring(done) => {
+                let per_step = (self.envs / self.params.envs_per_level).max(1);
+                let count = per_step.min(self.params.scored_levels - done);
+                Ok(Step::Rollout {
+                    levels: self.fresh(count, rng)?,
+                    learn: false,
+                })
+            }
+            Phase::Training(_) => {
+                let kept = &self.state.kept;
+                let sampled = if kept.is_empty() {
+                    0
+                } else {
+                    (self.envs as f32 * self.params.sampled_fraction).round() as usize
+                };
+                let mut levels: Vec<Level> = (0..sampled)
+                    .map(|_| kept[rng.random_range(0..kept.len())].level.clone())
+                    .collect();
+                levels.extend(self.fresh(self.envs - sampled, rng)?);
+                Ok(Step::Rollout {
+                    levels,
+                    learn: true,
+                })
+            }
+        }
+    }
+
+    fn observe(&mut self, step: &Step, feedback: &Feedback, _rng: &mut SimRng) -> Result<()> {
+        self.state.phase = match self.state.phase {
+            Phase::Scoring(done) => {
+                for (level, score) in step.levels().iter().zip(&feedback.protagonist) {
+                    self.state.candidates.push(Scored {
+                        level: level.clone(),
+                        learnability: score.learnability().unwrap_or(0.0),
+                    });
+                }
+                let done = done + step.levels().len();
+                if done >= self.params.scored_levels {
+                    self.select();
+                    Phase::Training(0)
+                } else {
+                    Phase::Scoring(done)
+                }
+            }
+            Phase::Training(done) if done + 1 >= self.params.refresh_every => Phase::Scoring(0),
+            Phase::Training(done) => Phase::Training(done + 1),
+        };
+        Ok(())
+    }
+
+    fn stats(&self) -> GeneratorStats {
+        let kept = &self.state.kept;
+        GeneratorStats {
+            buffer_size: kept.len(),
+            buffer_mean_score: if kept.is_empty() {
+                0.0
+            } else {
+                kept.iter().map(|s| s.learnability).sum::<f32>() / kept.len() as f32
+            },
+        }
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        save_json(&dir.join(STATE_FILE), &self.state)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        self.state = load_json(&dir.join(STATE_FILE))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::LevelScore;
+
+    fn score(successes: u32, failures: u32, stalled: u32) -> LevelScore {
+        let mut s = LevelScore::default();
+        for i in 0..successes + failures {
+            s.add_episode(i < successes, 0.0);
+        }
+        s.stalled = stalled;
+        s
+    }
+
+    #[test]
+    fn learnability_counts_stalled_envs_as_failures() {
+        assert_eq!(score(2, 2, 0).learnability(), Some(0.25));
+        assert_eq!(score(4, 0, 0).learnability(), Some(0.0));
+        // 1 success in 4 attempts (one failure, two envs that never finished).
+        assert_eq!(score(1, 1, 2).learnability(), Some(0.25 * 0.75));
+        assert_eq!(score(0, 0, 0).learnability(), None);
+    }
+
+    /// Scores every level of a scoring step: learnability 0.25 for the levels at even
+    /// positions, 0 for the others.
+    fn feedback_for(step: &Step) -> Feedback {
+        Feedback {
+            protagonist: (0..step.levels().len())
+                .map(|i| {
+                    if i % 2 == 0 {
+                        score(2, 2, 0)
+                    } else {
+                        score(4, 0, 0)
+                    }
+                })
+                .collect(),
+            ..Feedback::default()
+        }
+    }
+
+    #[test]
+    fn scores_keeps_the_most_learnable_and_mixes_them_with_fresh_levels() {
+        let params = SflParams {
+            scored_levels: 12,
+            envs_per_level: 2,
+            keep: 3,
+            refresh_every: 2,
+            sampled_fraction: 0.5,
+        };
+        let mut sfl = Sfl::new(params, ParamRanges::default(), SimConfig::default(), 8);
+        let mut rng = crate::sim::rng_from_seed(1);
+        // 8 envs, 2 per level: 4 levels per scoring step, 3 steps for 12 levels.
+        let mut learnable = Vec::new();
+        for _ in 0..3 {
+            let step = sfl.propose(&mut rng).unwrap();
+            assert!(matches!(step, Step::Rollout { learn: false, .. }));
+            assert_eq!(step.levels().len(), 4);
+            learnable.extend(step.levels().iter().step_by(2).cloned());
+            sfl.observe(&step, &feedback_for(&step), &mut rng).unwrap();
+        }
+        assert_eq!(sfl.kept_scores(), vec![0.25; 3]);
+        assert_eq!(sfl.stats().buffer_size, 3);
+        // Training: half of the 8 envs from the kept levels, the rest fresh; all learn.
+        for _ in 0..2 {
+            let step = sfl.propose(&mut rng).unwrap();
+            let Step::Rollout { levels, learn } = &step else {
+                panic!("{step:?}")
+            };
+            assert!(learn);
+            assert_eq!(levels.len(), 8);
+            assert!(levels[..4].iter().all(|l| learnable.contains(l)));
+            assert!(levels[4..].iter().all(|l| !learnable.contains(l)));
+            sfl.observe(&step, &Feedback::default(), &mut rng).unwrap();
+        }
+        // After `refresh_every` training iterations it scores again.
+        let step = sfl.propose(&mut rng).unwrap();
+        assert!(matches!(step, Step::Rollout { learn: false, .. }));
+    }
+}
