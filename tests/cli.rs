@@ -667,11 +667,15 @@ fn experiment_ued_compares_every_method() {
         );
     }
     // A subset reuses the finished runs and reports only its own methods.
-    let o = tiny(&["--methods", "sfl,dr"]);
+    let o = tiny(&["--methods", "sfl,dr", "--suite-sampled", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let subset = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(subset.contains("| sfl |") && subset.contains("| dr |"));
     assert!(!subset.contains("| paired |"), "{subset}");
+    assert!(subset.contains("suite, sampled ×2") && subset.contains("(sampled actions)"));
+    let sampled = out.join("suite_sampled/sfl-s0/results.json");
+    let sampled = std::fs::read_to_string(sampled).unwrap();
+    assert!(sampled.contains("\"episodes\": 2"), "{sampled}");
     let o = quadseek(&["experiment", "ued", "--out", "x", "--methods", "sfl,bogus"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("bogus"), "{}", stderr(&o));

@@ -49,6 +49,10 @@ pub struct UedArgs {
     /// The hand-designed level suite.
     #[arg(long, default_value = "assets/levels")]
     pub levels: PathBuf,
+    /// Also fly every suite level this many times with sampled actions (0: only the
+    /// greedy episode); the report then gets a sampled column and table.
+    #[arg(long, default_value_t = 0)]
+    pub suite_sampled: u32,
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -98,6 +102,7 @@ fn ued(args: UedArgs) -> Result<()> {
         algorithm: args.algo,
         levels_per_cell: args.levels_per_cell,
         suite: args.levels,
+        suite_sampled: args.suite_sampled,
         threads: args.threads,
     };
     let runs = u64::from(args.seeds) * args.methods.len() as u64;

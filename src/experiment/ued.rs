@@ -15,7 +15,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 use crate::agent::{
-    Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer, load_policy,
+    ActionMode, Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
+    load_policy,
 };
 use crate::eval::levels::{GridCell, NamedLevel, load_suite};
 use crate::eval::report::{self, GridHeader, GridResults, SuiteResults, Training};
@@ -48,6 +49,10 @@ pub struct UedExperiment {
     pub levels_per_cell: u32,
     /// The level suite (the repository's `assets/levels`).
     pub suite: PathBuf,
+    /// Sampled-action episodes per suite level, besides the greedy one (0: none). One
+    /// greedy episode per level tells only whether a policy flies it; a rate over sampled
+    /// episodes also tells how close one that fails comes.
+    pub suite_sampled: u32,
     pub threads: usize,
 }
 
@@ -71,6 +76,8 @@ struct Outcome {
     method: Method,
     grid: GridResults,
     suite: SuiteResults,
+    /// The suite flown with sampled actions (`suite_sampled` episodes a level).
+    suite_sampled: Option<SuiteResults>,
     /// `(env steps, mean test success)` along the run.
     test_curve: Vec<(f64, f64)>,
     metrics: Vec<UedRow>,
@@ -236,10 +243,29 @@ fn evaluate(
         &suite_results,
         &[],
     )?;
+    let suite_sampled = match experiment.suite_sampled {
+        0 => None,
+        episodes => {
+            let sampled = EvalOptions {
+                mode: ActionMode::Sample,
+                episodes_per_level: episodes,
+                ..options
+            };
+            let levels = evaluate_suite(&run.sim, suite, &sampled, |s| policy.with_seed(s))?;
+            let results = SuiteResults::new(name.to_owned(), episodes, sampled.mode, None, &levels);
+            report::write_suite(
+                &experiment.out.join("suite_sampled").join(name),
+                &results,
+                &[],
+            )?;
+            Some(results)
+        }
+    };
     Ok(Outcome {
         method,
         grid: grid_results,
         suite: suite_results,
+        suite_sampled,
         test_curve,
         metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
     })
@@ -263,27 +289,30 @@ pub fn mean_interval(values: &[f64]) -> (f64, Option<f64>) {
 }
 
 /// Each suite level's successes per method, summed over seeds: which levels set the
-/// methods apart, which the suite's mean hides.
-fn suite_table(experiment: &UedExperiment, outcomes: &[Outcome]) -> String {
-    let Some(first) = outcomes.first() else {
+/// methods apart, which the suite's mean hides. Empty when no outcome has `results`.
+fn suite_table(
+    experiment: &UedExperiment,
+    outcomes: &[Outcome],
+    title: &str,
+    results: impl Fn(&Outcome) -> Option<&SuiteResults>,
+) -> String {
+    let Some(first) = outcomes.first().and_then(&results) else {
         return String::new();
     };
-    let mut s = String::from(
-        "\n## The level suite, level by level\n\nSuccessful episodes over all seeds.\n\n| level |",
-    );
+    let mut s = format!("\n## {title}\n\nSuccessful episodes over all seeds.\n\n| level |");
     for method in &experiment.methods {
         let _ = write!(s, " {method} |");
     }
     s.push_str("\n| --- |");
     s.push_str(&" ---: |".repeat(experiment.methods.len()));
     s.push('\n');
-    for (i, level) in first.suite.levels.iter().enumerate() {
+    for (i, level) in first.levels.iter().enumerate() {
         let _ = write!(s, "| {} |", level.file.trim_end_matches(".json"));
         for &method in &experiment.methods {
             let (successes, episodes) = outcomes
                 .iter()
                 .filter(|o| o.method == method)
-                .filter_map(|o| o.suite.levels.get(i))
+                .filter_map(|o| results(o)?.levels.get(i))
                 .fold((0, 0), |(s, e), l| (s + l.successes, e + l.episodes));
             let _ = write!(s, " {successes}/{episodes} |");
         }
@@ -303,15 +332,27 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
         "Each method trains a {} protagonist for {budget} env steps of all its agents (the thesis \
          method's antagonist pre-training at env 2.2, {:.0} % of it, included), {} seed(s). Every \
          protagonist is evaluated greedily on the thesis grid ({} feasible levels per cell) and on \
-         the {} levels of `{}`.\n",
+         the {} levels of `{}`.{}\n",
         experiment.algorithm,
         ANTAGONIST_SHARE * 100.0,
         experiment.seeds,
         experiment.levels_per_cell,
         outcomes.first().map_or(0, |o| o.suite.levels.len()),
-        experiment.suite.display()
+        experiment.suite.display(),
+        match experiment.suite_sampled {
+            0 => String::new(),
+            k => format!(" Each suite level is also flown {k} times with sampled actions."),
+        }
     );
-    s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |\n| --- | ---: | --- | --- | ---: |\n");
+    let sampled = experiment.suite_sampled > 0;
+    s.push_str(
+        "| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |",
+    );
+    if sampled {
+        let _ = write!(s, " suite, sampled ×{} |", experiment.suite_sampled);
+    }
+    s.push_str("\n| --- | ---: | --- | --- | ---: |");
+    s.push_str(if sampled { " ---: |\n" } else { "\n" });
     for &method in &experiment.methods {
         let grid: Vec<f64> = of(method).map(|o| o.grid.mean_success_factor).collect();
         let suite: Vec<f64> = of(method).map(|o| o.suite.mean_success_factor).collect();
@@ -327,13 +368,21 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
             },
         );
         let per_seed: Vec<String> = grid.iter().map(|v| format!("{:.1}", v * 100.0)).collect();
-        let _ = writeln!(
+        let _ = write!(
             s,
             "| {method} | **{:.1} %** | {interval} | {} | {:.1} % |",
             mean * 100.0,
             per_seed.join(", "),
             mean_interval(&suite).0 * 100.0
         );
+        if sampled {
+            let rates: Vec<f64> = of(method)
+                .filter_map(|o| o.suite_sampled.as_ref())
+                .map(|r| r.mean_success_factor)
+                .collect();
+            let _ = write!(s, " {:.1} % |", mean_interval(&rates).0 * 100.0);
+        }
+        s.push('\n');
         let mut matrix = [[0.0; 3]; 3];
         let runs: Vec<&Outcome> = of(method).collect();
         for o in &runs {
@@ -354,7 +403,18 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
                 .collect(),
         ));
     }
-    s.push_str(&suite_table(experiment, outcomes));
+    s.push_str(&suite_table(
+        experiment,
+        outcomes,
+        "The level suite, level by level (greedy)",
+        |o| Some(&o.suite),
+    ));
+    s.push_str(&suite_table(
+        experiment,
+        outcomes,
+        "The level suite, level by level (sampled actions)",
+        |o| o.suite_sampled.as_ref(),
+    ));
     heatmaps(&maps, &out.join("heatmaps.png"))?;
     boxplot(
         &groups,
