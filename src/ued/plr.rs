@@ -7,15 +7,13 @@
 //! buffer's worst. Replay draws mix rank prioritisation with temperature and staleness:
 //! P = (1 − ρ)·P_score + ρ·P_stale, P_score ∝ (1 / rank)^(1/β).
 //!
-//! Defaults are JaxUED's (`examples/maze_plr.py`) and minimax's PLR settings: replay
-//! probability 0.8, temperature 0.3, staleness 0.3, replay only once the buffer is half
-//! full. Two do not carry over, and are replaced:
-//! - Their MaxMC score is in reward units. Our reward is dense and grows with the distance
-//!   flown, so MaxMC ranks large, sparse levels first: PLR⊥ drifted to 1.5–2.5 % density
-//!   and reached 84.9 % on the grid (3 seeds). Learnability (a success rate, four envs to a
-//!   level) has no such scale and reached 94.4 %.
-//! - Four envs to a level make a proposal 16 levels rather than 64, so their capacity of
-//!   4000 would take a tenth of the budget to half fill; 500 takes 16 proposals.
+//! Defaults are JaxUED's (`examples/maze_plr.py`) and minimax's PLR settings: capacity
+//! 4000, replay probability 0.8, temperature 0.3, staleness 0.3, replay only once the
+//! buffer is half full. Their MaxMC score does not carry over, and is replaced by
+//! learnability, with four envs to a level so that one cycle sees several attempts: MaxMC
+//! is in reward units, our reward is dense and grows with the distance flown, so MaxMC
+//! ranks large, sparse levels first. PLR⊥ drifted to 2.4–3.3 % density and reached 84.9 %
+//! on the grid (3 seeds), ACCEL 54.5 %; with learnability 92.8 % and 95.9 %.
 
 use std::path::Path;
 
@@ -79,7 +77,7 @@ fn one() -> usize {
 impl Default for PlrParams {
     fn default() -> Self {
         PlrParams {
-            capacity: 500,
+            capacity: 4000,
             replay_prob: 0.8,
             temperature: 0.3,
             staleness: 0.3,
