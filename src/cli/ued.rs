@@ -81,6 +81,9 @@ pub struct UedArgs {
     /// PLR/ACCEL: staleness mixing ρ.
     #[arg(long)]
     pub staleness: Option<f32>,
+    /// PLR/ACCEL: fraction of the buffer filled before replay (and learning) starts.
+    #[arg(long)]
+    pub min_fill: Option<f32>,
     /// PLR/ACCEL: level score, pvl (positive value loss), maxmc or learnability.
     #[arg(long)]
     pub score: Option<ScoreFunction>,
@@ -133,6 +136,7 @@ impl UedArgs {
         set(&mut p.replay_prob, self.replay_prob);
         set(&mut p.temperature, self.temperature);
         set(&mut p.staleness, self.staleness);
+        set(&mut p.min_fill, self.min_fill);
         set(&mut p.score, self.score);
         set(&mut p.envs_per_level, self.envs_per_level);
         let f = &mut c.sfl;
