@@ -722,4 +722,10 @@ fn ued_cli_runs_and_resumes() {
     assert!(stderr(&o).contains("--antagonist"), "{}", stderr(&o));
     let o = quadseek(&["ued", "--method", "bogus", "--out", out]);
     assert_eq!(o.status.code(), Some(2));
+    let o = quadseek(&["ued", "--method", "accel", "--min-fill", "2", "--out", out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("min_fill: 2.0"), "{}", stderr(&o));
+    let o = quadseek(&["ued", "--method", "sfl", "--keep", "0", "--out", out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("SFL"), "{}", stderr(&o));
 }
