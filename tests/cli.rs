@@ -667,10 +667,12 @@ fn experiment_ued_compares_every_method() {
         );
     }
     // A subset reuses the finished runs and reports only its own methods.
-    let o = tiny(&["--methods", "sfl,dr", "--suite-sampled", "2"]);
+    let o = tiny(&["--methods", "sfl,dr,sfl", "--suite-sampled", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let subset = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(subset.contains("| sfl |") && subset.contains("| dr |"));
+    // Once each: a row of the main table and a column of the two level-by-level tables.
+    assert_eq!(subset.matches("| sfl |").count(), 3, "{subset}");
+    assert!(subset.contains("| dr |"));
     assert!(!subset.contains("| paired |"), "{subset}");
     assert!(subset.contains("suite, sampled ×2") && subset.contains("(sampled actions)"));
     let sampled = out.join("suite_sampled/sfl-s0/results.json");

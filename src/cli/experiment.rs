@@ -98,14 +98,14 @@ fn ued(args: UedArgs) -> Result<()> {
         out: args.out,
         scale: args.scale,
         seeds: args.seeds,
-        methods: args.methods.clone(),
+        methods: unique(&args.methods),
         algorithm: args.algo,
         levels_per_cell: args.levels_per_cell,
         suite: args.levels,
         suite_sampled: args.suite_sampled,
         threads: args.threads,
     };
-    let runs = u64::from(args.seeds) * args.methods.len() as u64;
+    let runs = u64::from(args.seeds) * experiment.methods.len() as u64;
     let bar = super::progress_bar(Some(runs), " runs");
     let mut current = String::new();
     let report = run_ued_comparison(&experiment, &mut |p| match p {
@@ -208,4 +208,15 @@ fn thesis(args: ThesisArgs) -> Result<()> {
     }
     println!("wrote {}", report.display());
     Ok(())
+}
+
+/// `methods` in their order, each once (`--methods dr,dr` compares DR once).
+fn unique(methods: &[Method]) -> Vec<Method> {
+    let mut out: Vec<Method> = Vec::with_capacity(methods.len());
+    for &m in methods {
+        if !out.contains(&m) {
+            out.push(m);
+        }
+    }
+    out
 }
