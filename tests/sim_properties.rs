@@ -63,7 +63,13 @@ fn arb_level() -> impl Strategy<Value = Level> {
 }
 
 fn overlaps_anything(level: &Level, p: Vec2) -> bool {
-    let drone = Aabb::square(p, SIZE);
+    touches_anything(level, p, 0.0)
+}
+
+/// Whether the drone's box at `p`, grown by `tolerance` on every side, overlaps a wall or
+/// an obstacle.
+fn touches_anything(level: &Level, p: Vec2, tolerance: f32) -> bool {
+    let drone = Aabb::square(p, SIZE + 2.0 * tolerance);
     !drone.inside(&level.world()) || level.obstacles.iter().any(|o| o.aabb().overlaps(&drone))
 }
 
@@ -101,7 +107,8 @@ proptest! {
 
     /// A swept reading is the free flight distance: the drone's box can move that far along
     /// the ray (less the half side the reading adds) without touching anything, and a
-    /// little further it would collide, unless the ray ran out of range.
+    /// little further it would touch something, unless the ray ran out of range. (Only
+    /// touch: a ray that grazes a corner of the grown box is clear again within 0.01 px.)
     #[test]
     fn swept_readings_are_how_far_the_drone_can_fly(
         level in arb_level(),
@@ -125,7 +132,7 @@ proptest! {
                 }
                 if reading < 0.999 {
                     prop_assert!(
-                        overlaps_anything(&level, d.position + dir * (free + 0.01)),
+                        touches_anything(&level, d.position + dir * (free + 0.01), 0.02),
                         "reading {reading} at {d:?}, offset {offset}: free beyond it"
                     );
                 }
