@@ -163,6 +163,11 @@ impl FromStr for Method {
     }
 }
 
+/// Levels in one proposal when `envs_per_level` envs fly each: at least one.
+pub fn levels_per_proposal(envs: usize, envs_per_level: usize) -> usize {
+    (envs / envs_per_level.max(1)).max(1)
+}
+
 /// The median of `values` (0 for none).
 pub fn median(values: &[f32]) -> f32 {
     if values.is_empty() {

@@ -23,7 +23,10 @@ use serde::{Deserialize, Serialize};
 
 use super::dr::random_level;
 use super::params::ParamRanges;
-use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_json, save_json};
+use super::{
+    Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal, load_json,
+    save_json,
+};
 use crate::agent::LevelScore;
 use crate::sim::{Level, SimConfig, SimRng};
 
@@ -35,9 +38,9 @@ pub enum ScoreFunction {
     PositiveValueLoss,
     /// Mean of (best return ever seen on the level − V(s)) over the rollout.
     MaxMc,
-    /// p·(1 − p) of the success rate p (Rutherford et al. 2024, "No Regrets"): in reward
-    /// units neither of the others is free of the level's size, since returns grow with
-    /// the distance flown; a success rate is.
+    /// p·(1 − p) of the success rate p (Rutherford et al. 2024, "No Regrets"). The others
+    /// are in reward units, which grow with the distance a level makes the drone fly; a
+    /// success rate does not depend on the level's size.
     Learnability,
 }
 
@@ -296,14 +299,9 @@ impl Plr {
         filled && !self.state.buffer.is_empty() && rng.random::<f32>() < self.params.replay_prob
     }
 
-    /// How many levels one proposal holds.
-    fn levels_per_step(&self) -> usize {
-        (self.envs / self.params.envs_per_level).max(1)
-    }
-
     /// Levels from the buffer to learn from, or fresh ones to score.
     pub fn propose_plr(&mut self, rng: &mut SimRng) -> Result<Step> {
-        let count = self.levels_per_step();
+        let count = levels_per_proposal(self.envs, self.params.envs_per_level);
         if self.replays(rng) {
             let picks = self.state.buffer.sample(count, &self.params, rng);
             let levels = picks

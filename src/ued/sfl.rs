@@ -25,7 +25,10 @@ use serde::{Deserialize, Serialize};
 
 use super::dr::random_level;
 use super::params::ParamRanges;
-use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_json, save_json};
+use super::{
+    Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal, load_json,
+    save_json,
+};
 use crate::sim::{Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -146,7 +149,7 @@ impl LevelGenerator for Sfl {
     fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
         match self.state.phase {
             Phase::Scoring(done) => {
-                let per_step = (self.envs / self.params.envs_per_level).max(1);
+                let per_step = levels_per_proposal(self.envs, self.params.envs_per_level);
                 let count = per_step.min(self.params.scored_levels - done);
                 Ok(Step::Rollout {
                     levels: self.fresh(count, rng)?,
