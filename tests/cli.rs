@@ -708,11 +708,22 @@ fn ued_cli_runs_and_resumes() {
         "8",
         "--buffer-size",
         "8",
+        "--lr",
+        "0.0005",
+        "--exploratory-updates",
+        "fresh",
         "--out",
         out,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("plr: "), "{}", stdout(&o));
+    // The agent's flags and the PLR variant reach the run's config.
+    let config = std::fs::read_to_string(Path::new(out).join("ued.json")).unwrap();
+    assert!(config.contains("\"learning_rate\": 0.0005"), "{config}");
+    assert!(
+        config.contains("\"exploratory_updates\": \"fresh\""),
+        "{config}"
+    );
     let o = quadseek(&["ued", "--resume", out, "--env-steps", "80000"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let rows = std::fs::read_to_string(Path::new(out).join("metrics.csv")).unwrap();
@@ -730,4 +741,15 @@ fn ued_cli_runs_and_resumes() {
     let o = quadseek(&["ued", "--method", "sfl", "--keep", "0", "--out", out]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("SFL"), "{}", stderr(&o));
+    let o = quadseek(&[
+        "ued",
+        "--method",
+        "plr",
+        "--exploratory-updates",
+        "sometimes",
+        "--out",
+        out,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("none, fresh or all"), "{}", stderr(&o));
 }

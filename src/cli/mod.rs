@@ -1,5 +1,6 @@
 //! The command line. Every subcommand is a thin layer over the library.
 
+mod agent_args;
 mod bench;
 mod eval;
 mod experiment;

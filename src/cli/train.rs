@@ -17,6 +17,7 @@ use quadseek::sim::Level;
 
 use quadseek::telemetry::{Logged, TrainLog};
 
+use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
 use super::sim_args::{BudgetArgs, EnvChoice, SimArgs};
 
@@ -29,44 +30,10 @@ pub struct TrainArgs {
     pub algo: Algorithm,
     #[command(flatten)]
     pub budget: BudgetArgs,
-    /// Parallel environments (default: the algorithm's).
-    #[arg(long)]
-    pub envs: Option<usize>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Hidden layer widths, comma-separated (default 32, the thesis's).
-    #[arg(long, value_delimiter = ',')]
-    pub hidden: Option<Vec<usize>>,
-    /// Learning rate (default: the algorithm's).
-    #[arg(long)]
-    pub lr: Option<f64>,
-    /// Anneal the learning rate linearly to this value…
-    #[arg(long, requires = "lr_decay_steps")]
-    pub lr_end: Option<f64>,
-    /// …over this many env steps.
-    #[arg(long)]
-    pub lr_decay_steps: Option<u64>,
-    /// Discount factor (default: the algorithm's, 0.999 for PPO and 0.99 for A2C and DQN).
-    #[arg(long)]
-    pub gamma: Option<f32>,
-    /// Entropy bonus coefficient of A2C and PPO (default: the algorithm's).
-    #[arg(long)]
-    pub entropy_coef: Option<f32>,
-    /// Anneal the entropy bonus linearly to this value…
-    #[arg(long, requires = "entropy_decay_steps")]
-    pub entropy_coef_end: Option<f32>,
-    /// …over this many env steps.
-    #[arg(long)]
-    pub entropy_decay_steps: Option<u64>,
-    /// Steps per environment between updates (default: the algorithm's).
-    #[arg(long)]
-    pub rollout_steps: Option<usize>,
-    /// PPO: passes over each rollout (default 4).
-    #[arg(long)]
-    pub epochs: Option<usize>,
-    /// PPO: minibatches per pass (default 4).
-    #[arg(long)]
-    pub minibatches: Option<usize>,
+    #[command(flatten)]
+    pub agent: AgentArgs,
     /// Updates between checkpoints.
     #[arg(long)]
     pub checkpoint_every: Option<u64>,
@@ -89,45 +56,8 @@ pub struct TrainArgs {
 impl TrainArgs {
     fn train_config(&self) -> TrainConfig {
         let mut t = TrainConfig::defaults(self.algo);
-        if let Some(v) = self.envs {
-            t.envs = v;
-        }
-        if let Some(v) = &self.hidden {
-            t.hidden = v.clone();
-        }
-        if let Some(v) = self.lr {
-            t.learning_rate = v;
-        }
-        if self.lr_end.is_some() {
-            t.learning_rate_end = self.lr_end;
-        }
-        if let Some(v) = self.lr_decay_steps {
-            t.lr_decay_steps = v;
-        }
-        if let Some(v) = self.gamma {
-            t.gamma = v;
-        }
-        if let Some(v) = self.entropy_coef {
-            t.entropy_coef = v;
-        }
-        if let Some(v) = self.entropy_coef_end {
-            t.entropy_coef_end = v;
-        }
-        if let Some(v) = self.entropy_decay_steps {
-            t.entropy_decay_steps = v;
-        }
-        if let Some(v) = self.rollout_steps {
-            t.rollout_steps = v;
-        }
-        if let Some(v) = self.epochs {
-            t.epochs = v;
-        }
-        if let Some(v) = self.minibatches {
-            t.minibatches = v;
-        }
-        if let Some(v) = self.checkpoint_every {
-            t.checkpoint_every = v;
-        }
+        self.agent.apply(&mut t);
+        set(&mut t.checkpoint_every, self.checkpoint_every);
         t
     }
 }

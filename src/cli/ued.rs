@@ -7,9 +7,10 @@ use clap::Args;
 
 use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
 use quadseek::telemetry::UedLog;
-use quadseek::ued::plr::ScoreFunction;
+use quadseek::ued::plr::{ExploratoryUpdates, ScoreFunction};
 use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
 
+use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
 use super::sim_args::{BudgetArgs, SimArgs};
 
@@ -37,12 +38,10 @@ pub struct UedArgs {
     /// The agents' algorithm: ppo or a2c.
     #[arg(long, default_value = "ppo")]
     pub algo: Algorithm,
-    /// Parallel environments of each agent.
-    #[arg(long)]
-    pub envs: Option<usize>,
-    /// Hidden layer widths, comma-separated.
-    #[arg(long, value_delimiter = ',')]
-    pub hidden: Option<Vec<usize>>,
+    /// Every agent's hyperparameters (protagonist, antagonist; the thesis method's
+    /// pre-trained antagonist keeps its own).
+    #[command(flatten)]
+    pub agent: AgentArgs,
     /// Steps each env flies a proposed level before the next proposal.
     #[arg(long, default_value_t = 256)]
     pub cycle_steps: usize,
@@ -90,6 +89,10 @@ pub struct UedArgs {
     /// PLR/ACCEL/SFL: envs flying each proposed (SFL: scored) level together.
     #[arg(long)]
     pub envs_per_level: Option<usize>,
+    /// PLR/ACCEL: which scored-only levels are also learned from: none (PLR⊥), fresh
+    /// (the random ones) or all (fresh and ACCEL's edits, plain PLR).
+    #[arg(long)]
+    pub exploratory_updates: Option<ExploratoryUpdates>,
     /// SFL: random levels scored at each refresh.
     #[arg(long)]
     pub scored_levels: Option<usize>,
@@ -114,12 +117,7 @@ impl UedArgs {
         let mut c = UedConfig::new(method, self.seed);
         c.sim = self.sim.config()?;
         c.train = TrainConfig::defaults(self.algo);
-        if let Some(v) = self.envs {
-            c.train.envs = v;
-        }
-        if let Some(v) = &self.hidden {
-            c.train.hidden = v.clone();
-        }
+        self.agent.apply(&mut c.train);
         c.cycle_steps = self.cycle_steps;
         c.ranges.max_density = self.density_max;
         c.antagonist = self.antagonist.clone();
@@ -139,6 +137,7 @@ impl UedArgs {
         set(&mut p.min_fill, self.min_fill);
         set(&mut p.score, self.score);
         set(&mut p.envs_per_level, self.envs_per_level);
+        set(&mut p.exploratory_updates, self.exploratory_updates);
         let f = &mut c.sfl;
         set(&mut f.envs_per_level, self.envs_per_level);
         set(&mut f.scored_levels, self.scored_levels);
@@ -147,12 +146,6 @@ impl UedArgs {
         set(&mut f.sampled_fraction, self.sampled_fraction);
         set(&mut c.accel.num_edits, self.num_edits);
         Ok(c)
-    }
-}
-
-fn set<T>(field: &mut T, value: Option<T>) {
-    if let Some(v) = value {
-        *field = v;
     }
 }
 

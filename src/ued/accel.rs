@@ -12,7 +12,7 @@ use anyhow::Result;
 use rand::RngExt;
 
 use super::params::{ParamRanges, uniform};
-use super::plr::{Plr, PlrParams};
+use super::plr::{ExploratoryUpdates, Plr, PlrParams};
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_json, save_json};
 use crate::sim::level::Obstacle;
 use crate::sim::{Level, SimConfig, SimRng};
@@ -154,7 +154,7 @@ impl LevelGenerator for Accel {
             .collect();
         Ok(Step::Rollout {
             levels,
-            learn: false,
+            learn: self.plr.params().exploratory_updates == ExploratoryUpdates::All,
         })
     }
 
@@ -190,6 +190,7 @@ impl LevelGenerator for Accel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agent::LevelScore;
 
     #[test]
     fn edits_keep_levels_valid_and_change_them() {
@@ -208,5 +209,52 @@ mod tests {
             changed >= 45,
             "only {changed} of 50 edits changed the level"
         );
+    }
+
+    /// ACCEL's cycle is fresh → replay → edit → replay → edit; PLR⊥ learns from the
+    /// replays only, `fresh` also from the first step, `all` from every step.
+    #[test]
+    fn which_steps_learn() {
+        for exploratory in [
+            ExploratoryUpdates::None,
+            ExploratoryUpdates::Fresh,
+            ExploratoryUpdates::All,
+        ] {
+            let plr = PlrParams {
+                replay_prob: 1.0,
+                min_fill: 0.0,
+                envs_per_level: 2,
+                exploratory_updates: exploratory,
+                ..PlrParams::default()
+            };
+            let base = SimConfig::default();
+            let ranges = ParamRanges::default();
+            let mut accel = Accel::new(plr, AccelParams::default(), ranges, base, 4);
+            let mut rng = crate::sim::rng_from_seed(4);
+            let mut half = LevelScore::default();
+            half.add_episode(true, 10.0);
+            half.add_episode(false, -5.0);
+            let mut learned = Vec::new();
+            for _ in 0..5 {
+                let step = accel.propose(&mut rng).unwrap();
+                let Step::Rollout { levels, learn } = &step else {
+                    panic!("ACCEL proposes rollouts")
+                };
+                learned.push(*learn);
+                let feedback = Feedback {
+                    protagonist: vec![half; levels.len()],
+                    antagonist: Vec::new(),
+                    regret: Vec::new(),
+                };
+                accel.observe(&step, &feedback, &mut rng).unwrap();
+            }
+            let fresh = exploratory != ExploratoryUpdates::None;
+            let edits = exploratory == ExploratoryUpdates::All;
+            assert_eq!(
+                learned,
+                [fresh, true, edits, true, edits],
+                "{exploratory:?}"
+            );
+        }
     }
 }

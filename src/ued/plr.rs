@@ -44,6 +44,35 @@ pub enum ScoreFunction {
     Learnability,
 }
 
+/// Which of the levels flown only to be scored the protagonist also learns from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExploratoryUpdates {
+    /// None: robust PLR (PLR⊥), which learns from replayed levels only.
+    #[default]
+    None,
+    /// Fresh random levels, as domain randomisation would; ACCEL's edits are still only
+    /// scored.
+    Fresh,
+    /// Fresh levels and ACCEL's edits: plain PLR, the references'
+    /// `exploratory_grad_updates`.
+    All,
+}
+
+impl std::str::FromStr for ExploratoryUpdates {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "none" => Ok(ExploratoryUpdates::None),
+            "fresh" => Ok(ExploratoryUpdates::Fresh),
+            "all" => Ok(ExploratoryUpdates::All),
+            _ => Err(format!(
+                "exploratory updates: expected none, fresh or all, got `{s}`"
+            )),
+        }
+    }
+}
+
 impl std::str::FromStr for ScoreFunction {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
@@ -71,6 +100,9 @@ pub struct PlrParams {
     /// attempts at it (a success rate needs more than one).
     #[serde(default = "one")]
     pub envs_per_level: usize,
+    /// Which levels flown to be scored are also learned from (none: PLR⊥).
+    #[serde(default)]
+    pub exploratory_updates: ExploratoryUpdates,
 }
 
 fn one() -> usize {
@@ -87,6 +119,7 @@ impl Default for PlrParams {
             min_fill: 0.5,
             score: ScoreFunction::Learnability,
             envs_per_level: 4,
+            exploratory_updates: ExploratoryUpdates::None,
         }
     }
 }
@@ -320,7 +353,7 @@ impl Plr {
             self.state.pending = Some(Pending::Fresh);
             Ok(Step::Rollout {
                 levels,
-                learn: false,
+                learn: self.params.exploratory_updates != ExploratoryUpdates::None,
             })
         }
     }
