@@ -486,17 +486,20 @@ impl SandboxApp {
             .show(ui, |ui| {
                 egui::Grid::new("sensors").num_columns(2).show(ui, |ui| {
                     ui.label("State");
-                    ui.horizontal(|ui| {
-                        changed |= ui
-                            .radio_value(&mut c.state, StateType::LidarStuck, "lidar + spread")
-                            .changed();
-                        changed |= ui
-                            .radio_value(&mut c.state, StateType::Lidar, "lidar")
-                            .changed();
-                        changed |= ui
-                            .radio_value(&mut c.state, StateType::Position, "position")
-                            .changed();
-                    });
+                    let states = [
+                        (StateType::LidarStuck, "lidar + spread"),
+                        (StateType::LidarBearing, "lidar + bearing + spread"),
+                        (StateType::Lidar, "lidar"),
+                        (StateType::Position, "position"),
+                    ];
+                    let selected = states.iter().find(|(s, _)| *s == c.state);
+                    egui::ComboBox::from_id_salt("state")
+                        .selected_text(selected.map_or("", |(_, name)| *name))
+                        .show_ui(ui, |ui| {
+                            for (state, name) in states {
+                                changed |= ui.selectable_value(&mut c.state, state, name).changed();
+                            }
+                        });
                     ui.end_row();
                     ui.label("Rays");
                     ui.horizontal(|ui| {
@@ -1262,14 +1265,20 @@ fn is_motion_key(key: Key) -> bool {
 /// Names of the observation's entries, in the env's order.
 pub fn observation_names(config: &SimConfig) -> Vec<String> {
     match config.state {
-        StateType::Lidar | StateType::LidarStuck => (0..config.rays)
+        StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => (0..config.rays)
             .map(|i| format!("ray {i}"))
             .chain([
                 "speed".to_owned(),
                 "target fwd".to_owned(),
                 "target lat".to_owned(),
             ])
-            .chain((config.state == StateType::LidarStuck).then(|| "spread".to_owned()))
+            .chain(
+                (config.state == StateType::LidarBearing)
+                    .then(|| ["bearing fwd".to_owned(), "bearing lat".to_owned()])
+                    .into_iter()
+                    .flatten(),
+            )
+            .chain((config.state != StateType::Lidar).then(|| "spread".to_owned()))
             .collect(),
         StateType::Position => ["x", "y", "cos", "sin", "speed", "target x", "target y"]
             .map(str::to_owned)

@@ -91,7 +91,8 @@ pub struct SimArgs {
     #[arg(long)]
     pub spawn: Option<Spawn>,
     /// Observation: lidar_stuck (the thesis's lidar state plus the recent spread of
-    /// positions), lidar (the thesis's 12 floats) or position.
+    /// positions), lidar_bearing (lidar_stuck plus the unit direction to the target),
+    /// lidar (the thesis's 12 floats) or position.
     #[arg(long)]
     pub state: Option<StateType>,
     /// Step limit per episode (default: 3 × (width + height) / initial speed).

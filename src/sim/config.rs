@@ -119,6 +119,14 @@ pub enum StateType {
     /// greedy failures of a careful agent (γ 0.998); with this float they vanish
     /// (BENCHMARKS.md).
     LidarStuck,
+    /// [`StateType::LidarStuck`] with the unit direction to the target in the drone's
+    /// frame (forward and lateral ÷ distance) before the spread: 15 floats with 9 rays.
+    ///
+    /// Why: the target sensor's readings shrink with the distance (÷ `target_range`), so
+    /// 50 px beside the target a policy reads about 0.1 and may orbit it greedily without
+    /// closing in; the outlier seeds of UED runs time out that way (BENCHMARKS.md). The
+    /// direction does not shrink.
+    LidarBearing,
     /// Absolute pose: x/width, y/height, cos and sin of the heading, normalised speed,
     /// target x/width, target y/height.
     Position,
@@ -130,6 +138,7 @@ impl StateType {
         match self {
             StateType::Lidar => rays + 3,
             StateType::LidarStuck => rays + 4,
+            StateType::LidarBearing => rays + 6,
             StateType::Position => 7,
         }
     }
@@ -141,9 +150,10 @@ impl FromStr for StateType {
         match s {
             "lidar" => Ok(StateType::Lidar),
             "lidar_stuck" => Ok(StateType::LidarStuck),
+            "lidar_bearing" => Ok(StateType::LidarBearing),
             "position" => Ok(StateType::Position),
             _ => Err(format!(
-                "state: expected `lidar_stuck`, `lidar` or `position`, got `{s}`"
+                "state: expected `lidar_stuck`, `lidar_bearing`, `lidar` or `position`, got `{s}`"
             )),
         }
     }
@@ -276,11 +286,16 @@ impl SimConfig {
                 self.kinematics.max_speed,
                 self.target_range
             ),
-            StateType::LidarStuck => format!(
-                "{}:speed/{}:target/{}:spread{}/{}",
+            StateType::LidarStuck | StateType::LidarBearing => format!(
+                "{}:speed/{}:target/{}{}:spread{}/{}",
                 self.lidar_layout(),
                 self.kinematics.max_speed,
                 self.target_range,
+                if self.state == StateType::LidarBearing {
+                    ":bearing"
+                } else {
+                    ""
+                },
                 super::reward::STUCK_WINDOW,
                 super::reward::SPREAD_SCALE
             ),
@@ -559,6 +574,15 @@ mod tests {
         assert_eq!(
             "lidar_stuck".parse::<StateType>(),
             Ok(StateType::LidarStuck)
+        );
+        let bearing = SimConfig {
+            state: "lidar_bearing".parse().unwrap(),
+            ..c.clone()
+        };
+        assert_eq!(bearing.observation_size(), 15);
+        assert_eq!(
+            bearing.observation_layout(),
+            "swept9x40:speed/5:target/400:bearing:spread32/14"
         );
         assert_eq!(
             c.observation_layout(),

@@ -488,24 +488,34 @@ impl Env {
         let d = &self.drone;
         let speed = d.speed / self.config.kinematics.max_speed;
         match self.config.state {
-            StateType::Lidar | StateType::LidarStuck => {
+            StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => {
                 let rays = self.config.rays;
                 obs[..rays].copy_from_slice(self.lidar.readings());
                 let delta = self.level.target_position() - d.position;
                 let range = self.config.target_range;
                 let mut forward = (delta.x * d.cos - delta.y * d.sin) / range;
                 let mut lateral = (-delta.x * d.sin - delta.y * d.cos) / range;
-                // Beyond the sensor's range only the direction is known.
                 let norm = (forward * forward + lateral * lateral).sqrt();
+                let (bearing_forward, bearing_lateral) = if norm > 0.0 {
+                    (forward / norm, lateral / norm)
+                } else {
+                    (0.0, 0.0)
+                };
+                // Beyond the sensor's range only the direction is known.
                 if norm > 1.0 {
-                    forward /= norm;
-                    lateral /= norm;
+                    (forward, lateral) = (bearing_forward, bearing_lateral);
                 }
                 obs[rays] = speed;
                 obs[rays + 1] = forward;
                 obs[rays + 2] = lateral;
-                if self.config.state == StateType::LidarStuck {
-                    obs[rays + 3] = self.spread.map_or(1.0, |s| (s / SPREAD_SCALE).min(1.0));
+                let mut next = rays + 3;
+                if self.config.state == StateType::LidarBearing {
+                    obs[next] = bearing_forward;
+                    obs[next + 1] = bearing_lateral;
+                    next += 2;
+                }
+                if self.config.state != StateType::Lidar {
+                    obs[next] = self.spread.map_or(1.0, |s| (s / SPREAD_SCALE).min(1.0));
                 }
             }
             StateType::Position => {
@@ -625,6 +635,37 @@ mod tests {
         let mut other = Env::from_level(env.config().clone(), open_level()).unwrap();
         other.restore(&snapshot).unwrap();
         assert_eq!(other.observation(), env.observation());
+    }
+
+    #[test]
+    fn the_bearing_is_the_unit_direction_to_the_target_in_the_drone_frame() {
+        let config = SimConfig {
+            state: StateType::LidarBearing,
+            ..SimConfig::default()
+        };
+        let mut env = Env::from_level(config, open_level()).unwrap();
+        let rays = env.config().rays;
+        let obs = env.observation().to_vec();
+        assert_eq!(obs.len(), rays + 6);
+        // Facing the target 300 px ahead: distance 300 / 400, bearing straight ahead, and
+        // the spread still last.
+        assert!((obs[rays + 1] - 0.75).abs() < 1e-6, "{obs:?}");
+        assert_eq!(&obs[rays + 3..rays + 5], &[1.0, 0.0]);
+        assert_eq!(obs[rays + 5], 1.0);
+        // Six 15° turns later the target lies square to one side; the bearing says so at
+        // full length while the distance reading stays 0.75 long.
+        const ROTATE_CW: u32 = 6;
+        for _ in 0..6 {
+            env.step(ROTATE_CW).unwrap();
+        }
+        let obs = env.observation();
+        let (forward, lateral) = (obs[rays + 3], obs[rays + 4]);
+        assert!(
+            forward.abs() < 1e-3 && (lateral.abs() - 1.0).abs() < 1e-3,
+            "{obs:?}"
+        );
+        let distance = obs[rays + 1].hypot(obs[rays + 2]);
+        assert!((distance - 0.75).abs() < 1e-3, "{obs:?}");
     }
 
     #[test]
