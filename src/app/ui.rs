@@ -1265,21 +1265,17 @@ fn is_motion_key(key: Key) -> bool {
 /// Names of the observation's entries, in the env's order.
 pub fn observation_names(config: &SimConfig) -> Vec<String> {
     match config.state {
-        StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => (0..config.rays)
-            .map(|i| format!("ray {i}"))
-            .chain([
-                "speed".to_owned(),
-                "target fwd".to_owned(),
-                "target lat".to_owned(),
-            ])
-            .chain(
-                (config.state == StateType::LidarBearing)
-                    .then(|| ["bearing fwd".to_owned(), "bearing lat".to_owned()])
-                    .into_iter()
-                    .flatten(),
-            )
-            .chain((config.state != StateType::Lidar).then(|| "spread".to_owned()))
-            .collect(),
+        StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => {
+            let mut names: Vec<String> = (0..config.rays).map(|i| format!("ray {i}")).collect();
+            names.extend(["speed", "target fwd", "target lat"].map(str::to_owned));
+            if config.state == StateType::LidarBearing {
+                names.extend(["bearing fwd", "bearing lat"].map(str::to_owned));
+            }
+            if config.state != StateType::Lidar {
+                names.push("spread".to_owned());
+            }
+            names
+        }
         StateType::Position => ["x", "y", "cos", "sin", "speed", "target x", "target y"]
             .map(str::to_owned)
             .to_vec(),
@@ -1318,4 +1314,41 @@ fn copy_policy(from: &std::path::Path, to: &std::path::Path) -> anyhow::Result<(
             .with_context(|| format!("cannot write {}", to.join(name).display()))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_observation_entry_has_a_name() {
+        for state in [
+            StateType::Lidar,
+            StateType::LidarStuck,
+            StateType::LidarBearing,
+            StateType::Position,
+        ] {
+            let config = SimConfig {
+                state,
+                ..SimConfig::default()
+            };
+            let names = observation_names(&config);
+            assert_eq!(names.len(), config.observation_size(), "{state:?}");
+        }
+        let bearing = SimConfig {
+            state: StateType::LidarBearing,
+            ..SimConfig::default()
+        };
+        assert_eq!(
+            observation_names(&bearing)[9..],
+            [
+                "speed",
+                "target fwd",
+                "target lat",
+                "bearing fwd",
+                "bearing lat",
+                "spread"
+            ]
+        );
+    }
 }

@@ -6,7 +6,7 @@ use clap::Args;
 use quadseek::agent::TrainConfig;
 
 /// Flags left out keep the algorithm's defaults (`TrainConfig::defaults`).
-#[derive(Args, Debug, Default)]
+#[derive(Args, Debug)]
 pub struct AgentArgs {
     /// Parallel environments (default: the algorithm's).
     #[arg(long)]
