@@ -113,6 +113,11 @@ fn ued(args: UedArgs) -> Result<()> {
             current = format!("{method} seed {seed}");
             bar.set_message(current.clone());
         }
+        UedProgress::Waiting { method, seed } => {
+            bar.set_message(format!(
+                "{method} seed {seed}: waiting for the other invocation that trains it"
+            ));
+        }
         UedProgress::Iteration(row) => {
             if let Some(t) = &mut telemetry {
                 warn(t.ued_row(Some(&current.replace(' ', "_")), row, None));

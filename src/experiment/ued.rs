@@ -7,13 +7,15 @@
 //! budget — the thesis's 35k of 50k episodes — and UED uses the rest. While training, every
 //! protagonist is tested every tenth of the budget on a small grid (10 levels per cell) for
 //! the test-success curves. A run that finished is not repeated when the command runs
-//! again.
+//! again, an interrupted one resumes from its last checkpoint, and one that another
+//! invocation is training is waited for.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
+use crate::agent::checkpoint::CHECKPOINT_FILE;
 use crate::agent::{
     ActionMode, Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
     load_policy,
@@ -32,8 +34,10 @@ pub const BUDGET: u64 = 20_000_000;
 pub const ANTAGONIST_SHARE: f64 = 0.7;
 /// Test points along each run.
 const TEST_POINTS: u64 = 10;
-/// A finished run's test-success curve, also the mark that it finished.
+/// A run's test-success curve, point by point; complete, it marks the run finished.
 const CURVE_FILE: &str = "test_curve.json";
+/// Locked by the process training a run.
+const LOCK_FILE: &str = "experiment.lock";
 /// Levels per cell of the test-success curves.
 const CURVE_LEVELS_PER_CELL: u32 = 10;
 
@@ -62,6 +66,11 @@ pub enum UedProgress<'a> {
         method: Method,
         seed: u32,
         budget: u64,
+    },
+    /// Another process is training this run; this one waits for it.
+    Waiting {
+        method: Method,
+        seed: u32,
     },
     Iteration(&'a UedRow),
     Finished {
@@ -135,6 +144,9 @@ pub fn run_ued_comparison(
     write_report(experiment, budget, &outcomes)
 }
 
+/// Trains one method and seed, or resumes it from its last checkpoint, or, when its test
+/// curve is complete, only returns that. The run is locked meanwhile, so a second invocation
+/// sharing `--out` waits for it instead of training it again beside the first.
 fn train_method(
     experiment: &UedExperiment,
     method: Method,
@@ -144,42 +156,37 @@ fn train_method(
     curve_grid: &[GridCell],
     progress: &mut dyn FnMut(UedProgress<'_>),
 ) -> Result<Vec<(f64, f64)>> {
+    let _lock = lock_run(dir, || progress(UedProgress::Waiting { method, seed }))?;
     let curve_file = dir.join(CURVE_FILE);
-    if let Ok(text) = std::fs::read_to_string(&curve_file)
-        && let Ok(curve) = serde_json::from_str::<Vec<(f64, f64)>>(&text)
-        && curve.len() as u64 == TEST_POINTS
-    {
-        // This run finished in an earlier invocation.
+    let mut curve = std::fs::read_to_string(&curve_file)
+        .ok()
+        .and_then(|text| serde_json::from_str::<Vec<(f64, f64)>>(&text).ok())
+        .unwrap_or_default();
+    if curve.len() as u64 == TEST_POINTS {
         return Ok(curve);
     }
     let mut config = UedConfig::new(method, u64::from(seed));
     config.train = TrainConfig::defaults(experiment.algorithm);
+    let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
-        let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
-        let steps = (budget as f64 * ANTAGONIST_SHARE).round() as u64;
-        let sim = SimConfig::preset(EnvPreset {
-            size: 2,
-            density: 2,
-        });
-        let run = RunConfig::new(
-            derive_seed(u64::from(seed), 0xA5),
-            EnvSpec::Single,
-            sim,
-            config.train.clone(),
-        );
-        let mut trainer = Trainer::new(run, &pre)?;
-        trainer.train(
-            Budget {
-                env_steps: Some(steps),
-                ..Budget::default()
-            },
-            &mut |_: &MetricsRow| Control::Continue,
-        )?;
-        config.antagonist = Some(pre);
+        config.antagonist = Some(pre.clone());
     }
-    let mut run = UedRun::new(config, dir)?;
-    let mut curve = Vec::new();
-    for point in 1..=TEST_POINTS {
+    let mut run = if UedRun::has_checkpoint(dir) {
+        let run = UedRun::resume(dir)?;
+        anyhow::ensure!(
+            *run.config() == config,
+            "{} holds a run with other settings than this experiment's; move it away or choose another --out",
+            dir.display()
+        );
+        run
+    } else {
+        curve.clear();
+        if method == Method::Thesis {
+            pretrain_antagonist(seed, &config.train, budget, &pre)?;
+        }
+        UedRun::new(config, dir)?
+    };
+    for point in curve.len() as u64 + 1..=TEST_POINTS {
         let target = budget * point / TEST_POINTS;
         if run.env_steps() < target {
             let chunk = Budget {
@@ -200,10 +207,65 @@ fn train_method(
         let cells = evaluate_grid(&sim, curve_grid, &options, |s| policy.with_seed(s))?;
         let mean = cells.iter().map(|c| c.tally.success_factor()).sum::<f64>() / cells.len() as f64;
         curve.push((run.env_steps() as f64 / 1e6, mean));
+        // Written at every point: the points of an interrupted run survive its resumption.
+        crate::fsutil::write_atomic(&curve_file, serde_json::to_string(&curve)?.as_bytes())
+            .with_context(|| format!("cannot write {}", curve_file.display()))?;
     }
-    crate::fsutil::write_atomic(&curve_file, serde_json::to_string(&curve)?.as_bytes())
-        .with_context(|| format!("cannot write {}", curve_file.display()))?;
     Ok(curve)
+}
+
+/// The thesis method's antagonist: a normal agent trained at env 2.2 for
+/// [`ANTAGONIST_SHARE`] of the budget, resumed if an earlier invocation was interrupted.
+fn pretrain_antagonist(seed: u32, train: &TrainConfig, budget: u64, dir: &Path) -> Result<()> {
+    let steps = (budget as f64 * ANTAGONIST_SHARE).round() as u64;
+    let mut trainer = if dir.join(CHECKPOINT_FILE).exists() {
+        Trainer::resume(dir)?
+    } else {
+        let sim = SimConfig::preset(EnvPreset {
+            size: 2,
+            density: 2,
+        });
+        let run = RunConfig::new(
+            derive_seed(u64::from(seed), 0xA5),
+            EnvSpec::Single,
+            sim,
+            train.clone(),
+        );
+        Trainer::new(run, dir)?
+    };
+    trainer.train(
+        Budget {
+            env_steps: Some(steps),
+            ..Budget::default()
+        },
+        &mut |_: &MetricsRow| Control::Continue,
+    )?;
+    Ok(())
+}
+
+/// Locks `dir` for this process (an OS file lock, released when the process ends, even by
+/// a crash), calling `waiting` first if another process holds it.
+fn lock_run(dir: &Path, waiting: impl FnOnce()) -> Result<std::fs::File> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let path = dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            waiting();
+            file.lock()
+                .with_context(|| format!("cannot lock {}", path.display()))?;
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+        }
+    }
+    Ok(file)
 }
 
 fn evaluate(
@@ -487,5 +549,102 @@ mod tests {
         assert!((mean - 0.7).abs() < 1e-12);
         // sd 0.1, n 3: 4.303 × 0.1 / √3.
         assert!((half.unwrap() - 0.248_434).abs() < 1e-5);
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("quadseek-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
+    #[test]
+    fn a_locked_run_is_waited_for() {
+        let dir = scratch("experiment-lock");
+        let held = lock_run(&dir, || panic!("nobody holds the lock yet")).unwrap();
+        let waited = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|s| {
+            let second = s.spawn(|| {
+                lock_run(&dir, || {
+                    waited.store(true, std::sync::atomic::Ordering::SeqCst);
+                })
+            });
+            // The second caller only gets the lock once this one lets go of it.
+            while !waited.load(std::sync::atomic::Ordering::SeqCst) {
+                assert!(!second.is_finished(), "the second caller took a held lock");
+                std::thread::yield_now();
+            }
+            drop(held);
+            second.join().unwrap().unwrap();
+        });
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_interrupted_run_resumes_where_it_stopped() {
+        let dir = scratch("experiment-resume");
+        let experiment = UedExperiment {
+            out: dir.clone(),
+            scale: 1.0,
+            seeds: 1,
+            methods: vec![Method::Dr],
+            algorithm: Algorithm::Ppo,
+            levels_per_cell: 1,
+            suite: PathBuf::new(),
+            suite_sampled: 0,
+            threads: 1,
+        };
+        let grid = thesis_grid(1, SimConfig::default().object_size, 7).unwrap();
+        // One 16,384-step iteration (64 envs × 256 steps) per test point.
+        let budget = TEST_POINTS * 16_384;
+        // Trains run `run`, panicking at iteration `stop_at`; returns the curve and the
+        // iterations flown.
+        let train = |run: &str, stop_at: Option<u64>| {
+            let mut flown = Vec::new();
+            let mut progress = |p: UedProgress<'_>| {
+                if let UedProgress::Iteration(row) = p {
+                    assert_ne!(Some(row.iteration), stop_at, "interrupted");
+                    flown.push(row.iteration);
+                }
+            };
+            let dir = dir.join(run);
+            let curve = train_method(
+                &experiment,
+                Method::Dr,
+                0,
+                budget,
+                &dir,
+                &grid,
+                &mut progress,
+            );
+            (curve.unwrap(), flown)
+        };
+        let (whole, _) = train("whole", None);
+        assert_eq!(whole.len() as u64, TEST_POINTS);
+        let interrupted =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| train("split", Some(6))));
+        assert!(interrupted.is_err());
+        let partial: Vec<(f64, f64)> = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("split").join(CURVE_FILE)).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            partial.len(),
+            5,
+            "the points before the interruption are kept"
+        );
+        let (resumed, flown) = train("split", None);
+        assert_eq!(
+            flown,
+            (6..=TEST_POINTS).collect::<Vec<_>>(),
+            "from the last checkpoint"
+        );
+        assert_eq!(resumed, whole);
+        assert_eq!(
+            std::fs::read(dir.join("split/policy.safetensors")).unwrap(),
+            std::fs::read(dir.join("whole/policy.safetensors")).unwrap()
+        );
+        // Finished, it is not trained again.
+        assert_eq!(train("split", Some(1)).0, whole);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

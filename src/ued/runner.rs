@@ -331,6 +331,11 @@ impl UedRun {
         Ok(run)
     }
 
+    /// Whether `dir` holds a run that [`UedRun::resume`] can continue.
+    pub fn has_checkpoint(dir: &Path) -> bool {
+        dir.join(UED_CONFIG_FILE).exists() && dir.join(STATE_FILE).exists()
+    }
+
     /// Continues the run in `dir` from its last checkpoint.
     pub fn resume(dir: &Path) -> Result<UedRun> {
         let config: UedConfig = load_json(&dir.join(UED_CONFIG_FILE))?;
