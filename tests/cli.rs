@@ -621,6 +621,8 @@ fn experiment_ued_compares_every_method() {
             "1",
             "--levels-per-cell",
             "2",
+            "--validation-levels",
+            "3",
             "--levels",
             concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
         ];
@@ -654,7 +656,15 @@ fn experiment_ued_compares_every_method() {
                 .join("results.json")
                 .exists()
         );
+        assert!(run.join("selected/policy.safetensors").exists(), "{method}");
+        assert!(
+            out.join("eval")
+                .join(format!("{method}-s0-selected"))
+                .join("results.json")
+                .exists()
+        );
     }
+    assert!(report.contains("## Selected checkpoints"), "{report}");
     for png in [
         "heatmaps.png",
         "boxplot.png",
@@ -670,8 +680,9 @@ fn experiment_ued_compares_every_method() {
     let o = tiny(&["--methods", "sfl,dr,sfl", "--suite-sampled", "2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let subset = std::fs::read_to_string(out.join("report.md")).unwrap();
-    // Once each: a row of the main table and a column of the two level-by-level tables.
-    assert_eq!(subset.matches("| sfl |").count(), 3, "{subset}");
+    // Once each: a row of the main and the selected table, a column of the three
+    // level-by-level tables.
+    assert_eq!(subset.matches("| sfl |").count(), 5, "{subset}");
     assert!(subset.contains("| dr |"));
     assert!(!subset.contains("| paired |"), "{subset}");
     assert!(subset.contains("suite, sampled ×2") && subset.contains("(sampled actions)"));

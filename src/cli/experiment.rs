@@ -53,6 +53,11 @@ pub struct UedArgs {
     /// greedy episode); the report then gets a sampled column and table.
     #[arg(long, default_value_t = 0)]
     pub suite_sampled: u32,
+    /// Levels drawn from the training ranges on which every protagonist is flown greedily
+    /// at each 5 % of its budget; the best checkpoint is also evaluated, as "selected"
+    /// (default: as many as the grid's 450).
+    #[arg(long, default_value_t = 450, value_parser = clap::value_parser!(u32).range(1..))]
+    pub validation_levels: u32,
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -103,6 +108,7 @@ fn ued(args: UedArgs) -> Result<()> {
         levels_per_cell: args.levels_per_cell,
         suite: args.levels,
         suite_sampled: args.suite_sampled,
+        validation_levels: args.validation_levels as usize,
         threads: args.threads,
     };
     let runs = u64::from(args.seeds) * experiment.methods.len() as u64;

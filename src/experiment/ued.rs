@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use crate::agent::checkpoint::CHECKPOINT_FILE;
+use crate::agent::checkpoint::{CHECKPOINT_FILE, CONFIG_FILE, POLICY_FILE};
 use crate::agent::{
     ActionMode, Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
     load_policy,
@@ -24,7 +24,10 @@ use crate::eval::levels::{GridCell, NamedLevel, load_suite};
 use crate::eval::report::{self, GridHeader, GridResults, SuiteResults, Training};
 use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
-use crate::sim::{EnvPreset, SimConfig, derive_seed};
+use crate::sim::level::{Feasibility, feasible_with};
+use crate::sim::{EnvPreset, SimConfig, derive_seed, rng_from_seed};
+use crate::ued::dr::random_level;
+use crate::ued::params::ParamRanges;
 use crate::ued::runner::{UED_METRICS_FILE, read_ued_metrics};
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
 
@@ -40,6 +43,13 @@ const CURVE_FILE: &str = "test_curve.json";
 const LOCK_FILE: &str = "experiment.lock";
 /// Levels per cell of the test-success curves.
 const CURVE_LEVELS_PER_CELL: u32 = 10;
+/// Checkpoints per run flown on the validation levels: one every 5 % of the budget.
+const VALIDATION_POINTS: u64 = 2 * TEST_POINTS;
+/// A run's validation points and what it selected.
+const SELECTION_FILE: &str = "selection.json";
+/// The protagonist checkpoint with the best validation success (`policy.safetensors` and
+/// `config.json`, loadable like any run).
+pub const SELECTED_DIR: &str = "selected";
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct UedExperiment {
@@ -57,6 +67,8 @@ pub struct UedExperiment {
     /// greedy episode per level tells only whether a policy flies it; a rate over sampled
     /// episodes also tells how close one that fails comes.
     pub suite_sampled: u32,
+    /// Levels of checkpoint selection ([`HeldOut`]).
+    pub validation_levels: usize,
     pub threads: usize,
 }
 
@@ -87,9 +99,19 @@ struct Outcome {
     suite: SuiteResults,
     /// The suite flown with sampled actions (`suite_sampled` episodes a level).
     suite_sampled: Option<SuiteResults>,
+    /// The checkpoint with the best validation success, flown the same way.
+    selected: Option<Selected>,
     /// `(env steps, mean test success)` along the run.
     test_curve: Vec<(f64, f64)>,
     metrics: Vec<UedRow>,
+}
+
+/// A run's selected checkpoint and its results.
+struct Selected {
+    /// Env steps (millions) at which it was saved.
+    env_steps: f64,
+    grid: GridResults,
+    suite: SuiteResults,
 }
 
 pub fn run_ued_comparison(
@@ -106,11 +128,11 @@ pub fn run_ued_comparison(
     let budget = ((BUDGET as f64 * experiment.scale).round() as u64).max(1);
     let size = SimConfig::default().object_size;
     let grid = thesis_grid(experiment.levels_per_cell, size, THESIS_GRID_SEED)?;
-    let curve_grid = thesis_grid(
-        CURVE_LEVELS_PER_CELL,
-        size,
-        derive_seed(THESIS_GRID_SEED, 1),
-    )?;
+    anyhow::ensure!(
+        experiment.validation_levels > 0,
+        "--validation-levels must be at least 1"
+    );
+    let held_out = HeldOut::new(CURVE_LEVELS_PER_CELL, experiment.validation_levels, size)?;
     let suite = load_suite(&experiment.suite, size)
         .with_context(|| format!("cannot load the level suite {}", experiment.suite.display()))?;
     let mut outcomes = Vec::new();
@@ -123,15 +145,8 @@ pub fn run_ued_comparison(
             });
             let name = format!("{method}-s{seed}");
             let dir = experiment.out.join("runs").join(&name);
-            let test_curve = train_method(
-                experiment,
-                method,
-                seed,
-                budget,
-                &dir,
-                &curve_grid,
-                progress,
-            )?;
+            let test_curve =
+                train_method(experiment, method, seed, budget, &dir, &held_out, progress)?;
             let outcome = evaluate(experiment, method, &name, &dir, &grid, &suite, test_curve)?;
             progress(UedProgress::Finished {
                 method,
@@ -147,21 +162,24 @@ pub fn run_ued_comparison(
 /// Trains one method and seed, or resumes it from its last checkpoint, or, when its test
 /// curve is complete, only returns that. The run is locked meanwhile, so a second invocation
 /// sharing `--out` waits for it instead of training it again beside the first.
+///
+/// At every [`VALIDATION_POINTS`]-th of the budget the protagonist is flown greedily on the
+/// validation levels, and the best so far is kept in `selected/` (see [`Selection`]); every
+/// second of those points is also a point of the test curve.
 fn train_method(
     experiment: &UedExperiment,
     method: Method,
     seed: u32,
     budget: u64,
     dir: &Path,
-    curve_grid: &[GridCell],
+    held_out: &HeldOut,
     progress: &mut dyn FnMut(UedProgress<'_>),
 ) -> Result<Vec<(f64, f64)>> {
     let _lock = lock_run(dir, || progress(UedProgress::Waiting { method, seed }))?;
     let curve_file = dir.join(CURVE_FILE);
-    let mut curve = std::fs::read_to_string(&curve_file)
-        .ok()
-        .and_then(|text| serde_json::from_str::<Vec<(f64, f64)>>(&text).ok())
-        .unwrap_or_default();
+    let selection_file = dir.join(SELECTION_FILE);
+    let mut curve: Vec<(f64, f64)> = read_json(&curve_file).unwrap_or_default();
+    let mut selection: Selection = read_json(&selection_file).unwrap_or_default();
     if curve.len() as u64 == TEST_POINTS {
         return Ok(curve);
     }
@@ -181,13 +199,20 @@ fn train_method(
         run
     } else {
         curve.clear();
+        selection = Selection::default();
         if method == Method::Thesis {
             pretrain_antagonist(seed, &config.train, budget, &pre)?;
         }
         UedRun::new(config, dir)?
     };
-    for point in curve.len() as u64 + 1..=TEST_POINTS {
-        let target = budget * point / TEST_POINTS;
+    // A crash between the two writes below leaves the curve one point ahead.
+    curve.truncate(selection.points.len() / 2);
+    let options = EvalOptions {
+        threads: experiment.threads,
+        ..EvalOptions::default()
+    };
+    for point in selection.points.len() as u64 + 1..=VALIDATION_POINTS {
+        let target = budget * point / VALIDATION_POINTS;
         if run.env_steps() < target {
             let chunk = Budget {
                 env_steps: Some(target),
@@ -200,18 +225,127 @@ fn train_method(
         }
         let policy = run.protagonist().policy()?;
         let sim = run.config().sim.clone();
-        let options = EvalOptions {
-            threads: experiment.threads,
-            ..EvalOptions::default()
-        };
-        let cells = evaluate_grid(&sim, curve_grid, &options, |s| policy.with_seed(s))?;
-        let mean = cells.iter().map(|c| c.tally.success_factor()).sum::<f64>() / cells.len() as f64;
-        curve.push((run.env_steps() as f64 / 1e6, mean));
-        // Written at every point: the points of an interrupted run survive its resumption.
-        crate::fsutil::write_atomic(&curve_file, serde_json::to_string(&curve)?.as_bytes())
-            .with_context(|| format!("cannot write {}", curve_file.display()))?;
+        let env_steps = run.env_steps() as f64 / 1e6;
+        if point % 2 == 0 {
+            let cells = evaluate_grid(&sim, &held_out.curve_grid, &options, |s| {
+                policy.with_seed(s)
+            })?;
+            let mean =
+                cells.iter().map(|c| c.tally.success_factor()).sum::<f64>() / cells.len() as f64;
+            curve.push((env_steps, mean));
+            write_json(&curve_file, &curve)?;
+        }
+        let flown = evaluate_suite(&sim, &held_out.validation, &options, |s| {
+            policy.with_seed(s)
+        })?;
+        let validation =
+            flown.iter().map(|l| l.tally.success_factor()).sum::<f64>() / flown.len() as f64;
+        if selection
+            .best()
+            .is_none_or(|best| validation >= best.validation)
+        {
+            // The run's checkpoint at the end of the chunk wrote these.
+            let to = dir.join(SELECTED_DIR);
+            std::fs::create_dir_all(&to)
+                .with_context(|| format!("cannot create {}", to.display()))?;
+            for file in [POLICY_FILE, CONFIG_FILE] {
+                let bytes = std::fs::read(dir.join(file))
+                    .with_context(|| format!("cannot read {}", dir.join(file).display()))?;
+                crate::fsutil::write_atomic(&to.join(file), &bytes)
+                    .with_context(|| format!("cannot write {}", to.join(file).display()))?;
+            }
+        }
+        selection.points.push(ValidationPoint {
+            env_steps,
+            validation,
+        });
+        write_json(&selection_file, &selection)?;
     }
     Ok(curve)
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Option<T> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
+
+fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    crate::fsutil::write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The levels every protagonist is flown on while it trains, drawn once per experiment.
+pub struct HeldOut {
+    /// The test curve's small grid (10 levels per cell, not the final grid's levels).
+    curve_grid: Vec<GridCell>,
+    /// Checkpoint selection's levels: feasible draws from the parameter ranges that every
+    /// method is given, so selection knows nothing of the grid or the suite.
+    validation: Vec<NamedLevel>,
+}
+
+impl HeldOut {
+    pub fn new(per_cell: u32, validation: usize, object_size: f32) -> Result<HeldOut> {
+        let curve_grid = thesis_grid(per_cell, object_size, derive_seed(THESIS_GRID_SEED, 1))?;
+        let ranges = ParamRanges::default();
+        let base = SimConfig {
+            object_size,
+            ..SimConfig::default()
+        };
+        let feasibility = Feasibility {
+            drone_size: object_size,
+            target_size: object_size,
+            resolution: None,
+        };
+        let mut rng = rng_from_seed(derive_seed(THESIS_GRID_SEED, 2));
+        let mut levels = Vec::with_capacity(validation);
+        for draw in 0.. {
+            if levels.len() == validation {
+                break;
+            }
+            anyhow::ensure!(
+                draw < 100 * validation,
+                "only {} feasible validation levels in {draw} draws",
+                levels.len()
+            );
+            let level = random_level(&ranges, &base, &mut rng)?;
+            if feasible_with(&level, &feasibility) {
+                levels.push(NamedLevel {
+                    name: format!("validation-{}", levels.len()),
+                    level,
+                });
+            }
+        }
+        Ok(HeldOut {
+            curve_grid,
+            validation: levels,
+        })
+    }
+}
+
+/// Where a run's checkpoint selection stands, in `selection.json`.
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct Selection {
+    points: Vec<ValidationPoint>,
+}
+
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+struct ValidationPoint {
+    /// Env steps, in millions.
+    env_steps: f64,
+    /// Greedy success factor on the validation levels.
+    validation: f64,
+}
+
+impl Selection {
+    /// The selected checkpoint: the best validation, the later one of equals.
+    fn best(&self) -> Option<ValidationPoint> {
+        self.points.iter().copied().reduce(|best, p| {
+            if p.validation >= best.validation {
+                p
+            } else {
+                best
+            }
+        })
+    }
 }
 
 /// The thesis method's antagonist: a normal agent trained at env 2.2 for
@@ -277,14 +411,64 @@ fn evaluate(
     suite: &[NamedLevel],
     test_curve: Vec<(f64, f64)>,
 ) -> Result<Outcome> {
-    let (run, policy) = load_policy(dir, None, 0)?;
+    let (grid_results, suite_results, suite_sampled) = fly(
+        experiment,
+        method,
+        name,
+        (dir, dir),
+        (grid, suite),
+        experiment.suite_sampled,
+    )?;
+    // Runs of versions before checkpoint selection have none.
+    let selection: Option<Selection> = read_json(&dir.join(SELECTION_FILE));
+    let selected = match selection.as_ref().and_then(Selection::best) {
+        Some(best) if dir.join(SELECTED_DIR).join(POLICY_FILE).exists() => {
+            let (grid, suite, _) = fly(
+                experiment,
+                method,
+                &format!("{name}-selected"),
+                (dir, &dir.join(SELECTED_DIR)),
+                (grid, suite),
+                0,
+            )?;
+            Some(Selected {
+                env_steps: best.env_steps,
+                grid,
+                suite,
+            })
+        }
+        _ => None,
+    };
+    Ok(Outcome {
+        method,
+        grid: grid_results,
+        suite: suite_results,
+        suite_sampled,
+        selected,
+        test_curve,
+        metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
+    })
+}
+
+/// Flies the policy in `policy_dir` (of the run in `run_dir`) on the grid and the suite,
+/// greedily, and `sampled` times a suite level with sampled actions (none for 0), writing
+/// each result under `name`.
+fn fly(
+    experiment: &UedExperiment,
+    method: Method,
+    name: &str,
+    (run_dir, policy_dir): (&Path, &Path),
+    (grid, suite): (&[GridCell], &[NamedLevel]),
+    sampled: u32,
+) -> Result<(GridResults, SuiteResults, Option<SuiteResults>)> {
+    let (run, policy) = load_policy(policy_dir, None, 0)?;
     let options = EvalOptions {
         threads: experiment.threads,
         gamma: run.train.gamma,
         ..EvalOptions::default()
     };
     let cells = evaluate_grid(&run.sim, grid, &options, |s| policy.with_seed(s))?;
-    let training = Training::of_run(&dir.join("protagonist"), &run).map(|t| Training {
+    let training = Training::of_run(&run_dir.join("protagonist"), &run).map(|t| Training {
         env: method.to_string(),
         ..t
     });
@@ -305,7 +489,7 @@ fn evaluate(
         &suite_results,
         &[],
     )?;
-    let suite_sampled = match experiment.suite_sampled {
+    let suite_sampled = match sampled {
         0 => None,
         episodes => {
             let sampled = EvalOptions {
@@ -323,14 +507,7 @@ fn evaluate(
             Some(results)
         }
     };
-    Ok(Outcome {
-        method,
-        grid: grid_results,
-        suite: suite_results,
-        suite_sampled,
-        test_curve,
-        metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
-    })
+    Ok((grid_results, suite_results, suite_sampled))
 }
 
 /// Two-sided 95 % Student-t quantiles for 1–10 degrees of freedom.
@@ -348,6 +525,59 @@ pub fn mean_interval(values: &[f64]) -> (f64, Option<f64>) {
     let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
     let t = T95.get(n - 2).copied().unwrap_or(1.96);
     (mean, Some(t * (var / n as f64).sqrt()))
+}
+
+/// The selected checkpoints' results per method; empty when no run has one.
+fn selected_table(experiment: &UedExperiment, outcomes: &[Outcome]) -> String {
+    if outcomes.iter().all(|o| o.selected.is_none()) {
+        return String::new();
+    }
+    let mut s = format!(
+        "\n## Selected checkpoints\n\nEvery {}th of its budget each protagonist is flown greedily on {} \
+         feasible levels drawn from the parameter ranges every method is given (none of them a grid \
+         or suite level); the checkpoint that did best there is evaluated like the final one.\n\n",
+        VALIDATION_POINTS, experiment.validation_levels
+    );
+    s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) | selected at (M steps) |\n| --- | ---: | --- | --- | ---: | --- |\n");
+    for &method in &experiment.methods {
+        let runs: Vec<&Selected> = outcomes
+            .iter()
+            .filter(|o| o.method == method)
+            .filter_map(|o| o.selected.as_ref())
+            .collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let grid: Vec<f64> = runs.iter().map(|r| r.grid.mean_success_factor).collect();
+        let suite: Vec<f64> = runs.iter().map(|r| r.suite.mean_success_factor).collect();
+        let at: Vec<String> = runs.iter().map(|r| format!("{:.1}", r.env_steps)).collect();
+        let (mean, interval, per_seed) = seed_summary(&grid);
+        let _ = writeln!(
+            s,
+            "| {method} | **{:.1} %** | {interval} | {per_seed} | {:.1} % | {} |",
+            mean * 100.0,
+            mean_interval(&suite).0 * 100.0,
+            at.join(", ")
+        );
+    }
+    s
+}
+
+/// Mean, its 95 % interval and the per-seed values of `values`, formatted in percent.
+fn seed_summary(values: &[f64]) -> (f64, String, String) {
+    let (mean, half) = mean_interval(values);
+    let interval = half.map_or_else(
+        || "–".into(),
+        |h| {
+            format!(
+                "[{:.1}, {:.1}]",
+                (mean - h).max(0.0) * 100.0,
+                (mean + h).min(1.0) * 100.0
+            )
+        },
+    );
+    let per_seed: Vec<String> = values.iter().map(|v| format!("{:.1}", v * 100.0)).collect();
+    (mean, interval, per_seed.join(", "))
 }
 
 /// Each suite level's successes per method, summed over seeds: which levels set the
@@ -418,23 +648,11 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
     for &method in &experiment.methods {
         let grid: Vec<f64> = of(method).map(|o| o.grid.mean_success_factor).collect();
         let suite: Vec<f64> = of(method).map(|o| o.suite.mean_success_factor).collect();
-        let (mean, half) = mean_interval(&grid);
-        let interval = half.map_or_else(
-            || "–".into(),
-            |h| {
-                format!(
-                    "[{:.1}, {:.1}]",
-                    (mean - h).max(0.0) * 100.0,
-                    (mean + h).min(1.0) * 100.0
-                )
-            },
-        );
-        let per_seed: Vec<String> = grid.iter().map(|v| format!("{:.1}", v * 100.0)).collect();
+        let (mean, interval, per_seed) = seed_summary(&grid);
         let _ = write!(
             s,
-            "| {method} | **{:.1} %** | {interval} | {} | {:.1} % |",
+            "| {method} | **{:.1} %** | {interval} | {per_seed} | {:.1} % |",
             mean * 100.0,
-            per_seed.join(", "),
             mean_interval(&suite).0 * 100.0
         );
         if sampled {
@@ -465,6 +683,7 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
                 .collect(),
         ));
     }
+    s.push_str(&selected_table(experiment, outcomes));
     s.push_str(&suite_table(
         experiment,
         outcomes,
@@ -476,6 +695,12 @@ fn write_report(experiment: &UedExperiment, budget: u64, outcomes: &[Outcome]) -
         outcomes,
         "The level suite, level by level (sampled actions)",
         |o| o.suite_sampled.as_ref(),
+    ));
+    s.push_str(&suite_table(
+        experiment,
+        outcomes,
+        "The level suite, level by level (selected checkpoints, greedy)",
+        |o| o.selected.as_ref().map(|x| &x.suite),
     ));
     heatmaps(&maps, &out.join("heatmaps.png"))?;
     boxplot(
@@ -591,11 +816,12 @@ mod tests {
             levels_per_cell: 1,
             suite: PathBuf::new(),
             suite_sampled: 0,
+            validation_levels: 4,
             threads: 1,
         };
-        let grid = thesis_grid(1, SimConfig::default().object_size, 7).unwrap();
-        // One 16,384-step iteration (64 envs × 256 steps) per test point.
-        let budget = TEST_POINTS * 16_384;
+        let held_out = HeldOut::new(1, 4, SimConfig::default().object_size).unwrap();
+        // One 16,384-step iteration (64 envs × 256 steps) per validation point.
+        let budget = VALIDATION_POINTS * 16_384;
         // Trains run `run`, panicking at iteration `stop_at`; returns the curve and the
         // iterations flown.
         let train = |run: &str, stop_at: Option<u64>| {
@@ -613,7 +839,7 @@ mod tests {
                 0,
                 budget,
                 &dir,
-                &grid,
+                &held_out,
                 &mut progress,
             );
             (curve.unwrap(), flown)
@@ -623,26 +849,43 @@ mod tests {
         let interrupted =
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| train("split", Some(6))));
         assert!(interrupted.is_err());
-        let partial: Vec<(f64, f64)> = serde_json::from_str(
-            &std::fs::read_to_string(dir.join("split").join(CURVE_FILE)).unwrap(),
-        )
-        .unwrap();
+        let split = dir.join("split");
+        let partial: Vec<(f64, f64)> = read_json(&split.join(CURVE_FILE)).unwrap();
         assert_eq!(
             partial.len(),
-            5,
+            2,
             "the points before the interruption are kept"
         );
-        let (resumed, flown) = train("split", None);
-        assert_eq!(
-            flown,
-            (6..=TEST_POINTS).collect::<Vec<_>>(),
-            "from the last checkpoint"
+        let mut quiet = |_: UedProgress<'_>| {};
+        let other_seed = train_method(
+            &experiment,
+            Method::Dr,
+            1,
+            budget,
+            &split,
+            &held_out,
+            &mut quiet,
         );
+        let message = other_seed.unwrap_err().to_string();
+        assert!(message.contains("other settings"), "{message}");
+        let (resumed, flown) = train("split", None);
+        let rest: Vec<u64> = (6..=VALIDATION_POINTS).collect();
+        assert_eq!(flown, rest, "from the last checkpoint");
         assert_eq!(resumed, whole);
         assert_eq!(
-            std::fs::read(dir.join("split/policy.safetensors")).unwrap(),
-            std::fs::read(dir.join("whole/policy.safetensors")).unwrap()
+            std::fs::read(split.join(POLICY_FILE)).unwrap(),
+            std::fs::read(dir.join("whole").join(POLICY_FILE)).unwrap()
         );
+        let selection: Selection = read_json(&split.join(SELECTION_FILE)).unwrap();
+        assert_eq!(selection.points.len() as u64, VALIDATION_POINTS);
+        let best = selection.best().unwrap();
+        assert!(
+            selection
+                .points
+                .iter()
+                .all(|p| p.validation <= best.validation)
+        );
+        assert!(split.join(SELECTED_DIR).join(POLICY_FILE).exists());
         // Finished, it is not trained again.
         assert_eq!(train("split", Some(1)).0, whole);
         std::fs::remove_dir_all(&dir).unwrap();
