@@ -36,8 +36,8 @@ pub struct UedArgs {
     #[arg(long, default_value_t = 3)]
     pub seeds: u32,
     /// The methods to train, comma-separated (default: all six). Finished runs in OUT are
-    /// kept, so `--methods` can split a comparison across processes; the report covers the
-    /// methods of the invocation that writes it.
+    /// kept and runs another invocation is training are left to it, so processes sharing OUT
+    /// divide the work; the report covers the methods of the invocation that writes it.
     #[arg(long, value_delimiter = ',', default_values_t = Method::ALL)]
     pub methods: Vec<Method>,
     /// The agents' algorithm: ppo or a2c.

@@ -8,7 +8,7 @@
 //! protagonist is tested every tenth of the budget on a small grid (10 levels per cell) for
 //! the test-success curves. A run that finished is not repeated when the command runs
 //! again, an interrupted one resumes from its last checkpoint, and one that another
-//! invocation is training is waited for.
+//! invocation is training is left to it, then waited for at the end.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -136,15 +136,30 @@ pub fn run_ued_comparison(
     let suite = load_suite(&experiment.suite, size)
         .with_context(|| format!("cannot load the level suite {}", experiment.suite.display()))?;
     let mut outcomes = Vec::new();
-    for &method in &experiment.methods {
-        for seed in 0..experiment.seeds {
+    let mut pending: Vec<(Method, u32)> = experiment
+        .methods
+        .iter()
+        .flat_map(|&m| (0..experiment.seeds).map(move |s| (m, s)))
+        .collect();
+    // First the runs no other invocation is training, then, waiting, the rest: invocations
+    // sharing `--out` divide the runs between them.
+    for wait in [false, true] {
+        let mut busy = Vec::new();
+        for (method, seed) in pending {
+            let name = format!("{method}-s{seed}");
+            let dir = experiment.out.join("runs").join(&name);
+            let Some(_lock) = lock_run(&dir, wait, || {
+                progress(UedProgress::Waiting { method, seed })
+            })?
+            else {
+                busy.push((method, seed));
+                continue;
+            };
             progress(UedProgress::Started {
                 method,
                 seed,
                 budget,
             });
-            let name = format!("{method}-s{seed}");
-            let dir = experiment.out.join("runs").join(&name);
             let test_curve =
                 train_method(experiment, method, seed, budget, &dir, &held_out, progress)?;
             let outcome = evaluate(experiment, method, &name, &dir, &grid, &suite, test_curve)?;
@@ -153,15 +168,21 @@ pub fn run_ued_comparison(
                 seed,
                 mean_success_factor: outcome.grid.mean_success_factor,
             });
-            outcomes.push(outcome);
+            outcomes.push((seed, outcome));
         }
+        pending = busy;
     }
+    // The report's order: methods as given, seeds in turn.
+    outcomes.sort_by_key(|(seed, o)| {
+        let method = experiment.methods.iter().position(|&m| m == o.method);
+        (method, *seed)
+    });
+    let outcomes: Vec<Outcome> = outcomes.into_iter().map(|(_, o)| o).collect();
     write_report(experiment, budget, &outcomes)
 }
 
 /// Trains one method and seed, or resumes it from its last checkpoint, or, when its test
-/// curve is complete, only returns that. The run is locked meanwhile, so a second invocation
-/// sharing `--out` waits for it instead of training it again beside the first.
+/// curve is complete, only returns that. The caller holds the run's lock ([`lock_run`]).
 ///
 /// At every [`VALIDATION_POINTS`]-th of the budget the protagonist is flown greedily on the
 /// validation levels, and the best so far is kept in `selected/` (see [`Selection`]); every
@@ -175,7 +196,6 @@ fn train_method(
     held_out: &HeldOut,
     progress: &mut dyn FnMut(UedProgress<'_>),
 ) -> Result<Vec<(f64, f64)>> {
-    let _lock = lock_run(dir, || progress(UedProgress::Waiting { method, seed }))?;
     let curve_file = dir.join(CURVE_FILE);
     let selection_file = dir.join(SELECTION_FILE);
     let mut curve: Vec<(f64, f64)> = read_json(&curve_file).unwrap_or_default();
@@ -235,11 +255,16 @@ fn train_method(
             curve.push((env_steps, mean));
             write_json(&curve_file, &curve)?;
         }
-        let flown = evaluate_suite(&sim, &held_out.validation, &options, |s| {
-            policy.with_seed(s)
-        })?;
-        let validation =
-            flown.iter().map(|l| l.tally.success_factor()).sum::<f64>() / flown.len() as f64;
+        let validation = match selection.points.last() {
+            // Not trained since (the thesis method's antagonist took this part of the budget).
+            Some(last) if last.env_steps == env_steps => last.validation,
+            _ => {
+                let flown = evaluate_suite(&sim, &held_out.validation, &options, |s| {
+                    policy.with_seed(s)
+                })?;
+                flown.iter().map(|l| l.tally.success_factor()).sum::<f64>() / flown.len() as f64
+            }
+        };
         if selection
             .best()
             .is_none_or(|best| validation >= best.validation)
@@ -378,8 +403,9 @@ fn pretrain_antagonist(seed: u32, train: &TrainConfig, budget: u64, dir: &Path) 
 }
 
 /// Locks `dir` for this process (an OS file lock, released when the process ends, even by
-/// a crash), calling `waiting` first if another process holds it.
-fn lock_run(dir: &Path, waiting: impl FnOnce()) -> Result<std::fs::File> {
+/// a crash), so that no two invocations train one run. If another process holds it, waits
+/// for it after calling `waiting`, or returns `None` when not to `wait`.
+fn lock_run(dir: &Path, wait: bool, waiting: impl FnOnce()) -> Result<Option<std::fs::File>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let path = dir.join(LOCK_FILE);
     let file = std::fs::OpenOptions::new()
@@ -389,17 +415,18 @@ fn lock_run(dir: &Path, waiting: impl FnOnce()) -> Result<std::fs::File> {
         .open(&path)
         .with_context(|| format!("cannot open {}", path.display()))?;
     match file.try_lock() {
-        Ok(()) => {}
+        Ok(()) => Ok(Some(file)),
+        Err(std::fs::TryLockError::WouldBlock) if !wait => Ok(None),
         Err(std::fs::TryLockError::WouldBlock) => {
             waiting();
             file.lock()
                 .with_context(|| format!("cannot lock {}", path.display()))?;
+            Ok(Some(file))
         }
         Err(std::fs::TryLockError::Error(e)) => {
-            return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+            Err(e).with_context(|| format!("cannot lock {}", path.display()))
         }
     }
-    Ok(file)
 }
 
 fn evaluate(
@@ -783,13 +810,17 @@ mod tests {
     }
 
     #[test]
-    fn a_locked_run_is_waited_for() {
+    fn a_locked_run_is_skipped_or_waited_for() {
         let dir = scratch("experiment-lock");
-        let held = lock_run(&dir, || panic!("nobody holds the lock yet")).unwrap();
+        let held = lock_run(&dir, false, || panic!("nobody holds the lock yet"))
+            .unwrap()
+            .unwrap();
+        let skipped = lock_run(&dir, false, || panic!("not waiting")).unwrap();
+        assert!(skipped.is_none(), "another holder: skipped");
         let waited = std::sync::atomic::AtomicBool::new(false);
         std::thread::scope(|s| {
             let second = s.spawn(|| {
-                lock_run(&dir, || {
+                lock_run(&dir, true, || {
                     waited.store(true, std::sync::atomic::Ordering::SeqCst);
                 })
             });
@@ -799,7 +830,7 @@ mod tests {
                 std::thread::yield_now();
             }
             drop(held);
-            second.join().unwrap().unwrap();
+            assert!(second.join().unwrap().unwrap().is_some());
         });
         std::fs::remove_dir_all(&dir).unwrap();
     }
