@@ -32,7 +32,8 @@ pub struct GridCell {
     pub levels: Vec<Level>,
 }
 
-fn feasibility(object_size: f32) -> Feasibility {
+/// The A* check of a level flown by a drone and a target of `object_size`.
+pub fn feasibility(object_size: f32) -> Feasibility {
     Feasibility {
         drone_size: object_size,
         target_size: object_size,

@@ -20,11 +20,11 @@ use crate::agent::{
     ActionMode, Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
     load_policy,
 };
-use crate::eval::levels::{GridCell, NamedLevel, load_suite};
+use crate::eval::levels::{GridCell, NamedLevel, feasibility, load_suite};
 use crate::eval::report::{self, GridHeader, GridResults, SuiteResults, Training};
 use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
-use crate::sim::level::{Feasibility, feasible_with};
+use crate::sim::level::feasible_with;
 use crate::sim::{EnvPreset, SimConfig, derive_seed, rng_from_seed};
 use crate::ued::dr::random_level;
 use crate::ued::params::ParamRanges;
@@ -315,11 +315,7 @@ impl HeldOut {
             object_size,
             ..SimConfig::default()
         };
-        let feasibility = Feasibility {
-            drone_size: object_size,
-            target_size: object_size,
-            resolution: None,
-        };
+        let feasibility = feasibility(object_size);
         let mut rng = rng_from_seed(derive_seed(THESIS_GRID_SEED, 2));
         let mut levels = Vec::with_capacity(validation);
         for draw in 0.. {
