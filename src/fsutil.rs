@@ -3,6 +3,10 @@
 use std::io::Write;
 use std::path::Path;
 
+use anyhow::{Context, Result};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
 /// Writes `bytes` to `path` so that readers see either the old file or the whole new one:
 /// the data goes to a temporary file in the same directory, is flushed to disk, then
 /// renamed over `path` (an atomic replace on POSIX file systems).
@@ -29,6 +33,34 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Writes `value` as pretty JSON (with a final newline), atomically.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)?;
+    write_atomic(path, format!("{text}\n").as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Reads a JSON file; the error names the file and, for malformed JSON, what is wrong.
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is malformed", path.display()))
+}
+
+/// Copies the files `names` of directory `from` into `to` (created if needed), each
+/// atomically, so an interrupted copy never leaves half a file behind.
+pub fn copy_files(from: &Path, to: &Path, names: &[&str]) -> Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
+    for name in names {
+        let source = from.join(name);
+        let bytes =
+            std::fs::read(&source).with_context(|| format!("cannot read {}", source.display()))?;
+        write_atomic(&to.join(name), &bytes)
+            .with_context(|| format!("cannot write {}", to.join(name).display()))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

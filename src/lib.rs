@@ -1,16 +1,22 @@
 //! quadseek: a 2D quadrotor that learns to seek a target among obstacles, and the
 //! machinery to design its training levels automatically.
 //!
-//! Layers, each depending only on those before it:
+//! Layers, each depending only on those before it and on the shared modules:
 //! - [`sim`]: the deterministic simulation, levels and their feasibility check.
 //! - [`agent`]: A2C, PPO and DQN on candle, checkpoints and metrics.
-//! - [`eval`]: success factors of a policy on the seeded test grid and on level files.
-//! - [`ued`]: curricula (the thesis's UED method, DR, PAIRED, PLR⊥, ACCEL).
+//! - [`eval`] and [`ued`], side by side on `agent`: success factors of a policy on the
+//!   seeded test grid and on level files, with their reports; curricula (the thesis's UED
+//!   method, DR, PAIRED, PLR⊥, ACCEL, SFL), which fly their levels with `eval`'s runner.
+//!   [`plot`] draws the figures (learning curves of `agent`'s metrics, heatmaps, box
+//!   plots, curves) for `eval` and `experiment`.
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
-//! - [`app`]: the interactive sandbox (winit, egui, wgpu) and its offscreen renders.
+//! - [`telemetry`]: run logs for the rerun viewer (training, curricula, evaluations).
+//! - [`app`]: the interactive sandbox (winit, egui, wgpu) and its offscreen renders;
+//!   beside it on top, the binary's command line (`src/cli`).
 //!
-//! Shared by all: [`plot`] (PNG figures), [`csvlog`] (per-step CSV logs) and [`fsutil`]
-//! (atomic writes).
+//! Shared by all: [`fsutil`] (atomic writes, JSON files, copying a run's files),
+//! [`csvlog`] (per-step CSV logs, written and read back by column name) and [`palette`]
+//! (the app's colours, which the run logs draw the world in too).
 
 pub mod agent;
 pub mod app;
@@ -18,6 +24,7 @@ pub mod csvlog;
 pub mod eval;
 pub mod experiment;
 pub mod fsutil;
+pub mod palette;
 pub mod plot;
 pub mod sim;
 pub mod telemetry;

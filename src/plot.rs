@@ -1,5 +1,7 @@
-//! PNG figures drawn with plotters' bitmap backend and the bundled DejaVu Sans font, so
-//! nothing depends on the system's fonts.
+//! PNG figures: learning curves of a training run's metrics rows, success-factor heatmaps,
+//! box plots and named curves, for evaluations and experiments. Drawn with plotters'
+//! bitmap backend and the bundled DejaVu Sans font, so nothing depends on the system's
+//! fonts.
 
 use std::path::Path;
 use std::sync::Once;

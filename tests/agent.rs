@@ -1,23 +1,19 @@
 //! Agents: gradients, learning on a tiny level, checkpoints, resume and bad input.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::scratch;
 use quadseek::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, load_tensors};
 use quadseek::agent::metrics::read_metrics;
-use quadseek::agent::on_policy::{ActorCritic, Rollout};
 use quadseek::agent::{
-    ActionMode, Algorithm, Budget, Control, Diverged, EnvSpec, MetricsRow, Policy, RunConfig,
-    TrainConfig, Trainer, load_policy,
+    ActionMode, Algorithm, Budget, Control, Diverged, MetricsRow, Policy, RunConfig, TrainConfig,
+    Trainer, load_policy,
 };
 use quadseek::eval::evaluate_env;
 use quadseek::sim::level::{DroneStart, TargetSpec};
-use quadseek::sim::{Env, Level, SimConfig, rng_from_seed};
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadseek-agent-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use quadseek::sim::{Env, Level, LevelSource, SimConfig};
 
 /// An empty 250×200 world: the target up and to the right of a drone facing +x.
 fn tiny_level() -> Level {
@@ -52,7 +48,7 @@ fn tiny_run(algorithm: Algorithm, seed: u64) -> RunConfig {
         checkpoint_every: 3,
         ..TrainConfig::defaults(algorithm)
     };
-    RunConfig::new(seed, EnvSpec::Level(tiny_level()), sim, train)
+    RunConfig::new(seed, LevelSource::Level(tiny_level()), sim, train)
 }
 
 fn never_stop(_: &MetricsRow) -> Control {
@@ -111,7 +107,7 @@ fn deterministic_part(rows: &[MetricsRow]) -> Vec<MetricsRow> {
 fn resume_continues_bit_identically() {
     for algorithm in [Algorithm::Ppo, Algorithm::Dqn] {
         let mut run = tiny_run(algorithm, 7);
-        run.env = EnvSpec::Single; // random levels: the environments' state must travel too
+        run.env = LevelSource::Generated; // random levels: the environments' state must travel too
         run.train.learning_starts = 500;
         run.train.replay_size = 2_000;
         run.train.batch_size = 32;
@@ -166,82 +162,6 @@ fn same_seed_same_run_and_another_seed_differs() {
     };
     assert!(weights(3) == weights(3));
     assert!(weights(3) != weights(4));
-}
-
-#[test]
-fn the_candle_gradient_matches_finite_differences() {
-    let config = TrainConfig {
-        minibatches: 1,
-        epochs: 1,
-        ..TrainConfig::defaults(Algorithm::Ppo)
-    };
-    let mut rng = rng_from_seed(5);
-    let net = ActorCritic::new(&config, 4, 3, &mut rng).unwrap();
-    let mut rollout = Rollout::new(6, 2, 4);
-    for (i, v) in rollout.obs.iter_mut().enumerate() {
-        *v = ((i * 37 % 11) as f32 / 11.0) - 0.4;
-    }
-    for (i, a) in rollout.actions.iter_mut().enumerate() {
-        *a = (i % 3) as u32;
-    }
-    for (i, r) in rollout.rewards.iter_mut().enumerate() {
-        *r = (i as f32 * 0.7).sin();
-    }
-    rollout.log_probs.fill(-1.1);
-    rollout.compute_advantages(0.9, 0.95);
-    let rows: Vec<usize> = (0..12).collect();
-
-    let (loss, _) = net.loss(&rollout, &rows, &config).unwrap();
-    let grads = loss.backward().unwrap();
-    let loss_at = |net: &ActorCritic| -> f64 {
-        f64::from(
-            net.loss(&rollout, &rows, &config)
-                .unwrap()
-                .0
-                .to_scalar::<f32>()
-                .unwrap(),
-        )
-    };
-    let mut checked = 0;
-    for var in net.actor.vars().iter().chain(net.critic.vars().iter()) {
-        let grad = grads
-            .get(var)
-            .unwrap()
-            .flatten_all()
-            .unwrap()
-            .to_vec1::<f32>()
-            .unwrap();
-        let base = var
-            .as_tensor()
-            .flatten_all()
-            .unwrap()
-            .to_vec1::<f32>()
-            .unwrap();
-        for k in [0, base.len() / 2, base.len() - 1] {
-            let eps = 1e-2f32;
-            let perturb = |delta: f32| {
-                let mut w = base.clone();
-                w[k] += delta;
-                var.set(&candle_core::Tensor::from_vec(w, var.shape(), var.device()).unwrap())
-                    .unwrap();
-                let l = loss_at(&net);
-                var.set(
-                    &candle_core::Tensor::from_vec(base.clone(), var.shape(), var.device())
-                        .unwrap(),
-                )
-                .unwrap();
-                l
-            };
-            let numeric = (perturb(eps) - perturb(-eps)) / (2.0 * f64::from(eps));
-            let analytic = f64::from(grad[k]);
-            assert!(
-                (numeric - analytic).abs() <= 2e-3 + 0.05 * analytic.abs(),
-                "d loss / d w[{k}]: finite differences {numeric}, candle {analytic}"
-            );
-            checked += 1;
-        }
-    }
-    assert_eq!(checked, 24);
 }
 
 #[test]

@@ -4,6 +4,8 @@
 //! Rendering uses Mesa's software rasterisers (lavapipe, else llvmpipe), which CI installs;
 //! the adapter is printed so a failing snapshot names the rasteriser that drew it.
 
+mod common;
+
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -11,14 +13,16 @@ use egui::Key;
 use egui_kittest::{Harness, SnapshotOptions};
 use glam::Vec2;
 
-use quadseek::agent::{Algorithm, Budget, EnvSpec, RunConfig, TrainConfig};
+use common::{scratch, small_ppo};
+use quadseek::agent::{Algorithm, Budget, RunConfig, TrainConfig};
 use quadseek::app::camera::Camera;
 use quadseek::app::runner::{Job, JobKind, JobSpec, Progress};
-use quadseek::app::scene::{Layers, Scene, palette};
+use quadseek::app::scene::{Layers, Scene};
 use quadseek::app::ui::Tab;
 use quadseek::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
+use quadseek::palette;
 use quadseek::sim::level::{DroneStart, Obstacle, TargetSpec};
-use quadseek::sim::{Level, SimConfig, Spawn};
+use quadseek::sim::{Level, LevelSource, SimConfig, Spawn};
 
 fn level() -> Level {
     Level {
@@ -208,7 +212,10 @@ fn keys_fly_the_drone_as_the_mapping_says() {
     // Space toggles playback; with no policy loaded nothing flies.
     h.key_press(Key::Space);
     h.run();
-    assert!(!h.state().playing, "nothing plays without a policy");
+    assert!(
+        !h.state().playback.playing,
+        "nothing plays without a policy"
+    );
     assert!(
         h.state()
             .notice
@@ -247,18 +254,17 @@ fn a_bad_policy_file_is_a_message_in_the_panel() {
     assert!(notice.text.contains("/no/such/run"), "{}", notice.text);
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadseek-app-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
 fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
     let mut train = TrainConfig::defaults(Algorithm::Ppo);
     train.envs = 8;
     train.rollout_steps = 32;
     JobSpec {
-        kind: JobKind::Train(Box::new(RunConfig::new(3, EnvSpec::Single, sim(), train))),
+        kind: JobKind::Train(Box::new(RunConfig::new(
+            3,
+            LevelSource::Generated,
+            sim(),
+            train,
+        ))),
         budget: Budget {
             env_steps: Some(steps),
             ..Budget::default()
@@ -270,7 +276,7 @@ fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
 
 #[test]
 fn a_background_run_reports_progress_and_writes_the_cli_files() {
-    let dir = temp_dir("train");
+    let dir = scratch("train");
     let mut spec = tiny_run(1024, dir.clone());
     // The Training tab's "Rerun log" switch.
     spec.rerun = Some(quadseek::telemetry::Destination::File(dir.join("run.rrd")));
@@ -309,7 +315,7 @@ fn a_background_run_reports_progress_and_writes_the_cli_files() {
 
 #[test]
 fn a_background_run_can_be_paused_and_stopped() {
-    let dir = temp_dir("stop");
+    let dir = scratch("stop");
     let job = Job::spawn(tiny_run(100_000_000, dir));
     assert!(matches!(
         job.next(Duration::from_secs(120)),
@@ -332,16 +338,9 @@ fn a_background_run_can_be_paused_and_stopped() {
 #[test]
 fn a_background_ued_run_reports_its_levels() {
     use quadseek::ued::{Method, UedConfig};
-    let dir = temp_dir("ued");
+    let dir = scratch("ued");
     let mut config = UedConfig::new(Method::Plr, 5);
-    config.train = TrainConfig {
-        envs: 8,
-        hidden: vec![16],
-        rollout_steps: 32,
-        minibatches: 2,
-        epochs: 2,
-        ..TrainConfig::defaults(Algorithm::Ppo)
-    };
+    config.train = small_ppo();
     config.cycle_steps = 64;
     config.plr.capacity = 16;
     let job = Job::spawn(JobSpec {

@@ -1,33 +1,13 @@
 //! The command-line contract: outputs, exit codes and error messages.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use std::path::Path;
+use std::process::Command;
+
+use common::{png_size, quadseek, scratch, stderr, stdout};
 use quadseek::sim::Level;
 use quadseek::sim::level::feasible;
-
-fn quadseek(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadseek"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// A fresh directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadseek-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
     let path = dir.join(name);
@@ -148,9 +128,30 @@ fn bench_sim_ends_with_steps_per_second() {
         ]);
         assert!(bench.status.success(), "{}", stderr(&bench));
         let out = stdout(&bench);
+        let value = |key: &str| -> f64 {
+            let at = out.find(key).expect(key) + key.len();
+            let number = out[at..].split_whitespace().next().unwrap();
+            number.parse().unwrap()
+        };
         let last = out.lines().last().unwrap();
         let rate: f64 = last.strip_prefix("steps_per_s: ").unwrap().parse().unwrap();
-        assert!(rate > 0.0, "{out}");
+        // Every figure is of the 20,000 steps asked for, cut into episodes at env 1.1's step
+        // limit of 338 at the most; elapsed_s is printed to the millisecond.
+        let (episodes, mean_length) = (value("episodes: "), value("(mean length "));
+        assert!(
+            (episodes * mean_length - 20_000.0).abs() <= episodes * 0.05 + 1.0,
+            "{out}"
+        );
+        let elapsed = value("elapsed_s: ");
+        assert!(
+            (rate * elapsed - 20_000.0).abs() <= rate * 0.0005 + 1.0,
+            "{out}"
+        );
+        assert!(
+            (value("ns_per_step: ") * rate / 1e9 - 1.0).abs() < 1e-3,
+            "{out}"
+        );
+        assert!(episodes >= 20_000.0 / 338.0, "{out}");
     }
 }
 
@@ -248,16 +249,28 @@ fn no_subcommand_and_no_display_is_a_clear_error() {
 fn help_lists_the_subcommands() {
     let o = quadseek(&["--help"]);
     assert!(o.status.success());
-    for command in ["train", "ued", "eval", "bench", "render", "screenshots"] {
-        assert!(stdout(&o).contains(command), "{command}");
+    // The subcommands are the first words of the lines under `Commands:`.
+    let help = stdout(&o);
+    let listed: Vec<&str> = help
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    for command in [
+        "bench",
+        "level",
+        "train",
+        "ued",
+        "curve",
+        "eval",
+        "experiment",
+        "render",
+        "screenshots",
+    ] {
+        assert!(listed.contains(&command), "{command} in {listed:?}");
     }
-}
-
-fn png_size(path: &Path) -> (u32, u32) {
-    let bytes = std::fs::read(path).unwrap();
-    assert_eq!(&bytes[1..4], b"PNG", "{} is a PNG", path.display());
-    let word = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
-    (word(16), word(20))
 }
 
 #[test]
@@ -748,10 +761,10 @@ fn ued_cli_runs_and_resumes() {
     assert_eq!(o.status.code(), Some(2));
     let o = quadseek(&["ued", "--method", "accel", "--min-fill", "2", "--out", out]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("min_fill: 2.0"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("plr.min_fill"), "{}", stderr(&o));
     let o = quadseek(&["ued", "--method", "sfl", "--keep", "0", "--out", out]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("SFL"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("sfl.keep"), "{}", stderr(&o));
     let o = quadseek(&[
         "ued",
         "--method",

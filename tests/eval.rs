@@ -1,8 +1,11 @@
 //! Evaluation: scripted policies give known success factors, the grid and the results do
 //! not depend on the thread count, and every output file is written.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::scratch;
 use quadseek::agent::{ActionMode, Policy};
 use quadseek::eval::levels::{NamedLevel, load_suite};
 use quadseek::eval::report::{self, GridHeader, GridResults, Results, SuiteResults};
@@ -10,13 +13,6 @@ use quadseek::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suit
 use quadseek::sim::level::{DroneStart, TargetSpec};
 use quadseek::sim::{ActionSet, Level, SimConfig, SimRng, rng_from_seed};
 use rand::RngExt;
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadseek-eval-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn action(name: &str) -> u32 {
     (0..12)

@@ -4,7 +4,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use quadseek::sim::{SimConfig, VecBuffers, VecEnv};
+use quadseek::sim::{LevelSource, SimConfig, VecBuffers, VecEnv};
 
 struct Counting;
 
@@ -38,7 +38,7 @@ fn stepping_allocates_nothing() {
             ..SimConfig::default()
         },
     ] {
-        let mut env = VecEnv::new(&config, 32, 9).unwrap();
+        let mut env = VecEnv::for_source(&config, &LevelSource::Generated, 32, 9).unwrap();
         let mut buffers = VecBuffers::for_env(&env);
         let mut actions = vec![0u32; 32];
         let mut step = |t: u32, env: &mut VecEnv, buffers: &mut VecBuffers| {

@@ -9,7 +9,9 @@ use quadseek::sim::level::{
     DroneStart, Feasibility, Obstacle, TargetSpec, feasible_with, generate,
 };
 use quadseek::sim::lidar::reference_scan;
-use quadseek::sim::{Env, Level, LidarMode, Outcome, SimConfig, SimError, VecBuffers, VecEnv};
+use quadseek::sim::{
+    Env, Level, LevelSource, LidarMode, Outcome, SimConfig, SimError, VecBuffers, VecEnv,
+};
 
 const SIZE: f32 = 32.0;
 
@@ -253,7 +255,7 @@ fn flood_fill(level: &Level, pitch: f32) -> bool {
 fn same_seed_same_trajectory_bit_for_bit() {
     let config = SimConfig::default();
     let run = |seed: u64| {
-        let mut env = VecEnv::new(&config, 16, seed).unwrap();
+        let mut env = VecEnv::for_source(&config, &LevelSource::Generated, 16, seed).unwrap();
         let mut buffers = VecBuffers::for_env(&env);
         let mut trace: Vec<u32> = Vec::new();
         for t in 0..600u32 {
@@ -272,7 +274,7 @@ fn same_seed_same_trajectory_bit_for_bit() {
 #[test]
 fn vec_env_auto_resets_and_keeps_the_final_observation() {
     let config = SimConfig::default();
-    let mut env = VecEnv::new(&config, 4, 1).unwrap();
+    let mut env = VecEnv::for_source(&config, &LevelSource::Generated, 4, 1).unwrap();
     let mut b = VecBuffers::for_env(&env);
     let o = config.observation_size();
     let mut ended = 0;
@@ -319,7 +321,7 @@ fn impossible_placement_is_a_bounded_error() {
         obstacles: 50,
         ..SimConfig::default()
     };
-    let err = Env::new(config, 0).unwrap_err();
+    let err = Env::new(config, LevelSource::Generated, 0).unwrap_err();
     assert!(matches!(err, SimError::Placement(_)), "{err}");
     assert!(
         err.to_string().contains("lower the obstacle count"),
@@ -333,7 +335,7 @@ fn kept_obstacles_stay_and_new_seeds_replace_them() {
         replace_obstacles: false,
         ..SimConfig::default()
     };
-    let mut env = Env::new(config, 3).unwrap();
+    let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
     let first = env.level().obstacles.clone();
     let start = env.level().drone;
     env.reset(None).unwrap();
@@ -342,7 +344,7 @@ fn kept_obstacles_stay_and_new_seeds_replace_them() {
     env.reset(Some(4)).unwrap();
     assert_ne!(env.level().obstacles, first);
 
-    let mut replacing = Env::new(SimConfig::default(), 3).unwrap();
+    let mut replacing = Env::new(SimConfig::default(), LevelSource::Generated, 3).unwrap();
     let first = replacing.level().obstacles.clone();
     replacing.reset(None).unwrap();
     assert_ne!(replacing.level().obstacles, first);
@@ -355,7 +357,7 @@ fn spawn_modes_and_position_state() {
         spawn: Spawn::Corner,
         ..SimConfig::default()
     };
-    let env = Env::new(corner, 0).unwrap();
+    let env = Env::new(corner, LevelSource::Generated, 0).unwrap();
     assert_eq!(env.drone().position, Vec2::splat(SIZE));
     let fixed = SimConfig {
         spawn: Spawn::Fixed {
@@ -366,7 +368,7 @@ fn spawn_modes_and_position_state() {
         state: StateType::Position,
         ..SimConfig::default()
     };
-    let env = Env::new(fixed, 0).unwrap();
+    let env = Env::new(fixed, LevelSource::Generated, 0).unwrap();
     let obs = env.observation();
     assert_eq!(obs.len(), 7);
     assert_eq!(&obs[..2], &[100.0 / 400.0, 200.0 / 320.0]);
@@ -380,7 +382,7 @@ fn spawn_modes_and_position_state() {
 fn every_generated_grid_cell_validates_and_most_are_feasible() {
     use quadseek::sim::EnvPreset;
     for preset in EnvPreset::grid() {
-        let config = SimConfig::preset(preset);
+        let config = SimConfig::default().with_preset(preset);
         let feasible = (0..20)
             .filter(|&seed| {
                 let level = generate(&config, seed).unwrap();
@@ -395,14 +397,14 @@ fn every_generated_grid_cell_validates_and_most_are_feasible() {
 #[test]
 fn a_snapshot_restores_the_same_trajectory() {
     let config = SimConfig::default();
-    let mut env = Env::new(config.clone(), 11).unwrap();
+    let mut env = Env::new(config.clone(), LevelSource::Generated, 11).unwrap();
     let mut actions = (0..).map(|t: u32| (t * 5 + 3) % 12);
     for a in actions.by_ref().take(137) {
         env.step(a).unwrap();
     }
     let snapshot = env.snapshot();
     let json = serde_json::to_string(&snapshot).unwrap();
-    let mut copy = Env::new(config, 999).unwrap();
+    let mut copy = Env::new(config, LevelSource::Generated, 999).unwrap();
     copy.restore(&serde_json::from_str(&json).unwrap()).unwrap();
     assert_eq!(copy.observation(), env.observation());
     for a in actions.take(400) {
@@ -418,13 +420,23 @@ fn a_snapshot_restores_the_same_trajectory() {
 #[test]
 fn preset_environments_draw_every_grid_cell() {
     use quadseek::sim::EnvPreset;
-    let mut env = Env::with_presets(SimConfig::default(), EnvPreset::grid().collect(), 5).unwrap();
+    let config = SimConfig::default();
+    let mut env = Env::new(config.clone(), LevelSource::Grid, 5).unwrap();
     let mut sizes = std::collections::BTreeSet::new();
     for _ in 0..60 {
         let level = env.level();
         sizes.insert((level.width as u32, level.obstacles.len()));
+        // The step limit follows the level flown, not the config's own size.
+        assert_eq!(
+            env.max_steps(),
+            config.max_steps_for(level.width, level.height)
+        );
         env.reset(None).unwrap();
     }
     assert_eq!(sizes.len(), 9, "{sizes:?}");
-    assert!(Env::with_presets(SimConfig::default(), Vec::new(), 0).is_err());
+    assert_eq!(env.config(), &config, "the config is not per-episode state");
+    let cells: std::collections::BTreeSet<_> = EnvPreset::grid()
+        .map(|p| (p.width() as u32, p.obstacle_count(config.object_size)))
+        .collect();
+    assert_eq!(sizes, cells);
 }

@@ -1,27 +1,20 @@
 //! Recordings decoded with rerun's own decoder: the entity paths, timelines and row counts
 //! a run promises, a clear error for an unwritable file, and a readable file after a kill.
 
+mod common;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::BufReader;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
-use quadseek::agent::{
-    Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
-};
-use quadseek::sim::SimConfig;
+use common::scratch;
+use quadseek::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
+use quadseek::sim::{LevelSource, SimConfig};
 use quadseek::telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
 use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
 use rerun::log::{Chunk, LogMsg};
-
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("quadseek-telemetry-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// What a recording holds: rows per entity path and the timelines seen.
 #[derive(Debug, Default)]
@@ -79,7 +72,12 @@ fn a_training_recording_holds_metrics_levels_and_episodes() {
     let dir = scratch("train");
     let rrd = dir.join("run.rrd");
     let telemetry = Telemetry::open(&Destination::File(rrd.clone()), "test").unwrap();
-    let run = RunConfig::new(1, EnvSpec::Single, SimConfig::default(), small_train());
+    let run = RunConfig::new(
+        1,
+        LevelSource::Generated,
+        SimConfig::default(),
+        small_train(),
+    );
     let mut trainer = Trainer::new(run, &dir.join("run")).unwrap();
     let mut log = TrainLog::new(telemetry, trainer.run_config(), 5, 0);
     let mut observer = Logged {
@@ -105,7 +103,8 @@ fn a_training_recording_holds_metrics_levels_and_episodes() {
         );
     }
     // One row per update for every metrics.csv column.
-    for column in quadseek::agent::metrics::CSV_HEADER.split(',') {
+    let row = quadseek::agent::MetricsRow::default();
+    for (column, _) in quadseek::csvlog::columns(&row).unwrap() {
         assert_eq!(
             c.rows.get(&format!("metrics/{column}")),
             Some(&6),
@@ -232,8 +231,16 @@ fn a_killed_run_leaves_a_readable_recording() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // Long enough for a few updates and at least one flush (every 2 s).
-    std::thread::sleep(Duration::from_secs(6));
+    // Kill it once an update has reached the file (the log is flushed every 2 s).
+    let started = Instant::now();
+    while !rrd.exists() || !decode(&rrd).rows.contains_key("metrics/update") {
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "no update recorded in 5 minutes"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "the run ended early");
+        std::thread::sleep(Duration::from_millis(200));
+    }
     child.kill().unwrap();
     child.wait().unwrap();
     let c = decode(&rrd);

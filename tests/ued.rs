@@ -1,29 +1,20 @@
 //! UED: every method runs, writes its files and resumes; bad configurations are errors.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
+use common::{scratch, small_ppo};
 use quadseek::agent::Algorithm;
-use quadseek::agent::{Budget, Control, EnvSpec, RunConfig, TrainConfig, Trainer, load_policy};
-use quadseek::ued::runner::{LEVELS_DIR, UED_METRICS_FILE, read_ued_metrics};
-use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("quadseek-ued-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use quadseek::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
+use quadseek::sim::LevelSource;
+use quadseek::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
+use quadseek::ued::{Method, UedConfig, UedRow, UedRun, read_ued_metrics};
 
 /// Small agents and short cycles so that a test iteration takes milliseconds.
 fn small(method: Method, seed: u64) -> UedConfig {
     let mut c = UedConfig::new(method, seed);
-    c.train = TrainConfig {
-        envs: 8,
-        hidden: vec![16],
-        rollout_steps: 32,
-        minibatches: 2,
-        epochs: 2,
-        ..TrainConfig::defaults(Algorithm::Ppo)
-    };
+    c.train = small_ppo();
     c.cycle_steps = 64;
     c.plr.capacity = 16;
     c.sfl.scored_levels = 4;
@@ -59,7 +50,7 @@ fn budget() -> Budget {
 fn antagonist(dir: &Path) -> PathBuf {
     let out = dir.join("pretrained");
     let c = small(Method::Dr, 0);
-    let run = RunConfig::new(7, EnvSpec::Single, c.sim.clone(), c.train.clone());
+    let run = RunConfig::new(7, LevelSource::Generated, c.sim.clone(), c.train.clone());
     let mut t = Trainer::new(run, &out).unwrap();
     t.train(
         Budget {
@@ -167,11 +158,11 @@ fn bad_configurations_are_clear_errors() {
     let mut c = small(Method::Plr, 0);
     c.plr.replay_prob = 2.0;
     let err = UedRun::new(c, &dir).err().unwrap();
-    assert!(err.to_string().contains("PLR"), "{err}");
+    assert!(err.to_string().contains("plr.replay_prob"), "{err}");
     let mut c = small(Method::Sfl, 0);
     c.sfl.sampled_fraction = -0.5;
     let err = UedRun::new(c, &dir).err().unwrap();
-    assert!(err.to_string().contains("SFL"), "{err}");
+    assert!(err.to_string().contains("sfl.sampled_fraction"), "{err}");
     let mut c = small(Method::Dr, 0);
     c.train = TrainConfig::defaults(Algorithm::Dqn);
     let err = UedRun::new(c, &dir).err().unwrap();

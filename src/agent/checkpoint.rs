@@ -21,6 +21,10 @@ pub const CONFIG_FILE: &str = "config.json";
 pub const POLICY_FILE: &str = "policy.safetensors";
 pub const CHECKPOINT_FILE: &str = "checkpoint.safetensors";
 pub const METRICS_FILE: &str = "metrics.csv";
+/// What a policy needs to be flown elsewhere (eval, the app, a curriculum's opponent).
+pub const POLICY_FILES: [&str; 2] = [CONFIG_FILE, POLICY_FILE];
+/// Everything of a training run, to resume it from another directory.
+pub const RUN_FILES: [&str; 4] = [CONFIG_FILE, POLICY_FILE, CHECKPOINT_FILE, METRICS_FILE];
 /// Name of the tensor holding the JSON training state inside the checkpoint.
 pub const STATE_TENSOR: &str = "state.json";
 
@@ -75,9 +79,7 @@ pub fn tensor_json(tensors: &HashMap<String, Tensor>) -> Result<String> {
 }
 
 pub fn write_config(dir: &Path, run: &RunConfig) -> Result<()> {
-    let json = serde_json::to_string_pretty(run)?;
-    crate::fsutil::write_atomic(&dir.join(CONFIG_FILE), format!("{json}\n").as_bytes())
-        .with_context(|| format!("cannot write {}", dir.join(CONFIG_FILE).display()))
+    crate::fsutil::write_json(&dir.join(CONFIG_FILE), run)
 }
 
 pub fn read_config(dir: &Path) -> Result<RunConfig> {
@@ -136,9 +138,6 @@ pub fn load_policy(
     net.load_named(policy_prefix(run.train.algorithm), &tensors)
         .with_context(|| format!("in {}", dir.join(POLICY_FILE).display()))?;
     let weights: MlpWeights = net.weights()?;
-    let kind = match run.train.algorithm {
-        Algorithm::Dqn => OutputKind::QValues,
-        _ => OutputKind::Logits,
-    };
+    let kind = OutputKind::of(run.train.algorithm);
     Ok((run, MlpPolicy::new(weights, kind, seed)))
 }

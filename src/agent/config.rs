@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::sim::SimConfig;
+use crate::sim::{ConfigError, LevelSource, SimConfig};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -111,16 +111,16 @@ impl TrainConfig {
         if self.entropy_decay_steps == 0 {
             return self.entropy_coef;
         }
-        let t = (env_steps as f64 / self.entropy_decay_steps as f64).min(1.0) as f32;
-        self.entropy_coef + (self.entropy_coef_end - self.entropy_coef) * t
+        let progress = (env_steps as f64 / self.entropy_decay_steps as f64).min(1.0) as f32;
+        self.entropy_coef + (self.entropy_coef_end - self.entropy_coef) * progress
     }
 
     /// The learning rate after `env_steps` steps of training.
     pub fn learning_rate_at(&self, env_steps: u64) -> f64 {
         match self.learning_rate_end {
             Some(end) if self.lr_decay_steps > 0 => {
-                let t = (env_steps as f64 / self.lr_decay_steps as f64).min(1.0);
-                self.learning_rate + (end - self.learning_rate) * t
+                let progress = (env_steps as f64 / self.lr_decay_steps as f64).min(1.0);
+                self.learning_rate + (end - self.learning_rate) * progress
             }
             _ => self.learning_rate,
         }
@@ -188,62 +188,57 @@ impl TrainConfig {
         }
     }
 
-    /// Checks the values an algorithm relies on; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
-        let fail = |field: &str, why: &str| Err(format!("training parameter `{field}`: {why}"));
-        if self.envs == 0 {
-            return fail("envs", "must be at least 1");
+    /// This config with the learning rate and the entropy coefficient their schedules
+    /// give after `env_steps` steps.
+    pub fn scheduled(&self, env_steps: u64) -> TrainConfig {
+        TrainConfig {
+            learning_rate: self.learning_rate_at(env_steps),
+            entropy_coef: self.entropy_coef_at(env_steps),
+            ..self.clone()
         }
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return fail("hidden", "needs at least one layer, each wider than 0");
+    }
+
+    /// Checks the values an algorithm relies on; the error names the field (`train.envs`,
+    /// as in a run's `config.json`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let non_negative = |field, v: f64| {
+            ConfigError::check(v >= 0.0 && v.is_finite(), field, || {
+                format!("must be a non-negative number, got {v}")
+            })
+        };
+        ConfigError::at_least_one("train.envs", self.envs as u64)?;
+        ConfigError::check(
+            !self.hidden.is_empty() && !self.hidden.contains(&0),
+            "train.hidden",
+            || "needs at least one layer, each wider than 0".to_owned(),
+        )?;
+        ConfigError::check(self.gamma > 0.0 && self.gamma <= 1.0, "train.gamma", || {
+            format!("must be in (0, 1], got {}", self.gamma)
+        })?;
+        ConfigError::positive("train.reward_scale", f64::from(self.reward_scale))?;
+        ConfigError::positive("train.learning_rate", self.learning_rate)?;
+        if let Some(end) = self.learning_rate_end {
+            non_negative("train.learning_rate_end", end)?;
         }
-        if !(self.gamma > 0.0 && self.gamma <= 1.0) {
-            return fail("gamma", "must be in (0, 1]");
-        }
-        if !(self.reward_scale > 0.0 && self.reward_scale.is_finite()) {
-            return fail("reward_scale", "must be a positive number");
-        }
-        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
-            return fail("learning_rate", "must be a positive number");
-        }
-        if self
-            .learning_rate_end
-            .is_some_and(|v| !(v >= 0.0 && v.is_finite()))
-        {
-            return fail("learning_rate_end", "must be a non-negative number");
-        }
-        if self.rollout_steps == 0 {
-            return fail("rollout_steps", "must be at least 1");
-        }
-        if !(0.0..=1.0).contains(&self.gae_lambda) {
-            return fail("gae_lambda", "must be in [0, 1]");
-        }
-        if self.epochs == 0 || self.minibatches == 0 {
-            return fail("epochs", "epochs and minibatches must be at least 1");
-        }
-        if self.minibatches > self.envs * self.rollout_steps {
-            return fail("minibatches", "more minibatches than samples in a rollout");
-        }
-        if self.algorithm == Algorithm::Dqn
-            && (self.batch_size == 0 || self.replay_size < self.batch_size)
-        {
-            return fail("replay_size", "must hold at least one batch");
-        }
-        for (field, v) in [
-            ("entropy_coef", self.entropy_coef),
-            ("entropy_coef_end", self.entropy_coef_end),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return fail(field, "must be a non-negative number");
-            }
-        }
-        if self.checkpoint_every == 0 || self.stats_window == 0 {
-            return fail(
-                "checkpoint_every",
-                "checkpoint_every and stats_window must be at least 1",
-            );
-        }
-        Ok(())
+        ConfigError::at_least_one("train.rollout_steps", self.rollout_steps as u64)?;
+        ConfigError::fraction("train.gae_lambda", f64::from(self.gae_lambda))?;
+        ConfigError::at_least_one("train.epochs", self.epochs as u64)?;
+        ConfigError::at_least_one("train.minibatches", self.minibatches as u64)?;
+        ConfigError::check(
+            self.minibatches <= self.envs * self.rollout_steps,
+            "train.minibatches",
+            || "more minibatches than samples in a rollout".to_owned(),
+        )?;
+        ConfigError::check(
+            self.algorithm != Algorithm::Dqn
+                || (self.batch_size > 0 && self.replay_size >= self.batch_size),
+            "train.replay_size",
+            || "must hold at least one batch".to_owned(),
+        )?;
+        non_negative("train.entropy_coef", f64::from(self.entropy_coef))?;
+        non_negative("train.entropy_coef_end", f64::from(self.entropy_coef_end))?;
+        ConfigError::at_least_one("train.checkpoint_every", self.checkpoint_every)?;
+        ConfigError::at_least_one("train.stats_window", self.stats_window as u64)
     }
 
     /// Input, hidden and output widths of a network for this run.
@@ -255,25 +250,14 @@ impl TrainConfig {
     }
 }
 
-/// Where a run's episodes come from: one grid cell, or all nine.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EnvSpec {
-    /// The simulation config as given (a grid cell or custom flags).
-    Single,
-    /// Every episode in a cell drawn uniformly from the 3×3 grid.
-    Grid,
-    /// Every episode on this one level (a level file, or a curriculum's pick).
-    Level(crate::sim::Level),
-}
-
 /// What `config.json` records about a run: enough to rebuild it and to refuse a policy in
 /// an environment whose observations differ from the ones it was trained on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunConfig {
     pub quadseek_version: String,
     pub seed: u64,
-    pub env: EnvSpec,
+    /// Where the run's levels come from.
+    pub env: LevelSource,
     pub sim: SimConfig,
     pub train: TrainConfig,
     pub observation_layout: String,
@@ -282,7 +266,7 @@ pub struct RunConfig {
 }
 
 impl RunConfig {
-    pub fn new(seed: u64, env: EnvSpec, sim: SimConfig, train: TrainConfig) -> RunConfig {
+    pub fn new(seed: u64, env: LevelSource, sim: SimConfig, train: TrainConfig) -> RunConfig {
         RunConfig {
             quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
             seed,
@@ -316,7 +300,7 @@ mod tests {
         assert!((t.entropy_coef_at(1000) - 0.002).abs() < 1e-7);
         assert_eq!(t.entropy_coef_at(5000), t.entropy_coef_at(1000));
         t.entropy_coef_end = -1.0;
-        assert!(t.validate().unwrap_err().contains("entropy_coef_end"));
+        assert_eq!(t.validate().unwrap_err().field, "train.entropy_coef_end");
     }
 
     #[test]

@@ -1,13 +1,20 @@
-//! DQN (Mnih et al. 2015) as in CleanRL's `dqn.py`: a replay buffer, a target network
-//! synced every `target_update` env steps, Huber TD loss, ε-greedy exploration.
+//! DQN (Mnih et al. 2015) as in CleanRL's `dqn.py`: every env step acts ε-greedily and
+//! stores the transitions in a replay buffer; once `learning_starts` steps are in, each env
+//! step is followed by `gradient_steps` Huber TD steps on uniform batches, and the target
+//! network is synced every `target_update` env steps.
 
-use candle_core::{D, Device, Tensor};
+use std::collections::HashMap;
+
+use anyhow::{Result, bail};
+use candle_core::{D, DType, Device, Tensor};
 use rand::RngExt;
 
 use super::adam::Adam;
 use super::config::TrainConfig;
+use super::experience::Experience;
+use super::learner::{Learner, LearnerState, Losses};
 use super::mlp::Mlp;
-use super::on_policy::Losses;
+use super::policy::argmax;
 use crate::sim::SimRng;
 
 /// A ring buffer of transitions, struct-of-arrays.
@@ -59,12 +66,14 @@ impl Replay {
     }
 }
 
-/// The Q-network, its target copy and their optimiser.
-#[derive(Debug)]
+/// The Q-network, its target copy, their optimiser and the replay buffer.
 pub struct Dqn {
-    pub q: Mlp,
-    pub target: Mlp,
-    pub adam: Adam,
+    q: Mlp,
+    target: Mlp,
+    adam: Adam,
+    replay: Replay,
+    /// Actions of the current step, one per env.
+    actions: Vec<u32>,
 }
 
 impl Dqn {
@@ -79,16 +88,22 @@ impl Dqn {
         let target = Mlp::init(&widths, 1.0, rng)?;
         target.copy_from(&q)?;
         let adam = Adam::new(q.vars(), config.learning_rate)?;
-        Ok(Dqn { q, target, adam })
+        Ok(Dqn {
+            q,
+            target,
+            adam,
+            replay: Replay::new(config.replay_size, obs),
+            actions: vec![0; config.envs],
+        })
     }
 
-    /// One gradient step on a batch drawn uniformly from `replay`.
-    pub fn train_step(
+    /// One gradient step on a batch drawn uniformly from the replay buffer.
+    fn train_step(
         &mut self,
-        replay: &Replay,
         config: &TrainConfig,
         rng: &mut SimRng,
     ) -> candle_core::Result<Losses> {
+        let replay = &self.replay;
         let (m, o) = (config.batch_size, replay.obs_size);
         let mut obs = Vec::with_capacity(m * o);
         let mut next = Vec::with_capacity(m * o);
@@ -145,6 +160,97 @@ impl Dqn {
     }
 }
 
+impl Learner for Dqn {
+    /// `rollout_steps` env steps of every env, each followed by the gradient steps due;
+    /// the mean losses of those gradient steps (the policy column carries the mean Q).
+    fn update(&mut self, exp: &mut Experience, train: &TrainConfig, learn: bool) -> Result<Losses> {
+        let envs = train.envs;
+        let o = exp.venv.observation_size();
+        let mut total = Losses::default();
+        let mut trained = 0.0f32;
+        for _ in 0..train.rollout_steps {
+            let eps = epsilon(train, exp.env_steps);
+            let x = Tensor::from_slice(&exp.current, (envs, o), &Device::Cpu)?;
+            let q = self.q.forward(&x)?.to_vec2::<f32>()?;
+            for (a, q) in self.actions.iter_mut().zip(&q) {
+                *a = if exp.sample_rng.random::<f32>() < eps {
+                    exp.sample_rng.random_range(0..q.len() as u32)
+                } else {
+                    argmax(q)
+                };
+            }
+            exp.venv.step(&self.actions, exp.step.step_buffers())?;
+            let step = &exp.step;
+            for i in 0..envs {
+                let done = step.terminated[i] || step.truncated[i];
+                let next = if done { &step.final_obs } else { &step.obs };
+                self.replay.push(
+                    &exp.current[i * o..(i + 1) * o],
+                    self.actions[i],
+                    step.rewards[i] * train.reward_scale,
+                    &next[i * o..(i + 1) * o],
+                    step.terminated[i],
+                );
+            }
+            exp.current.copy_from_slice(&exp.step.obs);
+            let before = exp.env_steps;
+            exp.env_steps += envs as u64;
+            if learn
+                && exp.env_steps >= train.learning_starts
+                && self.replay.len >= train.batch_size
+            {
+                for _ in 0..train.gradient_steps {
+                    let losses = self.train_step(train, &mut exp.update_rng)?;
+                    if losses.non_finite {
+                        return Ok(losses);
+                    }
+                    total.policy += losses.policy;
+                    total.value += losses.value;
+                    trained += 1.0;
+                }
+            }
+            if before / train.target_update != exp.env_steps / train.target_update {
+                self.target.copy_from(&self.q)?;
+            }
+            for i in 0..envs {
+                exp.book(i, train.gamma);
+            }
+        }
+        if trained > 0.0 {
+            total.policy /= trained;
+            total.value /= trained;
+        }
+        Ok(total)
+    }
+
+    fn acting_net(&self) -> &Mlp {
+        &self.q
+    }
+
+    fn save(&self) -> Result<(Vec<(String, Tensor)>, LearnerState)> {
+        let mut tensors = self.q.named_tensors("q");
+        tensors.extend(self.target.named_tensors("target"));
+        tensors.extend(self.adam.state("adam")?);
+        tensors.extend(replay_tensors(&self.replay)?);
+        let state = LearnerState {
+            replay_len: self.replay.len,
+            replay_cursor: self.replay.cursor,
+        };
+        Ok((tensors, state))
+    }
+
+    fn load(&mut self, tensors: &HashMap<String, Tensor>, state: &LearnerState) -> Result<()> {
+        self.q.load_named("q", tensors)?;
+        self.target.load_named("target", tensors)?;
+        self.adam.load_state("adam", tensors)?;
+        let replay = &mut self.replay;
+        load_replay(replay, tensors)?;
+        replay.len = state.replay_len.min(replay.capacity);
+        replay.cursor = state.replay_cursor % replay.capacity;
+        Ok(())
+    }
+}
+
 /// Mean Huber (smooth L1) loss with δ = 1.
 fn huber(diff: &Tensor) -> candle_core::Result<Tensor> {
     let abs = diff.abs()?;
@@ -155,6 +261,69 @@ fn huber(diff: &Tensor) -> candle_core::Result<Tensor> {
 
 /// ε after `env_steps` steps: linear from start to end over `epsilon_decay_steps`.
 pub fn epsilon(config: &TrainConfig, env_steps: u64) -> f32 {
-    let t = (env_steps as f32 / config.epsilon_decay_steps.max(1) as f32).clamp(0.0, 1.0);
-    config.epsilon_start + t * (config.epsilon_end - config.epsilon_start)
+    let progress = (env_steps as f32 / config.epsilon_decay_steps.max(1) as f32).clamp(0.0, 1.0);
+    config.epsilon_start + progress * (config.epsilon_end - config.epsilon_start)
+}
+
+fn replay_tensors(replay: &Replay) -> Result<Vec<(String, Tensor)>> {
+    let dev = &Device::Cpu;
+    let (c, o) = (replay.capacity, replay.obs_size);
+    Ok(vec![
+        (
+            "replay.obs".into(),
+            Tensor::from_slice(&replay.obs, (c, o), dev)?,
+        ),
+        (
+            "replay.next_obs".into(),
+            Tensor::from_slice(&replay.next_obs, (c, o), dev)?,
+        ),
+        (
+            "replay.actions".into(),
+            Tensor::from_slice(&replay.actions, c, dev)?,
+        ),
+        (
+            "replay.rewards".into(),
+            Tensor::from_slice(&replay.rewards, c, dev)?,
+        ),
+        (
+            "replay.terminal".into(),
+            Tensor::from_vec(
+                replay
+                    .terminal
+                    .iter()
+                    .map(|&t| u8::from(t))
+                    .collect::<Vec<u8>>(),
+                c,
+                dev,
+            )?,
+        ),
+    ])
+}
+
+fn load_replay(replay: &mut Replay, tensors: &HashMap<String, Tensor>) -> Result<()> {
+    let o = replay.obs_size;
+    let get = |name: &str, dtype: DType, len: usize| -> Result<&Tensor> {
+        let t = tensors
+            .get(name)
+            .ok_or_else(|| anyhow::anyhow!("checkpoint tensor `{name}` is missing"))?;
+        if t.dtype() != dtype || t.elem_count() != len {
+            bail!("checkpoint tensor `{name}` has the wrong type or size");
+        }
+        Ok(t)
+    };
+    let c = replay.capacity;
+    replay.obs = get("replay.obs", DType::F32, c * o)?
+        .flatten_all()?
+        .to_vec1()?;
+    replay.next_obs = get("replay.next_obs", DType::F32, c * o)?
+        .flatten_all()?
+        .to_vec1()?;
+    replay.actions = get("replay.actions", DType::U32, c)?.to_vec1()?;
+    replay.rewards = get("replay.rewards", DType::F32, c)?.to_vec1()?;
+    replay.terminal = get("replay.terminal", DType::U8, c)?
+        .to_vec1::<u8>()?
+        .into_iter()
+        .map(|b| b != 0)
+        .collect();
+    Ok(())
 }

@@ -118,49 +118,7 @@ pub struct MetricsRow {
     pub elapsed_s: f32,
 }
 
-pub const CSV_HEADER: &str = "update,env_steps,episodes,mean_return,mean_discounted_return,\
-success_factor,policy_loss,value_loss,entropy,steps_per_s,elapsed_s";
-
 impl CsvRow for MetricsRow {
-    const HEADER: &'static str = CSV_HEADER;
-
-    fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{}",
-            self.update,
-            self.env_steps,
-            self.episodes,
-            self.mean_return,
-            self.mean_discounted_return,
-            self.success_factor,
-            self.policy_loss,
-            self.value_loss,
-            self.entropy,
-            self.steps_per_s,
-            self.elapsed_s
-        )
-    }
-
-    fn parse(line: &str) -> Option<MetricsRow> {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 11 {
-            return None;
-        }
-        Some(MetricsRow {
-            update: f[0].parse().ok()?,
-            env_steps: f[1].parse().ok()?,
-            episodes: f[2].parse().ok()?,
-            mean_return: f[3].parse().ok()?,
-            mean_discounted_return: f[4].parse().ok()?,
-            success_factor: f[5].parse().ok()?,
-            policy_loss: f[6].parse().ok()?,
-            value_loss: f[7].parse().ok()?,
-            entropy: f[8].parse().ok()?,
-            steps_per_s: f[9].parse().ok()?,
-            elapsed_s: f[10].parse().ok()?,
-        })
-    }
-
     fn key(&self) -> u64 {
         self.update
     }
@@ -216,7 +174,12 @@ mod tests {
             success_factor: 0.5,
             ..MetricsRow::default()
         };
-        assert_eq!(MetricsRow::parse(&row.csv()), Some(row));
-        assert_eq!(CSV_HEADER.split(',').count(), 11);
+        let dir = std::env::temp_dir().join(format!("quadseek-metrics-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("metrics.csv");
+        let mut log = MetricsWriter::open(&path, None).unwrap();
+        log.write(&row).unwrap();
+        assert_eq!(read_metrics(&path).unwrap(), vec![row]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,21 +1,31 @@
 //! Agents on candle: A2C (the thesis's), PPO and DQN, their checkpoints and metrics.
 //!
-//! Candle holds the parameters, computes the gradients, runs the optimiser and writes the
-//! checkpoints. Layers above (evaluation, curricula, the app) use the [`Policy`] trait and
-//! never see a candle type.
+//! Each algorithm is one file ([`a2c`], [`ppo`], [`dqn`]) behind the [`Learner`] trait;
+//! the [`Trainer`] keeps the budget, the metrics and the checkpoints. Candle holds the
+//! parameters, computes the gradients, runs the optimiser and writes the checkpoints.
+//! Layers above (evaluation, curricula, the app) use the [`Policy`] trait, the trainer and
+//! plain numbers, and never see a candle type.
 
+pub mod a2c;
 pub mod adam;
+pub mod categorical;
 pub mod checkpoint;
 pub mod config;
 pub mod dqn;
+pub mod experience;
+pub mod learner;
 pub mod metrics;
 pub mod mlp;
 pub mod on_policy;
 pub mod policy;
+pub mod ppo;
+pub mod rollout;
 pub mod trainer;
 
 pub use checkpoint::load_policy;
-pub use config::{Algorithm, EnvSpec, RunConfig, TrainConfig};
-pub use metrics::MetricsRow;
+pub use config::{Algorithm, RunConfig, TrainConfig};
+pub use learner::{Learner, Losses};
+pub use metrics::{EpisodeRecord, MetricsRow};
 pub use policy::{ActionMode, MlpPolicy, Policy};
-pub use trainer::{Budget, Control, Diverged, LevelScore, Observer, Trainer};
+pub use rollout::Rollout;
+pub use trainer::{Budget, Control, Diverged, Observer, RolloutRecord, Trainer};

@@ -1,102 +1,47 @@
-//! A2C and PPO: rollouts of `T` steps from `B` environments, GAE advantages, and the two
-//! updates (one full-batch gradient step for A2C; clipped epochs of minibatches for PPO).
-//! In the spirit of CleanRL's single-file loops, everything an update does is here.
+//! What A2C and PPO share: separate actor and critic MLPs trained by one Adam, the
+//! collection of a rollout with them, the pieces of their losses, and the [`Learner`] that
+//! runs an update: collect, learn, go on where the rollout ended. How each learns from the
+//! rollout ([`RolloutUpdate`]) is in its own file ([`super::a2c`], [`super::ppo`]).
 
+use std::collections::HashMap;
+
+use anyhow::Result;
 use candle_core::{D, Device, Tensor};
-use rand::RngExt;
+use candle_nn::ops::log_softmax;
 
 use super::adam::Adam;
-use super::config::{Algorithm, TrainConfig};
+use super::config::TrainConfig;
+use super::experience::Experience;
+use super::learner::{Learner, LearnerState, Losses};
 use super::mlp::Mlp;
-use crate::sim::SimRng;
+use super::policy::sample_log_probs;
+use super::rollout::Rollout;
+use crate::sim::{SimRng, StepBuffers};
 
-/// One rollout, laid out time-major: row `t * envs + i` is env `i` at step `t`.
-#[derive(Debug, Clone)]
-pub struct Rollout {
-    pub steps: usize,
-    pub envs: usize,
-    pub obs_size: usize,
-    /// `steps + 1` rows of observations: the last is where the next rollout starts.
-    pub obs: Vec<f32>,
-    pub actions: Vec<u32>,
-    /// Log-probability of each action under the policy that chose it.
-    pub log_probs: Vec<f32>,
-    /// Critic values of `obs`, `steps + 1` rows.
-    pub values: Vec<f32>,
-    /// Rewards, with γ·V(final observation) already added on truncated steps.
-    pub rewards: Vec<f32>,
-    /// Whether the episode ended at this step (terminated or truncated).
-    pub dones: Vec<bool>,
-    pub advantages: Vec<f32>,
-    pub returns: Vec<f32>,
-}
-
-impl Rollout {
-    pub fn new(steps: usize, envs: usize, obs_size: usize) -> Rollout {
-        let n = steps * envs;
-        Rollout {
-            steps,
-            envs,
-            obs_size,
-            obs: vec![0.0; (steps + 1) * envs * obs_size],
-            actions: vec![0; n],
-            log_probs: vec![0.0; n],
-            values: vec![0.0; (steps + 1) * envs],
-            rewards: vec![0.0; n],
-            dones: vec![false; n],
-            advantages: vec![0.0; n],
-            returns: vec![0.0; n],
-        }
-    }
-
-    /// Observation rows of step `t` (all envs).
-    pub fn obs_at(&self, t: usize) -> &[f32] {
-        let row = self.envs * self.obs_size;
-        &self.obs[t * row..(t + 1) * row]
-    }
-
-    /// Moves the last step's observations to the front for the next rollout.
-    pub fn carry_over(&mut self) {
-        let row = self.envs * self.obs_size;
-        self.obs.copy_within(self.steps * row.., 0);
-    }
-
-    /// Generalised advantage estimation (Schulman et al. 2016). With λ = 1 this is the
-    /// n-step return of A2C, bootstrapped with V of the last observation; `dones` cut the
-    /// bootstrap (truncated steps already carry γ·V(final) in their reward).
-    pub fn compute_advantages(&mut self, gamma: f32, lambda: f32) {
-        let b = self.envs;
-        for i in 0..b {
-            let mut next_advantage = 0.0;
-            for t in (0..self.steps).rev() {
-                let k = t * b + i;
-                let alive = if self.dones[k] { 0.0 } else { 1.0 };
-                let next_value = self.values[(t + 1) * b + i];
-                let delta = self.rewards[k] + gamma * next_value * alive - self.values[k];
-                next_advantage = delta + gamma * lambda * alive * next_advantage;
-                self.advantages[k] = next_advantage;
-                self.returns[k] = next_advantage + self.values[k];
-            }
-        }
-    }
-}
-
-/// Mean losses of one update.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Losses {
-    pub policy: f32,
-    pub value: f32,
-    pub entropy: f32,
-    /// Any loss came out NaN or infinite; the update was not applied.
-    pub non_finite: bool,
-}
-
-/// Separate actor and critic MLPs trained by one Adam.
 #[derive(Debug)]
 pub struct ActorCritic {
     pub actor: Mlp,
     pub critic: Mlp,
     pub adam: Adam,
+}
+
+/// The actor's and the critic's outputs on a batch of rollout rows.
+pub struct Evaluation {
+    /// log π(a|s) of the actions taken.
+    pub log_probs: Tensor,
+    /// The mean entropy of π(·|s).
+    pub entropy: Tensor,
+    /// The value loss: mean (V(s) − return)².
+    pub value_loss: Tensor,
+}
+
+/// A minibatch of rollout rows, copied out for candle.
+pub struct Batch {
+    pub obs: Tensor,
+    pub actions: Tensor,
+    pub old_log_probs: Vec<f32>,
+    pub advantages: Vec<f32>,
+    pub returns: Tensor,
 }
 
 impl ActorCritic {
@@ -117,56 +62,119 @@ impl ActorCritic {
         })
     }
 
-    /// The update of `config.algorithm` on a rollout whose advantages are computed.
-    pub fn update(
-        &mut self,
-        r: &Rollout,
-        config: &TrainConfig,
-        rng: &mut SimRng,
-    ) -> candle_core::Result<Losses> {
-        let n = r.steps * r.envs;
-        let mut order: Vec<usize> = (0..n).collect();
-        let (epochs, minibatches) = match config.algorithm {
-            Algorithm::Ppo => (config.epochs, config.minibatches),
-            _ => (1, 1),
-        };
-        let size = n / minibatches;
-        let mut total = Losses::default();
-        let mut count = 0.0;
-        for _ in 0..epochs {
-            if minibatches > 1 {
-                shuffle(&mut order, rng);
+    /// Fills `rollout` with `rollout.steps` steps of every env of `exp`, sampling actions
+    /// from the actor, then computes its GAE advantages. Time limits are not part of the
+    /// task: truncated steps bootstrap through them with γ·V(final observation).
+    pub fn collect(
+        &self,
+        rollout: &mut Rollout,
+        exp: &mut Experience,
+        train: &TrainConfig,
+    ) -> Result<()> {
+        let (envs, o) = (rollout.envs, rollout.obs_size);
+        let gamma = train.gamma;
+        rollout.obs[..envs * o].copy_from_slice(&exp.current);
+        for t in 0..rollout.steps {
+            let (done_rows, next_rows) = rollout.obs.split_at_mut((t + 1) * envs * o);
+            let rows = &done_rows[t * envs * o..];
+            // All environments in one candle forward each for actor and critic: at 64
+            // rows that is 2.5× faster per observation than the hand-written pass
+            // (`quadseek bench policy`), which only wins one observation at a time.
+            let x = Tensor::from_slice(rows, (envs, o), &Device::Cpu)?;
+            let log_probs = log_softmax(&self.actor.forward(&x)?, D::Minus1)?.to_vec2::<f32>()?;
+            let values = self.critic.forward(&x)?.flatten_all()?.to_vec1::<f32>()?;
+            for (i, row) in log_probs.iter().enumerate() {
+                let action = sample_log_probs(row, &mut exp.sample_rng);
+                let k = t * envs + i;
+                rollout.actions[k] = action;
+                rollout.log_probs[k] = row[action as usize];
+                rollout.values[k] = values[i];
             }
-            for chunk in order.chunks_exact(size) {
-                let losses = self.minibatch(r, chunk, config)?;
-                if losses.non_finite {
-                    return Ok(losses);
+            let actions = &rollout.actions[t * envs..(t + 1) * envs];
+            let step = &mut exp.step;
+            exp.venv.step(
+                actions,
+                StepBuffers {
+                    obs: &mut next_rows[..envs * o],
+                    rewards: &mut step.rewards,
+                    terminated: &mut step.terminated,
+                    truncated: &mut step.truncated,
+                    final_obs: &mut step.final_obs,
+                    infos: &mut step.infos,
+                },
+            )?;
+            for i in 0..envs {
+                let k = t * envs + i;
+                rollout.rewards[k] = exp.step.rewards[i] * train.reward_scale;
+                rollout.dones[k] = exp.step.terminated[i] || exp.step.truncated[i];
+                exp.book(i, gamma);
+            }
+            let truncated: Vec<usize> = (0..envs).filter(|&i| exp.step.truncated[i]).collect();
+            if !truncated.is_empty() {
+                let finals: Vec<f32> = truncated
+                    .iter()
+                    .flat_map(|&i| exp.step.final_obs[i * o..(i + 1) * o].iter().copied())
+                    .collect();
+                let x = Tensor::from_vec(finals, (truncated.len(), o), &Device::Cpu)?;
+                let values = self.critic.forward(&x)?.flatten_all()?.to_vec1::<f32>()?;
+                for (&i, v) in truncated.iter().zip(&values) {
+                    rollout.rewards[t * envs + i] += gamma * v;
                 }
-                total.policy += losses.policy;
-                total.value += losses.value;
-                total.entropy += losses.entropy;
-                count += 1.0;
             }
         }
-        Ok(Losses {
-            policy: total.policy / count,
-            value: total.value / count,
-            entropy: total.entropy / count,
-            non_finite: false,
+        let last = rollout.steps;
+        let x = Tensor::from_slice(rollout.obs_at(last), (envs, o), &Device::Cpu)?;
+        let values = self.critic.forward(&x)?.flatten_all()?.to_vec1::<f32>()?;
+        rollout.values[last * envs..].copy_from_slice(&values);
+        rollout.compute_advantages(gamma, train.gae_lambda);
+        Ok(())
+    }
+
+    /// The actor's log-probabilities and entropy and the critic's value loss on `batch`.
+    pub fn evaluate(&self, batch: &Batch) -> candle_core::Result<Evaluation> {
+        let log_probs_all = log_softmax(&self.actor.forward(&batch.obs)?, D::Minus1)?;
+        let log_probs = log_probs_all.gather(&batch.actions, 1)?.squeeze(1)?;
+        let entropy = (log_probs_all.exp()? * &log_probs_all)?
+            .sum(1)?
+            .neg()?
+            .mean_all()?;
+        let values = self.critic.forward(&batch.obs)?.squeeze(1)?;
+        let value_loss = (values - &batch.returns)?.sqr()?.mean_all()?;
+        Ok(Evaluation {
+            log_probs,
+            entropy,
+            value_loss,
         })
     }
 
-    /// One gradient step on the rollout rows `rows`.
-    fn minibatch(
-        &mut self,
-        r: &Rollout,
-        rows: &[usize],
+    /// The loss to differentiate, policy + c_v/2 · value − c_e · entropy, with its parts
+    /// as numbers (`non_finite` if any is NaN or infinite).
+    pub fn total_loss(
+        policy_loss: &Tensor,
+        eval: &Evaluation,
         config: &TrainConfig,
+    ) -> candle_core::Result<(Tensor, Losses)> {
+        let loss = ((policy_loss + (&eval.value_loss * f64::from(config.value_coef / 2.0))?)?
+            - (&eval.entropy * f64::from(config.entropy_coef))?)?;
+        let mut losses = Losses {
+            policy: policy_loss.to_scalar::<f32>()?,
+            value: eval.value_loss.to_scalar::<f32>()?,
+            entropy: eval.entropy.to_scalar::<f32>()?,
+            non_finite: false,
+        };
+        losses.non_finite =
+            !(losses.policy.is_finite() && losses.value.is_finite() && losses.entropy.is_finite());
+        Ok((loss, losses))
+    }
+
+    /// One Adam step on `loss`, its gradient clipped to `max_grad_norm`; a non-finite
+    /// gradient is not applied and marks `losses` non-finite.
+    pub fn step(
+        &mut self,
+        loss: &Tensor,
+        losses: Losses,
+        max_grad_norm: f32,
     ) -> candle_core::Result<Losses> {
-        let (loss, losses) = self.loss(r, rows, config)?;
-        if losses.non_finite {
-            return Ok(losses);
-        }
         let grads = loss.backward()?;
         let norm = self.adam.grad_norm(&grads)?;
         if !norm.is_finite() {
@@ -175,19 +183,34 @@ impl ActorCritic {
                 ..losses
             });
         }
-        let scale = (f64::from(config.max_grad_norm) / (f64::from(norm) + 1e-6)).min(1.0);
+        let scale = (f64::from(max_grad_norm) / (f64::from(norm) + 1e-6)).min(1.0);
         self.adam.step(&grads, scale)?;
         Ok(losses)
     }
 
-    /// The loss of `config.algorithm` on the rollout rows `rows`, as a candle scalar to
-    /// differentiate, with its parts as numbers.
-    pub fn loss(
-        &self,
-        r: &Rollout,
-        rows: &[usize],
-        config: &TrainConfig,
-    ) -> candle_core::Result<(Tensor, Losses)> {
+    /// The actor, critic and optimiser tensors of a checkpoint.
+    pub fn tensors(&self) -> candle_core::Result<Vec<(String, Tensor)>> {
+        let mut tensors = self.actor.named_tensors("actor");
+        tensors.extend(self.critic.named_tensors("critic"));
+        tensors.extend(self.adam.state("adam")?);
+        Ok(tensors)
+    }
+
+    /// Restores what [`ActorCritic::tensors`] wrote.
+    pub fn load(
+        &mut self,
+        tensors: &std::collections::HashMap<String, Tensor>,
+    ) -> anyhow::Result<()> {
+        self.actor.load_named("actor", tensors)?;
+        self.critic.load_named("critic", tensors)?;
+        self.adam.load_state("adam", tensors)?;
+        Ok(())
+    }
+}
+
+impl Batch {
+    /// Rollout rows `rows`, in that order.
+    pub fn gather(r: &Rollout, rows: &[usize]) -> candle_core::Result<Batch> {
         let m = rows.len();
         let o = r.obs_size;
         let mut obs = Vec::with_capacity(m * o);
@@ -204,97 +227,86 @@ impl ActorCritic {
             advantages.push(r.advantages[k]);
             returns.push(r.returns[k]);
         }
-        if config.algorithm == Algorithm::Ppo && m > 1 {
-            normalise(&mut advantages);
-        }
         let dev = &Device::Cpu;
-        let obs = Tensor::from_vec(obs, (m, o), dev)?;
-        let actions = Tensor::from_vec(actions, (m, 1), dev)?;
-        let advantages = Tensor::from_vec(advantages, m, dev)?;
-        let returns = Tensor::from_vec(returns, m, dev)?;
+        Ok(Batch {
+            obs: Tensor::from_vec(obs, (m, o), dev)?,
+            actions: Tensor::from_vec(actions, (m, 1), dev)?,
+            old_log_probs,
+            advantages,
+            returns: Tensor::from_vec(returns, m, dev)?,
+        })
+    }
+}
 
-        let log_probs_all = candle_nn::ops::log_softmax(&self.actor.forward(&obs)?, D::Minus1)?;
-        let log_probs = log_probs_all.gather(&actions, 1)?.squeeze(1)?;
-        let entropy = (log_probs_all.exp()? * &log_probs_all)?
-            .sum(1)?
-            .neg()?
-            .mean_all()?;
-        let values = self.critic.forward(&obs)?.squeeze(1)?;
-        let value_loss = (values - returns)?.sqr()?.mean_all()?;
-        let policy_loss = match config.algorithm {
-            Algorithm::Ppo => {
-                let old = Tensor::from_vec(old_log_probs, m, dev)?;
-                let ratio = (log_probs - old)?.exp()?;
-                let clipped = ratio.clamp(1.0 - config.clip, 1.0 + config.clip)?;
-                let surrogate = (&ratio * &advantages)?.minimum(&(clipped * &advantages)?)?;
-                surrogate.mean_all()?.neg()?
-            }
-            _ => (log_probs * advantages)?.mean_all()?.neg()?,
+/// How an on-policy algorithm learns from a rollout whose advantages are computed.
+pub trait RolloutUpdate {
+    /// Updates `net` on `rollout` with the schedule's `train`; the mean losses
+    /// (`non_finite`, and not applied, if a loss or gradient was NaN or infinite).
+    fn learn(
+        &self,
+        net: &mut ActorCritic,
+        rollout: &Rollout,
+        train: &TrainConfig,
+        rng: &mut SimRng,
+    ) -> Result<Losses>;
+}
+
+/// An on-policy learner: the actor-critic, its rollout, and the algorithm's update.
+pub struct OnPolicy<U> {
+    pub net: ActorCritic,
+    pub rollout: Rollout,
+    update: U,
+}
+
+impl<U: RolloutUpdate> OnPolicy<U> {
+    pub fn new(
+        update: U,
+        train: &TrainConfig,
+        obs: usize,
+        actions: usize,
+        envs: usize,
+        rng: &mut SimRng,
+    ) -> Result<OnPolicy<U>> {
+        Ok(OnPolicy {
+            net: ActorCritic::new(train, obs, actions, rng)?,
+            rollout: Rollout::new(train.rollout_steps, envs, obs),
+            update,
+        })
+    }
+}
+
+impl<U: RolloutUpdate> Learner for OnPolicy<U> {
+    fn update(&mut self, exp: &mut Experience, train: &TrainConfig, learn: bool) -> Result<Losses> {
+        self.net.collect(&mut self.rollout, exp, train)?;
+        let losses = if learn {
+            self.net.adam.set_learning_rate(train.learning_rate);
+            self.update
+                .learn(&mut self.net, &self.rollout, train, &mut exp.update_rng)?
+        } else {
+            Losses::default()
         };
-        let loss = ((&policy_loss + (&value_loss * f64::from(config.value_coef / 2.0))?)?
-            - (&entropy * f64::from(config.entropy_coef))?)?;
-        let mut losses = Losses {
-            policy: policy_loss.to_scalar::<f32>()?,
-            value: value_loss.to_scalar::<f32>()?,
-            entropy: entropy.to_scalar::<f32>()?,
-            non_finite: false,
-        };
-        losses.non_finite =
-            !(losses.policy.is_finite() && losses.value.is_finite() && losses.entropy.is_finite());
-        Ok((loss, losses))
-    }
-}
-
-/// Fisher-Yates with the run's generator, so minibatches are reproducible.
-pub fn shuffle<T>(v: &mut [T], rng: &mut SimRng) {
-    for i in (1..v.len()).rev() {
-        let j = rng.random_range(0..=i);
-        v.swap(i, j);
-    }
-}
-
-/// Zero mean, unit variance (PPO's per-minibatch advantage normalisation).
-fn normalise(v: &mut [f32]) {
-    let n = v.len() as f32;
-    let mean = v.iter().sum::<f32>() / n;
-    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / n;
-    let std = var.sqrt() + 1e-8;
-    for x in v {
-        *x = (*x - mean) / std;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn gae_with_lambda_one_is_the_n_step_return() {
-        let mut r = Rollout::new(3, 1, 1);
-        r.rewards = vec![1.0, 1.0, 1.0];
-        r.values = vec![0.0, 0.0, 0.0, 10.0];
-        r.compute_advantages(0.5, 1.0);
-        // 1 + 0.5 + 0.25 + 0.125 × 10
-        assert!((r.returns[0] - 3.0).abs() < 1e-6);
-        r.dones = vec![false, true, false];
-        r.compute_advantages(0.5, 1.0);
-        assert!((r.returns[0] - 1.5).abs() < 1e-6, "cut at the episode end");
-        assert!(
-            (r.returns[2] - 6.0).abs() < 1e-6,
-            "bootstrapped from V = 10"
-        );
+        if !losses.non_finite {
+            // The next rollout starts where this one ended.
+            exp.current
+                .copy_from_slice(self.rollout.obs_at(self.rollout.steps));
+            exp.env_steps += (self.rollout.steps * self.rollout.envs) as u64;
+        }
+        Ok(losses)
     }
 
-    #[test]
-    fn shuffle_is_a_seeded_permutation() {
-        let mut a: Vec<u32> = (0..50).collect();
-        let mut b = a.clone();
-        shuffle(&mut a, &mut crate::sim::rng_from_seed(1));
-        shuffle(&mut b, &mut crate::sim::rng_from_seed(1));
-        assert_eq!(a, b);
-        let mut sorted = a.clone();
-        sorted.sort();
-        assert_eq!(sorted, (0..50).collect::<Vec<_>>());
-        assert_ne!(a, sorted);
+    fn acting_net(&self) -> &Mlp {
+        &self.net.actor
+    }
+
+    fn last_rollout(&self) -> Option<&Rollout> {
+        Some(&self.rollout)
+    }
+
+    fn save(&self) -> Result<(Vec<(String, Tensor)>, LearnerState)> {
+        Ok((self.net.tensors()?, LearnerState::default()))
+    }
+
+    fn load(&mut self, tensors: &HashMap<String, Tensor>, _: &LearnerState) -> Result<()> {
+        self.net.load(tensors)
     }
 }

@@ -4,6 +4,7 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::config::Algorithm;
 use super::mlp::MlpWeights;
 use crate::sim::SimRng;
 
@@ -48,6 +49,16 @@ pub enum OutputKind {
     Logits,
     /// Action values (DQN): greedy takes the best; sampling is ε-greedy.
     QValues,
+}
+
+impl OutputKind {
+    /// What the acting network of `algorithm` outputs.
+    pub fn of(algorithm: Algorithm) -> OutputKind {
+        match algorithm {
+            Algorithm::Dqn => OutputKind::QValues,
+            Algorithm::A2c | Algorithm::Ppo => OutputKind::Logits,
+        }
+    }
 }
 
 /// A policy over a hand-written MLP forward pass: one observation at a time (evaluation,

@@ -5,13 +5,16 @@
 //! - [`render`]: the instanced wgpu pipeline (`shaders/world.wgsl`) and its egui callback.
 //! - [`gpu`] and [`offscreen`]: headless devices with an explicit adapter, and renders to
 //!   images through the same pipeline and egui renderer as the window.
-//! - [`sandbox`], [`controls`], [`runner`]: the model, the key mapping and the run worker.
-//! - [`ui`]: the egui frame; [`window`]: winit plumbing around it.
+//! - [`sandbox`], [`playback`], [`controls`], [`runner`]: the model, play/pause/speed and
+//!   the steps a frame asks for, the key mapping, and the run worker (none of them draws).
+//! - [`ui`]: the egui frame, a file per panel, and the training form's job
+//!   ([`ui::job_form`]); [`window`]: winit plumbing around it.
 
 pub mod camera;
 pub mod controls;
 pub mod gpu;
 pub mod offscreen;
+pub mod playback;
 pub mod render;
 pub mod runner;
 pub mod sandbox;
@@ -21,5 +24,6 @@ pub mod window;
 
 pub use gpu::AdapterChoice;
 pub use offscreen::Offscreen;
+pub use playback::Playback;
 pub use sandbox::Sandbox;
 pub use ui::SandboxApp;

@@ -9,7 +9,8 @@ use image::RgbaImage;
 use super::camera::Camera;
 use super::gpu::{self, AdapterChoice};
 use super::render::WorldRenderer;
-use super::scene::{Scene, palette};
+use super::scene::Scene;
+use crate::palette;
 
 /// Puts a [`WorldRenderer`] where egui-wgpu's paint callbacks find it.
 pub fn install_world_renderer(state: &egui_wgpu::RenderState) {

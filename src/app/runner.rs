@@ -185,8 +185,9 @@ impl Worker {
         match kind {
             JobKind::Train(run) => {
                 let mut trainer = Trainer::new(*run, &dir)?;
-                let mut log = telemetry
-                    .map(|t| TrainLog::new(t, trainer.run_config(), RERUN_EPISODE_EVERY, 0));
+                let mut log = telemetry.map(|telemetry| {
+                    TrainLog::new(telemetry, trainer.run_config(), RERUN_EPISODE_EVERY, 0)
+                });
                 let chunks = Chunks::new(budget);
                 while !self.stopped() {
                     let Some(chunk) = chunks.next(trainer.env_steps(), trainer.episodes()) else {
@@ -210,8 +211,14 @@ impl Worker {
             }
             JobKind::Ued(config) => {
                 let mut run = UedRun::new(*config, &dir)?;
-                let mut log = telemetry
-                    .map(|t| UedLog::new(t, run.config(), run.protagonist(), RERUN_EPISODE_EVERY));
+                let mut log = telemetry.map(|telemetry| {
+                    UedLog::new(
+                        telemetry,
+                        run.config(),
+                        run.protagonist(),
+                        RERUN_EPISODE_EVERY,
+                    )
+                });
                 let chunks = Chunks::new(budget);
                 while !self.stopped() {
                     let Some(chunk) = chunks.next(run.env_steps(), run.protagonist().episodes())
@@ -262,24 +269,14 @@ impl Chunks {
 
     /// The next chunk for a run at `env_steps` and `episodes`, or `None` when spent.
     fn next(&self, env_steps: u64, episodes: u64) -> Option<Budget> {
-        let steps_cap = match (
-            self.budget.env_steps,
-            self.budget.episodes,
-            self.budget.max_minutes,
-        ) {
-            (None, None, None) => Some(crate::agent::trainer::DEFAULT_ENV_STEPS),
-            (s, ..) => s,
-        };
+        if self.budget.spent(env_steps, episodes, self.start) {
+            return None;
+        }
+        let steps_cap = self.budget.steps_cap();
         let minutes_left = self
             .budget
             .max_minutes
             .map(|m| m - self.start.elapsed().as_secs_f64() / 60.0);
-        let spent = steps_cap.is_some_and(|s| env_steps >= s)
-            || self.budget.episodes.is_some_and(|e| episodes >= e)
-            || minutes_left.is_some_and(|m| m <= 0.0);
-        if spent {
-            return None;
-        }
         let chunk_end = env_steps + POLICY_EVERY_STEPS;
         Some(Budget {
             env_steps: Some(steps_cap.map_or(chunk_end, |s| s.min(chunk_end))),

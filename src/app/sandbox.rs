@@ -8,7 +8,7 @@ use glam::Vec2;
 
 use crate::agent::{ActionMode, MlpPolicy, Policy, RunConfig, checkpoint};
 use crate::sim::level::{Feasibility, shortest_path};
-use crate::sim::{Env, Level, Outcome, SimConfig, StepInfo};
+use crate::sim::{Env, Level, LevelSource, Outcome, SimConfig, StepInfo};
 
 /// Who picks the actions.
 pub enum Pilot {
@@ -35,8 +35,10 @@ pub struct EpisodeEnd {
 }
 
 pub struct Sandbox {
-    /// The parameters being edited; `env` is rebuilt from them by [`Sandbox::apply`].
+    /// The parameters being edited; `env` is rebuilt from them by [`Sandbox::rebuild`].
     pub config: SimConfig,
+    /// What is flown: levels generated from `config`, or a loaded level.
+    pub source: LevelSource,
     pub seed: u64,
     env: Env,
     pub pilot: Pilot,
@@ -55,9 +57,11 @@ pub struct Sandbox {
 
 impl Sandbox {
     pub fn new(config: SimConfig, seed: u64) -> Result<Sandbox> {
-        let env = Env::new(config.clone(), seed)?;
+        let source = LevelSource::Generated;
+        let env = Env::new(config.clone(), source.clone(), seed)?;
         let mut sandbox = Sandbox {
             config,
+            source,
             seed,
             env,
             pilot: Pilot::Keyboard,
@@ -77,17 +81,24 @@ impl Sandbox {
         &self.env
     }
 
-    /// Rebuilds the env from the edited config and seed; on error the old env stays.
-    pub fn apply(&mut self) -> Result<()> {
-        self.env = Env::new(self.config.clone(), self.seed)?;
+    /// Rebuilds the env from the edited config, source and seed (a loaded level stays);
+    /// on error the old env stays.
+    pub fn rebuild(&mut self) -> Result<()> {
+        self.env = Env::new(self.config.clone(), self.source.clone(), self.seed)?;
         self.start_episode();
         Ok(())
     }
 
-    /// Draws a new level with the next seed.
+    /// Draws a new level from the config with the next seed (leaving a loaded level).
     pub fn regenerate(&mut self) -> Result<()> {
         self.seed = self.seed.wrapping_add(1);
-        self.apply()
+        self.generate()
+    }
+
+    /// Flies levels generated from the config from now on.
+    pub fn generate(&mut self) -> Result<()> {
+        let loaded = std::mem::replace(&mut self.source, LevelSource::Generated);
+        self.rebuild().inspect_err(|_| self.source = loaded)
     }
 
     /// A new episode: a new layout if the config re-places obstacles.
@@ -106,13 +117,11 @@ impl Sandbox {
         self.refresh_probabilities();
     }
 
-    /// Flies this level (its size replaces the config's).
+    /// Flies this level from now on, with the config's sensors and rules.
     pub fn load_level(&mut self, level: Level) -> Result<()> {
-        let mut config = self.config.clone();
-        (config.width, config.height) = (level.width, level.height);
-        config.obstacles = level.obstacles.len();
-        self.env = Env::from_level(config.clone(), level)?;
-        self.config = config;
+        let source = LevelSource::Level(level);
+        self.env = Env::new(self.config.clone(), source.clone(), self.seed)?;
+        self.source = source;
         self.start_episode();
         Ok(())
     }
@@ -156,7 +165,7 @@ impl Sandbox {
                 ..run.sim.clone()
             };
             self.config = adopted;
-            self.apply()?;
+            self.rebuild()?;
             note.push_str("; switched to the sensors and actions it was trained with");
         }
         self.install_policy(policy, run, dir);
@@ -256,14 +265,7 @@ impl Sandbox {
         self.path
             .get_or_insert_with(|| {
                 let side = env.config().object_size;
-                shortest_path(
-                    env.level(),
-                    &Feasibility {
-                        drone_size: side,
-                        target_size: side,
-                        resolution: None,
-                    },
-                )
+                shortest_path(env.level(), &Feasibility::for_object_size(side))
             })
             .as_deref()
     }
@@ -272,20 +274,7 @@ impl Sandbox {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::level::{DroneStart, TargetSpec};
-
-    fn open_level() -> Level {
-        Level::empty(
-            250.0,
-            200.0,
-            DroneStart {
-                x: 40.0,
-                y: 100.0,
-                angle_deg: 0.0,
-            },
-            TargetSpec { x: 200.0, y: 100.0 },
-        )
-    }
+    use crate::sim::level::open_test_level as open_level;
 
     #[test]
     fn steps_move_the_drone_and_book_the_episode() {
@@ -310,11 +299,29 @@ mod tests {
     }
 
     #[test]
+    fn a_loaded_level_stays_through_sensor_edits_until_a_new_one_is_drawn() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        sandbox.load_level(open_level()).unwrap();
+        assert_eq!(
+            sandbox.config,
+            SimConfig::default(),
+            "the generator is kept"
+        );
+        sandbox.config.rays = 5;
+        sandbox.rebuild().unwrap();
+        assert_eq!(sandbox.env().level(), &open_level());
+        assert_eq!(sandbox.env().lidar().readings().len(), 5);
+        sandbox.regenerate().unwrap();
+        assert_eq!(sandbox.source, LevelSource::Generated);
+        assert_eq!(sandbox.env().level().width, SimConfig::default().width);
+    }
+
+    #[test]
     fn bad_config_keeps_the_old_env() {
         let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
         let before = sandbox.env().level().clone();
         sandbox.config.rays = 0;
-        let err = sandbox.apply().unwrap_err().to_string();
+        let err = sandbox.rebuild().unwrap_err().to_string();
         assert!(err.contains("rays"), "{err}");
         assert_eq!(sandbox.env().level(), &before);
     }

@@ -5,26 +5,8 @@
 
 use glam::Vec2;
 
+use crate::palette;
 use crate::sim::Env;
-
-/// Linear-in-the-framebuffer RGBA colours (the target is not sRGB; see `shaders/world.wgsl`).
-pub mod palette {
-    pub const OUTSIDE: [f32; 4] = [0.10, 0.11, 0.13, 1.0];
-    pub const FLOOR: [f32; 4] = [0.93, 0.93, 0.90, 1.0];
-    pub const WALL: [f32; 4] = [0.28, 0.30, 0.34, 1.0];
-    pub const OBSTACLE: [f32; 4] = [0.42, 0.36, 0.30, 1.0];
-    pub const TARGET: [f32; 4] = [0.15, 0.68, 0.30, 1.0];
-    pub const DRONE: [f32; 4] = [0.16, 0.40, 0.85, 1.0];
-    pub const RAY: [f32; 4] = [0.95, 0.45, 0.10, 1.0];
-    pub const RAY_HIT: [f32; 4] = [0.85, 0.10, 0.10, 1.0];
-    pub const TRAIL: [f32; 4] = [0.16, 0.40, 0.85, 0.55];
-    pub const PATH: [f32; 4] = [0.55, 0.20, 0.70, 0.85];
-
-    /// The same colour as 8-bit RGBA, as it lands in a rendered image.
-    pub fn to_rgba8(c: [f32; 4]) -> [u8; 4] {
-        c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-    }
-}
 
 /// Shapes of [`Quad::shape`], matching the `SHAPE_*` constants of the shader.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -16,8 +16,8 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 use super::offscreen::install_world_renderer;
-use super::scene::palette;
 use super::ui::SandboxApp;
+use crate::palette;
 
 struct Running {
     window: Arc<Window>,

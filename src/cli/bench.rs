@@ -10,11 +10,11 @@ use rand_pcg::Pcg32;
 
 use candle_core::{Device, Tensor};
 use quadseek::agent::mlp::Mlp;
-use quadseek::agent::{Algorithm, Budget, Control, EnvSpec, RunConfig, TrainConfig, Trainer};
+use quadseek::agent::{Algorithm, Budget, Control, RunConfig, TrainConfig, Trainer};
 use quadseek::sim::level::generate;
 use quadseek::sim::lidar::{Lidar, reference_scan};
 use quadseek::sim::world::Nearby;
-use quadseek::sim::{SimConfig, VecBuffers, VecEnv, derive_seed};
+use quadseek::sim::{LevelSource, SimConfig, VecBuffers, VecEnv, derive_seed};
 
 use super::sim_args::SimArgs;
 
@@ -142,7 +142,12 @@ fn bench_sim(args: &SimBench) -> Result<()> {
     for t in 0..args.threads {
         let envs = args.envs / args.threads + usize::from(t < args.envs % args.threads);
         let steps = args.steps / args.threads as u64;
-        let env = VecEnv::new(&config, envs, derive_seed(args.seed, t as u64))?;
+        let env = VecEnv::for_source(
+            &config,
+            &LevelSource::Generated,
+            envs,
+            derive_seed(args.seed, t as u64),
+        )?;
         workers.push((env, steps));
     }
     let start = Instant::now();
@@ -303,7 +308,7 @@ fn bench_train(args: &TrainBench) -> Result<()> {
         train.hidden = h.clone();
     }
     let dir = std::env::temp_dir().join(format!("quadseek-bench-train-{}", std::process::id()));
-    let run = RunConfig::new(0, EnvSpec::Single, sim, train.clone());
+    let run = RunConfig::new(0, LevelSource::Generated, sim, train.clone());
     println!(
         "{} on {}×{}, {} obstacles, hidden {:?}, {} envs × {} steps per update",
         args.algo,

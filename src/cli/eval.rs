@@ -6,15 +6,16 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
-use quadseek::agent::{ActionMode, MlpPolicy, RunConfig, load_policy};
+use quadseek::agent::ActionMode;
+use quadseek::agent::checkpoint::read_config;
+use quadseek::eval::report::{self, Results, Training};
+use quadseek::eval::{
+    EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, evaluate_run,
+    levels::load_suite, thesis_grid,
+};
 use quadseek::telemetry::Telemetry;
 
 use super::rerun_args::RerunArgs;
-use quadseek::eval::report::{self, GridHeader, GridResults, SuiteResults, Training};
-use quadseek::eval::{
-    EvalOptions, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, evaluate_grid, evaluate_suite,
-    levels::load_suite, thesis_grid,
-};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum GridName {
@@ -82,74 +83,96 @@ pub fn run(args: EvalArgs) -> Result<()> {
         bail!("--episodes and --levels-per-cell must be at least 1");
     }
     let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;
-    let (run, policy) = load_policy(&dir, None, args.seed)?;
-    if let Some(t) = &telemetry {
-        t.config(&serde_json::to_string_pretty(&run)?)?;
-    }
-    let options = EvalOptions {
-        mode: args.mode,
-        episodes_per_level: args.episodes,
-        seed: args.seed,
-        threads: args.threads,
-        save_trajectories: args.save_trajectories,
-        gamma: run.train.gamma,
-    };
-    let training = Training::of_run(&dir, &run);
-    let name = dir.display().to_string();
-    match &args.levels {
+    // The levels are drawn for the policy's own object size.
+    let object_size = read_config(&dir)?.sim.object_size;
+    let grid;
+    let suite;
+    let levels = match &args.levels {
         Some(path) => {
-            let results = suite(&run, &policy, path, &options, name, training)?;
-            report::write_suite(&out, &results.0, &results.1)?;
-            if let Some(t) = &mut telemetry {
-                for l in &results.0.levels {
-                    t.scalar(&format!("eval/{}/success_factor", l.file), l.success_factor)?;
-                }
-                t.scalar("eval/mean_success_factor", results.0.mean_success_factor)?;
-                log_figures(t, &out, &results.1, run.sim.object_size)?;
+            suite = load_suite(path, object_size)
+                .with_context(|| format!("cannot load the levels at {}", path.display()))?;
+            EvalLevels::Suite(&suite)
+        }
+        None => {
+            grid = thesis_grid(args.levels_per_cell, object_size, args.grid_seed)?;
+            EvalLevels::Grid {
+                cells: &grid,
+                grid_seed: args.grid_seed,
+                levels_per_cell: args.levels_per_cell,
             }
-            for l in &results.0.levels {
+        }
+    };
+    let eval = RunEval {
+        policy: &dir,
+        name: dir.display().to_string(),
+        levels,
+        options: EvalOptions {
+            mode: args.mode,
+            episodes_per_level: args.episodes,
+            seed: args.seed,
+            threads: args.threads,
+            save_trajectories: args.save_trajectories,
+            ..EvalOptions::default()
+        },
+        out: &out,
+    };
+    let evaluated = evaluate_run(&eval, |run| Training::of_run(&dir, run))?;
+    let (scalars, mean) = success_factors(&evaluated.results);
+    if let Some(t) = &mut telemetry {
+        t.config(&serde_json::to_string_pretty(&evaluated.run)?)?;
+        for (path, value) in &scalars {
+            t.scalar(path, *value)?;
+        }
+        t.scalar("eval/mean_success_factor", mean)?;
+        let object_size = evaluated.run.sim.object_size;
+        log_figures(t, &out, &evaluated.trajectories, object_size)?;
+    }
+    match &evaluated.results {
+        Results::Suite(results) => {
+            for l in &results.levels {
                 println!(
                     "{}: {}/{} ({:.0} steps)",
                     l.file, l.successes, l.episodes, l.steps
                 );
             }
-            println!("mean_success_factor: {:.3}", results.0.mean_success_factor);
         }
-        None => {
-            let grid = thesis_grid(args.levels_per_cell, run.sim.object_size, args.grid_seed)?;
-            let cells = evaluate_grid(&run.sim, &grid, &options, |s| policy.with_seed(s))?;
-            let header = GridHeader {
-                policy: name,
-                grid_seed: args.grid_seed,
-                levels_per_cell: args.levels_per_cell,
-                episodes_per_level: args.episodes,
-                mode: args.mode,
-                training,
-            };
-            let results = GridResults::new(header, &cells);
-            let trajectories: Vec<_> = cells.into_iter().flat_map(|c| c.trajectories).collect();
-            report::write_grid(&out, &results, &trajectories)?;
-            if let Some(t) = &mut telemetry {
-                for c in &results.cells {
-                    t.scalar(
-                        &format!("eval/env_{}/success_factor", c.env),
-                        c.success_factor,
-                    )?;
-                }
-                t.scalar("eval/mean_success_factor", results.mean_success_factor)?;
-                log_figures(t, &out, &trajectories, run.sim.object_size)?;
-            }
+        Results::Grid(results) => {
             for c in &results.cells {
                 println!(
                     "env {}: {:.3} [{:.2}, {:.2}]",
                     c.env, c.success_factor, c.ci95[0], c.ci95[1]
                 );
             }
-            println!("mean_success_factor: {:.3}", results.mean_success_factor);
         }
     }
+    println!("mean_success_factor: {mean:.3}");
     println!("wrote {}", out.join(report::RESULTS_FILE).display());
     Ok(())
+}
+
+/// Each level's or cell's success factor under its rerun path, and the mean.
+fn success_factors(results: &Results) -> (Vec<(String, f64)>, f64) {
+    match results {
+        Results::Suite(r) => (
+            r.levels
+                .iter()
+                .map(|l| (format!("eval/{}/success_factor", l.file), l.success_factor))
+                .collect(),
+            r.mean_success_factor,
+        ),
+        Results::Grid(r) => (
+            r.cells
+                .iter()
+                .map(|c| {
+                    (
+                        format!("eval/env_{}/success_factor", c.env),
+                        c.success_factor,
+                    )
+                })
+                .collect(),
+            r.mean_success_factor,
+        ),
+    }
 }
 
 /// The report's figures as images and each kept trajectory as an episode, the k-th at
@@ -174,26 +197,4 @@ fn log_figures(
         t.episode(trajectory, object_size)?;
     }
     t.finish()
-}
-
-fn suite(
-    run: &RunConfig,
-    policy: &MlpPolicy,
-    path: &Path,
-    options: &EvalOptions,
-    name: String,
-    training: Option<Training>,
-) -> Result<(SuiteResults, Vec<quadseek::eval::Trajectory>)> {
-    let levels = load_suite(path, run.sim.object_size)
-        .with_context(|| format!("cannot load the levels at {}", path.display()))?;
-    let outcomes = evaluate_suite(&run.sim, &levels, options, |s| policy.with_seed(s))?;
-    let results = SuiteResults::new(
-        name,
-        options.episodes_per_level,
-        options.mode,
-        training,
-        &outcomes,
-    );
-    let trajectories = outcomes.into_iter().flat_map(|l| l.trajectories).collect();
-    Ok((results, trajectories))
 }

@@ -1,4 +1,5 @@
-//! `quadseek experiment thesis`: the thesis's whole protocol in one command.
+//! `quadseek experiment thesis|ued`: a whole protocol in one command, the thesis's or the
+//! comparison of the UED methods.
 
 use std::path::PathBuf;
 

@@ -49,11 +49,7 @@ pub fn run(command: LevelCommand) -> Result<ExitCode> {
     match command {
         LevelCommand::Gen(args) => {
             let config = args.sim.single_config()?;
-            let params = Feasibility {
-                drone_size: config.object_size,
-                target_size: config.object_size,
-                resolution: None,
-            };
+            let params = Feasibility::for_object_size(config.object_size);
             let mut level = generate(&config, args.seed)?;
             if args.feasible {
                 let mut draw = 0;
@@ -85,11 +81,7 @@ pub fn run(command: LevelCommand) -> Result<ExitCode> {
         }
         LevelCommand::Check(args) => {
             let level = Level::load(&args.file, args.object_size)?;
-            let params = Feasibility {
-                drone_size: args.object_size,
-                target_size: args.object_size,
-                resolution: None,
-            };
+            let params = Feasibility::for_object_size(args.object_size);
             if feasible_with(&level, &params) {
                 println!("feasible");
                 Ok(ExitCode::SUCCESS)

@@ -12,7 +12,7 @@ use quadseek::agent::ActionMode;
 use quadseek::app::scene::{Layers, Scene};
 use quadseek::app::ui::Tab;
 use quadseek::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp};
-use quadseek::sim::{Level, SimConfig};
+use quadseek::sim::{EnvPreset, Level, SimConfig};
 
 use super::sim_args::SimArgs;
 
@@ -183,7 +183,10 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
 
     // The world with its rays, env 3.3, a policy part-way through an episode.
     let mut sandbox = Sandbox::new(
-        SimConfig::preset("3.3".parse().map_err(anyhow::Error::msg)?),
+        SimConfig::default().with_preset(EnvPreset {
+            size: 3,
+            density: 3,
+        }),
         5,
     )?;
     sandbox.load_policy(&args.policy)?;
@@ -212,8 +215,8 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
     let run_dir = std::env::temp_dir().join(format!("quadseek-screenshots-{}", std::process::id()));
     let mut app = SandboxApp::new(Sandbox::new(SimConfig::default(), 1)?);
     app.tab = Tab::Training;
-    app.training.million_steps = args.training_steps as f64 / 1e6;
-    app.training.out_dir = run_dir.display().to_string();
+    app.training.form.million_steps = args.training_steps as f64 / 1e6;
+    app.training.form.out_dir = run_dir.display().to_string();
     app.start_job();
     if app.training.job.is_none() {
         bail!("the training run did not start: {}", app.training.status);

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use quadseek::sim::config::obstacles_for_density;
-use quadseek::sim::{ActionSet, EnvPreset, LidarMode, SimConfig, Spawn, StateType};
+use quadseek::sim::{ActionSet, EnvPreset, LevelSource, LidarMode, SimConfig, Spawn, StateType};
 
 /// A grid cell, or the whole grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,6 +27,14 @@ impl std::str::FromStr for EnvChoice {
 }
 
 impl EnvChoice {
+    /// Where a run on this choice gets its levels.
+    pub fn source(self) -> LevelSource {
+        match self {
+            EnvChoice::Cell(_) => LevelSource::Generated,
+            EnvChoice::Grid => LevelSource::Grid,
+        }
+    }
+
     /// The cell whose size and density fill the config (env 2.2 stands for the grid's
     /// per-episode cells).
     fn preset(self) -> EnvPreset {
@@ -50,7 +58,8 @@ pub struct SimArgs {
     /// A TOML or JSON simulation config; flags given here override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// World width in pixels (keeps the preset's density unless --obstacles is given).
+    /// World width in pixels (keeps the density of the preset or the --config file unless
+    /// --obstacles is given).
     #[arg(long)]
     pub width: Option<f32>,
     /// World height in pixels.
@@ -115,7 +124,12 @@ impl SimArgs {
     pub fn config(&self) -> Result<SimConfig> {
         let mut c = match &self.config {
             Some(path) => SimConfig::load(path)?,
-            None => SimConfig::preset(self.env.preset()),
+            None => SimConfig::default().with_preset(self.env.preset()),
+        };
+        // A resized world keeps the density of the file's world, or of the preset's cell.
+        let density = match &self.config {
+            Some(_) => (c.obstacles as f32 * c.object_size * c.object_size) / (c.width * c.height),
+            None => self.env.preset().density_fraction(),
         };
         let resized = self.width.is_some() || self.height.is_some() || self.object_size.is_some();
         if let Some(v) = self.width {
@@ -129,12 +143,7 @@ impl SimArgs {
         }
         c.obstacles = match self.obstacles {
             Some(n) => n,
-            None if resized => obstacles_for_density(
-                c.width,
-                c.height,
-                self.env.preset().density_fraction(),
-                c.object_size,
-            ),
+            None if resized => obstacles_for_density(c.width, c.height, density, c.object_size),
             None => c.obstacles,
         };
         if let Some(v) = self.rays {

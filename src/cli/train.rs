@@ -3,23 +3,21 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::ProgressBar;
 
-use quadseek::agent::checkpoint::{CHECKPOINT_FILE, CONFIG_FILE, METRICS_FILE, POLICY_FILE};
-use quadseek::agent::{
-    Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer,
-};
+use quadseek::agent::checkpoint::{CHECKPOINT_FILE, RUN_FILES};
+use quadseek::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
 use quadseek::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
 use quadseek::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
-use quadseek::sim::Level;
+use quadseek::sim::{Level, LevelSource};
 
 use quadseek::telemetry::{Logged, TrainLog};
 
 use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
-use super::sim_args::{BudgetArgs, EnvChoice, SimArgs};
+use super::sim_args::{BudgetArgs, SimArgs};
 
 #[derive(Args, Debug)]
 pub struct TrainArgs {
@@ -78,18 +76,13 @@ pub fn run(args: TrainArgs) -> Result<()> {
             Trainer::resume(&dir)?
         }
         None => {
-            let mut sim = args.sim.config()?;
-            let env = match (&args.level, args.sim.env) {
-                (Some(path), _) => {
-                    let level = Level::load(path, sim.object_size)?;
-                    (sim.width, sim.height) = (level.width, level.height);
-                    EnvSpec::Level(level)
-                }
-                (None, EnvChoice::Grid) => EnvSpec::Grid,
-                (None, EnvChoice::Cell(_)) => EnvSpec::Single,
+            let sim = args.sim.config()?;
+            let env = match &args.level {
+                Some(path) => LevelSource::Level(Level::load(path, sim.object_size)?),
+                None => args.sim.env.source(),
             };
             let train = args.train_config();
-            train.validate().map_err(anyhow::Error::msg)?;
+            train.validate()?;
             let out = args
                 .out
                 .clone()
@@ -170,7 +163,7 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
     let mut policy = trainer.policy()?;
     let seed = quadseek::sim::derive_seed(run.seed, 0xE7A1);
     match run.env {
-        EnvSpec::Level(level) => {
+        LevelSource::Level(level) => {
             let mut env = quadseek::sim::Env::from_level(run.sim.clone(), level.clone())?;
             let tally = quadseek::eval::evaluate_env(
                 &mut policy,
@@ -188,7 +181,7 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
             );
             println!("greedy_success_factor: {:.3}", tally.success_factor());
         }
-        EnvSpec::Single => {
+        LevelSource::Generated => {
             let options = EvalOptions::default();
             let tally =
                 evaluate_fresh(&run.sim, episodes, seed, &options, |s| policy.with_seed(s))?;
@@ -198,7 +191,7 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
             );
             println!("greedy_success_factor: {:.3}", tally.success_factor());
         }
-        EnvSpec::Grid => {
+        LevelSource::Grid => {
             let grid = thesis_grid(episodes, run.sim.object_size, seed)?;
             let cells = evaluate_grid(&run.sim, &grid, &EvalOptions::default(), |s| {
                 policy.with_seed(s)
@@ -225,15 +218,5 @@ fn copy_run(from: &Path, to: &Path) -> Result<()> {
     if !from.join(CHECKPOINT_FILE).exists() {
         bail!("{} holds no checkpoint to resume from", from.display());
     }
-    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
-    for name in [CONFIG_FILE, CHECKPOINT_FILE, POLICY_FILE, METRICS_FILE] {
-        std::fs::copy(from.join(name), to.join(name)).with_context(|| {
-            format!(
-                "cannot copy {} to {}",
-                from.join(name).display(),
-                to.display()
-            )
-        })?;
-    }
-    Ok(())
+    quadseek::fsutil::copy_files(from, to, &RUN_FILES)
 }

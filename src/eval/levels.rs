@@ -32,24 +32,13 @@ pub struct GridCell {
     pub levels: Vec<Level>,
 }
 
-/// The A* check of a level flown by a drone and a target of `object_size`.
-pub fn feasibility(object_size: f32) -> Feasibility {
-    Feasibility {
-        drone_size: object_size,
-        target_size: object_size,
-        resolution: None,
-    }
-}
-
 /// The level config of a grid cell: its size and obstacle count, the thesis's random spawn.
 pub fn cell_config(preset: EnvPreset, object_size: f32) -> SimConfig {
     SimConfig {
-        width: preset.width(),
-        height: preset.height(),
-        obstacles: preset.obstacle_count(object_size),
         object_size,
         ..SimConfig::default()
     }
+    .with_preset(preset)
 }
 
 /// The nine cells of the test grid, `per_cell` feasible levels each (the A* check),
@@ -90,7 +79,7 @@ fn draw_feasible(
     count: u32,
     seed_of: impl Fn(u64) -> u64,
 ) -> Result<Vec<Level>, String> {
-    let feasibility = feasibility(config.object_size);
+    let feasibility = Feasibility::for_object_size(config.object_size);
     let mut levels = Vec::with_capacity(count as usize);
     let mut draw = 0u64;
     while levels.len() < count as usize {

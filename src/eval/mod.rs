@@ -3,13 +3,17 @@
 //! figures and reports.
 //!
 //! - [`levels`]: which levels are flown (the grid's fixed seeds, the A* check, level files).
-//! - [`runner`]: flying them on all cores, deterministically.
+//! - [`runner`]: flying them on all cores, deterministically, and the one episode loop
+//!   every evaluation flies.
 //! - [`stats`]: outcome counts and intervals.
 //! - [`report`]: `results.json`, `summary.md`, heatmaps, boxplots and comparisons.
+//! - [`run`]: a trained run's policy loaded, evaluated and reported in one call
+//!   ([`evaluate_run`]).
 //! - [`trajectory`]: recorded episodes for the app and rerun.
 
 pub mod levels;
 pub mod report;
+pub mod run;
 pub mod runner;
 pub mod stats;
 pub mod trajectory;
@@ -19,9 +23,10 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 use crate::agent::{ActionMode, Policy};
-use crate::sim::{Env, EnvPreset, Outcome, SimConfig, SimError};
+use crate::sim::{Env, EnvPreset, SimConfig, SimError};
 
 pub use levels::{GridCell, NamedLevel, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, thesis_grid};
+pub use run::{EvalLevels, RunEval, RunEvaluation, evaluate_run};
 pub use runner::{EvalOptions, fly_levels};
 pub use stats::{EpisodeSummary, Tally, wilson_interval};
 pub use trajectory::{Trajectory, TrajectoryStep};
@@ -158,28 +163,11 @@ pub fn evaluate_env(
 ) -> Result<Tally, SimError> {
     let gamma = EvalOptions::default().gamma;
     let mut tally = Tally::default();
-    let mut action = [0u32];
     for k in 0..episodes {
         if k > 0 {
             env.reset(None)?;
         }
-        let (mut discounted, mut discount) = (0.0f32, 1.0f32);
-        loop {
-            policy.act(env.observation(), mode, &mut action);
-            let step = env.step(action[0])?;
-            discounted += discount * step.reward;
-            discount *= gamma;
-            let info = step.info;
-            if info.outcome != Outcome::Running {
-                tally.add(&EpisodeSummary {
-                    outcome: info.outcome,
-                    steps: info.episode_steps,
-                    episode_return: info.episode_return,
-                    discounted_return: discounted,
-                });
-                break;
-            }
-        }
+        tally.add(&runner::fly_episode(env, policy, mode, gamma, None)?);
     }
     Ok(tally)
 }

@@ -1,5 +1,7 @@
 //! What an evaluation writes: `results.json`, `summary.md`, `heatmap.png`, `boxplot.png`
-//! and recorded trajectories; and the side-by-side comparison of several evaluations.
+//! and recorded trajectories; the side-by-side comparison of several evaluations; and what
+//! a training run's folder says of its training (the results' [`Training`], its learning
+//! curve).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -11,9 +13,10 @@ use super::trajectory::Trajectory;
 use super::{CellOutcome, LevelOutcome, Tally, wilson_interval};
 use crate::agent::checkpoint::METRICS_FILE;
 use crate::agent::metrics::read_metrics;
-use crate::agent::{ActionMode, EnvSpec, RunConfig};
+use crate::agent::{ActionMode, RunConfig};
+use crate::fsutil::{read_json, write_json};
 use crate::plot::{Heatmap, boxplot, heatmaps};
-use crate::sim::EnvPreset;
+use crate::sim::{EnvPreset, LevelSource};
 
 pub const RESULTS_FILE: &str = "results.json";
 pub const SUMMARY_FILE: &str = "summary.md";
@@ -45,8 +48,8 @@ impl Training {
     }
 }
 
-/// A run's training env: its grid cell's name when it matches one.
-/// The learning curve a training run writes next to its metrics.
+/// A run's learning curve in its folder: `quadseek train` and the app's training draw it
+/// there when they finish, and `quadseek curve` redraws it ([`draw_learning_curve`]).
 pub const LEARNING_CURVE_FILE: &str = "learning_curve.png";
 
 /// Draws a run's learning curve from its `metrics.csv` into `out`.
@@ -62,16 +65,14 @@ pub fn draw_learning_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()
         .with_context(|| format!("cannot draw {}", out.display()))
 }
 
+/// A run's training env: `grid`, `level`, or for a single config its grid cell's name when
+/// it matches one (`2.2`), else `WIDTH×HEIGHT/OBSTACLES`.
 pub fn env_name(run: &RunConfig) -> String {
     match &run.env {
-        EnvSpec::Grid => "grid".into(),
-        EnvSpec::Level(_) => "level".into(),
-        EnvSpec::Single => EnvPreset::grid()
-            .find(|p| {
-                p.width() == run.sim.width
-                    && p.height() == run.sim.height
-                    && p.obstacle_count(run.sim.object_size) == run.sim.obstacles
-            })
+        LevelSource::Grid => "grid".into(),
+        LevelSource::Level(_) => "level".into(),
+        LevelSource::Generated => EnvPreset::grid()
+            .find(|&p| run.sim.is_preset(p))
             .map_or_else(
                 || format!("{}×{}/{}", run.sim.width, run.sim.height, run.sim.obstacles),
                 |p| p.to_string(),
@@ -375,11 +376,6 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
-    let json = serde_json::to_string_pretty(value).context("cannot serialise the results")?;
-    write_text(path, &json)
-}
-
 fn write_trajectories(out: &Path, trajectories: &[Trajectory]) -> Result<()> {
     if trajectories.is_empty() {
         return Ok(());
@@ -448,16 +444,14 @@ pub fn short_name(path: &str) -> String {
         .map_or_else(|| path.to_string(), |n| n.to_string_lossy().into_owned())
 }
 
+/// The `results.json` in folder `dir`, or the file `dir` itself.
 pub fn read_results(dir: &Path) -> Result<Results> {
     let path = if dir.is_dir() {
         dir.join(RESULTS_FILE)
     } else {
         dir.to_path_buf()
     };
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a quadseek results.json", path.display()))
+    read_json(&path)
 }
 
 /// Files written by [`compare`].

@@ -10,7 +10,7 @@ use super::EvalError;
 use super::stats::EpisodeSummary;
 use super::trajectory::{Trajectory, TrajectoryStep};
 use crate::agent::{ActionMode, Policy};
-use crate::sim::{Env, Level, SimConfig, derive_seed};
+use crate::sim::{Env, Level, SimConfig, SimError, derive_seed};
 
 /// How to fly a set of levels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,34 +134,54 @@ fn fly(
             env.observation_size()
         )));
     }
-    let mut steps = record
-        .as_ref()
-        .map(|_| vec![TrajectoryStep::of(&env, None, 0.0)]);
+    let mut steps = record.as_ref().map(|_| Vec::new());
+    let summary = fly_episode(
+        &mut env,
+        policy,
+        options.mode,
+        options.gamma,
+        steps.as_mut(),
+    )?;
+    let trajectory = record.zip(steps).map(|(name, steps)| Trajectory {
+        name,
+        level: level.clone(),
+        outcome: summary.outcome,
+        steps,
+    });
+    Ok((summary, trajectory))
+}
+
+/// The episode loop of every evaluation: flies `env` from where it stands until the episode
+/// ends, its discounted return by `gamma`. With `steps`, the pose now and after every step
+/// go there.
+pub(crate) fn fly_episode(
+    env: &mut Env,
+    policy: &mut dyn Policy,
+    mode: ActionMode,
+    gamma: f32,
+    mut steps: Option<&mut Vec<TrajectoryStep>>,
+) -> Result<EpisodeSummary, SimError> {
+    if let Some(steps) = steps.as_deref_mut() {
+        steps.push(TrajectoryStep::of(env, None, 0.0));
+    }
     let mut action = [0u32];
     let (mut discounted, mut discount) = (0.0f32, 1.0f32);
     loop {
-        policy.act(env.observation(), options.mode, &mut action);
+        policy.act(env.observation(), mode, &mut action);
         let step = env.step(action[0])?;
         let (reward, info) = (step.reward, step.info);
         discounted += discount * reward;
-        discount *= options.gamma;
-        if let Some(steps) = &mut steps {
-            steps.push(TrajectoryStep::of(&env, Some(action[0]), reward));
+        discount *= gamma;
+        if let Some(steps) = steps.as_deref_mut() {
+            steps.push(TrajectoryStep::of(env, Some(action[0]), reward));
         }
         if info.outcome.done() {
-            let summary = EpisodeSummary {
+            return Ok(EpisodeSummary {
                 outcome: info.outcome,
                 steps: info.episode_steps,
                 episode_return: info.episode_return,
                 discounted_return: discounted,
-            };
-            let trajectory = record.zip(steps).map(|(name, steps)| Trajectory {
-                name,
-                level: level.clone(),
-                outcome: info.outcome,
-                steps,
             });
-            return Ok((summary, trajectory));
         }
     }
 }

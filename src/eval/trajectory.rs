@@ -47,16 +47,14 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// Writes the trajectory as JSON, atomically.
+    /// Writes the trajectory as compact JSON (long episodes make big files), atomically.
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         let json = serde_json::to_vec(self).map_err(std::io::Error::other)?;
         crate::fsutil::write_atomic(path, &json)
     }
 
-    pub fn load(path: &Path) -> Result<Trajectory, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        serde_json::from_str(&text)
-            .map_err(|e| format!("{} is not a trajectory: {e}", path.display()))
+    /// Reads a trajectory written by [`Trajectory::save`].
+    pub fn load(path: &Path) -> anyhow::Result<Trajectory> {
+        crate::fsutil::read_json(path)
     }
 }

@@ -19,13 +19,11 @@ use anyhow::{Context, Result};
 
 use crate::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE};
 use crate::agent::metrics::read_metrics;
-use crate::agent::{
-    Algorithm, Budget, Control, EnvSpec, MetricsRow, RunConfig, TrainConfig, Trainer, load_policy,
-};
-use crate::eval::report::{self, GridHeader, GridResults, Training};
-use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, thesis_grid};
+use crate::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
+use crate::eval::report::{GridResults, Training};
+use crate::eval::{EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, evaluate_run, thesis_grid};
 use crate::plot::{Heatmap, boxplot, heatmaps};
-use crate::sim::{EnvPreset, LidarMode, SimConfig, StateType};
+use crate::sim::{EnvPreset, LevelSource, LidarMode, SimConfig, StateType};
 use crate::ued::runner::UED_CONFIG_FILE;
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
 
@@ -243,29 +241,29 @@ pub fn run_thesis(
                 dir.join("protagonist")
             }
         };
-        let (run, policy) = load_policy(&dir, None, experiment.seed)?;
-        let options = EvalOptions {
-            threads: experiment.threads,
-            ..EvalOptions::default()
+        let eval = RunEval {
+            policy: &dir,
+            name: spec.name(),
+            levels: EvalLevels::Grid {
+                cells: &grid,
+                grid_seed: THESIS_GRID_SEED,
+                levels_per_cell: experiment.levels_per_cell,
+            },
+            options: EvalOptions {
+                threads: experiment.threads,
+                ..EvalOptions::default()
+            },
+            out: &experiment.out.join("eval").join(spec.name()),
         };
-        let cells = evaluate_grid(&run.sim, &grid, &options, |s| policy.with_seed(s))?;
-        let header = GridHeader {
-            policy: spec.name(),
-            grid_seed: THESIS_GRID_SEED,
-            levels_per_cell: experiment.levels_per_cell,
-            episodes_per_level: 1,
-            mode: options.mode,
-            training: Training::of_run(&training_dir, &run).map(|t| Training {
+        let evaluated = evaluate_run(&eval, |run| {
+            Training::of_run(&training_dir, run).map(|t| Training {
                 env: spec.cell.to_string(),
                 ..t
-            }),
-        };
-        let grid_results = GridResults::new(header, &cells);
-        report::write_grid(
-            &experiment.out.join("eval").join(spec.name()),
-            &grid_results,
-            &[],
-        )?;
+            })
+        })?;
+        let grid_results = evaluated
+            .into_grid()
+            .expect("a grid evaluation has grid results");
         progress(Progress::Evaluated {
             agent: spec,
             mean_success_factor: grid_results.mean_success_factor,
@@ -332,11 +330,15 @@ fn train_normal(
         let sim = SimConfig {
             state: StateType::Lidar,
             lidar_mode: LidarMode::Ray,
-            ..SimConfig::preset(spec.cell)
-        };
+            ..SimConfig::default()
+        }
+        .with_preset(spec.cell);
         let train = TrainConfig::defaults(experiment.algorithm);
         let seed = crate::sim::derive_seed(experiment.seed, env_steps);
-        Trainer::new(RunConfig::new(seed, EnvSpec::Single, sim, train), dir)?
+        Trainer::new(
+            RunConfig::new(seed, LevelSource::Generated, sim, train),
+            dir,
+        )?
     };
     let budget = Budget {
         env_steps: Some(env_steps),

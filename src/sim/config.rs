@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::action::ActionSet;
 use super::error::ConfigError;
+use super::level::LevelSize;
 
 /// Side of the drone, the target and a default obstacle, in pixels (thesis 3.2.3).
 pub const DEFAULT_OBJECT_SIZE: f32 = 32.0;
@@ -224,7 +225,8 @@ pub struct SimConfig {
     pub replace_obstacles: bool,
     pub spawn: Spawn,
     pub state: StateType,
-    /// Step limit; `None` means [`SimConfig::default_max_steps`].
+    /// Step limit; `None` means the default for the size of the level flown
+    /// ([`SimConfig::max_steps_for`]).
     pub max_steps: Option<u32>,
     pub kinematics: Kinematics,
     /// Attempts per object before placement gives up with an error (Algorithm 9, bounded).
@@ -232,15 +234,12 @@ pub struct SimConfig {
 }
 
 impl Default for SimConfig {
+    /// Env 2.2's generator and the thesis's sensors.
     fn default() -> Self {
-        let preset = EnvPreset {
-            size: 2,
-            density: 2,
-        };
         SimConfig {
-            width: preset.width(),
-            height: preset.height(),
-            obstacles: preset.obstacle_count(DEFAULT_OBJECT_SIZE),
+            width: 0.0,
+            height: 0.0,
+            obstacles: 0,
             object_size: DEFAULT_OBJECT_SIZE,
             rays: 9,
             lidar_range: 40.0,
@@ -257,18 +256,29 @@ impl Default for SimConfig {
             kinematics: Kinematics::default(),
             placement_tries: 1000,
         }
+        .with_preset(EnvPreset {
+            size: 2,
+            density: 2,
+        })
     }
 }
 
 impl SimConfig {
-    /// The preset of a test-grid cell, other parameters at their defaults.
-    pub fn preset(preset: EnvPreset) -> Self {
+    /// This config in test-grid cell `preset`: its size and its density's obstacle count for
+    /// this config's object size; every other field is kept.
+    pub fn with_preset(self, preset: EnvPreset) -> Self {
+        let size = preset.level_size(self.object_size);
         SimConfig {
-            width: preset.width(),
-            height: preset.height(),
-            obstacles: preset.obstacle_count(DEFAULT_OBJECT_SIZE),
-            ..SimConfig::default()
+            width: size.width,
+            height: size.height,
+            obstacles: size.obstacles,
+            ..self
         }
+    }
+
+    /// Whether this config generates the levels of `preset` (its size and obstacle count).
+    pub fn is_preset(&self, preset: EnvPreset) -> bool {
+        self.level_size() == preset.level_size(self.object_size)
     }
 
     /// Floats in one observation.
@@ -303,6 +313,26 @@ impl SimConfig {
         }
     }
 
+    /// Names of the observation's entries, in the order the env writes them.
+    pub fn observation_names(&self) -> Vec<String> {
+        match self.state {
+            StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => {
+                let mut names: Vec<String> = (0..self.rays).map(|i| format!("ray {i}")).collect();
+                names.extend(["speed", "target fwd", "target lat"].map(str::to_owned));
+                if self.state == StateType::LidarBearing {
+                    names.extend(["bearing fwd", "bearing lat"].map(str::to_owned));
+                }
+                if self.state != StateType::Lidar {
+                    names.push("spread".to_owned());
+                }
+                names
+            }
+            StateType::Position => ["x", "y", "cos", "sin", "speed", "target x", "target y"]
+                .map(str::to_owned)
+                .to_vec(),
+        }
+    }
+
     /// `lidar9x40` for the thesis's centre rays, `swept9x40` for swept readings.
     fn lidar_layout(&self) -> String {
         let kind = match self.lidar_mode {
@@ -321,15 +351,23 @@ impl SimConfig {
         }
     }
 
-    /// Default step limit: three times the steps needed to fly the world's width plus
-    /// height at the initial speed (540 for env 2.2), generous enough for detours around
-    /// obstacles while a hovering or circling agent still times out.
-    pub fn default_max_steps(&self) -> u32 {
-        (3.0 * (self.width + self.height) / self.kinematics.initial_speed).ceil() as u32
+    /// What the generator draws when a level is generated from this config alone.
+    pub fn level_size(&self) -> LevelSize {
+        LevelSize {
+            width: self.width,
+            height: self.height,
+            obstacles: self.obstacles,
+        }
     }
 
-    pub fn max_steps(&self) -> u32 {
-        self.max_steps.unwrap_or_else(|| self.default_max_steps())
+    /// The step limit of a `width`×`height` level: `max_steps` or, by default, three times
+    /// the steps needed to fly its width plus height at the initial speed (540 for env
+    /// 2.2), generous enough for detours around obstacles while a hovering or circling
+    /// agent still times out.
+    pub fn max_steps_for(&self, width: f32, height: f32) -> u32 {
+        self.max_steps.unwrap_or_else(|| {
+            (3.0 * (width + height) / self.kinematics.initial_speed).ceil() as u32
+        })
     }
 
     /// Checks every field; the error names the first bad one.
@@ -472,8 +510,25 @@ pub struct EnvPreset {
 
 impl EnvPreset {
     /// All nine cells, size-major (the thesis's row order).
+    pub const GRID: [EnvPreset; 9] = {
+        let mut cells = [EnvPreset {
+            size: 1,
+            density: 1,
+        }; 9];
+        let mut i = 0;
+        while i < 9 {
+            cells[i] = EnvPreset {
+                size: 1 + i as u8 / 3,
+                density: 1 + i as u8 % 3,
+            };
+            i += 1;
+        }
+        cells
+    };
+
+    /// [`EnvPreset::GRID`]'s cells in order.
     pub fn grid() -> impl Iterator<Item = EnvPreset> {
-        (1..=3).flat_map(|size| (1..=3).map(move |density| EnvPreset { size, density }))
+        EnvPreset::GRID.into_iter()
     }
 
     pub fn width(self) -> f32 {
@@ -487,6 +542,15 @@ impl EnvPreset {
     /// Fraction of the world's area covered by obstacles.
     pub fn density_fraction(self) -> f32 {
         [0.04, 0.06, 0.075][usize::from(self.density - 1)]
+    }
+
+    /// What the generator draws in this cell for objects of side `object_size`.
+    pub fn level_size(self, object_size: f32) -> LevelSize {
+        LevelSize {
+            width: self.width(),
+            height: self.height(),
+            obstacles: self.obstacle_count(object_size),
+        }
     }
 
     /// Obstacles of side `object_size` that cover the cell's density, rounded to nearest
@@ -564,7 +628,7 @@ mod tests {
         let c = SimConfig::default();
         c.validate().unwrap();
         assert_eq!(c.observation_size(), 13);
-        assert_eq!(c.max_steps(), 540);
+        assert_eq!(c.max_steps_for(c.width, c.height), 540);
         let thesis = SimConfig {
             state: StateType::Lidar,
             ..c.clone()
@@ -598,6 +662,41 @@ mod tests {
         rays.validate().unwrap();
         assert_eq!("ray".parse::<LidarMode>(), Ok(LidarMode::Ray));
         assert!("box".parse::<LidarMode>().is_err());
+    }
+
+    #[test]
+    fn every_observation_entry_has_a_name() {
+        for state in [
+            StateType::Lidar,
+            StateType::LidarStuck,
+            StateType::LidarBearing,
+            StateType::Position,
+        ] {
+            let config = SimConfig {
+                state,
+                ..SimConfig::default()
+            };
+            assert_eq!(
+                config.observation_names().len(),
+                config.observation_size(),
+                "{state:?}"
+            );
+        }
+        let bearing = SimConfig {
+            state: StateType::LidarBearing,
+            ..SimConfig::default()
+        };
+        assert_eq!(
+            bearing.observation_names()[9..],
+            [
+                "speed",
+                "target fwd",
+                "target lat",
+                "bearing fwd",
+                "bearing lat",
+                "spread"
+            ]
+        );
     }
 
     #[test]

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::action::Command;
 use super::config::{EnvPreset, SimConfig, StateType};
 use super::error::{ConfigError, SimError};
-use super::level::{DroneStart, Level, TargetSpec, generate_into};
+use super::level::{DroneStart, Level, LevelSource, TargetSpec, generate_into};
 use super::lidar::Lidar;
 use super::reward::{
     self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms, SPREAD_SCALE,
@@ -77,22 +77,20 @@ pub struct StepResult<'a> {
     pub info: StepInfo,
 }
 
-/// Where levels come from.
-#[derive(Clone, Debug, PartialEq, Eq)]
-enum Source {
-    /// Drawn by Algorithm 9 from the config at every reset.
+/// How the env gets its next level: drawn from its [`LevelSource`] at every reset, or the
+/// fixed one it holds in `level`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Draw {
     Generated,
-    /// Drawn like `Generated`, from a test-grid cell picked uniformly at every reset.
-    Presets(Vec<EnvPreset>),
-    /// One fixed level (a file, or one handed over by a curriculum).
+    Grid,
     Fixed,
 }
-
 /// Everything that evolves while an environment runs, for checkpoints: restoring it into an
 /// environment built from the same config continues the same trajectory bit for bit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnvSnapshot {
-    /// The config of the current episode (a preset environment changes it per episode).
+    /// The config the env was built with (snapshots from before levels carried their own
+    /// size held the episode's size here; it is not read back).
     config: SimConfig,
     level: Level,
     rng: SimRng,
@@ -111,7 +109,7 @@ pub struct EnvSnapshot {
 pub struct Env {
     config: SimConfig,
     commands: &'static [Command],
-    source: Source,
+    draw: Draw,
     /// True until the first level is installed (a kept layout needs one to keep).
     fresh: bool,
     level: Level,
@@ -135,87 +133,85 @@ pub struct Env {
 }
 
 impl Env {
-    /// An environment drawing random levels from `config`, reset with `seed`.
-    pub fn new(config: SimConfig, seed: u64) -> Result<Env, SimError> {
-        let mut env = Env::build(config, Source::Generated)?;
-        env.reset(Some(seed))?;
-        Ok(env)
+    /// An environment flying the levels of `source`, reset with `seed`. Size and step limit
+    /// come from the level being flown, every other parameter from `config`.
+    pub fn new(config: SimConfig, source: LevelSource, seed: u64) -> Result<Env, SimError> {
+        source.validate(&config)?;
+        Env::new_validated(config, source, seed)
     }
 
-    /// An environment whose every episode happens in a test-grid cell drawn uniformly from
-    /// `presets` (`--env grid` trains on all nine); `config` gives everything else.
-    pub fn with_presets(
+    /// An environment that always flies `level`.
+    pub fn from_level(config: SimConfig, level: Level) -> Result<Env, SimError> {
+        Env::new(config, LevelSource::Level(level), 0)
+    }
+
+    /// [`Env::new`] for a source already validated against `config` ([`super::VecEnv`]
+    /// checks once for all its environments).
+    pub(crate) fn new_validated(
         config: SimConfig,
-        presets: Vec<EnvPreset>,
+        source: LevelSource,
         seed: u64,
     ) -> Result<Env, SimError> {
-        if presets.is_empty() {
-            return Err(ConfigError::new("env", "no grid cells to draw from").into());
-        }
-        let mut env = Env::build(config, Source::Presets(presets))?;
+        let mut env = Env::build(config);
+        env.draw = match source {
+            LevelSource::Generated => Draw::Generated,
+            LevelSource::Grid => Draw::Grid,
+            LevelSource::Level(level) => {
+                env.level = level;
+                Draw::Fixed
+            }
+        };
         env.reset(Some(seed))?;
         Ok(env)
     }
 
-    /// An environment that always flies `level`; the world size comes from the level,
-    /// every other parameter from `config`.
-    pub fn from_level(mut config: SimConfig, level: Level) -> Result<Env, SimError> {
-        config.width = level.width;
-        config.height = level.height;
-        let mut env = Env::build(config, Source::Fixed)?;
-        env.load_level(level)?;
-        Ok(env)
-    }
-
-    fn build(config: SimConfig, source: Source) -> Result<Env, SimError> {
-        config.validate()?;
+    /// An env of a validated `config` that has flown nothing yet.
+    fn build(config: SimConfig) -> Env {
+        let centre = DroneStart {
+            x: config.width / 2.0,
+            y: config.height / 2.0,
+            angle_deg: 0.0,
+        };
         let empty = Level::empty(
             config.width,
             config.height,
-            DroneStart {
-                x: config.width / 2.0,
-                y: config.height / 2.0,
-                angle_deg: 0.0,
-            },
+            centre,
             TargetSpec {
-                x: config.width / 2.0,
-                y: config.height / 2.0,
+                x: centre.x,
+                y: centre.y,
             },
         );
-        let drone = Drone::new(empty.drone, config.kinematics.initial_speed);
-        Ok(Env {
+        Env {
             commands: config.action_set.commands(),
-            source,
+            draw: Draw::Generated,
             fresh: true,
+            drone: Drone::new(empty.drone, config.kinematics.initial_speed),
             level: empty,
             rng: rng_from_seed(0),
             world: World::default(),
             nearby: Nearby::default(),
             reach: config.lidar_range.max(config.object_size / 2.0),
             lidar: Lidar::new(config.rays, config.lidar_range, config.lidar_margin()),
-            reward_fn: reward::by_name(&config.reward)?,
+            reward_fn: reward::by_name(&config.reward)
+                .expect("a validated config names a known reward"),
             recent: PositionWindow::default(),
             spread: None,
-            drone,
-            max_steps: config.max_steps(),
+            max_steps: 0,
             steps: 0,
             episode_return: 0.0,
             distance: 0.0,
             last_info: StepInfo::default(),
             obs: vec![0.0; config.observation_size()],
             config,
-        })
+        }
     }
 
     /// Switches to flying `level` from now on and resets onto it. The level is validated
     /// first; on error the environment keeps what it had.
     pub fn load_level(&mut self, level: Level) -> Result<&[f32], SimError> {
         level.validate(self.config.object_size)?;
-        self.config.width = level.width;
-        self.config.height = level.height;
-        self.max_steps = self.config.max_steps();
         self.level = level;
-        self.source = Source::Fixed;
+        self.draw = Draw::Fixed;
         self.fresh = true;
         self.reset(None)
     }
@@ -239,18 +235,20 @@ impl Env {
         if let Some(seed) = seed {
             self.rng = rng_from_seed(seed);
         }
-        if let Source::Presets(presets) = &self.source {
-            let preset = presets[self.rng.random_range(0..presets.len())];
-            self.config.width = preset.width();
-            self.config.height = preset.height();
-            self.config.obstacles = preset.obstacle_count(self.config.object_size);
-            self.max_steps = self.config.max_steps();
-        }
-        match self.source {
-            Source::Generated | Source::Presets(_) => {
+        let size = match self.draw {
+            Draw::Generated => Some(self.config.level_size()),
+            Draw::Grid => {
+                let cell = EnvPreset::GRID[self.rng.random_range(0..EnvPreset::GRID.len())];
+                Some(cell.level_size(self.config.object_size))
+            }
+            Draw::Fixed => None,
+        };
+        match size {
+            Some(size) => {
                 let keep = !self.config.replace_obstacles && !self.fresh && seed.is_none();
                 generate_into(
                     &mut self.level,
+                    size,
                     &self.config,
                     &mut self.rng,
                     keep,
@@ -258,9 +256,12 @@ impl Env {
                 )?;
                 self.check_level()?;
             }
-            Source::Fixed if self.fresh => self.install()?,
-            Source::Fixed => {}
+            None if self.fresh => self.install(),
+            None => {}
         }
+        self.max_steps = self
+            .config
+            .max_steps_for(self.level.width, self.level.height);
         self.fresh = false;
         self.drone = Drone::new(self.level.drone, self.config.kinematics.initial_speed);
         self.steps = 0;
@@ -294,19 +295,26 @@ impl Env {
     /// validated and re-indexed, the sensors re-read; a bad snapshot is an error and leaves
     /// the environment as it was.
     pub fn restore(&mut self, snapshot: &EnvSnapshot) -> Result<(), SimError> {
-        snapshot.config.validate()?;
-        if snapshot.config.observation_size() != self.obs.len() {
-            return Err(SimError::BufferSize {
-                name: "observation of the snapshot",
-                expected: self.obs.len(),
-                actual: snapshot.config.observation_size(),
-            });
+        // Older snapshots hold the episode's size in their config; the rest must match.
+        let same_config = SimConfig {
+            width: self.config.width,
+            height: self.config.height,
+            obstacles: self.config.obstacles,
+            ..snapshot.config.clone()
+        } == self.config;
+        if !same_config {
+            return Err(ConfigError::new(
+                "snapshot",
+                "was taken from an environment with other simulation parameters",
+            )
+            .into());
         }
-        snapshot.level.validate(snapshot.config.object_size)?;
-        self.config = snapshot.config.clone();
-        self.max_steps = self.config.max_steps();
+        snapshot.level.validate(self.config.object_size)?;
         self.level = snapshot.level.clone();
-        self.install()?;
+        self.max_steps = self
+            .config
+            .max_steps_for(self.level.width, self.level.height);
+        self.install();
         self.fresh = false;
         self.rng = snapshot.rng.clone();
         self.drone = Drone::new(
@@ -331,20 +339,19 @@ impl Env {
         Ok(())
     }
 
-    /// Indexes a fixed level's obstacles, then checks it like a generated one.
-    fn install(&mut self) -> Result<(), SimError> {
+    /// Indexes a fixed level's obstacles; the level was validated when it was handed over.
+    fn install(&mut self) {
         self.world
             .clear(self.level.width, self.level.height, self.config.object_size);
         for o in &self.level.obstacles {
             self.world.insert(o);
         }
-        self.check_level()
     }
 
-    /// The check every level passes, generated or loaded, once its obstacles are in the
-    /// world: the frame (size, drone, target), every obstacle fitting, and the drone and
-    /// the target clear of obstacles, found through the grid in O(1) rather than O(n). On
-    /// failure, [`Level::validate`] (the same predicates, brute force) names the culprit.
+    /// The check every generated level passes once its obstacles are in the world: the
+    /// frame (size, drone, target), every obstacle fitting, and the drone and the target
+    /// clear of obstacles, found through the grid in O(1) rather than O(n). On failure,
+    /// [`Level::validate`] (the same predicates, brute force) names the culprit.
     fn check_level(&self) -> Result<(), SimError> {
         let size = self.config.object_size;
         let boxes = self.level.validate_frame(size)?;
@@ -635,6 +642,42 @@ mod tests {
         let mut other = Env::from_level(env.config().clone(), open_level()).unwrap();
         other.restore(&snapshot).unwrap();
         assert_eq!(other.observation(), env.observation());
+    }
+
+    #[test]
+    fn size_and_step_limit_come_from_the_level_flown() {
+        let wide = Level::empty(
+            800.0,
+            160.0,
+            DroneStart {
+                x: 50.0,
+                y: 80.0,
+                angle_deg: 0.0,
+            },
+            TargetSpec { x: 700.0, y: 80.0 },
+        );
+        let config = SimConfig::default();
+        let mut env = Env::from_level(config.clone(), wide).unwrap();
+        assert_eq!(env.config(), &config, "the config is not per-episode state");
+        assert_eq!(env.max_steps(), 720, "3 × (800 + 160) / 4");
+        // A drone well past the config's 400 px width is inside this level.
+        for _ in 0..100 {
+            env.step(FORWARD).unwrap();
+        }
+        assert!(env.drone().position.x > 400.0);
+        assert_eq!(env.last_info().outcome, Outcome::Running);
+        // A snapshot of another config's env is refused and changes nothing.
+        let other = Env::from_level(
+            SimConfig {
+                rays: 5,
+                ..config.clone()
+            },
+            open_level(),
+        )
+        .unwrap();
+        let before = env.observation().to_vec();
+        assert!(env.restore(&other.snapshot()).is_err());
+        assert_eq!(env.observation(), before);
     }
 
     #[test]

@@ -3,7 +3,9 @@
 
 use thiserror::Error;
 
-/// An impossible or malformed simulation parameter.
+/// An impossible or malformed parameter of a simulation, training or curriculum config.
+/// `field` is its path in the config file: `width`, `kinematics.max_speed`, `train.envs`,
+/// `plr.capacity`.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("config field `{field}`: {message}")]
 pub struct ConfigError {
@@ -16,6 +18,38 @@ impl ConfigError {
         ConfigError {
             field,
             message: message.into(),
+        }
+    }
+
+    /// `Ok` for a count of at least 1, else the error naming `field`.
+    pub fn at_least_one(field: &'static str, count: u64) -> Result<(), Self> {
+        ConfigError::check(count >= 1, field, || "must be at least 1".to_owned())
+    }
+
+    /// `Ok` for a value in [0, 1], else the error naming `field`.
+    pub fn fraction(field: &'static str, value: f64) -> Result<(), Self> {
+        ConfigError::check((0.0..=1.0).contains(&value), field, || {
+            format!("must be in [0, 1], got {value}")
+        })
+    }
+
+    /// `Ok` for a positive finite number, else the error naming `field`.
+    pub fn positive(field: &'static str, value: f64) -> Result<(), Self> {
+        ConfigError::check(value > 0.0 && value.is_finite(), field, || {
+            format!("must be a positive number, got {value}")
+        })
+    }
+
+    /// `Ok` where `ok` holds, else the error naming `field`.
+    pub fn check(
+        ok: bool,
+        field: &'static str,
+        message: impl FnOnce() -> String,
+    ) -> Result<(), Self> {
+        if ok {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, message()))
         }
     }
 }

@@ -21,7 +21,7 @@ pub use action::{ActionSet, Command};
 pub use config::{EnvPreset, Kinematics, LidarMode, SimConfig, Spawn, StateType};
 pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult};
 pub use error::{ConfigError, LevelError, PlacementError, SimError};
-pub use level::Level;
+pub use level::{Level, LevelSize, LevelSource};
 pub use reward::{Outcome, RewardTerms};
 pub use vec_env::{StepBuffers, VecBuffers, VecEnv};
 

@@ -9,6 +9,7 @@ use super::config::SimConfig;
 use super::derive_seed;
 use super::env::{Env, StepInfo};
 use super::error::SimError;
+use super::level::LevelSource;
 
 /// Caller-owned outputs of one [`VecEnv::step`], each with one entry (or one observation
 /// row) per environment.
@@ -30,27 +31,25 @@ pub struct VecEnv {
 }
 
 impl VecEnv {
-    /// `num_envs` environments of one config; environment `i` is seeded with a seed
-    /// derived from `(seed, i)`, so runs with neighbouring seeds share no levels.
-    pub fn new(config: &SimConfig, num_envs: usize, seed: u64) -> Result<VecEnv, SimError> {
+    /// `num_envs` environments of one config flying the levels of `source`; environment `i`
+    /// is seeded with a seed derived from `(seed, i)`, so runs with neighbouring seeds share
+    /// no levels. The config and the source are validated once for all of them.
+    pub fn for_source(
+        config: &SimConfig,
+        source: &LevelSource,
+        num_envs: usize,
+        seed: u64,
+    ) -> Result<VecEnv, SimError> {
+        source.validate(config)?;
         let envs = (0..num_envs)
-            .map(|i| Env::new(config.clone(), derive_seed(seed, i as u64)))
+            .map(|i| {
+                Env::new_validated(config.clone(), source.clone(), derive_seed(seed, i as u64))
+            })
             .collect::<Result<Vec<_>, _>>()?;
-        VecEnv::from_envs(envs)
-    }
-
-    /// Batches environments built elsewhere (e.g. one per grid cell). All must share the
-    /// observation size.
-    pub fn from_envs(envs: Vec<Env>) -> Result<VecEnv, SimError> {
-        let obs_size = envs.first().map_or(0, Env::observation_size);
-        if let Some(bad) = envs.iter().find(|e| e.observation_size() != obs_size) {
-            return Err(SimError::BufferSize {
-                name: "observation of a batched environment",
-                expected: obs_size,
-                actual: bad.observation_size(),
-            });
-        }
-        Ok(VecEnv { envs, obs_size })
+        Ok(VecEnv {
+            obs_size: config.observation_size(),
+            envs,
+        })
     }
 
     pub fn num_envs(&self) -> usize {

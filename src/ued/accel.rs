@@ -13,7 +13,8 @@ use rand::RngExt;
 
 use super::params::{ParamRanges, uniform};
 use super::plr::{ExploratoryUpdates, Plr, PlrParams};
-use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_json, save_json};
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step};
+use crate::fsutil::{read_json, write_json};
 use crate::sim::level::Obstacle;
 use crate::sim::{Level, SimConfig, SimRng};
 
@@ -177,12 +178,12 @@ impl LevelGenerator for Accel {
 
     fn save(&self, dir: &Path) -> Result<()> {
         self.plr.save_state(dir)?;
-        save_json(&dir.join(STATE_FILE), &self.to_edit)
+        write_json(&dir.join(STATE_FILE), &self.to_edit)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
         self.plr.load_state(dir)?;
-        self.to_edit = load_json(&dir.join(STATE_FILE))?;
+        self.to_edit = read_json(&dir.join(STATE_FILE))?;
         Ok(())
     }
 }
@@ -190,7 +191,7 @@ impl LevelGenerator for Accel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::LevelScore;
+    use crate::ued::LevelScore;
 
     #[test]
     fn edits_keep_levels_valid_and_change_them() {

@@ -8,7 +8,7 @@
 //! - [`thesis`]: the thesis's own (sections 2.7 and 4.3), a pre-trained antagonist, A*
 //!   feasibility and a density-then-size difficulty schedule;
 //! - [`dr`]: domain randomisation over the same parameter ranges;
-//! - [`paired`]: PAIRED, an adversary on candle that emits level parameters and is
+//! - [`paired`]: PAIRED, a learned adversary that emits level parameters and is
 //!   rewarded with the regret between antagonist and protagonist;
 //! - [`plr`]: robust prioritised level replay (PLR⊥);
 //! - [`accel`]: ACCEL, PLR⊥ plus edits of the levels it replays;
@@ -16,11 +16,14 @@
 //!   levels the agent succeeds on about half the time.
 
 pub mod accel;
+pub mod config;
 pub mod dr;
+pub mod metrics;
 pub mod paired;
 pub mod params;
 pub mod plr;
 pub mod runner;
+pub mod score;
 pub mod sfl;
 pub mod thesis;
 
@@ -31,10 +34,12 @@ use std::str::FromStr;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::LevelScore;
 use crate::sim::{Level, SimRng};
 
-pub use runner::{UedConfig, UedRow, UedRun};
+pub use config::UedConfig;
+pub use metrics::{UedRow, read_ued_metrics};
+pub use runner::UedRun;
+pub use score::LevelScore;
 
 /// What the agents do with the proposed levels in one outer iteration.
 #[derive(Clone, Debug, PartialEq)]
@@ -181,17 +186,4 @@ pub fn median(values: &[f32]) -> f32 {
     } else {
         (v[n / 2 - 1] + v[n / 2]) / 2.0
     }
-}
-
-/// Writes `value` as pretty JSON, atomically.
-fn save_json(path: &Path, value: &impl Serialize) -> Result<()> {
-    let json = serde_json::to_vec_pretty(value)?;
-    crate::fsutil::write_atomic(path, &json)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
-}
-
-fn load_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{} is malformed: {e}", path.display()))
 }

@@ -4,8 +4,8 @@
 //! An adversary proposes levels; protagonist and antagonist both train on them; the
 //! adversary is rewarded with the regret, the antagonist's best discounted return on a
 //! level minus the protagonist's mean (the paper's estimate). Our adversary emits the
-//! level's *parameters* rather than placing tiles one by one: a candle MLP maps a random
-//! noise vector (the paper's z) to three categorical heads — width, aspect ratio and
+//! level's *parameters* rather than placing tiles one by one: an MLP
+//! ([`CategoricalHeads`]) maps a random noise vector (the paper's z) to three categorical heads — width, aspect ratio and
 //! obstacle density bins over the shared ranges — and the layout is placed at random.
 //! One proposal is a one-step episode, so the adversary learns by REINFORCE with a running
 //! regret baseline, an entropy bonus and gradient clipping, on our Adam.
@@ -13,19 +13,16 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use candle_core::{D, Device, Tensor};
-use candle_nn::ops::log_softmax;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::params::{LevelParams, ParamRanges};
-use super::{Feedback, LevelGenerator, Method, Step, load_json, save_json};
-use crate::agent::adam::Adam;
-use crate::agent::checkpoint::{load_tensors, save_tensors};
-use crate::agent::mlp::Mlp;
+use super::{Feedback, LevelGenerator, Method, Step};
+use crate::agent::categorical::CategoricalHeads;
 use crate::agent::policy::sample_log_probs;
+use crate::fsutil::{read_json, write_json};
 use crate::sim::level::generate;
-use crate::sim::{Level, SimConfig, SimRng};
+use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PairedParams {
@@ -59,21 +56,18 @@ impl Default for PairedParams {
 }
 
 impl PairedParams {
-    pub fn validate(&self) -> Result<(), String> {
-        if self.noise_dim > 0
-            && self.hidden > 0
-            && self.width_bins > 0
-            && self.aspect_bins > 0
-            && self.density_bins > 0
-            && self.learning_rate > 0.0
-            && self.learning_rate.is_finite()
-            && self.entropy_coef >= 0.0
-            && self.max_grad_norm > 0.0
-        {
-            Ok(())
-        } else {
-            Err(format!("impossible PAIRED parameters: {self:?}"))
-        }
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::at_least_one("paired.noise_dim", self.noise_dim as u64)?;
+        ConfigError::at_least_one("paired.hidden", self.hidden as u64)?;
+        ConfigError::at_least_one("paired.width_bins", self.width_bins as u64)?;
+        ConfigError::at_least_one("paired.aspect_bins", self.aspect_bins as u64)?;
+        ConfigError::at_least_one("paired.density_bins", self.density_bins as u64)?;
+        ConfigError::positive("paired.learning_rate", self.learning_rate)?;
+        let e = self.entropy_coef;
+        ConfigError::check(e >= 0.0, "paired.entropy_coef", || {
+            format!("must not be negative, got {e}")
+        })?;
+        ConfigError::positive("paired.max_grad_norm", f64::from(self.max_grad_norm))
     }
 
     fn heads(&self) -> [usize; 3] {
@@ -96,6 +90,8 @@ struct State {
 }
 
 const WEIGHTS_FILE: &str = "adversary.safetensors";
+/// Name prefix of the adversary's weights in [`WEIGHTS_FILE`].
+const WEIGHTS_PREFIX: &str = "adversary";
 const STATE_FILE: &str = "adversary.json";
 
 pub struct Paired {
@@ -103,8 +99,7 @@ pub struct Paired {
     ranges: ParamRanges,
     base: SimConfig,
     envs: usize,
-    net: Mlp,
-    adam: Adam,
+    adversary: CategoricalHeads,
     state: State,
 }
 
@@ -121,31 +116,21 @@ impl Paired {
         envs: usize,
         rng: &mut SimRng,
     ) -> Result<Paired> {
-        let outputs: usize = params.heads().iter().sum();
-        let net = Mlp::init(&[params.noise_dim, params.hidden, outputs], 0.01, rng)?;
-        let adam = Adam::new(net.vars(), params.learning_rate)?;
+        let adversary = CategoricalHeads::new(
+            params.noise_dim,
+            params.hidden,
+            &params.heads(),
+            params.learning_rate,
+            rng,
+        )?;
         Ok(Paired {
             params,
             ranges,
             base,
             envs,
-            net,
-            adam,
+            adversary,
             state: State::default(),
         })
-    }
-
-    /// Log-probabilities of every head, `[rows, outputs]`.
-    fn log_probs(&self, noise: &[f32], rows: usize) -> candle_core::Result<Tensor> {
-        let x = Tensor::from_slice(noise, (rows, self.params.noise_dim), &Device::Cpu)?;
-        let logits = self.net.forward(&x)?;
-        let mut start = 0;
-        let mut heads = Vec::with_capacity(3);
-        for n in self.params.heads() {
-            heads.push(log_softmax(&logits.narrow(1, start, n)?, D::Minus1)?);
-            start += n;
-        }
-        Tensor::cat(&heads, 1)
     }
 
     fn params_of(&self, choice: [u32; 3]) -> LevelParams {
@@ -170,40 +155,15 @@ impl Paired {
         );
         let mean = regret.iter().sum::<f32>() / rows as f32;
         let advantages: Vec<f32> = regret.iter().map(|r| r - self.state.baseline).collect();
-        let log_probs = self.log_probs(&pending.noise, rows)?;
-        let mut columns = Vec::with_capacity(rows * 3);
-        let mut offset = 0u32;
-        let offsets: Vec<u32> = self
-            .params
-            .heads()
-            .iter()
-            .map(|&n| {
-                let o = offset;
-                offset += n as u32;
-                o
-            })
-            .collect();
-        for c in &pending.choices {
-            for (k, &o) in offsets.iter().enumerate() {
-                columns.push(c[k] + o);
-            }
-        }
-        let index = Tensor::from_vec(columns, (rows, 3), &Device::Cpu)?;
-        let chosen = log_probs.gather(&index, 1)?.sum(1)?;
-        let adv = Tensor::from_vec(advantages, rows, &Device::Cpu)?;
-        let policy_loss = (chosen * adv)?.mean_all()?.neg()?;
-        // Entropy of the three heads, summed.
-        let entropy = (log_probs.exp()? * &log_probs)?.sum(1)?.neg()?.mean_all()?;
-        let loss = (policy_loss - (entropy * f64::from(self.params.entropy_coef))?)?;
-        let value = loss.to_scalar::<f32>()?;
-        anyhow::ensure!(
-            value.is_finite(),
-            "the PAIRED adversary's loss became {value}"
-        );
-        let grads = loss.backward()?;
-        let norm = self.adam.grad_norm(&grads)?;
-        let scale = (f64::from(self.params.max_grad_norm) / (f64::from(norm) + 1e-6)).min(1.0);
-        self.adam.step(&grads, scale)?;
+        self.adversary
+            .reinforce(
+                &pending.noise,
+                &pending.choices,
+                advantages,
+                self.params.entropy_coef,
+                self.params.max_grad_norm,
+            )
+            .context("the PAIRED adversary's update")?;
         self.state.baseline = if self.state.updates == 0 {
             mean
         } else {
@@ -243,7 +203,7 @@ impl LevelGenerator for Paired {
         let noise: Vec<f32> = (0..rows * self.params.noise_dim)
             .map(|_| normal(rng))
             .collect();
-        let log_probs = self.log_probs(&noise, rows)?.to_vec2::<f32>()?;
+        let log_probs = self.adversary.log_probs(&noise, rows)?;
         let heads = self.params.heads();
         let mut choices = Vec::with_capacity(rows);
         let mut levels = Vec::with_capacity(rows);
@@ -266,20 +226,15 @@ impl LevelGenerator for Paired {
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
-        let mut tensors = self.net.named_tensors("adversary");
-        tensors.extend(self.adam.state("adam")?);
-        save_tensors(&dir.join(WEIGHTS_FILE), tensors)?;
-        save_json(&dir.join(STATE_FILE), &self.state)
+        self.adversary
+            .save(&dir.join(WEIGHTS_FILE), WEIGHTS_PREFIX)?;
+        write_json(&dir.join(STATE_FILE), &self.state)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
-        let path = dir.join(WEIGHTS_FILE);
-        let tensors = load_tensors(&path)?;
-        self.net
-            .load_named("adversary", &tensors)
-            .with_context(|| format!("in {}", path.display()))?;
-        self.adam.load_state("adam", &tensors)?;
-        self.state = load_json(&dir.join(STATE_FILE))?;
+        self.adversary
+            .load(&dir.join(WEIGHTS_FILE), WEIGHTS_PREFIX)?;
+        self.state = read_json(&dir.join(STATE_FILE))?;
         Ok(())
     }
 }

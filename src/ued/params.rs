@@ -5,7 +5,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use crate::sim::level::{Feasibility, feasible_with, generate};
-use crate::sim::{Level, SimConfig, SimRng};
+use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 /// The difficulty knobs of a generated level.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -67,21 +67,30 @@ impl Default for ParamRanges {
 }
 
 impl ParamRanges {
-    pub fn validate(&self) -> Result<(), String> {
-        let ok = self.min_width > 0.0
-            && self.min_width <= self.max_width
-            && self.min_aspect > 0.0
-            && self.min_aspect <= self.max_aspect
-            && self.max_density > 0.0
-            && self.max_density < 0.5
-            && [self.max_width, self.max_aspect]
-                .iter()
-                .all(|v| v.is_finite());
-        if ok {
-            Ok(())
-        } else {
-            Err(format!("impossible level ranges: {self:?}"))
-        }
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let at_least = |field, min: f32, name, max: f32| {
+            ConfigError::check(max.is_finite() && min <= max, field, || {
+                format!("must be a finite number of at least {name} ({min}), got {max}")
+            })
+        };
+        ConfigError::positive("ranges.min_width", f64::from(self.min_width))?;
+        at_least(
+            "ranges.max_width",
+            self.min_width,
+            "min_width",
+            self.max_width,
+        )?;
+        ConfigError::positive("ranges.min_aspect", f64::from(self.min_aspect))?;
+        at_least(
+            "ranges.max_aspect",
+            self.min_aspect,
+            "min_aspect",
+            self.max_aspect,
+        )?;
+        let d = self.max_density;
+        ConfigError::check(d > 0.0 && d < 0.5, "ranges.max_density", || {
+            format!("must be in (0, 0.5), got {d}")
+        })
     }
 
     /// The most obstacles of side `object_size` a `width`×`height` level may hold.
@@ -131,11 +140,7 @@ pub fn feasible_level(
     rng: &mut SimRng,
 ) -> Option<Level> {
     let config = params.config(base);
-    let check = Feasibility {
-        drone_size: base.object_size,
-        target_size: base.object_size,
-        resolution: None,
-    };
+    let check = Feasibility::for_object_size(base.object_size);
     (0..tries).find_map(|_| {
         let level = generate(&config, rng.random()).ok()?;
         feasible_with(&level, &check).then_some(level)
@@ -149,17 +154,18 @@ pub fn feasible_level_lowering(
     base: &SimConfig,
     tries: u32,
     rng: &mut SimRng,
-) -> Result<Level, String> {
+) -> anyhow::Result<Level> {
     let mut p = *params;
     loop {
         if let Some(level) = feasible_level(&p, base, tries, rng) {
             return Ok(level);
         }
         if p.obstacles == 0 {
-            return Err(format!(
+            anyhow::bail!(
                 "no feasible {}×{} level even without obstacles",
-                p.width, p.height
-            ));
+                p.width,
+                p.height
+            );
         }
         p.obstacles -= 1;
     }

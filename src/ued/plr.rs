@@ -21,14 +21,12 @@ use anyhow::Result;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::LevelScore;
 use super::dr::random_level;
 use super::params::ParamRanges;
-use super::{
-    Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal, load_json,
-    save_json,
-};
-use crate::agent::LevelScore;
-use crate::sim::{Level, SimConfig, SimRng};
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
+use crate::fsutil::{read_json, write_json};
+use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 /// How a level's learning potential is scored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -125,20 +123,13 @@ impl Default for PlrParams {
 }
 
 impl PlrParams {
-    pub fn validate(&self) -> Result<(), String> {
-        let unit = |v: f32| (0.0..=1.0).contains(&v);
-        if self.capacity > 0
-            && self.envs_per_level > 0
-            && unit(self.replay_prob)
-            && unit(self.staleness)
-            && unit(self.min_fill)
-            && self.temperature > 0.0
-            && self.temperature.is_finite()
-        {
-            Ok(())
-        } else {
-            Err(format!("impossible PLR parameters: {self:?}"))
-        }
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::at_least_one("plr.capacity", self.capacity as u64)?;
+        ConfigError::at_least_one("plr.envs_per_level", self.envs_per_level as u64)?;
+        ConfigError::fraction("plr.replay_prob", f64::from(self.replay_prob))?;
+        ConfigError::fraction("plr.staleness", f64::from(self.staleness))?;
+        ConfigError::fraction("plr.min_fill", f64::from(self.min_fill))?;
+        ConfigError::positive("plr.temperature", f64::from(self.temperature))
     }
 }
 
@@ -389,11 +380,11 @@ impl Plr {
     }
 
     pub fn save_state(&self, dir: &Path) -> Result<()> {
-        save_json(&dir.join(STATE_FILE), &self.state)
+        write_json(&dir.join(STATE_FILE), &self.state)
     }
 
     pub fn load_state(&mut self, dir: &Path) -> Result<()> {
-        self.state = load_json(&dir.join(STATE_FILE))?;
+        self.state = read_json(&dir.join(STATE_FILE))?;
         Ok(())
     }
 }

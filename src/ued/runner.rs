@@ -16,21 +16,23 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use super::accel::{Accel, AccelParams};
+use super::accel::Accel;
+use super::config::UedConfig;
 use super::dr::DomainRandomisation;
-use super::paired::{Paired, PairedParams};
-use super::params::{LevelParams, ParamRanges};
-use super::plr::{Plr, PlrParams};
-use super::sfl::{Sfl, SflParams};
-use super::thesis::{ThesisCurriculum, ThesisParams};
-use super::{Feedback, LevelGenerator, Method, Step, load_json, save_json};
-use crate::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, read_config};
-use crate::agent::{
-    Algorithm, Budget, Control, EnvSpec, LevelScore, RunConfig, TrainConfig, Trainer,
-};
-use crate::csvlog::{CsvLog, CsvRow, read_rows};
+use super::metrics::UedRow;
+use super::paired::Paired;
+use super::params::LevelParams;
+use super::plr::Plr;
+use super::score::LevelScore;
+use super::sfl::Sfl;
+use super::thesis::ThesisCurriculum;
+use super::{Feedback, LevelGenerator, Method, Step};
+use crate::agent::checkpoint::{POLICY_FILES, RUN_FILES, read_config};
+use crate::agent::{Budget, Control, RunConfig, Trainer};
+use crate::csvlog::CsvLog;
 use crate::eval::{EvalOptions, fly_levels};
-use crate::sim::{Level, SimConfig, SimRng, derive_seed, rng_from_seed};
+use crate::fsutil::{copy_files, read_json, write_json};
+use crate::sim::{Level, LevelSource, SimRng, derive_seed, rng_from_seed};
 
 pub const UED_CONFIG_FILE: &str = "ued.json";
 const STATE_FILE: &str = "ued_state.json";
@@ -38,185 +40,6 @@ pub const UED_METRICS_FILE: &str = "metrics.csv";
 pub const LEVELS_DIR: &str = "levels";
 const PROTAGONIST_DIR: &str = "protagonist";
 const ANTAGONIST_DIR: &str = "antagonist";
-
-/// Everything a UED run is made of.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct UedConfig {
-    pub quadseek_version: String,
-    pub method: Method,
-    pub seed: u64,
-    /// The agents' sensors, actions and reward (sizes and counts come from the levels).
-    pub sim: SimConfig,
-    /// Both agents' training (A2C or PPO).
-    pub train: TrainConfig,
-    pub ranges: ParamRanges,
-    /// Steps each env flies the same level before the next proposal (several rollouts, so
-    /// that episodes of the largest levels finish).
-    pub cycle_steps: usize,
-    pub thesis: ThesisParams,
-    pub plr: PlrParams,
-    pub accel: AccelParams,
-    pub paired: PairedParams,
-    #[serde(default)]
-    pub sfl: SflParams,
-    /// Outer iterations between checkpoints.
-    pub checkpoint_every: u64,
-    /// Outer iterations between saved level samples.
-    pub sample_every: u64,
-    /// The thesis method's pre-trained antagonist (a training run directory).
-    pub antagonist: Option<PathBuf>,
-}
-
-impl UedConfig {
-    /// The defaults of `method` (see each module for where they come from).
-    pub fn new(method: Method, seed: u64) -> UedConfig {
-        UedConfig {
-            quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
-            method,
-            seed,
-            sim: SimConfig::default(),
-            train: TrainConfig::defaults(Algorithm::Ppo),
-            ranges: ParamRanges::default(),
-            cycle_steps: 256,
-            thesis: ThesisParams::default(),
-            plr: PlrParams::default(),
-            accel: AccelParams::default(),
-            paired: PairedParams::default(),
-            sfl: SflParams::default(),
-            checkpoint_every: 20,
-            sample_every: 10,
-            antagonist: None,
-        }
-    }
-
-    pub fn validate(&self) -> Result<()> {
-        self.sim.validate()?;
-        self.train.validate().map_err(anyhow::Error::msg)?;
-        if self.train.algorithm == Algorithm::Dqn {
-            bail!("UED trains A2C or PPO agents; DQN is not supported");
-        }
-        self.ranges.validate().map_err(anyhow::Error::msg)?;
-        let smallest = self.ranges.min_width * self.ranges.min_aspect;
-        if smallest < 3.0 * self.sim.object_size {
-            bail!(
-                "levels as small as {}×{smallest} cannot hold a drone and a target of {} px apart",
-                self.ranges.min_width,
-                self.sim.object_size
-            );
-        }
-        self.thesis.validate().map_err(anyhow::Error::msg)?;
-        self.plr.validate().map_err(anyhow::Error::msg)?;
-        self.paired.validate().map_err(anyhow::Error::msg)?;
-        self.sfl.validate().map_err(anyhow::Error::msg)?;
-        if self.cycle_steps == 0 || self.checkpoint_every == 0 || self.sample_every == 0 {
-            bail!("cycle_steps, checkpoint_every and sample_every must be at least 1");
-        }
-        match (self.method, &self.antagonist) {
-            (Method::Thesis, None) => {
-                bail!("the thesis method needs a pre-trained antagonist: --antagonist DIR")
-            }
-            (m, Some(_)) if m != Method::Thesis => {
-                bail!("--antagonist is for the thesis method; {m} trains its own or none")
-            }
-            _ => Ok(()),
-        }
-    }
-
-    /// Rollouts in one cycle.
-    fn rollouts_per_cycle(&self) -> usize {
-        self.cycle_steps.div_ceil(self.train.rollout_steps)
-    }
-}
-
-/// One row of a UED run's `metrics.csv`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct UedRow {
-    pub iteration: u64,
-    /// All agents' env steps, evaluation and antagonist pre-training included.
-    pub env_steps: u64,
-    pub protagonist_env_steps: u64,
-    pub protagonist_episodes: u64,
-    /// `train`, `score`, `adversarial` or `evaluate_train`.
-    pub step: String,
-    pub levels: usize,
-    /// Means over the iteration's levels.
-    pub width: f32,
-    pub height: f32,
-    pub obstacles: f32,
-    pub density: f32,
-    /// Mean regret estimate (0 without an antagonist).
-    pub regret: f32,
-    /// Success factors over the iteration's finished episodes (NaN: none finished).
-    pub protagonist_sf: f32,
-    pub antagonist_sf: f32,
-    pub buffer_size: usize,
-    pub buffer_mean_score: f32,
-    pub elapsed_s: f32,
-}
-
-const CSV_HEADER: &str = "iteration,env_steps,protagonist_env_steps,protagonist_episodes,step,\
-levels,width,height,obstacles,density,regret,protagonist_sf,antagonist_sf,buffer_size,\
-buffer_mean_score,elapsed_s";
-
-impl CsvRow for UedRow {
-    const HEADER: &'static str = CSV_HEADER;
-
-    fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.iteration,
-            self.env_steps,
-            self.protagonist_env_steps,
-            self.protagonist_episodes,
-            self.step,
-            self.levels,
-            self.width,
-            self.height,
-            self.obstacles,
-            self.density,
-            self.regret,
-            self.protagonist_sf,
-            self.antagonist_sf,
-            self.buffer_size,
-            self.buffer_mean_score,
-            self.elapsed_s
-        )
-    }
-
-    fn parse(line: &str) -> Option<UedRow> {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 16 {
-            return None;
-        }
-        Some(UedRow {
-            iteration: f[0].parse().ok()?,
-            env_steps: f[1].parse().ok()?,
-            protagonist_env_steps: f[2].parse().ok()?,
-            protagonist_episodes: f[3].parse().ok()?,
-            step: f[4].to_owned(),
-            levels: f[5].parse().ok()?,
-            width: f[6].parse().ok()?,
-            height: f[7].parse().ok()?,
-            obstacles: f[8].parse().ok()?,
-            density: f[9].parse().ok()?,
-            regret: f[10].parse().ok()?,
-            protagonist_sf: f[11].parse().ok()?,
-            antagonist_sf: f[12].parse().ok()?,
-            buffer_size: f[13].parse().ok()?,
-            buffer_mean_score: f[14].parse().ok()?,
-            elapsed_s: f[15].parse().ok()?,
-        })
-    }
-
-    fn key(&self) -> u64 {
-        self.iteration
-    }
-}
-
-/// The rows of a UED `metrics.csv`.
-pub fn read_ued_metrics(path: &Path) -> Result<Vec<UedRow>> {
-    read_rows(path)
-}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct RunState {
@@ -249,24 +72,6 @@ fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn Level
     })
 }
 
-/// Copies a training run's files into `to` (the thesis's antagonist joins the run).
-fn copy_run(from: &Path, to: &Path) -> Result<()> {
-    std::fs::create_dir_all(to).with_context(|| format!("cannot create {}", to.display()))?;
-    for name in [
-        CONFIG_FILE,
-        POLICY_FILE,
-        crate::agent::checkpoint::CHECKPOINT_FILE,
-        crate::agent::checkpoint::METRICS_FILE,
-    ] {
-        let source = from.join(name);
-        let bytes =
-            std::fs::read(&source).with_context(|| format!("cannot read {}", source.display()))?;
-        crate::fsutil::write_atomic(&to.join(name), &bytes)
-            .with_context(|| format!("cannot write {}", to.join(name).display()))?;
-    }
-    Ok(())
-}
-
 impl UedRun {
     /// A fresh run in `dir`.
     pub fn new(config: UedConfig, dir: &Path) -> Result<UedRun> {
@@ -289,14 +94,15 @@ impl UedRun {
                         config.sim.action_set.len()
                     );
                 }
+                // The thesis's antagonist joins the run as a copy of its training run.
                 let to = dir.join(ANTAGONIST_DIR);
-                copy_run(from, &to)?;
+                copy_files(from, &to, &RUN_FILES)?;
                 Some(Trainer::resume(&to)?)
             }
             (Method::Paired, _) => {
                 let run = RunConfig::new(
                     derive_seed(config.seed, 2),
-                    EnvSpec::Single,
+                    LevelSource::Generated,
                     config.sim.clone(),
                     config.train.clone(),
                 );
@@ -306,13 +112,13 @@ impl UedRun {
         };
         let run = RunConfig::new(
             derive_seed(config.seed, 1),
-            EnvSpec::Single,
+            LevelSource::Generated,
             config.sim.clone(),
             config.train.clone(),
         );
         let protagonist = Trainer::new(run, &dir.join(PROTAGONIST_DIR))?;
         let generator = build_generator(&config, &mut rng)?;
-        save_json(&dir.join(UED_CONFIG_FILE), &config)?;
+        write_json(&dir.join(UED_CONFIG_FILE), &config)?;
         let mut run = UedRun {
             metrics: CsvLog::open(&dir.join(UED_METRICS_FILE), None)?,
             config,
@@ -338,9 +144,9 @@ impl UedRun {
 
     /// Continues the run in `dir` from its last checkpoint.
     pub fn resume(dir: &Path) -> Result<UedRun> {
-        let config: UedConfig = load_json(&dir.join(UED_CONFIG_FILE))?;
+        let config: UedConfig = read_json(&dir.join(UED_CONFIG_FILE))?;
         config.validate()?;
-        let state: RunState = load_json(&dir.join(STATE_FILE))?;
+        let state: RunState = read_json(&dir.join(STATE_FILE))?;
         let protagonist = Trainer::resume(&dir.join(PROTAGONIST_DIR))?;
         let antagonist = if config.method.has_antagonist() {
             Some(Trainer::resume(&dir.join(ANTAGONIST_DIR))?)
@@ -391,20 +197,8 @@ impl UedRun {
         let start = Instant::now();
         let elapsed_before = self.state.elapsed_s;
         let mut last = UedRow::default();
-        let spent = |run: &UedRun| {
-            let steps_cap = match (budget.env_steps, budget.episodes, budget.max_minutes) {
-                (None, None, None) => Some(crate::agent::trainer::DEFAULT_ENV_STEPS),
-                (s, ..) => s,
-            };
-            steps_cap.is_some_and(|s| run.env_steps() >= s)
-                || budget
-                    .episodes
-                    .is_some_and(|e| run.protagonist.episodes() >= e)
-                || budget
-                    .max_minutes
-                    .is_some_and(|m| start.elapsed().as_secs_f64() >= m * 60.0)
-        };
-        while !spent(self) {
+        // Budgets count every agent's env steps and the protagonist's episodes.
+        while !budget.spent(self.env_steps(), self.protagonist.episodes(), start) {
             let (row, step) = self.iterate(|| elapsed_before + start.elapsed().as_secs_f64())?;
             last = row;
             if self
@@ -595,15 +389,8 @@ impl UedRun {
             a.save()?;
         }
         self.generator.save(&self.dir)?;
-        save_json(&self.dir.join(STATE_FILE), &self.state)?;
-        for name in [CONFIG_FILE, POLICY_FILE] {
-            let source = self.protagonist.dir().join(name);
-            let bytes = std::fs::read(&source)
-                .with_context(|| format!("cannot read {}", source.display()))?;
-            crate::fsutil::write_atomic(&self.dir.join(name), &bytes)
-                .with_context(|| format!("cannot write {}", self.dir.join(name).display()))?;
-        }
-        Ok(())
+        write_json(&self.dir.join(STATE_FILE), &self.state)?;
+        copy_files(self.protagonist.dir(), &self.dir, &POLICY_FILES)
     }
 }
 
@@ -618,7 +405,8 @@ fn cycle(
     trainer.set_levels(levels)?;
     let mut per_env: Vec<LevelScore> = Vec::new();
     for _ in 0..rollouts {
-        let (_, scores) = trainer.rollout(learn)?;
+        let (_, record) = trainer.rollout(learn)?;
+        let scores = LevelScore::per_env(&record);
         per_env.resize(scores.len(), LevelScore::default());
         for (total, s) in per_env.iter_mut().zip(&scores) {
             total.merge(s);

@@ -25,11 +25,9 @@ use serde::{Deserialize, Serialize};
 
 use super::dr::random_level;
 use super::params::ParamRanges;
-use super::{
-    Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal, load_json,
-    save_json,
-};
-use crate::sim::{Level, SimConfig, SimRng};
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
+use crate::fsutil::{read_json, write_json};
+use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SflParams {
@@ -58,17 +56,12 @@ impl Default for SflParams {
 }
 
 impl SflParams {
-    pub fn validate(&self) -> Result<(), String> {
-        if self.scored_levels > 0
-            && self.envs_per_level > 0
-            && self.keep > 0
-            && self.refresh_every > 0
-            && (0.0..=1.0).contains(&self.sampled_fraction)
-        {
-            Ok(())
-        } else {
-            Err(format!("impossible SFL parameters: {self:?}"))
-        }
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::at_least_one("sfl.scored_levels", self.scored_levels as u64)?;
+        ConfigError::at_least_one("sfl.envs_per_level", self.envs_per_level as u64)?;
+        ConfigError::at_least_one("sfl.keep", self.keep as u64)?;
+        ConfigError::at_least_one("sfl.refresh_every", u64::from(self.refresh_every))?;
+        ConfigError::fraction("sfl.sampled_fraction", f64::from(self.sampled_fraction))
     }
 }
 
@@ -211,11 +204,11 @@ impl LevelGenerator for Sfl {
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
-        save_json(&dir.join(STATE_FILE), &self.state)
+        write_json(&dir.join(STATE_FILE), &self.state)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
-        self.state = load_json(&dir.join(STATE_FILE))?;
+        self.state = read_json(&dir.join(STATE_FILE))?;
         Ok(())
     }
 }
@@ -223,7 +216,7 @@ impl LevelGenerator for Sfl {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::LevelScore;
+    use crate::ued::LevelScore;
 
     fn score(successes: u32, failures: u32, stalled: u32) -> LevelScore {
         let mut s = LevelScore::default();

@@ -18,10 +18,11 @@ use std::path::Path;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
+use super::LevelScore;
 use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
-use super::{Feedback, LevelGenerator, Method, Step, load_json, median, save_json};
-use crate::agent::LevelScore;
-use crate::sim::{Level, SimConfig, SimRng};
+use super::{Feedback, LevelGenerator, Method, Step, median};
+use crate::fsutil::{read_json, write_json};
+use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 /// The thesis method's flags.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,23 +67,25 @@ impl Default for ThesisParams {
 }
 
 impl ThesisParams {
-    pub fn validate(&self) -> Result<(), String> {
-        let ok = (0.0..=1.0).contains(&self.target_sf)
-            && self.train_episodes > 0
-            && self.eval_episodes > 0
-            && self.regret_threshold.is_finite()
-            && self.tries > 0
-            && self.placement_tries > 0
-            && self.increase_min >= 1.0
-            && self.increase_min <= self.increase_max
-            && self.increase_max.is_finite()
-            && self.start_width > 0.0
-            && self.start_height > 0.0;
-        if ok {
-            Ok(())
-        } else {
-            Err(format!("impossible thesis-method parameters: {self:?}"))
-        }
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::fraction("thesis.target_sf", f64::from(self.target_sf))?;
+        ConfigError::at_least_one("thesis.train_episodes", u64::from(self.train_episodes))?;
+        ConfigError::at_least_one("thesis.eval_episodes", u64::from(self.eval_episodes))?;
+        ConfigError::at_least_one("thesis.tries", u64::from(self.tries))?;
+        ConfigError::at_least_one("thesis.placement_tries", u64::from(self.placement_tries))?;
+        let r = self.regret_threshold;
+        ConfigError::check(r.is_finite(), "thesis.regret_threshold", || {
+            format!("must be a finite number, got {r}")
+        })?;
+        let (lo, hi) = (self.increase_min, self.increase_max);
+        ConfigError::check(lo >= 1.0, "thesis.increase_min", || {
+            format!("must be at least 1, got {lo}")
+        })?;
+        ConfigError::check(hi.is_finite() && lo <= hi, "thesis.increase_max", || {
+            format!("must be a finite number of at least increase_min ({lo}), got {hi}")
+        })?;
+        ConfigError::positive("thesis.start_width", f64::from(self.start_width))?;
+        ConfigError::positive("thesis.start_height", f64::from(self.start_height))
     }
 }
 
@@ -154,8 +157,7 @@ impl ThesisCurriculum {
             &self.base,
             self.params.placement_tries,
             rng,
-        )
-        .map_err(anyhow::Error::msg)?;
+        )?;
         self.state.difficulty.obstacles = level
             .obstacles
             .len()
@@ -223,11 +225,11 @@ impl LevelGenerator for ThesisCurriculum {
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
-        save_json(&dir.join(STATE_FILE), &self.state)
+        write_json(&dir.join(STATE_FILE), &self.state)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
-        self.state = load_json(&dir.join(STATE_FILE))?;
+        self.state = read_json(&dir.join(STATE_FILE))?;
         Ok(())
     }
 }

@@ -25,15 +25,20 @@ pub struct Feasibility {
 
 impl Default for Feasibility {
     fn default() -> Self {
-        Feasibility {
-            drone_size: DEFAULT_OBJECT_SIZE,
-            target_size: DEFAULT_OBJECT_SIZE,
-            resolution: None,
-        }
+        Feasibility::for_object_size(DEFAULT_OBJECT_SIZE)
     }
 }
 
 impl Feasibility {
+    /// The check for a drone and a target of side `object_size`, at the default pitch.
+    pub fn for_object_size(object_size: f32) -> Feasibility {
+        Feasibility {
+            drone_size: object_size,
+            target_size: object_size,
+            resolution: None,
+        }
+    }
+
     /// 4 px, coarsened for huge worlds so the lattice stays near 250k nodes at most.
     pub fn resolution_for(&self, level: &Level) -> f32 {
         self.resolution

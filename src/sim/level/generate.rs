@@ -23,19 +23,29 @@ fn uniform_center(rng: &mut SimRng, width: f32, height: f32, side: f32) -> Vec2 
     )
 }
 
-/// Draws a new level for `config` into `level`, reusing its allocations.
+/// What Algorithm 9 draws: the world's size and how many obstacles it holds. The rest of
+/// a draw (object size, spawn, easy mode, tries) is the [`SimConfig`]'s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LevelSize {
+    pub width: f32,
+    pub height: f32,
+    pub obstacles: usize,
+}
+
+/// Draws a new `size` level for `config` into `level`, reusing its allocations.
 ///
 /// With `keep_obstacles` the obstacles already in `level` stay and only the drone and the
 /// target are re-placed around them (the "change obstacles positions: off" option).
 pub(crate) fn generate_into(
     level: &mut Level,
+    size: LevelSize,
     config: &SimConfig,
     rng: &mut SimRng,
     keep_obstacles: bool,
     world: &mut World,
 ) -> Result<(), PlacementError> {
-    let (width, height, side) = (config.width, config.height, config.object_size);
-    let requested = config.obstacles;
+    let (width, height, side) = (size.width, size.height, config.object_size);
+    let requested = size.obstacles;
     let error = |object: String, placed: usize| PlacementError {
         object,
         tries: config.placement_tries,
@@ -143,8 +153,8 @@ pub(crate) fn generate_into(
     Err(error("the target".into(), level.obstacles.len()))
 }
 
-/// A fresh level for `config` from `seed` (the `level gen` command and tests use this; an
-/// environment keeps its own generator state).
+/// A fresh level of the config's size and obstacle count from `seed` (the `level gen`
+/// command, the curricula and tests use this; an environment keeps its own generator state).
 pub fn generate(config: &SimConfig, seed: u64) -> Result<Level, PlacementError> {
     let mut level = Level::empty(
         config.width,
@@ -157,6 +167,13 @@ pub fn generate(config: &SimConfig, seed: u64) -> Result<Level, PlacementError> 
         TargetSpec { x: 0.0, y: 0.0 },
     );
     let mut rng = crate::sim::rng_from_seed(seed);
-    generate_into(&mut level, config, &mut rng, false, &mut World::default())?;
+    generate_into(
+        &mut level,
+        config.level_size(),
+        config,
+        &mut rng,
+        false,
+        &mut World::default(),
+    )?;
     Ok(level)
 }

@@ -8,6 +8,7 @@
 
 mod feasible;
 mod generate;
+mod source;
 
 use std::path::Path;
 
@@ -15,8 +16,9 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 pub use feasible::{Feasibility, feasible, feasible_with, shortest_path};
-pub use generate::generate;
 pub(crate) use generate::generate_into;
+pub use generate::{LevelSize, generate};
+pub use source::LevelSource;
 
 use super::config::DEFAULT_OBJECT_SIZE;
 use super::error::LevelError;
@@ -239,6 +241,22 @@ impl Level {
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         crate::fsutil::write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
     }
+}
+
+/// An empty 250×200 level, the drone on the left facing the target on the right (a
+/// fixture of the crate's tests).
+#[cfg(test)]
+pub(crate) fn open_test_level() -> Level {
+    Level::empty(
+        250.0,
+        200.0,
+        DroneStart {
+            x: 40.0,
+            y: 100.0,
+            angle_deg: 0.0,
+        },
+        TargetSpec { x: 200.0, y: 100.0 },
+    )
 }
 
 #[cfg(test)]

@@ -1,0 +1,89 @@
+//! One rollout of `T` steps from `B` environments, and its GAE advantages: what A2C and
+//! PPO collect and learn from, and what curricula score levels with.
+
+/// One rollout, laid out time-major: row `t * envs + i` is env `i` at step `t`.
+#[derive(Debug, Clone)]
+pub struct Rollout {
+    pub steps: usize,
+    pub envs: usize,
+    pub obs_size: usize,
+    /// `steps + 1` rows of observations: the last is where the next rollout starts.
+    pub obs: Vec<f32>,
+    pub actions: Vec<u32>,
+    /// Log-probability of each action under the policy that chose it.
+    pub log_probs: Vec<f32>,
+    /// Critic values of `obs`, `steps + 1` rows.
+    pub values: Vec<f32>,
+    /// Rewards, with γ·V(final observation) already added on truncated steps.
+    pub rewards: Vec<f32>,
+    /// Whether the episode ended at this step (terminated or truncated).
+    pub dones: Vec<bool>,
+    pub advantages: Vec<f32>,
+    pub returns: Vec<f32>,
+}
+
+impl Rollout {
+    pub fn new(steps: usize, envs: usize, obs_size: usize) -> Rollout {
+        let n = steps * envs;
+        Rollout {
+            steps,
+            envs,
+            obs_size,
+            obs: vec![0.0; (steps + 1) * envs * obs_size],
+            actions: vec![0; n],
+            log_probs: vec![0.0; n],
+            values: vec![0.0; (steps + 1) * envs],
+            rewards: vec![0.0; n],
+            dones: vec![false; n],
+            advantages: vec![0.0; n],
+            returns: vec![0.0; n],
+        }
+    }
+
+    /// Observation rows of step `t` (all envs).
+    pub fn obs_at(&self, t: usize) -> &[f32] {
+        let row = self.envs * self.obs_size;
+        &self.obs[t * row..(t + 1) * row]
+    }
+
+    /// Generalised advantage estimation (Schulman et al. 2016). With λ = 1 this is the
+    /// n-step return of A2C, bootstrapped with V of the last observation; `dones` cut the
+    /// bootstrap (truncated steps already carry γ·V(final) in their reward).
+    pub fn compute_advantages(&mut self, gamma: f32, lambda: f32) {
+        let b = self.envs;
+        for i in 0..b {
+            let mut next_advantage = 0.0;
+            for t in (0..self.steps).rev() {
+                let k = t * b + i;
+                let alive = if self.dones[k] { 0.0 } else { 1.0 };
+                let next_value = self.values[(t + 1) * b + i];
+                let delta = self.rewards[k] + gamma * next_value * alive - self.values[k];
+                next_advantage = delta + gamma * lambda * alive * next_advantage;
+                self.advantages[k] = next_advantage;
+                self.returns[k] = next_advantage + self.values[k];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gae_with_lambda_one_is_the_n_step_return() {
+        let mut r = Rollout::new(3, 1, 1);
+        r.rewards = vec![1.0, 1.0, 1.0];
+        r.values = vec![0.0, 0.0, 0.0, 10.0];
+        r.compute_advantages(0.5, 1.0);
+        // 1 + 0.5 + 0.25 + 0.125 × 10
+        assert!((r.returns[0] - 3.0).abs() < 1e-6);
+        r.dones = vec![false, true, false];
+        r.compute_advantages(0.5, 1.0);
+        assert!((r.returns[0] - 1.5).abs() < 1e-6, "cut at the episode end");
+        assert!(
+            (r.returns[2] - 6.0).abs() < 1e-6,
+            "bootstrapped from V = 10"
+        );
+    }
+}

@@ -1,0 +1,181 @@
+//! What the Training tab's form says, and the run it describes ([`JobForm::job_spec`]). No
+//! egui here: the form is drawn by `training_tab.rs`, and tested without a window.
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+
+use crate::agent::{Algorithm, Budget, RunConfig, TrainConfig};
+use crate::app::runner::{JobKind, JobSpec};
+use crate::sim::{EnvPreset, LevelSource, SimConfig};
+use crate::telemetry::Destination;
+use crate::ued::{Method, UedConfig};
+
+/// Why a UED run cannot train the algorithm picked (DQN).
+pub const UED_ALGORITHMS: &str =
+    "curricula train A2C or PPO agents; pick one of them for a UED run";
+
+/// What the training tab starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunKind {
+    Train,
+    Ued(Method),
+}
+
+/// The training tab's form.
+#[derive(Clone, Debug)]
+pub struct JobForm {
+    pub kind: RunKind,
+    pub algorithm: Algorithm,
+    /// A grid cell, or `None` for the whole grid.
+    pub env: Option<EnvPreset>,
+    /// Budget in millions of env steps.
+    pub million_steps: f64,
+    pub max_minutes: f64,
+    pub seed: u64,
+    pub out_dir: String,
+    /// The thesis method's pre-trained antagonist (a run directory).
+    pub antagonist: String,
+    /// Record the run for the rerun viewer, into `rerun_path`.
+    pub record: bool,
+    pub rerun_path: String,
+}
+
+impl Default for JobForm {
+    fn default() -> Self {
+        JobForm {
+            kind: RunKind::Train,
+            algorithm: Algorithm::Ppo,
+            env: Some(EnvPreset {
+                size: 2,
+                density: 2,
+            }),
+            million_steps: 5.0,
+            max_minutes: 5.0,
+            seed: 0,
+            out_dir: "runs/app".to_owned(),
+            antagonist: String::new(),
+            record: false,
+            rerun_path: "runs/app/run.rrd".to_owned(),
+        }
+    }
+}
+
+impl JobForm {
+    /// Whether this kind of run trains `algorithm`: a curriculum trains A2C or PPO.
+    pub fn offers(&self, algorithm: Algorithm) -> bool {
+        algorithm != Algorithm::Dqn || self.kind == RunKind::Train
+    }
+
+    /// The run the form describes, with `sensors` (the Simulation tab's config) for its
+    /// sensors, actions and reward; a training run on one grid cell takes that cell's size
+    /// and obstacle count.
+    pub fn job_spec(&self, sensors: &SimConfig) -> anyhow::Result<JobSpec> {
+        let sensors = sensors.clone();
+        let budget = Budget {
+            env_steps: Some((self.million_steps * 1e6) as u64),
+            episodes: None,
+            max_minutes: Some(self.max_minutes),
+        };
+        let dir = PathBuf::from(&self.out_dir);
+        if self.out_dir.trim().is_empty() {
+            bail!("give an output directory for the run");
+        }
+        if !self.offers(self.algorithm) {
+            bail!(UED_ALGORITHMS);
+        }
+        let train = TrainConfig::defaults(self.algorithm);
+        train.validate()?;
+        let rerun = self
+            .record
+            .then(|| Destination::File(PathBuf::from(&self.rerun_path)));
+        let kind = match self.kind {
+            RunKind::Train => {
+                let (env, sim) = match self.env {
+                    Some(preset) => (LevelSource::Generated, sensors.with_preset(preset)),
+                    None => (LevelSource::Grid, sensors),
+                };
+                sim.validate()?;
+                JobKind::Train(Box::new(RunConfig::new(self.seed, env, sim, train)))
+            }
+            RunKind::Ued(method) => {
+                let mut config = UedConfig::new(method, self.seed);
+                config.sim = sensors;
+                config.train = train;
+                if method == Method::Thesis {
+                    config.antagonist = Some(PathBuf::from(&self.antagonist));
+                }
+                config.validate()?;
+                JobKind::Ued(Box::new(config))
+            }
+        };
+        Ok(JobSpec {
+            kind,
+            budget,
+            dir,
+            rerun,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn form(kind: RunKind, algorithm: Algorithm) -> JobForm {
+        JobForm {
+            kind,
+            algorithm,
+            ..JobForm::default()
+        }
+    }
+
+    #[test]
+    fn a_ued_run_refuses_dqn_rather_than_train_something_else() {
+        let sensors = SimConfig::default();
+        let ued = form(RunKind::Ued(Method::Plr), Algorithm::Dqn);
+        assert!(!ued.offers(Algorithm::Dqn));
+        let err = ued.job_spec(&sensors).unwrap_err().to_string();
+        assert_eq!(err, UED_ALGORITHMS);
+        for algorithm in [Algorithm::Ppo, Algorithm::A2c] {
+            let spec = form(RunKind::Ued(Method::Plr), algorithm)
+                .job_spec(&sensors)
+                .unwrap();
+            let JobKind::Ued(config) = spec.kind else {
+                panic!("a UED job");
+            };
+            assert_eq!(config.train.algorithm, algorithm);
+        }
+    }
+
+    #[test]
+    fn a_training_run_takes_dqn_and_its_cell() {
+        let sensors = SimConfig {
+            rays: 15,
+            ..SimConfig::default()
+        };
+        let cell: EnvPreset = "3.3".parse().unwrap();
+        let train = JobForm {
+            env: Some(cell),
+            ..form(RunKind::Train, Algorithm::Dqn)
+        };
+        assert!(train.offers(Algorithm::Dqn));
+        let spec = train.job_spec(&sensors).unwrap();
+        let JobKind::Train(run) = spec.kind else {
+            panic!("a training job");
+        };
+        assert_eq!(run.train.algorithm, Algorithm::Dqn);
+        assert_eq!(run.sim, sensors.clone().with_preset(cell));
+        assert_eq!(run.sim.rays, 15, "the Simulation tab's sensors");
+        assert_eq!(spec.budget.env_steps, Some(5_000_000));
+    }
+
+    #[test]
+    fn an_empty_output_directory_is_an_error() {
+        let nowhere = JobForm {
+            out_dir: " ".to_owned(),
+            ..JobForm::default()
+        };
+        assert!(nowhere.job_spec(&SimConfig::default()).is_err());
+    }
+}

@@ -1,0 +1,102 @@
+//! The middle: the world drawn by our own wgpu pipeline as a paint callback
+//! ([`WorldCallback`]), zoomed and panned by the pointer, with a caption of the level and
+//! who flies it.
+
+use std::sync::Arc;
+
+use egui::Ui;
+use glam::Vec2;
+
+use super::{SandboxApp, color32};
+use crate::agent::ActionMode;
+use crate::app::render::WorldCallback;
+use crate::app::sandbox::Pilot;
+use crate::app::scene::Scene;
+use crate::palette;
+
+impl SandboxApp {
+    /// The world through the camera, with the pointer's zoom and pan, and a caption line.
+    pub(super) fn world_view(&mut self, ui: &mut Ui) {
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+        let ppp = ui.ctx().pixels_per_point();
+        let viewport = Vec2::new(rect.width(), rect.height()) * ppp;
+        let level = self.sandbox.env().level();
+        let world = Vec2::new(level.width, level.height);
+        self.camera.keep_fitted(world, viewport);
+        if response.hovered() {
+            let (scroll, zoom, pointer) = ui.input(|i| {
+                (
+                    i.smooth_scroll_delta.y,
+                    i.zoom_delta(),
+                    i.pointer.hover_pos(),
+                )
+            });
+            let factor = zoom * (scroll * 0.002).exp();
+            if (factor - 1.0).abs() > 1e-4
+                && let Some(pointer) = pointer
+            {
+                let cursor = Vec2::new(pointer.x - rect.min.x, pointer.y - rect.min.y) * ppp;
+                self.camera.zoom_at(cursor, viewport, factor);
+            }
+        }
+        if response.dragged() {
+            let d = response.drag_delta();
+            self.camera.pan(Vec2::new(d.x, d.y) * ppp);
+        }
+        if response.double_clicked() {
+            self.camera.follow_fit = true;
+        }
+        let path = if self.layers.path {
+            self.sandbox.path().map(<[Vec2]>::to_vec)
+        } else {
+            None
+        };
+        let scene = Scene::of_env(
+            self.sandbox.env(),
+            &self.sandbox.trail,
+            path.as_deref(),
+            self.layers,
+        );
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            WorldCallback {
+                scene: Arc::new(scene),
+                camera: self.camera,
+                viewport_px: viewport,
+            },
+        ));
+        let level = self.sandbox.env().level();
+        let pilot = match &self.sandbox.pilot {
+            Pilot::Keyboard => "keyboard".to_owned(),
+            Pilot::Policy(p) => format!(
+                "{} policy ({})",
+                p.run.train.algorithm,
+                if p.mode == ActionMode::Greedy {
+                    "greedy"
+                } else {
+                    "sampled"
+                }
+            ),
+        };
+        ui.painter().text(
+            rect.left_top() + egui::vec2(8.0, 6.0),
+            egui::Align2::LEFT_TOP,
+            format!(
+                "{:.0}×{:.0} · {} obstacles ({:.1} %) · seed {} · {pilot}{}",
+                level.width,
+                level.height,
+                level.obstacles.len(),
+                level.density() * 100.0,
+                self.sandbox.seed,
+                if self.playback.playing {
+                    " · playing"
+                } else {
+                    ""
+                }
+            ),
+            egui::FontId::proportional(13.0),
+            color32(palette::WORLD_CAPTION),
+        );
+    }
+}

@@ -1,0 +1,126 @@
+//! A trained run's policy, evaluated and reported in one call: load it, fly it on the grid
+//! or on level files, write `results.json`, `summary.md`, the figures and the kept
+//! trajectories. `quadseek eval` and the experiments all go through [`evaluate_run`].
+
+use std::path::Path;
+
+use anyhow::Result;
+
+use super::levels::{GridCell, NamedLevel};
+use super::report::{self, GridHeader, GridResults, Results, SuiteResults, Training};
+use super::runner::EvalOptions;
+use super::trajectory::Trajectory;
+use super::{evaluate_grid, evaluate_suite};
+use crate::agent::{RunConfig, load_policy};
+
+/// What a run's policy is flown on.
+#[derive(Clone, Copy, Debug)]
+pub enum EvalLevels<'a> {
+    /// A drawn test grid, and what drew it (for the results' header).
+    Grid {
+        cells: &'a [GridCell],
+        grid_seed: u64,
+        levels_per_cell: u32,
+    },
+    /// Level files.
+    Suite(&'a [NamedLevel]),
+}
+
+/// One evaluation of a run's policy.
+#[derive(Clone, Debug)]
+pub struct RunEval<'a> {
+    /// The run directory (or a copy of its `config.json` and `policy.safetensors`).
+    pub policy: &'a Path,
+    /// The policy's name in the results and figures.
+    pub name: String,
+    pub levels: EvalLevels<'a>,
+    /// How to fly; the discount of the reported returns is the run's own (`gamma` is
+    /// replaced by it), and `seed` also seeds the loaded policy.
+    pub options: EvalOptions,
+    /// The folder the results go to (created).
+    pub out: &'a Path,
+}
+
+/// What [`evaluate_run`] flew and wrote.
+#[derive(Clone, Debug)]
+pub struct RunEvaluation {
+    /// The evaluated run's config.
+    pub run: RunConfig,
+    pub results: Results,
+    /// The kept trajectories (`options.save_trajectories`), also written under `out`.
+    pub trajectories: Vec<Trajectory>,
+}
+
+impl RunEvaluation {
+    /// The results of a grid evaluation.
+    pub fn into_grid(self) -> Option<GridResults> {
+        match self.results {
+            Results::Grid(g) => Some(g),
+            Results::Suite(_) => None,
+        }
+    }
+
+    /// The results of a suite evaluation.
+    pub fn into_suite(self) -> Option<SuiteResults> {
+        match self.results {
+            Results::Suite(s) => Some(s),
+            Results::Grid(_) => None,
+        }
+    }
+}
+
+/// Loads the policy of `eval.policy`, flies it on `eval.levels` under its own simulation
+/// config, and writes the results into `eval.out`. `training(run)` says how the policy was
+/// trained, for the results' header (`None`: not stated).
+pub fn evaluate_run(
+    eval: &RunEval<'_>,
+    training: impl FnOnce(&RunConfig) -> Option<Training>,
+) -> Result<RunEvaluation> {
+    let (run, policy) = load_policy(eval.policy, None, eval.options.seed)?;
+    let options = EvalOptions {
+        gamma: run.train.gamma,
+        ..eval.options
+    };
+    let training = training(&run);
+    let (results, trajectories) = match eval.levels {
+        EvalLevels::Grid {
+            cells,
+            grid_seed,
+            levels_per_cell,
+        } => {
+            let cells = evaluate_grid(&run.sim, cells, &options, |s| policy.with_seed(s))?;
+            let header = GridHeader {
+                policy: eval.name.clone(),
+                grid_seed,
+                levels_per_cell,
+                episodes_per_level: options.episodes_per_level,
+                mode: options.mode,
+                training,
+            };
+            let results = GridResults::new(header, &cells);
+            let trajectories: Vec<Trajectory> =
+                cells.into_iter().flat_map(|c| c.trajectories).collect();
+            report::write_grid(eval.out, &results, &trajectories)?;
+            (Results::Grid(results), trajectories)
+        }
+        EvalLevels::Suite(levels) => {
+            let levels = evaluate_suite(&run.sim, levels, &options, |s| policy.with_seed(s))?;
+            let results = SuiteResults::new(
+                eval.name.clone(),
+                options.episodes_per_level,
+                options.mode,
+                training,
+                &levels,
+            );
+            let trajectories: Vec<Trajectory> =
+                levels.into_iter().flat_map(|l| l.trajectories).collect();
+            report::write_suite(eval.out, &results, &trajectories)?;
+            (Results::Suite(results), trajectories)
+        }
+    };
+    Ok(RunEvaluation {
+        run,
+        results,
+        trajectories,
+    })
+}

@@ -1,0 +1,161 @@
+//! The evaluation of a finished run: its final protagonist and its selected checkpoint,
+//! each on the grid and the suite, written under `eval/`, `suite/` and `suite_sampled/`.
+
+use std::path::Path;
+
+use anyhow::Result;
+
+use super::selection::Selection;
+use super::{SELECTED_DIR, SELECTION_FILE, UedExperiment};
+use crate::agent::checkpoint::POLICY_FILE;
+use crate::agent::{ActionMode, RunConfig};
+use crate::eval::levels::{GridCell, NamedLevel};
+use crate::eval::report::{GridResults, SuiteResults, Training};
+use crate::eval::{EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, evaluate_run};
+use crate::fsutil::read_json;
+use crate::ued::runner::UED_METRICS_FILE;
+use crate::ued::{Method, UedRow, read_ued_metrics};
+
+/// One method and seed's results.
+pub(super) struct RunResult {
+    pub method: Method,
+    pub grid: GridResults,
+    pub suite: SuiteResults,
+    /// The suite flown with sampled actions (`suite_sampled` episodes a level).
+    pub suite_sampled: Option<SuiteResults>,
+    /// The checkpoint with the best validation success, flown the same way.
+    pub selected: Option<Selected>,
+    /// `(env steps, mean test success)` along the run.
+    pub test_curve: Vec<(f64, f64)>,
+    pub metrics: Vec<UedRow>,
+}
+
+/// A run's selected checkpoint and its results.
+pub(super) struct Selected {
+    /// Env steps (millions) at which it was saved.
+    pub env_steps: f64,
+    pub grid: GridResults,
+    pub suite: SuiteResults,
+}
+
+/// Evaluates the run `name` in `dir`: its final protagonist (greedily, and with sampled
+/// actions on the suite when the experiment asks), then its selected checkpoint (greedily),
+/// and gathers them with the run's test curve and metrics.
+pub(super) fn evaluate_final_and_selected(
+    experiment: &UedExperiment,
+    method: Method,
+    name: &str,
+    dir: &Path,
+    grid: &[GridCell],
+    suite: &[NamedLevel],
+    test_curve: Vec<(f64, f64)>,
+) -> Result<RunResult> {
+    let (grid_results, suite_results, suite_sampled) = evaluate_protagonist(
+        experiment,
+        method,
+        name,
+        (dir, dir),
+        (grid, suite),
+        experiment.suite_sampled,
+    )?;
+    // Runs of versions before checkpoint selection have none.
+    let selection: Option<Selection> = read_json(&dir.join(SELECTION_FILE)).ok();
+    let selected = match selection.as_ref().and_then(Selection::best) {
+        Some(best) if dir.join(SELECTED_DIR).join(POLICY_FILE).exists() => {
+            let (grid, suite, _) = evaluate_protagonist(
+                experiment,
+                method,
+                &format!("{name}-selected"),
+                (dir, &dir.join(SELECTED_DIR)),
+                (grid, suite),
+                0,
+            )?;
+            Some(Selected {
+                env_steps: best.env_steps,
+                grid,
+                suite,
+            })
+        }
+        _ => None,
+    };
+    Ok(RunResult {
+        method,
+        grid: grid_results,
+        suite: suite_results,
+        suite_sampled,
+        selected,
+        test_curve,
+        metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
+    })
+}
+
+/// Evaluates the protagonist policy in `policy_dir` (of the UED run in `run_dir`) greedily
+/// on the grid and the suite, and `sampled` times a suite level with sampled actions (none
+/// for 0), writing each evaluation under `name` in `eval/`, `suite/` and `suite_sampled/`.
+fn evaluate_protagonist(
+    experiment: &UedExperiment,
+    method: Method,
+    name: &str,
+    (run_dir, policy_dir): (&Path, &Path),
+    (grid, suite): (&[GridCell], &[NamedLevel]),
+    sampled: u32,
+) -> Result<(GridResults, SuiteResults, Option<SuiteResults>)> {
+    // The protagonist's own metrics, under the method's name.
+    let training = |run: &RunConfig| {
+        Training::of_run(&run_dir.join("protagonist"), run).map(|t| Training {
+            env: method.to_string(),
+            ..t
+        })
+    };
+    let options = EvalOptions {
+        threads: experiment.threads,
+        ..EvalOptions::default()
+    };
+    let out = |folder: &str| experiment.out.join(folder).join(name);
+    let grid_results = evaluate_run(
+        &RunEval {
+            policy: policy_dir,
+            name: name.to_owned(),
+            levels: EvalLevels::Grid {
+                cells: grid,
+                grid_seed: THESIS_GRID_SEED,
+                levels_per_cell: experiment.levels_per_cell,
+            },
+            options,
+            out: &out("eval"),
+        },
+        training,
+    )?
+    .into_grid()
+    .expect("a grid evaluation has grid results");
+    let suite_results = evaluate_run(
+        &RunEval {
+            policy: policy_dir,
+            name: name.to_owned(),
+            levels: EvalLevels::Suite(suite),
+            options,
+            out: &out("suite"),
+        },
+        training,
+    )?
+    .into_suite()
+    .expect("a suite evaluation has suite results");
+    let suite_sampled = match sampled {
+        0 => None,
+        episodes => {
+            let sampled = RunEval {
+                policy: policy_dir,
+                name: name.to_owned(),
+                levels: EvalLevels::Suite(suite),
+                options: EvalOptions {
+                    mode: ActionMode::Sample,
+                    episodes_per_level: episodes,
+                    ..options
+                },
+                out: &out("suite_sampled"),
+            };
+            evaluate_run(&sampled, |_| None)?.into_suite()
+        }
+    };
+    Ok((grid_results, suite_results, suite_sampled))
+}

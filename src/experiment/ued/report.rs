@@ -1,0 +1,258 @@
+//! `report.md` of the comparison and its figures: the methods' grid and suite results
+//! across seeds, the selected checkpoints, the suite level by level, heatmaps, box plots,
+//! the curricula and the test-success curves.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use super::evaluate::{RunResult, Selected};
+use super::stats::mean_interval;
+use super::{ANTAGONIST_SHARE, UedExperiment, VALIDATION_POINTS};
+use crate::eval::report::SuiteResults;
+use crate::plot::{Heatmap, boxplot, curves, heatmaps};
+use crate::ued::{Method, UedRow};
+
+/// The selected checkpoints' results per method; empty when no run has one.
+fn selected_table(experiment: &UedExperiment, results: &[RunResult]) -> String {
+    if results.iter().all(|o| o.selected.is_none()) {
+        return String::new();
+    }
+    let mut s = format!(
+        "\n## Selected checkpoints\n\nEvery {}th of its budget each protagonist is flown greedily on {} \
+         feasible levels drawn from the parameter ranges every method is given (none of them a grid \
+         or suite level); the checkpoint that did best there is evaluated like the final one.\n\n",
+        VALIDATION_POINTS, experiment.validation_levels
+    );
+    s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) | selected at (M steps) |\n| --- | ---: | --- | --- | ---: | --- |\n");
+    for &method in &experiment.methods {
+        let runs: Vec<&Selected> = results
+            .iter()
+            .filter(|o| o.method == method)
+            .filter_map(|o| o.selected.as_ref())
+            .collect();
+        if runs.is_empty() {
+            continue;
+        }
+        let grid: Vec<f64> = runs.iter().map(|r| r.grid.mean_success_factor).collect();
+        let suite: Vec<f64> = runs.iter().map(|r| r.suite.mean_success_factor).collect();
+        let at: Vec<String> = runs.iter().map(|r| format!("{:.1}", r.env_steps)).collect();
+        let (mean, interval, per_seed) = seed_summary(&grid);
+        let _ = writeln!(
+            s,
+            "| {method} | **{:.1} %** | {interval} | {per_seed} | {:.1} % | {} |",
+            mean * 100.0,
+            mean_interval(&suite).0 * 100.0,
+            at.join(", ")
+        );
+    }
+    s
+}
+
+/// Mean, its 95 % interval and the per-seed values of `values`, formatted in percent.
+fn seed_summary(values: &[f64]) -> (f64, String, String) {
+    let (mean, half) = mean_interval(values);
+    let interval = half.map_or_else(
+        || "–".into(),
+        |h| {
+            format!(
+                "[{:.1}, {:.1}]",
+                (mean - h).max(0.0) * 100.0,
+                (mean + h).min(1.0) * 100.0
+            )
+        },
+    );
+    let per_seed: Vec<String> = values.iter().map(|v| format!("{:.1}", v * 100.0)).collect();
+    (mean, interval, per_seed.join(", "))
+}
+
+/// Each suite level's successes per method, summed over seeds: which levels set the
+/// methods apart, which the suite's mean hides. Empty when the first run has no such
+/// results (`pick` gives `None`).
+fn suite_table(
+    experiment: &UedExperiment,
+    results: &[RunResult],
+    title: &str,
+    pick: impl Fn(&RunResult) -> Option<&SuiteResults>,
+) -> String {
+    let Some(first) = results.first().and_then(&pick) else {
+        return String::new();
+    };
+    let mut s = format!("\n## {title}\n\nSuccessful episodes over all seeds.\n\n| level |");
+    for method in &experiment.methods {
+        let _ = write!(s, " {method} |");
+    }
+    s.push_str("\n| --- |");
+    s.push_str(&" ---: |".repeat(experiment.methods.len()));
+    s.push('\n');
+    for (i, level) in first.levels.iter().enumerate() {
+        let _ = write!(s, "| {} |", level.file.trim_end_matches(".json"));
+        for &method in &experiment.methods {
+            let (successes, episodes) = results
+                .iter()
+                .filter(|o| o.method == method)
+                .filter_map(|o| pick(o)?.levels.get(i))
+                .fold((0, 0), |(s, e), l| (s + l.successes, e + l.episodes));
+            let _ = write!(s, " {successes}/{episodes} |");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes `report.md` and its figures into the experiment's folder; returns the report's
+/// path.
+pub(super) fn write_report(
+    experiment: &UedExperiment,
+    budget: u64,
+    results: &[RunResult],
+) -> Result<PathBuf> {
+    let out = &experiment.out;
+    let of = |m: Method| results.iter().filter(move |o| o.method == m);
+    let mut maps = Vec::new();
+    let mut groups = Vec::new();
+    let mut s = String::from("# UED methods compared at equal budgets\n\n");
+    let _ = writeln!(
+        s,
+        "Each method trains a {} protagonist for {budget} env steps of all its agents (the thesis \
+         method's antagonist pre-training at env 2.2, {:.0} % of it, included), {} seed(s). Every \
+         protagonist is evaluated greedily on the thesis grid ({} feasible levels per cell) and on \
+         the {} levels of `{}`.{}\n",
+        experiment.algorithm,
+        ANTAGONIST_SHARE * 100.0,
+        experiment.seeds,
+        experiment.levels_per_cell,
+        results.first().map_or(0, |o| o.suite.levels.len()),
+        experiment.suite.display(),
+        match experiment.suite_sampled {
+            0 => String::new(),
+            k => format!(" Each suite level is also flown {k} times with sampled actions."),
+        }
+    );
+    let sampled = experiment.suite_sampled > 0;
+    s.push_str(
+        "| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |",
+    );
+    if sampled {
+        let _ = write!(s, " suite, sampled ×{} |", experiment.suite_sampled);
+    }
+    s.push_str("\n| --- | ---: | --- | --- | ---: |");
+    s.push_str(if sampled { " ---: |\n" } else { "\n" });
+    for &method in &experiment.methods {
+        let grid: Vec<f64> = of(method).map(|o| o.grid.mean_success_factor).collect();
+        let suite: Vec<f64> = of(method).map(|o| o.suite.mean_success_factor).collect();
+        let (mean, interval, per_seed) = seed_summary(&grid);
+        let _ = write!(
+            s,
+            "| {method} | **{:.1} %** | {interval} | {per_seed} | {:.1} % |",
+            mean * 100.0,
+            mean_interval(&suite).0 * 100.0
+        );
+        if sampled {
+            let rates: Vec<f64> = of(method)
+                .filter_map(|o| o.suite_sampled.as_ref())
+                .map(|r| r.mean_success_factor)
+                .collect();
+            let _ = write!(s, " {:.1} % |", mean_interval(&rates).0 * 100.0);
+        }
+        s.push('\n');
+        let mut matrix = [[0.0; 3]; 3];
+        let runs: Vec<&RunResult> = of(method).collect();
+        for o in &runs {
+            for (row, r) in matrix.iter_mut().zip(o.grid.matrix()) {
+                for (v, x) in row.iter_mut().zip(r) {
+                    *v += x / runs.len() as f64;
+                }
+            }
+        }
+        maps.push(Heatmap {
+            title: format!("{method}: mean {:.1} %", mean * 100.0),
+            values: matrix,
+        });
+        groups.push((
+            method.to_string(),
+            runs.iter()
+                .flat_map(|o| o.grid.cells.iter().map(|c| c.success_factor))
+                .collect(),
+        ));
+    }
+    s.push_str(&selected_table(experiment, results));
+    s.push_str(&suite_table(
+        experiment,
+        results,
+        "The level suite, level by level (greedy)",
+        |o| Some(&o.suite),
+    ));
+    s.push_str(&suite_table(
+        experiment,
+        results,
+        "The level suite, level by level (sampled actions)",
+        |o| o.suite_sampled.as_ref(),
+    ));
+    s.push_str(&suite_table(
+        experiment,
+        results,
+        "The level suite, level by level (selected checkpoints, greedy)",
+        |o| o.selected.as_ref().map(|x| &x.suite),
+    ));
+    heatmaps(&maps, &out.join("heatmaps.png"))?;
+    boxplot(
+        &groups,
+        "success factor per cell (all seeds)",
+        &out.join("boxplot.png"),
+    )?;
+    let seed0 = |m: Method| results.iter().find(|o| o.method == m);
+    let series = |f: &dyn Fn(&UedRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+        experiment
+            .methods
+            .iter()
+            .filter_map(|&m| seed0(m).map(|o| (m.to_string(), binned(&o.metrics, f))))
+            .collect()
+    };
+    curves(
+        &series(&|r| f64::from(r.density) * 100.0),
+        "curriculum: obstacle density of the proposed levels (seed 0)",
+        "env steps (millions)",
+        "density (%)",
+        &out.join("difficulty_density.png"),
+    )?;
+    curves(
+        &series(&|r| f64::from(r.width)),
+        "curriculum: width of the proposed levels (seed 0)",
+        "env steps (millions)",
+        "width (px)",
+        &out.join("difficulty_width.png"),
+    )?;
+    let test: Vec<(String, Vec<(f64, f64)>)> = experiment
+        .methods
+        .iter()
+        .filter_map(|&m| seed0(m).map(|o| (m.to_string(), o.test_curve.clone())))
+        .collect();
+    curves(
+        &test,
+        "test success on a small grid (10 levels per cell) over training (seed 0)",
+        "env steps (millions)",
+        "mean success factor",
+        &out.join("test_success.png"),
+    )?;
+    s.push_str("\n## Heatmaps (seed mean; size down, density across)\n\n![heatmaps](heatmaps.png)\n\n![box plots](boxplot.png)\n\n");
+    s.push_str("## Curricula and test success over training\n\n![density](difficulty_density.png)\n\n![width](difficulty_width.png)\n\n![test success](test_success.png)\n\n");
+    s.push_str("Per run: `runs/METHOD-sSEED/` (the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
+    let path = out.join("report.md");
+    crate::fsutil::write_atomic(&path, s.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(path)
+}
+
+/// `(env steps in millions, value)` averaged over at most 200 bins of rows.
+fn binned(rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Vec<(f64, f64)> {
+    let per_bin = rows.len().div_ceil(200).max(1);
+    rows.chunks(per_bin)
+        .map(|bin| {
+            let n = bin.len() as f64;
+            let x = bin.iter().map(|r| r.env_steps as f64).sum::<f64>() / n / 1e6;
+            (x, bin.iter().map(value).sum::<f64>() / n)
+        })
+        .collect()
+}

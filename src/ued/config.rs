@@ -1,0 +1,116 @@
+//! Everything a UED run is made of, stored as the run's `ued.json`.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use super::Method;
+use super::accel::AccelParams;
+use super::paired::PairedParams;
+use super::params::ParamRanges;
+use super::plr::PlrParams;
+use super::sfl::SflParams;
+use super::thesis::ThesisParams;
+use crate::agent::{Algorithm, TrainConfig};
+use crate::sim::{ConfigError, SimConfig};
+
+/// Everything a UED run is made of.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UedConfig {
+    pub quadseek_version: String,
+    pub method: Method,
+    pub seed: u64,
+    /// The agents' sensors, actions and reward (sizes and counts come from the levels).
+    pub sim: SimConfig,
+    /// Both agents' training (A2C or PPO).
+    pub train: TrainConfig,
+    pub ranges: ParamRanges,
+    /// Steps each env flies the same level before the next proposal (several rollouts, so
+    /// that episodes of the largest levels finish).
+    pub cycle_steps: usize,
+    pub thesis: ThesisParams,
+    pub plr: PlrParams,
+    pub accel: AccelParams,
+    pub paired: PairedParams,
+    #[serde(default)]
+    pub sfl: SflParams,
+    /// Outer iterations between checkpoints.
+    pub checkpoint_every: u64,
+    /// Outer iterations between saved level samples.
+    pub sample_every: u64,
+    /// The thesis method's pre-trained antagonist (a training run directory).
+    pub antagonist: Option<PathBuf>,
+}
+
+impl UedConfig {
+    /// The defaults of `method` (see each module for where they come from).
+    pub fn new(method: Method, seed: u64) -> UedConfig {
+        UedConfig {
+            quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
+            method,
+            seed,
+            sim: SimConfig::default(),
+            train: TrainConfig::defaults(Algorithm::Ppo),
+            ranges: ParamRanges::default(),
+            cycle_steps: 256,
+            thesis: ThesisParams::default(),
+            plr: PlrParams::default(),
+            accel: AccelParams::default(),
+            paired: PairedParams::default(),
+            sfl: SflParams::default(),
+            checkpoint_every: 20,
+            sample_every: 10,
+            antagonist: None,
+        }
+    }
+
+    /// Checks every part; the error names the field (`plr.capacity`, `antagonist`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.sim.validate()?;
+        self.train.validate()?;
+        ConfigError::check(
+            self.train.algorithm != Algorithm::Dqn,
+            "train.algorithm",
+            || "curricula train A2C or PPO agents; DQN is not supported".to_owned(),
+        )?;
+        self.ranges.validate()?;
+        let smallest = self.ranges.min_width * self.ranges.min_aspect;
+        ConfigError::check(
+            smallest >= 3.0 * self.sim.object_size,
+            "ranges.min_width",
+            || {
+                format!(
+                    "levels as small as {}×{smallest} cannot hold a drone and a target of {} px apart",
+                    self.ranges.min_width, self.sim.object_size
+                )
+            },
+        )?;
+        self.thesis.validate()?;
+        self.plr.validate()?;
+        self.paired.validate()?;
+        self.sfl.validate()?;
+        for (field, v) in [
+            ("cycle_steps", self.cycle_steps as u64),
+            ("checkpoint_every", self.checkpoint_every),
+            ("sample_every", self.sample_every),
+        ] {
+            ConfigError::check(v > 0, field, || "must be at least 1".to_owned())?;
+        }
+        match (self.method, &self.antagonist) {
+            (Method::Thesis, None) => Err(ConfigError::new(
+                "antagonist",
+                "the thesis method needs a pre-trained antagonist: --antagonist DIR",
+            )),
+            (m, Some(_)) if m != Method::Thesis => Err(ConfigError::new(
+                "antagonist",
+                format!("--antagonist is for the thesis method; {m} trains its own or none"),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Rollouts in one cycle.
+    pub(super) fn rollouts_per_cycle(&self) -> usize {
+        self.cycle_steps.div_ceil(self.train.rollout_steps)
+    }
+}

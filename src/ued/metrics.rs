@@ -1,0 +1,45 @@
+//! The rows of a UED run's `metrics.csv`, one per outer iteration.
+
+use std::path::Path;
+
+use anyhow::Result;
+use serde::{Deserialize, Serialize};
+
+use crate::csvlog::{CsvRow, read_rows};
+
+/// One row of a UED run's `metrics.csv`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UedRow {
+    pub iteration: u64,
+    /// All agents' env steps, evaluation and antagonist pre-training included.
+    pub env_steps: u64,
+    pub protagonist_env_steps: u64,
+    pub protagonist_episodes: u64,
+    /// `train`, `score`, `adversarial` or `evaluate_train`.
+    pub step: String,
+    pub levels: usize,
+    /// Means over the iteration's levels.
+    pub width: f32,
+    pub height: f32,
+    pub obstacles: f32,
+    pub density: f32,
+    /// Mean regret estimate (0 without an antagonist).
+    pub regret: f32,
+    /// Success factors over the iteration's finished episodes (NaN: none finished).
+    pub protagonist_sf: f32,
+    pub antagonist_sf: f32,
+    pub buffer_size: usize,
+    pub buffer_mean_score: f32,
+    pub elapsed_s: f32,
+}
+
+impl CsvRow for UedRow {
+    fn key(&self) -> u64 {
+        self.iteration
+    }
+}
+
+/// The rows of a UED `metrics.csv`.
+pub fn read_ued_metrics(path: &Path) -> Result<Vec<UedRow>> {
+    read_rows(path)
+}

@@ -1,0 +1,55 @@
+//! Helpers shared by the integration tests. Each test binary uses some of them.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use quadseek::agent::{Algorithm, TrainConfig};
+
+/// A fresh, empty directory for one test, unique to this test binary and process.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "quadseek-{}-{name}-{}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the `quadseek` binary with `args` and waits for it.
+pub fn quadseek(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadseek"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A small PPO agent whose updates take milliseconds.
+pub fn small_ppo() -> TrainConfig {
+    TrainConfig {
+        envs: 8,
+        hidden: vec![16],
+        rollout_steps: 32,
+        minibatches: 2,
+        epochs: 2,
+        ..TrainConfig::defaults(Algorithm::Ppo)
+    }
+}
+
+/// The width and height of a PNG file.
+pub fn png_size(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG", "{} is a PNG", path.display());
+    let word = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (word(16), word(20))
+}
