@@ -83,8 +83,7 @@ impl<R: CsvRow> CsvLog<R> {
         for row in &kept {
             text.serialize(row)?;
         }
-        crate::fsutil::write_atomic(path, &text.into_inner()?)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::fsutil::write_file(path, &text.into_inner()?)?;
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)

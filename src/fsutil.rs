@@ -35,11 +35,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// [`write_atomic`], its error naming the file.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
 /// Writes `value` as pretty JSON (with a final newline), atomically.
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
     let text = serde_json::to_string_pretty(value)?;
-    write_atomic(path, format!("{text}\n").as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))
+    write_file(path, format!("{text}\n").as_bytes())
 }
 
 /// Reads a JSON file; the error names the file and, for malformed JSON, what is wrong.
@@ -57,8 +61,7 @@ pub fn copy_files(from: &Path, to: &Path, names: &[&str]) -> Result<()> {
         let source = from.join(name);
         let bytes =
             std::fs::read(&source).with_context(|| format!("cannot read {}", source.display()))?;
-        write_atomic(&to.join(name), &bytes)
-            .with_context(|| format!("cannot write {}", to.join(name).display()))?;
+        write_file(&to.join(name), &bytes)?;
     }
     Ok(())
 }

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use image::ImageEncoder;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -61,8 +61,7 @@ fn png(path: &Path, size: (u32, u32), draw: impl FnOnce(&Area<'_>) -> Result<()>
         size.1,
         image::ColorType::Rgb8,
     )?;
-    crate::fsutil::write_atomic(path, &encoded)
-        .with_context(|| format!("cannot write {}", path.display()))
+    crate::fsutil::write_file(path, &encoded)
 }
 
 /// Success factor and mean return over env steps, one panel each.

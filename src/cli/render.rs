@@ -148,8 +148,7 @@ pub fn save_png(image: &image::RgbaImage, path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    quadseek::fsutil::write_atomic(path, &encoded)
-        .with_context(|| format!("cannot write {}", path.display()))
+    quadseek::fsutil::write_file(path, &encoded)
 }
 
 #[derive(Args, Debug)]

@@ -371,11 +371,6 @@ pub fn suite_summary(results: &SuiteResults) -> String {
     s
 }
 
-fn write_text(path: &Path, text: &str) -> Result<()> {
-    crate::fsutil::write_atomic(path, text.as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))
-}
-
 fn write_trajectories(out: &Path, trajectories: &[Trajectory]) -> Result<()> {
     if trajectories.is_empty() {
         return Ok(());
@@ -398,7 +393,7 @@ fn create_dir(out: &Path) -> Result<()> {
 pub fn write_grid(out: &Path, results: &GridResults, trajectories: &[Trajectory]) -> Result<()> {
     create_dir(out)?;
     write_json(&out.join(RESULTS_FILE), results)?;
-    write_text(&out.join(SUMMARY_FILE), &grid_summary(results))?;
+    crate::fsutil::write_file(&out.join(SUMMARY_FILE), grid_summary(results).as_bytes())?;
     heatmaps(
         &[Heatmap {
             title: format!(
@@ -425,7 +420,7 @@ pub fn write_grid(out: &Path, results: &GridResults, trajectories: &[Trajectory]
 pub fn write_suite(out: &Path, results: &SuiteResults, trajectories: &[Trajectory]) -> Result<()> {
     create_dir(out)?;
     write_json(&out.join(RESULTS_FILE), results)?;
-    write_text(&out.join(SUMMARY_FILE), &suite_summary(results))?;
+    crate::fsutil::write_file(&out.join(SUMMARY_FILE), suite_summary(results).as_bytes())?;
     boxplot(
         &[(
             short_name(&results.policy),
@@ -565,7 +560,7 @@ pub fn compare(inputs: &[PathBuf], out: &Path) -> Result<()> {
     } else {
         bail!("cannot compare grid evaluations with level-suite evaluations");
     }
-    write_text(&out.join(SUMMARY_FILE), &s)
+    crate::fsutil::write_file(&out.join(SUMMARY_FILE), s.as_bytes())
 }
 
 /// A folder's name as a comparison label (`runs/ppo-s0/eval` gives `ppo-s0/eval`).

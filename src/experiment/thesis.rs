@@ -477,8 +477,7 @@ fn write_report(
     s.push_str("\n![UED heatmaps](heatmaps_ued.png)\n\n![box plots](boxplot.png)\n\n");
     s.push_str("Per agent: `eval/NAME/summary.md` (cells with intervals, collision and timeout counts) and `agents/NAME/` (the training run; for UED agents a UED run with its curriculum in `metrics.csv`).\n");
     let path = out.join("report.md");
-    crate::fsutil::write_atomic(&path, s.as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    crate::fsutil::write_file(&path, s.as_bytes())?;
     Ok(path)
 }
 

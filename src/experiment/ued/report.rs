@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use super::evaluate::{RunResult, Selected};
 use super::stats::mean_interval;
@@ -240,8 +240,7 @@ pub(super) fn write_report(
     s.push_str("## Curricula and test success over training\n\n![density](difficulty_density.png)\n\n![width](difficulty_width.png)\n\n![test success](test_success.png)\n\n");
     s.push_str("Per run: `runs/METHOD-sSEED/` (the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
     let path = out.join("report.md");
-    crate::fsutil::write_atomic(&path, s.as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    crate::fsutil::write_file(&path, s.as_bytes())?;
     Ok(path)
 }
 
