@@ -223,6 +223,15 @@ fn a_config_file_sets_parameters_and_flags_override_it() {
         (600.0, 500.0, 3)
     );
 
+    // Resized, the world keeps the file's density (12 × 32² px over 600 × 500: 4.1 %), not
+    // the default cell's (6 %): 1,200 × 500 holds 24 obstacles.
+    let o = quadseek(&[
+        "level", "gen", "--config", &config, "--width", "1200", "--out", out,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let level = Level::load(Path::new(out), 32.0).unwrap();
+    assert_eq!((level.width, level.obstacles.len()), (1200.0, 24));
+
     let bad = write(&dir, "bad.toml", "width = 600.0\nrays = 0\n");
     let o = quadseek(&["level", "gen", "--config", &bad]);
     assert_eq!(o.status.code(), Some(2));

@@ -85,12 +85,13 @@ enum Draw {
     Grid,
     Fixed,
 }
+
 /// Everything that evolves while an environment runs, for checkpoints: restoring it into an
 /// environment built from the same config continues the same trajectory bit for bit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnvSnapshot {
-    /// The config the env was built with (snapshots from before levels carried their own
-    /// size held the episode's size here; it is not read back).
+    /// The config the env was built with, checked on restore. Snapshots written before envs
+    /// took their size from the level hold the episode's size here; restore ignores it.
     config: SimConfig,
     level: Level,
     rng: SimRng,
