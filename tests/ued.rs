@@ -39,6 +39,18 @@ fn iterations(
     }
 }
 
+/// The rows without their wall times, as text (NaN ≠ NaN).
+fn rows_but_time(rows: Vec<UedRow>) -> String {
+    let rows: Vec<UedRow> = rows
+        .into_iter()
+        .map(|r| UedRow {
+            elapsed_s: 0.0,
+            ..r
+        })
+        .collect();
+    format!("{rows:?}")
+}
+
 fn budget() -> Budget {
     Budget {
         env_steps: Some(u64::MAX),
@@ -128,25 +140,74 @@ fn a_resumed_run_continues_as_if_uninterrupted() {
             .unwrap()
             .run(budget(), &mut iterations(6))
             .unwrap();
-        let strip = |rows: Vec<UedRow>| -> Vec<UedRow> {
-            rows.into_iter()
-                .map(|r| UedRow {
-                    elapsed_s: 0.0,
-                    ..r
-                })
-                .collect()
-        };
-        let a = strip(read_ued_metrics(&straight.join(UED_METRICS_FILE)).unwrap());
-        let b = strip(read_ued_metrics(&split.join(UED_METRICS_FILE)).unwrap());
+        let a = read_ued_metrics(&straight.join(UED_METRICS_FILE)).unwrap();
         assert_eq!(a.len(), 6);
-        // NaN ≠ NaN: compare the rows as text.
-        assert_eq!(format!("{a:?}"), format!("{b:?}"), "{method}");
+        let b = read_ued_metrics(&split.join(UED_METRICS_FILE)).unwrap();
+        assert_eq!(rows_but_time(a), rows_but_time(b), "{method}");
         assert_eq!(
             std::fs::read(straight.join("policy.safetensors")).unwrap(),
             std::fs::read(split.join("policy.safetensors")).unwrap(),
             "{method}: the same protagonist"
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// PAIRED's budget counts its protagonist's steps only; the thesis method stops inside
+/// an iteration's training when the budget runs out there and, resumed with more,
+/// carries on as if it had not stopped.
+#[test]
+fn budgets_count_the_configured_agents_and_stop_inside_the_thesis_training() {
+    let dir = scratch("budget");
+    let steps = |n| Budget {
+        env_steps: Some(n),
+        ..Budget::default()
+    };
+    // 8 envs × 64 steps of protagonist per iteration.
+    let mut paired = UedRun::new(small(Method::Paired, 2), &dir.join("paired")).unwrap();
+    let last = paired.run(steps(2_000), &mut iterations(u64::MAX)).unwrap();
+    assert_eq!(last.protagonist_env_steps, 2_048);
+    assert_eq!(paired.budget_steps(), 2_048);
+    assert!(
+        last.env_steps >= 2 * 2_048,
+        "the antagonist flew as much: {last:?}"
+    );
+
+    let pretrained = antagonist(&dir);
+    let thesis = |name: &str| {
+        let mut c = small(Method::Thesis, 4);
+        c.antagonist = Some(pretrained.clone());
+        UedRun::new(c, &dir.join(name)).unwrap()
+    };
+    let straight = dir.join("straight");
+    thesis("straight")
+        .run(budget(), &mut iterations(4))
+        .unwrap();
+    let rows = read_ued_metrics(&straight.join(UED_METRICS_FILE)).unwrap();
+    // Halfway through the third iteration's training (its evaluation is short).
+    let cut = (rows[1].env_steps + rows[2].env_steps) / 2;
+    let split = dir.join("split");
+    let mut first = thesis("split");
+    let last = first.run(steps(cut), &mut iterations(u64::MAX)).unwrap();
+    assert_eq!(last.iteration, 2, "the cut iteration is not written yet");
+    let rollout = 8 * 32;
+    assert!(
+        first.budget_steps() >= cut && first.budget_steps() < cut + rollout,
+        "stopped at {} for a budget of {cut}",
+        first.budget_steps()
+    );
+    UedRun::resume(&split)
+        .unwrap()
+        .run(budget(), &mut iterations(4))
+        .unwrap();
+    assert_eq!(
+        rows_but_time(rows),
+        rows_but_time(read_ued_metrics(&split.join(UED_METRICS_FILE)).unwrap())
+    );
+    assert_eq!(
+        std::fs::read(straight.join("policy.safetensors")).unwrap(),
+        std::fs::read(split.join("policy.safetensors")).unwrap()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -183,7 +183,8 @@ impl SimArgs {
 /// A run's budget: whatever is reached first ends it (10 M env steps when none is given).
 #[derive(Args, Debug, Clone, Copy)]
 pub struct BudgetArgs {
-    /// Budget in environment steps (of all agents, for curricula).
+    /// Budget in environment steps (for curricula: the protagonist's, or every agent's
+    /// with `--budget-counts all`, the thesis method's default).
     #[arg(long)]
     pub env_steps: Option<u64>,
     /// Budget in finished (protagonist) episodes: the thesis's E_tot.

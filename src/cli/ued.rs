@@ -8,7 +8,7 @@ use clap::Args;
 use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
 use quadseek::telemetry::UedLog;
 use quadseek::ued::plr::{ExploratoryUpdates, ScoreFunction};
-use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
+use quadseek::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
 
 use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
@@ -22,9 +22,13 @@ pub struct UedArgs {
     /// The thesis method's pre-trained antagonist (a `train` run directory).
     #[arg(long, value_name = "DIR")]
     pub antagonist: Option<PathBuf>,
-    /// The antagonist's pre-training counts towards --env-steps.
+    /// The budget; the thesis antagonist's pre-training counts towards --env-steps.
     #[command(flatten)]
     pub budget: BudgetArgs,
+    /// Whose env steps --env-steps counts: protagonist (the references', the default
+    /// but for the thesis method) or all (every agent's, the thesis's equal cost).
+    #[arg(long)]
+    pub budget_counts: Option<BudgetCounts>,
     #[command(flatten)]
     pub rerun: RerunArgs,
     #[arg(long, default_value_t = 0)]
@@ -68,7 +72,8 @@ pub struct UedArgs {
     pub increase_min: Option<f32>,
     #[arg(long)]
     pub increase_max: Option<f32>,
-    /// PLR/ACCEL: level buffer capacity.
+    /// PLR/ACCEL: level buffer capacity (default: JaxUED's share of the levels proposed
+    /// over --env-steps, see BENCHMARKS.md; 4000 without a step budget).
     #[arg(long)]
     pub buffer_size: Option<usize>,
     /// PLR/ACCEL: probability of replaying from the buffer.
@@ -121,6 +126,10 @@ impl UedArgs {
         c.cycle_steps = self.cycle_steps;
         c.ranges.max_density = self.density_max;
         c.antagonist = self.antagonist.clone();
+        set(&mut c.budget_counts, self.budget_counts);
+        if let Some(steps) = self.budget.env_steps {
+            c.fit_to_budget(steps);
+        }
         let t = &mut c.thesis;
         set(&mut t.target_sf, self.sf);
         set(&mut t.train_episodes, self.e_train);
@@ -163,6 +172,7 @@ pub fn run(args: UedArgs) -> Result<()> {
     };
     let budget = args.budget.budget();
     let bar = super::progress_bar(budget.env_steps, "");
+    let counts = run.config().budget_counts;
     let mut log = telemetry.map(|t| {
         UedLog::new(
             t,
@@ -175,7 +185,7 @@ pub fn run(args: UedArgs) -> Result<()> {
         if let Some(log) = &mut log {
             log.iteration(row, step, protagonist);
         }
-        bar.set_position(row.env_steps);
+        bar.set_position(row.budget_steps(counts));
         bar.set_message(format!(
             "it {} | {:.0}×{:.0}, {:.1} obstacles | SF {:.2} | regret {:.1}",
             row.iteration, row.width, row.height, row.obstacles, row.protagonist_sf, row.regret

@@ -104,6 +104,10 @@ pub struct EnvSnapshot {
     /// The position window; older snapshots kept it in `reward_state`.
     #[serde(default)]
     recent: Vec<f32>,
+    /// Whether every reset returns to `level` ([`Env::load_level`]), as a curriculum's
+    /// envs do, rather than drawing from the config.
+    #[serde(default)]
+    fixed: bool,
 }
 
 #[derive(Debug)]
@@ -289,6 +293,7 @@ impl Env {
             episode_return: self.episode_return,
             reward_state: self.reward_fn.state(),
             recent: self.recent.state(),
+            fixed: matches!(self.draw, Draw::Fixed),
         }
     }
 
@@ -317,6 +322,9 @@ impl Env {
             .max_steps_for(self.level.width, self.level.height);
         self.install();
         self.fresh = false;
+        if snapshot.fixed {
+            self.draw = Draw::Fixed;
+        }
         self.rng = snapshot.rng.clone();
         self.drone = Drone::new(
             DroneStart {
@@ -679,6 +687,21 @@ mod tests {
         let before = env.observation().to_vec();
         assert!(env.restore(&other.snapshot()).is_err());
         assert_eq!(env.observation(), before);
+    }
+
+    /// A curriculum's env flies the level it was given after every reset, and still does
+    /// once restored from a snapshot into an env built to generate its levels.
+    #[test]
+    fn a_loaded_level_survives_a_snapshot() {
+        let config = SimConfig::default();
+        let mut env = Env::new(config.clone(), LevelSource::Generated, 3).unwrap();
+        env.load_level(open_level()).unwrap();
+        let mut restored = Env::new(config, LevelSource::Generated, 4).unwrap();
+        restored.restore(&env.snapshot()).unwrap();
+        for _ in 0..3 {
+            restored.reset(None).unwrap();
+            assert_eq!(restored.level(), &open_level());
+        }
     }
 
     #[test]

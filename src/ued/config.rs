@@ -14,12 +14,42 @@ use super::thesis::ThesisParams;
 use crate::agent::{Algorithm, TrainConfig};
 use crate::sim::{ConfigError, SimConfig};
 
+/// Which agents' env steps a run's budget counts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BudgetCounts {
+    /// The protagonist's, its scoring-only and edit steps included, as dcd counts PAIRED's
+    /// (`num_env_steps`): every method's student then flies the same number of steps.
+    Protagonist,
+    /// Every agent's, evaluation episodes and the thesis antagonist's pre-training
+    /// included: the thesis's comparison at equal cost (section 5.2). Runs written before
+    /// the field existed counted this way.
+    #[default]
+    All,
+}
+
+impl std::str::FromStr for BudgetCounts {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "protagonist" => Ok(BudgetCounts::Protagonist),
+            "all" => Ok(BudgetCounts::All),
+            _ => Err(format!(
+                "budget counts: expected protagonist or all, got `{s}`"
+            )),
+        }
+    }
+}
+
 /// Everything a UED run is made of.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct UedConfig {
     pub quadseek_version: String,
     pub method: Method,
     pub seed: u64,
+    /// Whose env steps the budget counts.
+    #[serde(default)]
+    pub budget_counts: BudgetCounts,
     /// The agents' sensors, actions and reward (sizes and counts come from the levels).
     pub sim: SimConfig,
     /// Both agents' training (A2C or PPO).
@@ -43,12 +73,19 @@ pub struct UedConfig {
 }
 
 impl UedConfig {
-    /// The defaults of `method` (see each module for where they come from).
+    /// The defaults of `method` (see each module for where they come from). The budget
+    /// counts the protagonist's steps, as the references do, but for the thesis method,
+    /// whose protocol counts every agent's.
     pub fn new(method: Method, seed: u64) -> UedConfig {
         UedConfig {
             quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
             method,
             seed,
+            budget_counts: if method == Method::Thesis {
+                BudgetCounts::All
+            } else {
+                BudgetCounts::Protagonist
+            },
             sim: SimConfig::default(),
             train: TrainConfig::defaults(Algorithm::Ppo),
             ranges: ParamRanges::default(),
@@ -107,6 +144,14 @@ impl UedConfig {
             )),
             _ => Ok(()),
         }
+    }
+
+    /// Sizes what depends on the run's length for a budget of `env_steps`: the level
+    /// buffer ([`PlrParams::capacity_for_budget`]).
+    pub fn fit_to_budget(&mut self, env_steps: u64) {
+        self.plr.capacity =
+            self.plr
+                .capacity_for_budget(env_steps, self.train.envs, self.cycle_steps);
     }
 
     /// Rollouts in one cycle.

@@ -5,6 +5,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
+use super::BudgetCounts;
 use crate::csvlog::{CsvRow, read_rows};
 
 /// One row of a UED run's `metrics.csv`.
@@ -31,6 +32,16 @@ pub struct UedRow {
     pub buffer_size: usize,
     pub buffer_mean_score: f32,
     pub elapsed_s: f32,
+}
+
+impl UedRow {
+    /// The env steps spent at this row of a budget that counts `counts`.
+    pub fn budget_steps(&self, counts: BudgetCounts) -> u64 {
+        match counts {
+            BudgetCounts::Protagonist => self.protagonist_env_steps,
+            BudgetCounts::All => self.env_steps,
+        }
+    }
 }
 
 impl CsvRow for UedRow {

@@ -36,13 +36,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::sim::{Level, SimRng};
 
-pub use config::UedConfig;
+pub use config::{BudgetCounts, UedConfig};
 pub use metrics::{UedRow, read_ued_metrics};
 pub use runner::UedRun;
 pub use score::LevelScore;
 
 /// What the agents do with the proposed levels in one outer iteration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Step {
     /// One cycle of protagonist rollouts, env `i` on `levels[i % len]`; with `learn`, an
     /// update after each rollout (robust PLR scores new levels without learning).
@@ -79,13 +79,12 @@ impl Step {
 }
 
 /// What happened on the levels of a [`Step`] ([`Step::levels`]), one entry per level.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Feedback {
     pub protagonist: Vec<LevelScore>,
     /// Empty for methods without an antagonist.
     pub antagonist: Vec<LevelScore>,
-    /// The method's regret estimate per level (antagonist − protagonist returns); empty
-    /// without an antagonist.
+    /// The method's regret estimate per level; empty without an antagonist.
     pub regret: Vec<f32>,
 }
 

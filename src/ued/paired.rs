@@ -2,13 +2,18 @@
 //! Unsupervised Environment Design").
 //!
 //! An adversary proposes levels; protagonist and antagonist both train on them; the
-//! adversary is rewarded with the regret, the antagonist's best discounted return on a
-//! level minus the protagonist's mean (the paper's estimate). Our adversary emits the
+//! adversary is rewarded with the regret ([`regret`], dcd's estimate). Our adversary emits the
 //! level's *parameters* rather than placing tiles one by one: an MLP
 //! ([`CategoricalHeads`]) maps a random noise vector (the paper's z) to three categorical heads — width, aspect ratio and
 //! obstacle density bins over the shared ranges — and the layout is placed at random.
 //! One proposal is a one-step episode, so the adversary learns by REINFORCE with a running
-//! regret baseline, an entropy bonus and gradient clipping, on our Adam.
+//! regret baseline, an entropy bonus and gradient clipping, on our Adam. Where a layout
+//! cannot hold every obstacle asked for, the adversary is credited with the density bin
+//! it got, so that it learns what its levels are, not what it wished them to be.
+//!
+//! The budget counts the protagonist's steps only, as dcd's (`train.py`: `num_updates`
+//! from `num_env_steps` over the student's steps), so that its protagonist trains as long
+//! as domain randomisation's ([`super::BudgetCounts`]).
 
 use std::path::Path;
 
@@ -17,7 +22,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::params::{LevelParams, ParamRanges};
-use super::{Feedback, LevelGenerator, Method, Step};
+use super::{Feedback, LevelGenerator, LevelScore, Method, Step};
 use crate::agent::categorical::CategoricalHeads;
 use crate::agent::policy::sample_log_probs;
 use crate::fsutil::{read_json, write_json};
@@ -142,6 +147,14 @@ impl Paired {
         r.params_at(width, height, density, self.base.object_size)
     }
 
+    /// The density bin `level` falls in.
+    fn density_bin(&self, level: &Level) -> u32 {
+        let density = LevelParams::of_level(level).density(self.base.object_size);
+        let bins = self.params.density_bins;
+        let bin = (density / self.ranges.max_density * bins as f32).floor();
+        (bin.max(0.0) as usize).min(bins - 1) as u32
+    }
+
     /// REINFORCE on the regrets of the pending proposal.
     fn learn(&mut self, regret: &[f32]) -> Result<()> {
         let Some(pending) = self.state.pending.take() else {
@@ -172,6 +185,18 @@ impl Paired {
         self.state.updates += 1;
         Ok(())
     }
+}
+
+/// PAIRED's regret estimate on a level, as dcd's `adversarial_runner.py` computes it: the
+/// antagonist's best discounted return minus the protagonist's mean, each 0 where the
+/// agent finished no episode, clipped at 0 (dcd and minimax clip, JaxUED does not). Regret
+/// is never negative by definition; an estimate below 0 only says that the antagonist
+/// fell behind, and paying the adversary less the further it fell behind would steer it
+/// by the antagonist's mistakes.
+pub fn regret(protagonist: &LevelScore, antagonist: &LevelScore) -> f32 {
+    let best = antagonist.max_discounted_return.unwrap_or(0.0);
+    let mean = protagonist.mean_discounted_return().unwrap_or(0.0);
+    (best - mean).max(0.0)
 }
 
 /// A standard normal draw (Box–Muller).
@@ -214,7 +239,12 @@ impl LevelGenerator for Paired {
                 choice[k] = sample_log_probs(&row[start..start + n], rng);
                 start += n;
             }
-            levels.push(place(self.params_of(choice), &self.base, rng)?);
+            let asked = self.params_of(choice);
+            let level = place(asked, &self.base, rng)?;
+            if level.obstacles.len() < asked.obstacles {
+                choice[2] = self.density_bin(&level);
+            }
+            levels.push(level);
             choices.push(choice);
         }
         self.state.pending = Some(Pending { noise, choices });
@@ -301,5 +331,55 @@ mod tests {
             copy.propose(&mut b).unwrap()
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn regret_is_dcds_clipped_estimate() {
+        let outcomes = |returns: &[(bool, f32)]| {
+            let mut s = LevelScore::default();
+            returns.iter().for_each(|&(ok, r)| s.add_episode(ok, r));
+            s
+        };
+        let protagonist = outcomes(&[(true, 10.0), (false, -2.0)]);
+        let antagonist = outcomes(&[(true, 12.0), (false, 0.0)]);
+        // The antagonist's best (12) minus the protagonist's mean (4).
+        assert_eq!(regret(&protagonist, &antagonist), 8.0);
+        // A protagonist ahead of the antagonist's best: 10 − 11, clipped.
+        assert_eq!(regret(&outcomes(&[(true, 11.0)]), &protagonist), 0.0);
+        // An agent that finished nothing contributes 0.
+        let nothing = LevelScore::default();
+        assert_eq!(regret(&nothing, &antagonist), 12.0);
+        assert_eq!(regret(&protagonist, &nothing), 0.0);
+    }
+
+    #[test]
+    fn the_adversary_is_credited_with_the_density_it_got() {
+        // Densities up to 90 % in small levels: the upper bins cannot be placed.
+        let ranges = ParamRanges {
+            min_width: 250.0,
+            max_width: 300.0,
+            max_density: 0.9,
+            ..ParamRanges::default()
+        };
+        let mut rng = crate::sim::rng_from_seed(5);
+        let base = SimConfig::default();
+        let mut paired = Paired::new(PairedParams::default(), ranges, base, 32, &mut rng).unwrap();
+        let step = paired.propose(&mut rng).unwrap();
+        let pending = paired.state.pending.clone().unwrap();
+        let bins = paired.params.density_bins as f32;
+        for (choice, level) in pending.choices.iter().zip(step.levels()) {
+            let density = LevelParams::of_level(level).density(32.0);
+            let lower_edge = ranges.max_density * choice[2] as f32 / bins;
+            assert!(
+                density >= lower_edge - 1e-6,
+                "credited bin {} for a density of {density}",
+                choice[2]
+            );
+        }
+        let mean_bin = pending.choices.iter().map(|c| c[2] as f32).sum::<f32>() / 32.0;
+        assert!(
+            mean_bin < 3.0,
+            "the bins asked for, not those got: {mean_bin}"
+        );
     }
 }

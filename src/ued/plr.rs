@@ -3,17 +3,20 @@
 //!
 //! A buffer of levels scored by their learning potential. Each iteration either replays
 //! levels drawn from the buffer (and learns from them) or scores fresh random levels
-//! *without* a gradient update (the "robust" part) and admits them when they beat the
-//! buffer's worst. Replay draws mix rank prioritisation with temperature and staleness:
-//! P = (1 − ρ)·P_score + ρ·P_stale, P_score ∝ (1 / rank)^(1/β).
+//! *without* a gradient update (the "robust" part) and offers them to the buffer. Replay
+//! draws mix rank prioritisation with temperature and staleness:
+//! P = (1 − ρ)·P_score + ρ·P_stale, P_score ∝ (1 / rank)^(1/β). The buffer's clock,
+//! eviction, duplicate check and scores over finished episodes are JaxUED's
+//! (`level_sampler.py`, `examples/maze_plr.py`), checked line by line; ties share their
+//! mean rank (the references break them by buffer index).
 //!
-//! Defaults are JaxUED's (`examples/maze_plr.py`) and minimax's PLR settings: capacity
-//! 4000, replay probability 0.8, temperature 0.3, staleness 0.3, replay only once the
-//! buffer is half full. Their MaxMC score does not carry over, and is replaced by
-//! learnability, with four envs to a level so that one cycle sees several attempts: MaxMC
-//! is in reward units, our reward is dense and grows with the distance flown, so MaxMC
-//! ranks large, sparse levels first. PLR⊥ drifted to 2.4–3.3 % density and reached 84.9 %
-//! on the grid (3 seeds), ACCEL 54.5 %; with learnability 92.8 % and 95.9 %.
+//! Defaults are JaxUED's and minimax's PLR settings (replay probability 0.8, temperature
+//! 0.3, staleness 0.3, replay once the buffer is half full) but for two: the capacity is
+//! scaled to the run's budget ([`PlrParams::capacity_for_budget`]), and levels are scored
+//! by learnability with four envs to a level, so that one cycle sees several attempts.
+//! MaxMC is in reward units, our reward is dense and grows with the distance flown, so
+//! MaxMC ranks large, sparse levels first: PLR⊥ drifted to 2.4–3.3 % density and reached
+//! 84.9 % on the grid (3 seeds), ACCEL 54.5 %; with learnability 92.8 % and 95.9 %.
 
 use std::path::Path;
 
@@ -24,6 +27,7 @@ use serde::{Deserialize, Serialize};
 use super::LevelScore;
 use super::dr::random_level;
 use super::params::ParamRanges;
+use super::score::max_option;
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
 use crate::fsutil::{read_json, write_json};
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
@@ -32,9 +36,9 @@ use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ScoreFunction {
-    /// Mean positive GAE advantage over the rollout.
+    /// Positive GAE advantage, averaged within each finished episode, then across them.
     PositiveValueLoss,
-    /// Mean of (best return ever seen on the level − V(s)) over the rollout.
+    /// The best return ever seen on the level minus V(s₀), over the finished episodes.
     MaxMc,
     /// p·(1 − p) of the success rate p (Rutherford et al. 2024, "No Regrets"). The others
     /// are in reward units, which grow with the distance a level makes the drone fly; a
@@ -87,6 +91,7 @@ impl std::str::FromStr for ScoreFunction {
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlrParams {
+    /// Levels the buffer holds ([`PlrParams::capacity_for_budget`] sizes it for a run).
     pub capacity: usize,
     pub replay_prob: f32,
     pub temperature: f32,
@@ -122,7 +127,27 @@ impl Default for PlrParams {
     }
 }
 
+/// JaxUED's `maze_plr.py`: a buffer of 4,000 levels for a run of 30,000 updates, each
+/// proposing a level to every one of its 32 envs.
+const REFERENCE_CAPACITY: f64 = 4000.0;
+const REFERENCE_LEVELS_PROPOSED: f64 = 30_000.0 * 32.0;
+
 impl PlrParams {
+    /// The capacity that holds the same share of a run's proposed levels as JaxUED's
+    /// buffer does of its run's, for a run of `env_steps` protagonist steps with `envs`
+    /// envs and cycles of `cycle_steps`: at the minimum fill it then takes the same share
+    /// of the budget to reach replay (JaxUED: 63 of 30,000 updates), and the buffer turns
+    /// over as often. Its 4,000 levels at our 20 M steps, 16 levels a proposal, would cost
+    /// 10 % of the budget before the first update and fill only at 60 % of it. At least
+    /// one proposal's levels.
+    pub fn capacity_for_budget(&self, env_steps: u64, envs: usize, cycle_steps: usize) -> usize {
+        let per_proposal = levels_per_proposal(envs, self.envs_per_level);
+        let proposals = env_steps as f64 / (envs * cycle_steps) as f64;
+        let scaled =
+            REFERENCE_CAPACITY * proposals * per_proposal as f64 / REFERENCE_LEVELS_PROPOSED;
+        (scaled.round() as usize).max(per_proposal)
+    }
+
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::at_least_one("plr.capacity", self.capacity as u64)?;
         ConfigError::at_least_one("plr.envs_per_level", self.envs_per_level as u64)?;
@@ -136,14 +161,20 @@ impl PlrParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Entry {
     level: Level,
-    score: f32,
+    /// `None` when no episode finished on the level the last time it was flown (the
+    /// references' −∞): ranked last, replaced first.
+    score: Option<f32>,
     /// Best discounted return seen on the level (MaxMC).
     max_return: Option<f32>,
-    /// The buffer clock when the level was last scored.
+    /// The buffer clock when the level was last drawn or offered.
     last_seen: u64,
 }
 
 /// The scored levels.
+///
+/// Its clock is JaxUED's (`level_sampler.py`): one tick per level drawn and per level
+/// offered, the level's timestamp set to the new time; re-scoring a replayed level does
+/// not tick it. Staleness is the clock minus a level's timestamp.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LevelBuffer {
     entries: Vec<Entry>,
@@ -163,22 +194,25 @@ impl LevelBuffer {
         &self.entries[i].level
     }
 
+    /// The mean score of the levels that have one (0 for none).
     pub fn mean_score(&self) -> f32 {
-        if self.entries.is_empty() {
+        let scores: Vec<f32> = self.entries.iter().filter_map(|e| e.score).collect();
+        if scores.is_empty() {
             return 0.0;
         }
-        self.entries.iter().map(|e| e.score).sum::<f32>() / self.entries.len() as f32
+        scores.iter().sum::<f32>() / scores.len() as f32
     }
 
-    /// Replay probabilities: rank-prioritised scores mixed with staleness.
+    /// Replay probabilities: P = (1 − ρ)·P_score + ρ·P_stale, P_score ∝ (1 / rank)^(1/β)
+    /// with tied scores sharing their mean rank, P_stale ∝ staleness (uniform while
+    /// nothing is stale).
     pub fn probabilities(&self, params: &PlrParams) -> Vec<f32> {
         let n = self.entries.len();
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&a, &b| self.entries[b].score.total_cmp(&self.entries[a].score));
-        let mut by_score = vec![0.0f32; n];
-        for (rank, &i) in order.iter().enumerate() {
-            by_score[i] = (1.0 / (rank + 1) as f32).powf(1.0 / params.temperature);
-        }
+        let scores: Vec<Option<f32>> = self.entries.iter().map(|e| e.score).collect();
+        let by_score: Vec<f32> = mean_ranks(&scores)
+            .iter()
+            .map(|rank| (1.0 / rank).powf(1.0 / params.temperature))
+            .collect();
         let score_sum: f32 = by_score.iter().sum();
         let stale: Vec<f32> = self
             .entries
@@ -199,37 +233,55 @@ impl LevelBuffer {
             .collect()
     }
 
-    /// `count` indices drawn (with replacement) from [`LevelBuffer::probabilities`].
-    pub fn sample(&self, count: usize, params: &PlrParams, rng: &mut SimRng) -> Vec<usize> {
-        let p = self.probabilities(params);
+    /// `count` indices drawn one after another (with replacement) from
+    /// [`LevelBuffer::probabilities`], each draw ticking the clock, as JaxUED's scan of
+    /// `sample_replay_level` does.
+    pub fn sample(&mut self, count: usize, params: &PlrParams, rng: &mut SimRng) -> Vec<usize> {
         (0..count)
             .map(|_| {
+                let p = self.probabilities(params);
                 let u: f32 = rng.random();
                 let mut acc = 0.0;
-                p.iter()
+                let i = p
+                    .iter()
                     .position(|&pi| {
                         acc += pi;
                         u < acc
                     })
-                    .unwrap_or(p.len() - 1)
+                    .unwrap_or(p.len() - 1);
+                self.clock += 1;
+                self.entries[i].last_seen = self.clock;
+                i
             })
             .collect()
     }
 
-    /// Re-scores a replayed level.
+    /// Re-scores a level with what its latest flight says.
     fn update(&mut self, i: usize, score: &LevelScore, params: &PlrParams) {
         let e = &mut self.entries[i];
         e.max_return = max_option(e.max_return, score.max_discounted_return);
         e.score = level_score(score, e.max_return, params.score);
-        e.last_seen = self.clock;
     }
 
-    /// Admits a new level if there is room or it beats the worst; returns whether it did.
+    /// Offers a scored level; returns whether it is in the buffer now. As JaxUED's
+    /// `insert` with its duplicate check: a level already held is re-scored in place;
+    /// one on which no episode finished is not admitted; a full buffer gives up its level
+    /// of the lowest replay probability (score and staleness mixed, `_get_next_idx`) when
+    /// the newcomer's score is strictly higher.
     pub fn insert(&mut self, level: Level, score: &LevelScore, params: &PlrParams) -> bool {
+        self.clock += 1;
+        if let Some(i) = self.entries.iter().position(|e| e.level == level) {
+            self.update(i, score, params);
+            self.entries[i].last_seen = self.clock;
+            return true;
+        }
         let max_return = score.max_discounted_return;
+        let Some(new_score) = level_score(score, max_return, params.score) else {
+            return false;
+        };
         let entry = Entry {
-            score: level_score(score, max_return, params.score),
             level,
+            score: Some(new_score),
             max_return,
             last_seen: self.clock,
         };
@@ -237,36 +289,61 @@ impl LevelBuffer {
             self.entries.push(entry);
             return true;
         }
-        let worst = (0..self.entries.len())
-            .min_by(|&a, &b| self.entries[a].score.total_cmp(&self.entries[b].score))
+        let p = self.probabilities(params);
+        let slot = (0..p.len())
+            .min_by(|&a, &b| p[a].total_cmp(&p[b]))
             .expect("a full buffer is not empty");
-        if entry.score > self.entries[worst].score {
-            self.entries[worst] = entry;
+        if self.entries[slot].score.is_none_or(|s| new_score > s) {
+            self.entries[slot] = entry;
             true
         } else {
             false
         }
     }
-
-    fn tick(&mut self) {
-        self.clock += 1;
-    }
 }
 
-fn max_option(a: Option<f32>, b: Option<f32>) -> Option<f32> {
+/// Best first, a missing score below every number.
+fn best_first(a: Option<f32>, b: Option<f32>) -> std::cmp::Ordering {
     match (a, b) {
-        (Some(a), Some(b)) => Some(a.max(b)),
-        (a, b) => a.or(b),
+        (Some(a), Some(b)) => b.total_cmp(&a),
+        (a, b) => b.is_some().cmp(&a.is_some()),
     }
 }
 
-/// A level's score from one rollout on it.
-fn level_score(score: &LevelScore, max_return: Option<f32>, function: ScoreFunction) -> f32 {
+/// The 1-based rank of each score, best first and missing scores last. Tied scores share
+/// the mean of the ranks they span: learnability from a few envs takes only a few values,
+/// and ranks broken by buffer index (JaxUED's stable argsort) would hand the top rank's
+/// weight to whichever tied level came first.
+fn mean_ranks(scores: &[Option<f32>]) -> Vec<f32> {
+    let mut order: Vec<usize> = (0..scores.len()).collect();
+    order.sort_by(|&a, &b| best_first(scores[a], scores[b]));
+    let mut ranks = vec![0.0; scores.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let tied = order[start..]
+            .iter()
+            .take_while(|&&i| best_first(scores[i], scores[order[start]]).is_eq())
+            .count();
+        // The mean of ranks start + 1 ..= start + tied.
+        let rank = start as f32 + (tied as f32 + 1.0) / 2.0;
+        for &i in &order[start..start + tied] {
+            ranks[i] = rank;
+        }
+        start += tied;
+    }
+    ranks
+}
+
+/// A level's score from its latest flight, `None` where no episode finished.
+fn level_score(
+    score: &LevelScore,
+    max_return: Option<f32>,
+    function: ScoreFunction,
+) -> Option<f32> {
     match function {
         ScoreFunction::PositiveValueLoss => score.positive_value_loss(),
-        // Without a finished episode the critic's own estimate stands in for the return.
-        ScoreFunction::MaxMc => max_return.unwrap_or(score.mean_value()) - score.mean_value(),
-        ScoreFunction::Learnability => score.learnability().unwrap_or(0.0),
+        ScoreFunction::MaxMc => max_return.and_then(|best| score.max_mc(best)),
+        ScoreFunction::Learnability => score.learnability(),
     }
 }
 
@@ -352,7 +429,6 @@ impl Plr {
     /// Scores the levels of the last proposal. Returns the replayed levels' indices for
     /// ACCEL to edit (empty after a fresh proposal).
     pub fn observe_plr(&mut self, step: &Step, feedback: &Feedback) -> Vec<usize> {
-        self.state.buffer.tick();
         match self.state.pending.take() {
             Some(Pending::Replay(picks)) => {
                 for (&i, score) in picks.iter().zip(&feedback.protagonist) {
@@ -422,12 +498,26 @@ impl LevelGenerator for Plr {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ued::score::outcomes;
 
-    /// A score whose MaxMC is `ret` (no steps, so the critic's mean value is 0).
+    /// A score whose MaxMC is `ret` (no steps, so the critic's start value is 0).
     fn scored(ret: f32) -> LevelScore {
         let mut s = LevelScore::default();
         s.add_episode(false, ret);
         s
+    }
+
+    /// `n` different levels.
+    fn levels(n: u64) -> Vec<Level> {
+        (0..n)
+            .map(|seed| crate::sim::level::generate(&SimConfig::default(), seed).unwrap())
+            .collect()
+    }
+
+    fn close(p: &[f32], expected: &[f32]) {
+        for (a, b) in p.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-6, "{p:?} against {expected:?}");
+        }
     }
 
     #[test]
@@ -437,14 +527,13 @@ mod tests {
             envs_per_level: 4,
             ..PlrParams::default()
         };
-        let level = crate::sim::level::generate(&SimConfig::default(), 1).unwrap();
+        let [a, b] = &levels(2)[..] else { panic!() };
         let mut buffer = LevelBuffer::default();
-        // One success and one env that never finished: p = 1/2.
-        let mut half = LevelScore::default();
-        half.add_episode(true, 10.0);
-        half.stalled = 1;
-        buffer.insert(level.clone(), &half, &params);
+        assert!(buffer.insert(a.clone(), &outcomes(1, 1), &params));
         assert_eq!(buffer.mean_score(), 0.25);
+        // No episode finished: no score, not admitted (the references' −∞).
+        assert!(!buffer.insert(b.clone(), &LevelScore::default(), &params));
+        assert_eq!(buffer.len(), 1);
         // Eight envs, four to a level: a proposal holds two levels.
         let mut plr = Plr::new(params, ParamRanges::default(), SimConfig::default(), 8);
         let step = plr.propose_plr(&mut crate::sim::rng_from_seed(2)).unwrap();
@@ -461,35 +550,115 @@ mod tests {
             score: ScoreFunction::MaxMc,
             ..PlrParams::default()
         };
-        let level = crate::sim::level::generate(&SimConfig::default(), 1).unwrap();
+        let all = levels(5);
         let mut buffer = LevelBuffer::default();
-        for ret in [1.0, 3.0, 2.0] {
+        for (level, ret) in all.iter().zip([1.0, 3.0, 2.0]) {
             assert!(buffer.insert(level.clone(), &scored(ret), &params));
         }
         // Scores 1, 3, 2 → ranks 3, 1, 2 → weights 1/3, 1, 1/2 over 11/6.
-        let p = buffer.probabilities(&params);
-        let expected = [2.0 / 11.0, 6.0 / 11.0, 3.0 / 11.0];
-        for (a, b) in p.iter().zip(expected) {
-            assert!((a - b).abs() < 1e-6, "{p:?}");
-        }
-        // A full buffer admits only what beats its worst, replacing it.
-        assert!(!buffer.insert(level.clone(), &scored(0.5), &params));
-        assert!(buffer.insert(level.clone(), &scored(5.0), &params));
+        close(
+            &buffer.probabilities(&params),
+            &[2.0 / 11.0, 6.0 / 11.0, 3.0 / 11.0],
+        );
+        // Full, it offers up its least likely level, which a newcomer must outscore.
+        assert!(!buffer.insert(all[3].clone(), &scored(0.5), &params));
+        assert!(buffer.insert(all[4].clone(), &scored(5.0), &params));
         assert_eq!(buffer.len(), 3);
         assert!((buffer.mean_score() - 10.0 / 3.0).abs() < 1e-6);
-        // Pure staleness favours what has waited longest.
-        buffer.tick();
-        buffer.tick();
-        buffer.entries[1].last_seen = 2;
+        // Every offer ticked the clock: five offers, the levels stamped 5, 2 and 3.
+        assert_eq!(buffer.clock, 5);
         let stale = PlrParams {
             staleness: 1.0,
             ..params
         };
-        let p = buffer.probabilities(&stale);
-        assert_eq!(p[1], 0.0);
+        close(&buffer.probabilities(&stale), &[0.0, 0.6, 0.4]);
+    }
+
+    #[test]
+    fn tied_levels_share_their_mean_rank_and_are_drawn_equally() {
+        let params = PlrParams {
+            temperature: 1.0,
+            staleness: 0.0,
+            ..PlrParams::default()
+        };
+        let mut buffer = LevelBuffer::default();
+        // Learnability 3/16, 1/4, 1/4, 0: ranks 3, 1.5, 1.5, 4.
+        for (level, (s, f)) in levels(4).into_iter().zip([(1, 3), (2, 2), (1, 1), (0, 2)]) {
+            assert!(buffer.insert(level, &outcomes(s, f), &params));
+        }
+        let weights = [1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0, 1.0 / 4.0];
+        let sum: f32 = weights.iter().sum();
+        close(&buffer.probabilities(&params), &weights.map(|w| w / sum));
+        let mut rng = crate::sim::rng_from_seed(7);
+        let mut counts = [0u32; 4];
+        for i in buffer.sample(20_000, &params, &mut rng) {
+            counts[i] += 1;
+        }
+        let (a, b) = (f64::from(counts[1]), f64::from(counts[2]));
         assert!(
-            (p[0] - 0.5).abs() < 1e-6 && (p[2] - 0.5).abs() < 1e-6,
-            "{p:?}"
+            (a - b).abs() / (a + b) < 0.03,
+            "tied levels drawn {counts:?}"
         );
+        // One tick per draw; the last drawn level is stamped with the time.
+        assert_eq!(buffer.clock, 4 + 20_000);
+        assert!(buffer.entries.iter().any(|e| e.last_seen == buffer.clock));
+    }
+
+    #[test]
+    fn a_full_buffer_replaces_its_least_likely_level_not_its_lowest_score() {
+        let params = PlrParams {
+            capacity: 2,
+            temperature: 1.0,
+            staleness: 0.9,
+            score: ScoreFunction::MaxMc,
+            ..PlrParams::default()
+        };
+        let all = levels(4);
+        let mut buffer = LevelBuffer::default();
+        buffer.insert(all[0].clone(), &scored(0.1), &params);
+        buffer.insert(all[1].clone(), &scored(0.9), &params);
+        // Level 0 has waited ten ticks, level 1 was just drawn: level 1 is least likely.
+        buffer.clock = 10;
+        buffer.entries[0].last_seen = 0;
+        buffer.entries[1].last_seen = 10;
+        let p = buffer.probabilities(&params);
+        assert!(p[1] < p[0], "{p:?}");
+        // 0.5 beats level 0's score but not level 1's, whose place it would take.
+        assert!(!buffer.insert(all[2].clone(), &scored(0.5), &params));
+        assert!(buffer.insert(all[3].clone(), &scored(0.95), &params));
+        assert_eq!(buffer.level(0), &all[0]);
+        assert_eq!(buffer.level(1), &all[3]);
+    }
+
+    #[test]
+    fn a_level_offered_again_is_rescored_in_place() {
+        let params = PlrParams::default();
+        let all = levels(2);
+        let mut buffer = LevelBuffer::default();
+        buffer.insert(all[0].clone(), &outcomes(2, 2), &params);
+        buffer.insert(all[1].clone(), &outcomes(1, 3), &params);
+        assert!(buffer.insert(all[0].clone(), &outcomes(4, 0), &params));
+        assert_eq!(buffer.len(), 2);
+        assert_eq!(buffer.entries[0].score, Some(0.0));
+        assert_eq!(buffer.entries[0].last_seen, 3);
+        // Flown again without finishing an episode, it has no score and ranks last.
+        buffer.update(1, &LevelScore::default(), &params);
+        assert_eq!(buffer.entries[1].score, None);
+        assert_eq!(mean_ranks(&[None, Some(0.0)]), [2.0, 1.0]);
+    }
+
+    #[test]
+    fn the_capacity_holds_jaxueds_share_of_the_proposed_levels() {
+        let params = PlrParams::default();
+        // JaxUED's own run: 30,000 updates of 32 envs × 256 steps, a level per env.
+        let jaxued = PlrParams {
+            envs_per_level: 1,
+            ..params
+        };
+        assert_eq!(jaxued.capacity_for_budget(30_000 * 32 * 256, 32, 256), 4000);
+        // Ours at 20 M steps: 1,220.7 proposals of 16 levels → 81.4.
+        assert_eq!(params.capacity_for_budget(20_000_000, 64, 256), 81);
+        // Never less than one proposal.
+        assert_eq!(params.capacity_for_budget(100_000, 64, 256), 16);
     }
 }

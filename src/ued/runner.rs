@@ -7,8 +7,12 @@
 //! at every checkpoint, the protagonist's `config.json` and `policy.safetensors`, so the
 //! directory loads in `eval` and the app like any trained policy.
 //!
-//! Budgets count every env step of every agent, evaluation episodes included, and the
-//! antagonist's pre-training for the thesis method (section 5.2 compares at equal cost).
+//! Budgets count the protagonist's env steps, or with [`BudgetCounts::All`] (the thesis
+//! method's default) every agent's, evaluation episodes and the thesis antagonist's
+//! pre-training included (section 5.2 compares at equal cost). A run stops at the first
+//! whole iteration past its budget, which for the rollout methods is the same step count
+//! (cycles cost the same); the thesis method's long training phase stops at the budget
+//! itself and carries on from there when the run is resumed with more.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -20,13 +24,13 @@ use super::accel::Accel;
 use super::config::UedConfig;
 use super::dr::DomainRandomisation;
 use super::metrics::UedRow;
-use super::paired::Paired;
+use super::paired::{Paired, regret};
 use super::params::LevelParams;
 use super::plr::Plr;
-use super::score::LevelScore;
+use super::score::{CycleScorer, LevelScore};
 use super::sfl::Sfl;
 use super::thesis::ThesisCurriculum;
-use super::{Feedback, LevelGenerator, Method, Step};
+use super::{BudgetCounts, Feedback, LevelGenerator, Method, Step};
 use crate::agent::checkpoint::{POLICY_FILES, RUN_FILES, read_config};
 use crate::agent::{Budget, Control, RunConfig, Trainer};
 use crate::csvlog::CsvLog;
@@ -48,6 +52,21 @@ struct RunState {
     eval_steps: u64,
     rng: SimRng,
     elapsed_s: f64,
+    /// The thesis method's iteration whose training the budget cut short.
+    #[serde(default)]
+    training: Option<PendingTraining>,
+}
+
+/// An iteration of the thesis method between its evaluation (observed by the curriculum)
+/// and the end of both agents' training, which is when its metrics row is written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct PendingTraining {
+    step: Step,
+    feedback: Feedback,
+    /// The episode counts the protagonist and the antagonist train to.
+    targets: [u64; 2],
+    /// Whether the antagonist has been put on the training levels yet.
+    antagonist_started: bool,
 }
 
 pub struct UedRun {
@@ -131,6 +150,7 @@ impl UedRun {
                 eval_steps: 0,
                 rng,
                 elapsed_s: 0.0,
+                training: None,
             },
         };
         run.checkpoint()?;
@@ -182,11 +202,26 @@ impl UedRun {
             + self.state.eval_steps
     }
 
+    /// The env steps the budget counts ([`UedConfig::budget_counts`]).
+    pub fn budget_steps(&self) -> u64 {
+        match self.config.budget_counts {
+            BudgetCounts::Protagonist => self.protagonist.env_steps(),
+            BudgetCounts::All => self.env_steps(),
+        }
+    }
+
+    /// What is left of `budget`'s env steps.
+    fn steps_left(&self, budget: &Budget) -> Option<u64> {
+        budget
+            .steps_cap()
+            .map(|cap| cap.saturating_sub(self.budget_steps()))
+    }
+
     pub fn protagonist(&self) -> &Trainer {
         &self.protagonist
     }
 
-    /// Runs outer iterations until `budget` is spent (env steps of all agents, protagonist
+    /// Runs outer iterations until `budget` is spent (the env steps it counts, protagonist
     /// episodes, wall time) or `observer` stops it, then checkpoints. The observer also sees
     /// the protagonist, to take a copy of its policy.
     pub fn run(
@@ -197,9 +232,11 @@ impl UedRun {
         let start = Instant::now();
         let elapsed_before = self.state.elapsed_s;
         let mut last = UedRow::default();
-        // Budgets count every agent's env steps and the protagonist's episodes.
-        while !budget.spent(self.env_steps(), self.protagonist.episodes(), start) {
-            let (row, step) = self.iterate(|| elapsed_before + start.elapsed().as_secs_f64())?;
+        while !budget.spent(self.budget_steps(), self.protagonist.episodes(), start) {
+            let elapsed = || elapsed_before + start.elapsed().as_secs_f64();
+            let Some((row, step)) = self.iterate(&budget, start, elapsed)? else {
+                break;
+            };
             last = row;
             if self
                 .state
@@ -217,15 +254,47 @@ impl UedRun {
         Ok(last)
     }
 
-    /// One outer iteration: propose, fly, observe, log.
-    fn iterate(&mut self, elapsed: impl Fn() -> f64) -> Result<(UedRow, Step)> {
-        let step = self.generator.propose(&mut self.state.rng)?;
-        let feedback = self.carry_out(&step)?;
-        self.generator
-            .observe(&step, &feedback, &mut self.state.rng)?;
+    /// One outer iteration: propose, fly, observe, log; `None` when the budget ran out
+    /// inside the thesis method's training, which the next call goes on with.
+    fn iterate(
+        &mut self,
+        budget: &Budget,
+        start: Instant,
+        elapsed: impl Fn() -> f64,
+    ) -> Result<Option<(UedRow, Step)>> {
+        if self.state.training.is_none() {
+            let step = self.generator.propose(&mut self.state.rng)?;
+            let feedback = self.carry_out(&step)?;
+            self.generator
+                .observe(&step, &feedback, &mut self.state.rng)?;
+            let Step::EvaluateThenTrain { train_episodes, .. } = step else {
+                return self.finish(step, &feedback, elapsed()).map(Some);
+            };
+            let episodes = u64::from(train_episodes);
+            let antagonist = self.antagonist.as_ref().map_or(0, Trainer::episodes);
+            self.state.training = Some(PendingTraining {
+                step,
+                feedback,
+                targets: [
+                    self.protagonist.episodes() + episodes,
+                    antagonist + episodes,
+                ],
+                antagonist_started: false,
+            });
+        }
+        if !self.train_pending(budget, start)? {
+            return Ok(None);
+        }
+        let pending = self.state.training.take().expect("training was pending");
+        self.finish(pending.step, &pending.feedback, elapsed())
+            .map(Some)
+    }
+
+    /// Counts the iteration, writes its metrics row and now and then a sample level.
+    fn finish(&mut self, step: Step, feedback: &Feedback, elapsed: f64) -> Result<(UedRow, Step)> {
         self.state.iteration += 1;
-        self.state.elapsed_s = elapsed();
-        let row = self.row(&step, &feedback);
+        self.state.elapsed_s = elapsed;
+        let row = self.row(&step, feedback);
         self.metrics.write(&row)?;
         if (self.state.iteration - 1).is_multiple_of(self.config.sample_every) {
             let dir = self.dir.join(LEVELS_DIR);
@@ -237,6 +306,48 @@ impl UedRun {
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
         Ok((row, step))
+    }
+
+    /// The thesis method's training phase: each agent trains on the step's training
+    /// levels up to its episode target, the protagonist first, stopping where `budget`
+    /// runs out. Returns whether both reached their targets.
+    fn train_pending(&mut self, budget: &Budget, start: Instant) -> Result<bool> {
+        let mut left = self.steps_left(budget);
+        let pending = self.state.training.as_mut().expect("training is pending");
+        let Step::EvaluateThenTrain { train_levels, .. } = &pending.step else {
+            bail!("only the thesis method trains after evaluating");
+        };
+        let antagonist = self
+            .antagonist
+            .as_mut()
+            .context("the thesis method needs an antagonist")?;
+        for (i, trainer) in [&mut self.protagonist, antagonist].into_iter().enumerate() {
+            let target = pending.targets[i];
+            if trainer.episodes() >= target {
+                continue;
+            }
+            if i == 1 && !pending.antagonist_started {
+                trainer.set_levels(train_levels)?;
+                pending.antagonist_started = true;
+            }
+            let counts = i == 0 || self.config.budget_counts == BudgetCounts::All;
+            let before = trainer.env_steps();
+            let limit = Budget {
+                episodes: Some(target),
+                env_steps: left.filter(|_| counts).map(|l| before + l),
+                max_minutes: budget
+                    .max_minutes
+                    .map(|m| m - start.elapsed().as_secs_f64() / 60.0),
+            };
+            trainer.train(limit, &mut |_: &crate::agent::MetricsRow| Control::Continue)?;
+            if counts {
+                left = left.map(|l| l.saturating_sub(trainer.env_steps() - before));
+            }
+            if trainer.episodes() < target {
+                return Ok(false);
+            }
+        }
+        Ok(true)
     }
 
     fn carry_out(&mut self, step: &Step) -> Result<Feedback> {
@@ -256,10 +367,7 @@ impl UedRun {
                 let regret = protagonist
                     .iter()
                     .zip(&antagonist)
-                    .map(|(p, a)| {
-                        let best = a.max_discounted_return.unwrap_or(a.mean_value());
-                        best - p.mean_discounted_return().unwrap_or(p.mean_value())
-                    })
+                    .map(|(p, a)| regret(p, a))
                     .collect();
                 Ok(Feedback {
                     protagonist,
@@ -270,20 +378,20 @@ impl UedRun {
             Step::EvaluateThenTrain {
                 eval_levels,
                 train_levels,
-                train_episodes,
-            } => self.evaluate_then_train(eval_levels, train_levels, *train_episodes),
+                ..
+            } => {
+                let feedback = self.evaluate(eval_levels)?;
+                self.protagonist.set_levels(train_levels)?;
+                Ok(feedback)
+            }
         }
     }
 
-    fn evaluate_then_train(
-        &mut self,
-        eval_levels: &[Level],
-        train_levels: &[Level],
-        train_episodes: u32,
-    ) -> Result<Feedback> {
+    /// The thesis method's evaluation: both agents fly each level once, greedily.
+    fn evaluate(&mut self, eval_levels: &[Level]) -> Result<Feedback> {
         let antagonist = self
             .antagonist
-            .as_mut()
+            .as_ref()
             .context("the thesis method needs an antagonist")?;
         // Greedy, as the thesis tests its agents (eq. 4.5).
         let options = EvalOptions {
@@ -297,7 +405,7 @@ impl UedRun {
             .map(|(i, l)| (format!("ued {i}"), l))
             .collect();
         let mut per_agent = Vec::with_capacity(2);
-        for trainer in [&self.protagonist, &*antagonist] {
+        for trainer in [&self.protagonist, antagonist] {
             let policy = trainer.policy()?;
             let runs = fly_levels(&self.config.sim, &levels, &options, |s| policy.with_seed(s))?;
             let scores: Vec<LevelScore> = runs
@@ -324,17 +432,6 @@ impl UedRun {
                     - p.mean_discounted_return().unwrap_or(0.0)
             })
             .collect();
-        for trainer in [&mut self.protagonist, antagonist] {
-            trainer.set_levels(train_levels)?;
-            let target = trainer.episodes() + u64::from(train_episodes);
-            let budget = Budget {
-                episodes: Some(target),
-                ..Budget::default()
-            };
-            trainer.train(budget, &mut |_: &crate::agent::MetricsRow| {
-                Control::Continue
-            })?;
-        }
         Ok(Feedback {
             protagonist: protagonist_scores,
             antagonist: antagonist_scores,
@@ -394,8 +491,7 @@ impl UedRun {
     }
 }
 
-/// One cycle of `trainer` on `levels`; the scores merged per level, with every env that
-/// finished no episode in the whole cycle counted as stalled.
+/// One cycle of `trainer` on `levels`, scored per level.
 fn cycle(
     trainer: &mut Trainer,
     levels: &[Level],
@@ -403,19 +499,10 @@ fn cycle(
     rollouts: usize,
 ) -> Result<Vec<LevelScore>> {
     trainer.set_levels(levels)?;
-    let mut per_env: Vec<LevelScore> = Vec::new();
+    let mut scorer = CycleScorer::new(trainer.run_config().train.envs);
     for _ in 0..rollouts {
         let (_, record) = trainer.rollout(learn)?;
-        let scores = LevelScore::per_env(&record);
-        per_env.resize(scores.len(), LevelScore::default());
-        for (total, s) in per_env.iter_mut().zip(&scores) {
-            total.merge(s);
-        }
+        scorer.add(&record);
     }
-    let mut per_level = vec![LevelScore::default(); levels.len()];
-    for (i, mut s) in per_env.into_iter().enumerate() {
-        s.stalled = u32::from(s.episodes == 0);
-        per_level[i % levels.len()].merge(&s);
-    }
-    Ok(per_level)
+    Ok(scorer.per_level(levels.len()))
 }

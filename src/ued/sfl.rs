@@ -216,25 +216,7 @@ impl LevelGenerator for Sfl {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ued::LevelScore;
-
-    fn score(successes: u32, failures: u32, stalled: u32) -> LevelScore {
-        let mut s = LevelScore::default();
-        for i in 0..successes + failures {
-            s.add_episode(i < successes, 0.0);
-        }
-        s.stalled = stalled;
-        s
-    }
-
-    #[test]
-    fn learnability_counts_stalled_envs_as_failures() {
-        assert_eq!(score(2, 2, 0).learnability(), Some(0.25));
-        assert_eq!(score(4, 0, 0).learnability(), Some(0.0));
-        // 1 success in 4 attempts (one failure, two envs that never finished).
-        assert_eq!(score(1, 1, 2).learnability(), Some(0.25 * 0.75));
-        assert_eq!(score(0, 0, 0).learnability(), None);
-    }
+    use crate::ued::score::outcomes;
 
     /// Scores every level of a scoring step: learnability 0.25 for the levels at even
     /// positions, 0 for the others.
@@ -243,9 +225,9 @@ mod tests {
             protagonist: (0..step.levels().len())
                 .map(|i| {
                     if i % 2 == 0 {
-                        score(2, 2, 0)
+                        outcomes(2, 2)
                     } else {
-                        score(4, 0, 0)
+                        outcomes(4, 0)
                     }
                 })
                 .collect(),

@@ -43,6 +43,7 @@ pub(super) fn train_method(
     }
     let mut config = UedConfig::new(method, u64::from(seed));
     config.train = TrainConfig::defaults(experiment.algorithm);
+    config.fit_to_budget(budget);
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
         config.antagonist = Some(pre.clone());
@@ -71,7 +72,7 @@ pub(super) fn train_method(
     };
     for point in selection.points.len() as u64 + 1..=VALIDATION_POINTS {
         let target = budget * point / VALIDATION_POINTS;
-        if run.env_steps() < target {
+        if run.budget_steps() < target {
             let chunk = Budget {
                 env_steps: Some(target),
                 ..Budget::default()
@@ -83,7 +84,7 @@ pub(super) fn train_method(
         }
         let policy = run.protagonist().policy()?;
         let sim = run.config().sim.clone();
-        let env_steps = run.env_steps() as f64 / 1e6;
+        let env_steps = run.budget_steps() as f64 / 1e6;
         if point % 2 == 0 {
             curve.push((env_steps, held_out.test_success(&sim, &options, &policy)?));
             write_json(&curve_file, &curve)?;
