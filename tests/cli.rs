@@ -753,6 +753,7 @@ fn ued_cli_runs_and_resumes() {
     // The agent's flags and the PLR variant reach the run's config.
     let config = std::fs::read_to_string(Path::new(out).join("ued.json")).unwrap();
     assert!(config.contains("\"learning_rate\": 0.0005"), "{config}");
+    assert!(config.contains("\"capacity\": 8"), "{config}");
     assert!(
         config.contains("\"exploratory_updates\": \"fresh\""),
         "{config}"
@@ -785,4 +786,27 @@ fn ued_cli_runs_and_resumes() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("none, fresh or all"), "{}", stderr(&o));
+    // A buffer scaled to the budget needs a step budget.
+    let o = quadseek(&[
+        "ued",
+        "--method",
+        "plr",
+        "--buffer-size",
+        "scaled",
+        "--out",
+        out,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--env-steps"), "{}", stderr(&o));
+    let o = quadseek(&[
+        "ued",
+        "--method",
+        "plr",
+        "--buffer-size",
+        "lots",
+        "--out",
+        out,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`scaled`"), "{}", stderr(&o));
 }

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
@@ -13,6 +13,25 @@ use quadseek::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
 use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
 use super::sim_args::{BudgetArgs, SimArgs};
+
+/// `--buffer-size`: a number of levels, or scaled to the budget.
+#[derive(Clone, Copy, Debug)]
+pub enum BufferSize {
+    Levels(usize),
+    Scaled,
+}
+
+impl std::str::FromStr for BufferSize {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "scaled" => Ok(BufferSize::Scaled),
+            _ => s.parse().map(BufferSize::Levels).map_err(|_| {
+                format!("buffer size: expected a number of levels or `scaled`, got `{s}`")
+            }),
+        }
+    }
+}
 
 #[derive(Args, Debug)]
 pub struct UedArgs {
@@ -72,10 +91,10 @@ pub struct UedArgs {
     pub increase_min: Option<f32>,
     #[arg(long)]
     pub increase_max: Option<f32>,
-    /// PLR/ACCEL: level buffer capacity (default: JaxUED's share of the levels proposed
-    /// over --env-steps, see BENCHMARKS.md; 4000 without a step budget).
+    /// PLR/ACCEL: level buffer capacity, a number (default 4000, the references') or
+    /// `scaled`: JaxUED's share of the levels proposed over --env-steps (BENCHMARKS.md).
     #[arg(long)]
-    pub buffer_size: Option<usize>,
+    pub buffer_size: Option<BufferSize>,
     /// PLR/ACCEL: probability of replaying from the buffer.
     #[arg(long)]
     pub replay_prob: Option<f32>,
@@ -127,9 +146,6 @@ impl UedArgs {
         c.ranges.max_density = self.density_max;
         c.antagonist = self.antagonist.clone();
         set(&mut c.budget_counts, self.budget_counts);
-        if let Some(steps) = self.budget.env_steps {
-            c.fit_to_budget(steps);
-        }
         let t = &mut c.thesis;
         set(&mut t.target_sf, self.sf);
         set(&mut t.train_episodes, self.e_train);
@@ -139,7 +155,17 @@ impl UedArgs {
         set(&mut t.increase_min, self.increase_min);
         set(&mut t.increase_max, self.increase_max);
         let p = &mut c.plr;
-        set(&mut p.capacity, self.buffer_size);
+        match self.buffer_size {
+            Some(BufferSize::Levels(n)) => p.capacity = n,
+            Some(BufferSize::Scaled) => {
+                let steps = self
+                    .budget
+                    .env_steps
+                    .context("--buffer-size scaled sizes the buffer for --env-steps; give both")?;
+                p.capacity = p.capacity_for_budget(steps, c.train.envs, c.cycle_steps);
+            }
+            None => {}
+        }
         set(&mut p.replay_prob, self.replay_prob);
         set(&mut p.temperature, self.temperature);
         set(&mut p.staleness, self.staleness);

@@ -146,14 +146,6 @@ impl UedConfig {
         }
     }
 
-    /// Sizes what depends on the run's length for a budget of `env_steps`: the level
-    /// buffer ([`PlrParams::capacity_for_budget`]).
-    pub fn fit_to_budget(&mut self, env_steps: u64) {
-        self.plr.capacity =
-            self.plr
-                .capacity_for_budget(env_steps, self.train.envs, self.cycle_steps);
-    }
-
     /// Rollouts in one cycle.
     pub(super) fn rollouts_per_cycle(&self) -> usize {
         self.cycle_steps.div_ceil(self.train.rollout_steps)

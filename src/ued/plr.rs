@@ -10,10 +10,13 @@
 //! (`level_sampler.py`, `examples/maze_plr.py`), checked line by line; ties share their
 //! mean rank (the references break them by buffer index).
 //!
-//! Defaults are JaxUED's and minimax's PLR settings (replay probability 0.8, temperature
-//! 0.3, staleness 0.3, replay once the buffer is half full) but for two: the capacity is
-//! scaled to the run's budget ([`PlrParams::capacity_for_budget`]), and levels are scored
-//! by learnability with four envs to a level, so that one cycle sees several attempts.
+//! Defaults are JaxUED's and minimax's PLR settings (capacity 4000, replay probability
+//! 0.8, temperature 0.3, staleness 0.3, replay once the buffer is half full), but levels
+//! are scored by learnability with four envs to a level, so that one cycle sees several
+//! attempts. At our budgets 4000 levels cost the first 10 % of the steps before replay
+//! starts; a buffer scaled to the budget ([`PlrParams::capacity_for_budget`]) fills in
+//! 0.2 % as JaxUED's does, but flew worse (BENCHMARKS.md), so it is a choice, not the
+//! default.
 //! MaxMC is in reward units, our reward is dense and grows with the distance flown, so
 //! MaxMC ranks large, sparse levels first: PLR⊥ drifted to 2.4–3.3 % density and reached
 //! 84.9 % on the grid (3 seeds), ACCEL 54.5 %; with learnability 92.8 % and 95.9 %.
@@ -91,7 +94,7 @@ impl std::str::FromStr for ScoreFunction {
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlrParams {
-    /// Levels the buffer holds ([`PlrParams::capacity_for_budget`] sizes it for a run).
+    /// Levels the buffer holds.
     pub capacity: usize,
     pub replay_prob: f32,
     pub temperature: f32,
@@ -137,9 +140,8 @@ impl PlrParams {
     /// buffer does of its run's, for a run of `env_steps` protagonist steps with `envs`
     /// envs and cycles of `cycle_steps`: at the minimum fill it then takes the same share
     /// of the budget to reach replay (JaxUED: 63 of 30,000 updates), and the buffer turns
-    /// over as often. Its 4,000 levels at our 20 M steps, 16 levels a proposal, would cost
-    /// 10 % of the budget before the first update and fill only at 60 % of it. At least
-    /// one proposal's levels.
+    /// over as often (81 levels at our 20 M steps, 16 levels a proposal; JaxUED's 4,000
+    /// cost us 2.1 M steps before the first update). At least one proposal's levels.
     pub fn capacity_for_budget(&self, env_steps: u64, envs: usize, cycle_steps: usize) -> usize {
         let per_proposal = levels_per_proposal(envs, self.envs_per_level);
         let proposals = env_steps as f64 / (envs * cycle_steps) as f64;

@@ -102,9 +102,6 @@ impl JobForm {
                 let mut config = UedConfig::new(method, self.seed);
                 config.sim = sensors;
                 config.train = train;
-                if let Some(steps) = budget.env_steps {
-                    config.fit_to_budget(steps);
-                }
                 if method == Method::Thesis {
                     config.antagonist = Some(PathBuf::from(&self.antagonist));
                 }

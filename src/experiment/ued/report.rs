@@ -12,7 +12,7 @@ use super::stats::mean_interval;
 use super::{ANTAGONIST_SHARE, UedExperiment, VALIDATION_POINTS};
 use crate::eval::report::SuiteResults;
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
-use crate::ued::{Method, UedRow};
+use crate::ued::{Method, UedConfig, UedRow};
 
 /// The selected checkpoints' results per method; empty when no run has one.
 fn selected_table(experiment: &UedExperiment, results: &[RunResult]) -> String {
@@ -115,8 +115,9 @@ pub(super) fn write_report(
     let mut s = String::from("# UED methods compared at equal budgets\n\n");
     let _ = writeln!(
         s,
-        "Each method trains a {} protagonist for {budget} env steps of all its agents (the thesis \
-         method's antagonist pre-training at env 2.2, {:.0} % of it, included), {} seed(s). Every \
+        "Each method trains a {} protagonist for {budget} env steps, its own as dcd counts them, \
+         but for the thesis method's, which count every agent's (its antagonist's pre-training at \
+         env 2.2, {:.0} % of them, included), {} seed(s). Every \
          protagonist is evaluated greedily on the thesis grid ({} feasible levels per cell) and on \
          the {} levels of `{}`.{}\n",
         experiment.algorithm,
@@ -207,7 +208,7 @@ pub(super) fn write_report(
         experiment
             .methods
             .iter()
-            .filter_map(|&m| seed0(m).map(|o| (m.to_string(), binned(&o.metrics, f))))
+            .filter_map(|&m| seed0(m).map(|o| (m.to_string(), binned(m, &o.metrics, f))))
             .collect()
     };
     curves(
@@ -244,13 +245,20 @@ pub(super) fn write_report(
     Ok(path)
 }
 
-/// `(env steps in millions, value)` averaged over at most 200 bins of rows.
-fn binned(rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Vec<(f64, f64)> {
+/// `(env steps in millions, value)` averaged over at most 200 bins of `method`'s rows, the
+/// steps those its budget counts.
+fn binned(method: Method, rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Vec<(f64, f64)> {
+    let counts = UedConfig::new(method, 0).budget_counts;
     let per_bin = rows.len().div_ceil(200).max(1);
     rows.chunks(per_bin)
         .map(|bin| {
             let n = bin.len() as f64;
-            let x = bin.iter().map(|r| r.env_steps as f64).sum::<f64>() / n / 1e6;
+            let x = bin
+                .iter()
+                .map(|r| r.budget_steps(counts) as f64)
+                .sum::<f64>()
+                / n
+                / 1e6;
             (x, bin.iter().map(value).sum::<f64>() / n)
         })
         .collect()

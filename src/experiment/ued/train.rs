@@ -43,7 +43,6 @@ pub(super) fn train_method(
     }
     let mut config = UedConfig::new(method, u64::from(seed));
     config.train = TrainConfig::defaults(experiment.algorithm);
-    config.fit_to_budget(budget);
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
         config.antagonist = Some(pre.clone());
