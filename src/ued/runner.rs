@@ -65,8 +65,6 @@ struct PendingTraining {
     feedback: Feedback,
     /// The episode counts the protagonist and the antagonist train to.
     targets: [u64; 2],
-    /// Whether the antagonist has been put on the training levels yet.
-    antagonist_started: bool,
 }
 
 pub struct UedRun {
@@ -279,7 +277,6 @@ impl UedRun {
                     self.protagonist.episodes() + episodes,
                     antagonist + episodes,
                 ],
-                antagonist_started: false,
             });
         }
         if !self.train_pending(budget, start)? {
@@ -313,10 +310,7 @@ impl UedRun {
     /// runs out. Returns whether both reached their targets.
     fn train_pending(&mut self, budget: &Budget, start: Instant) -> Result<bool> {
         let mut left = self.steps_left(budget);
-        let pending = self.state.training.as_mut().expect("training is pending");
-        let Step::EvaluateThenTrain { train_levels, .. } = &pending.step else {
-            bail!("only the thesis method trains after evaluating");
-        };
+        let pending = self.state.training.as_ref().expect("training is pending");
         let antagonist = self
             .antagonist
             .as_mut()
@@ -325,10 +319,6 @@ impl UedRun {
             let target = pending.targets[i];
             if trainer.episodes() >= target {
                 continue;
-            }
-            if i == 1 && !pending.antagonist_started {
-                trainer.set_levels(train_levels)?;
-                pending.antagonist_started = true;
             }
             let counts = i == 0 || self.config.budget_counts == BudgetCounts::All;
             let before = trainer.env_steps();
@@ -381,7 +371,13 @@ impl UedRun {
                 ..
             } => {
                 let feedback = self.evaluate(eval_levels)?;
+                // Neither agent acts again before its training, so both go on the
+                // training levels now.
                 self.protagonist.set_levels(train_levels)?;
+                self.antagonist
+                    .as_mut()
+                    .context("the thesis method needs an antagonist")?
+                    .set_levels(train_levels)?;
                 Ok(feedback)
             }
         }
