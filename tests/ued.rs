@@ -184,14 +184,6 @@ fn budgets_count_the_configured_agents_and_stop_inside_the_thesis_training() {
         .run(budget(), &mut iterations(4))
         .unwrap();
     let rows = read_ued_metrics(&straight.join(UED_METRICS_FILE)).unwrap();
-    std::fs::write(
-        rows_but_time(rows.clone())
-            + &format!(
-                "{:?}",
-                std::fs::read(straight.join("policy.safetensors")).unwrap()
-            ),
-    )
-    .unwrap();
     // Halfway through the third iteration's training (its evaluation is short).
     let cut = (rows[1].env_steps + rows[2].env_steps) / 2;
     let split = dir.join("split");
