@@ -15,8 +15,10 @@
 //!   beside it on top, the binary's command line (`src/cli`).
 //!
 //! Shared by all: [`fsutil`] (atomic writes, JSON files, copying a run's files),
-//! [`csvlog`] (per-step CSV logs, written and read back by column name) and [`palette`]
-//! (the app's colours, which the run logs draw the world in too).
+//! [`run_dir`] (claiming the folder a run writes: one writer, nothing overwritten unless
+//! asked), [`interrupt`] (Ctrl-C as a request to checkpoint and stop), [`csvlog`]
+//! (per-step CSV logs, written and read back by column name) and [`palette`] (the app's
+//! colours, which the run logs draw the world in too).
 
 pub mod agent;
 pub mod app;
@@ -24,8 +26,10 @@ pub mod csvlog;
 pub mod eval;
 pub mod experiment;
 pub mod fsutil;
+pub mod interrupt;
 pub mod palette;
 pub mod plot;
+pub mod run_dir;
 pub mod sim;
 pub mod telemetry;
 pub mod ued;

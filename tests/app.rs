@@ -280,7 +280,7 @@ fn a_background_run_reports_progress_and_writes_the_cli_files() {
     let mut spec = tiny_run(1024, dir.clone());
     // The Training tab's "Rerun log" switch.
     spec.rerun = Some(quadseek::telemetry::Destination::File(dir.join("run.rrd")));
-    let job = Job::spawn(spec);
+    let job = Job::spawn(spec).unwrap();
     let (mut rows, mut policies) = (0, 0);
     loop {
         match job.next(Duration::from_secs(120)).expect("the run reports") {
@@ -316,7 +316,7 @@ fn a_background_run_reports_progress_and_writes_the_cli_files() {
 #[test]
 fn a_background_run_can_be_paused_and_stopped() {
     let dir = scratch("stop");
-    let job = Job::spawn(tiny_run(100_000_000, dir));
+    let job = Job::spawn(tiny_run(100_000_000, dir)).unwrap();
     assert!(matches!(
         job.next(Duration::from_secs(120)),
         Some(Progress::Train(_))
@@ -351,7 +351,8 @@ fn a_background_ued_run_reports_its_levels() {
         },
         dir: dir.clone(),
         rerun: None,
-    });
+    })
+    .unwrap();
     let mut iterations = 0;
     loop {
         match job.next(Duration::from_secs(120)).expect("the run reports") {

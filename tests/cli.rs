@@ -94,6 +94,19 @@ fn bad_level_files_are_clear_errors_with_exit_2() {
             base(r#"{"x": 200, "y": 160, "wdith": 3}"#),
             "unknown field",
         ),
+        // Sizes past the bounds (sim::bounds) used to crash allocating for them.
+        (
+            "huge.json",
+            r#"{"width": 1e30, "height": 320, "drone": {"x": 50, "y": 50, "angle_deg": 0},
+                "target": {"x": 350, "y": 270}, "obstacles": []}"#
+                .to_owned(),
+            "level field `width`: must be at most 10000 px",
+        ),
+        (
+            "crowded.json",
+            base(&vec![r#"{"x": 200, "y": 160, "w": 1, "h": 1}"#; 10_001].join(",")),
+            "at most 10000 are allowed",
+        ),
     ];
     for (name, text, needle) in cases {
         let file = write(&dir, name, &text);
@@ -183,6 +196,20 @@ fn sim_overrides_apply_and_bad_values_are_named() {
         (vec!["--lidar-mode", "box"], "expected `swept` or `ray`"),
         (vec!["--lidar-range", "10"], "a swept lidar must reach past"),
         (vec!["--reward", "nope"], "reward"),
+        (vec!["--width", "20000"], "`width`: must be at most 10000"),
+        (
+            vec!["--obstacles", "20000"],
+            "`obstacles`: must be at most 10000",
+        ),
+        (vec!["--rays", "1000"], "`rays`: must be between 1 and 720"),
+        (
+            vec!["--max-steps", "9999999"],
+            "`max_steps`: must be between 1 and 1000000",
+        ),
+        (
+            vec!["--object-size", "1"],
+            "`object_size`: must be at least 4",
+        ),
         (
             vec!["--width", "60", "--obstacles", "99"],
             "could not place",
@@ -424,6 +451,13 @@ fn train_writes_a_run_and_resumes_it() {
 
     let o = quadseek(&["train", "--resume", "/nonexistent/run"]);
     assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("/nonexistent/run does not exist, so there is no run there"),
+        "{}",
+        stderr(&o)
+    );
+    let o = quadseek(&["train", "--resume", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("config.json"), "{}", stderr(&o));
     let o = quadseek(&["train", "--out", out, "--hidden", "0"]);
     assert_eq!(o.status.code(), Some(2));
@@ -601,10 +635,10 @@ fn experiment_thesis_trains_evaluates_and_reports() {
             "{png}"
         );
     }
-    // Run again: every agent already reached its budget, so nothing is retrained and the
-    // report comes out the same.
+    // Run again, resumed: every agent already reached its budget, so nothing is retrained
+    // and the report comes out the same.
     let before = std::fs::read(out.join("agents/normal-2.2-35k/metrics.csv")).unwrap();
-    let o = quadseek(&args);
+    let o = quadseek(&[&args[..], &["--resume"]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read(out.join("agents/normal-2.2-35k/metrics.csv")).unwrap(),
@@ -620,6 +654,7 @@ fn experiment_thesis_trains_evaluates_and_reports() {
         "thesis",
         "--out",
         out.to_str().unwrap(),
+        "--resume",
         "--scale",
         "0",
     ]);
@@ -698,8 +733,14 @@ fn experiment_ued_compares_every_method() {
             "{png}"
         );
     }
-    // A subset reuses the finished runs and reports only its own methods.
-    let o = tiny(&["--methods", "sfl,dr,sfl", "--suite-sampled", "2"]);
+    // A subset resumed reuses the finished runs and reports only its own methods.
+    let o = tiny(&[
+        "--resume",
+        "--methods",
+        "sfl,dr,sfl",
+        "--suite-sampled",
+        "2",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let subset = std::fs::read_to_string(out.join("report.md")).unwrap();
     // Once each: a row of the main and the selected table, a column of the three
@@ -719,6 +760,7 @@ fn experiment_ued_compares_every_method() {
         "ued",
         "--out",
         out.to_str().unwrap(),
+        "--resume",
         "--levels",
         "/nonexistent",
     ]);

@@ -207,7 +207,16 @@ fn an_unwritable_recording_fails_before_the_run() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("rerun recording"), "{err}");
     assert!(err.contains(blocker.to_str().unwrap()), "{err}");
-    assert!(!out.exists(), "the run never started");
+    // The folder was claimed, then the recording failed: nothing of a run was written.
+    let written: Vec<_> = std::fs::read_dir(&out)
+        .map(|entries| entries.map(|e| e.unwrap().file_name()).collect())
+        .unwrap_or_default();
+    assert!(
+        written
+            .iter()
+            .all(|name| name == quadseek::run_dir::LOCK_FILE),
+        "the run never started: {written:?}"
+    );
 }
 
 #[test]

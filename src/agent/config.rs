@@ -101,6 +101,17 @@ pub struct TrainConfig {
     pub stats_window: usize,
 }
 
+/// Bounds on what sizes a run's allocations and loops (README, "Limits"): environments,
+/// network layers and widths, samples per rollout (envs × steps), epochs and DQN gradient
+/// steps per update, replay capacity, the statistics window.
+pub const MAX_ENVS: u64 = 4096;
+pub const MAX_LAYERS: usize = 16;
+pub const MAX_WIDTH: usize = 4096;
+pub const MAX_ROLLOUT_SAMPLES: u64 = 1 << 22;
+pub const MAX_PASSES: u64 = 1000;
+pub const MAX_REPLAY: u64 = 10_000_000;
+pub const MAX_STATS_WINDOW: u64 = 1_000_000;
+
 fn default_entropy_coef_end() -> f32 {
     0.01
 }
@@ -206,11 +217,17 @@ impl TrainConfig {
                 format!("must be a non-negative number, got {v}")
             })
         };
-        ConfigError::at_least_one("train.envs", self.envs as u64)?;
+        ConfigError::count("train.envs", self.envs as u64, MAX_ENVS)?;
         ConfigError::check(
-            !self.hidden.is_empty() && !self.hidden.contains(&0),
+            (1..=MAX_LAYERS).contains(&self.hidden.len())
+                && self.hidden.iter().all(|w| (1..=MAX_WIDTH).contains(w)),
             "train.hidden",
-            || "needs at least one layer, each wider than 0".to_owned(),
+            || {
+                format!(
+                    "needs 1 to {MAX_LAYERS} layers, each 1 to {MAX_WIDTH} wide, got {:?}",
+                    self.hidden
+                )
+            },
         )?;
         ConfigError::check(self.gamma > 0.0 && self.gamma <= 1.0, "train.gamma", || {
             format!("must be in (0, 1], got {}", self.gamma)
@@ -220,9 +237,13 @@ impl TrainConfig {
         if let Some(end) = self.learning_rate_end {
             non_negative("train.learning_rate_end", end)?;
         }
-        ConfigError::at_least_one("train.rollout_steps", self.rollout_steps as u64)?;
+        ConfigError::count(
+            "train.rollout_steps",
+            self.rollout_steps as u64,
+            MAX_ROLLOUT_SAMPLES / self.envs as u64,
+        )?;
         ConfigError::fraction("train.gae_lambda", f64::from(self.gae_lambda))?;
-        ConfigError::at_least_one("train.epochs", self.epochs as u64)?;
+        ConfigError::count("train.epochs", self.epochs as u64, MAX_PASSES)?;
         ConfigError::at_least_one("train.minibatches", self.minibatches as u64)?;
         ConfigError::check(
             self.minibatches <= self.envs * self.rollout_steps,
@@ -235,10 +256,20 @@ impl TrainConfig {
             "train.replay_size",
             || "must hold at least one batch".to_owned(),
         )?;
+        ConfigError::count("train.replay_size", self.replay_size as u64, MAX_REPLAY)?;
+        ConfigError::count(
+            "train.gradient_steps",
+            self.gradient_steps as u64,
+            MAX_PASSES,
+        )?;
         non_negative("train.entropy_coef", f64::from(self.entropy_coef))?;
         non_negative("train.entropy_coef_end", f64::from(self.entropy_coef_end))?;
         ConfigError::at_least_one("train.checkpoint_every", self.checkpoint_every)?;
-        ConfigError::at_least_one("train.stats_window", self.stats_window as u64)
+        ConfigError::count(
+            "train.stats_window",
+            self.stats_window as u64,
+            MAX_STATS_WINDOW,
+        )
     }
 
     /// Input, hidden and output widths of a network for this run.
@@ -263,6 +294,10 @@ pub struct RunConfig {
     pub observation_layout: String,
     pub observation_size: usize,
     pub action_count: usize,
+    /// The greedy evaluation `quadseek train` flies after training (`--eval-episodes`),
+    /// kept so that `--resume` flies the same one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_episodes: Option<u32>,
 }
 
 impl RunConfig {
@@ -276,6 +311,7 @@ impl RunConfig {
             action_count: sim.action_set.len(),
             sim,
             train,
+            eval_episodes: None,
         }
     }
 }

@@ -288,9 +288,10 @@ impl Trainer {
         ))
     }
 
-    /// Trains until `budget` is spent or `observer` says stop, then writes a final
-    /// checkpoint. Returns the last metrics row.
+    /// Trains until `budget` is spent, `observer` says stop or Ctrl-C asks to
+    /// ([`crate::interrupt`]), then writes a final checkpoint. Returns the last metrics row.
     pub fn train(&mut self, budget: Budget, observer: &mut dyn Observer) -> Result<MetricsRow> {
+        let _deferral = crate::interrupt::defer();
         let start = Instant::now();
         let elapsed_before = self.elapsed_s;
         let mut last = MetricsRow::default();
@@ -303,7 +304,7 @@ impl Trainer {
             if observer.wants_policy(&last) {
                 observer.on_policy(&last, self.policy()?)?;
             }
-            if control == Control::Stop {
+            if control == Control::Stop || crate::interrupt::requested() {
                 break;
             }
         }

@@ -8,8 +8,10 @@
 //! - [`sandbox`], [`playback`], [`controls`], [`runner`]: the model, play/pause/speed and
 //!   the steps a frame asks for, the key mapping, and the run worker (none of them draws).
 //! - [`ui`]: the egui frame, a file per panel, and the training form's job
-//!   ([`ui::job_form`]); [`window`]: winit plumbing around it.
+//!   ([`ui::job_form`]); [`window`]: winit plumbing around it; [`bundled`]: the policy
+//!   shipped in the binary.
 
+pub mod bundled;
 pub mod camera;
 pub mod controls;
 pub mod gpu;

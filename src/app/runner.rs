@@ -73,7 +73,17 @@ pub struct Job {
 }
 
 impl Job {
-    pub fn spawn(spec: JobSpec) -> Job {
+    /// Starts the run in `spec.dir`, or, where that holds files, in the first free
+    /// `DIR-2`, `DIR-3`, … (the returned job's `spec.dir`): a run started here never lands
+    /// on an earlier one. A rerun file inside the folder moves with it.
+    pub fn spawn(mut spec: JobSpec) -> Result<Job> {
+        let claim = crate::run_dir::claim_next_free(&spec.dir)?;
+        if let Some(Destination::File(file)) = &mut spec.rerun
+            && let Ok(inside) = file.strip_prefix(&spec.dir)
+        {
+            *file = claim.path().join(inside);
+        }
+        spec.dir = claim.path().to_path_buf();
         let (sender, receiver) = channel();
         let flags = Arc::new(Flags::default());
         let worker = Worker {
@@ -84,6 +94,8 @@ impl Job {
         let handle = std::thread::Builder::new()
             .name("quadseek-run".to_owned())
             .spawn(move || {
+                // Held until the run ends, so no other writer can enter its folder.
+                let _claim = claim;
                 let sender = worker.sender.clone();
                 let message = match worker.run(job_spec) {
                     Ok(env_steps) => Progress::Finished { env_steps },
@@ -92,12 +104,12 @@ impl Job {
                 let _ = sender.send(message);
             })
             .expect("the OS can start a thread");
-        Job {
+        Ok(Job {
             spec,
             receiver,
             flags,
             handle: Some(handle),
-        }
+        })
     }
 
     /// Messages since the last call (never blocks).

@@ -62,9 +62,13 @@ pub fn run(app: SandboxApp) -> Result<()> {
 
 impl Handler {
     fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Running> {
+        let monitor = event_loop
+            .primary_monitor()
+            .or_else(|| event_loop.available_monitors().next())
+            .map(|m| m.size().to_logical::<f64>(m.scale_factor()));
         let attributes = Window::default_attributes()
             .with_title("quadseek")
-            .with_inner_size(winit::dpi::LogicalSize::new(1440.0, 900.0));
+            .with_inner_size(first_size(monitor));
         let window = Arc::new(
             event_loop
                 .create_window(attributes)
@@ -184,5 +188,33 @@ impl ApplicationHandler for Handler {
             Some(at) => event_loop.set_control_flow(ControlFlow::WaitUntil(at)),
             None => event_loop.set_control_flow(ControlFlow::Wait),
         }
+    }
+}
+
+/// The window's first size: 1440×900, or 90 % of the monitor it opens on where that is
+/// smaller, so title bar, task bar and every panel fit on a 1366×768 or 1280×720 screen.
+fn first_size(monitor: Option<winit::dpi::LogicalSize<f64>>) -> winit::dpi::LogicalSize<f64> {
+    let (mut width, mut height) = (1440.0, 900.0);
+    if let Some(m) = monitor {
+        width = f64::min(width, 0.9 * m.width);
+        height = f64::min(height, 0.9 * m.height);
+    }
+    winit::dpi::LogicalSize::new(width, height)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use winit::dpi::LogicalSize;
+
+    #[test]
+    fn the_first_window_fits_its_monitor() {
+        assert_eq!(first_size(None), LogicalSize::new(1440.0, 900.0));
+        let large = first_size(Some(LogicalSize::new(2560.0, 1440.0)));
+        assert_eq!(large, LogicalSize::new(1440.0, 900.0));
+        let small = first_size(Some(LogicalSize::new(1366.0, 768.0)));
+        assert!(small.width <= 1366.0 * 0.9 && small.height <= 768.0 * 0.9);
+        let hd = first_size(Some(LogicalSize::new(1280.0, 720.0)));
+        assert_eq!(hd, LogicalSize::new(1152.0, 648.0));
     }
 }

@@ -13,6 +13,7 @@ use quadseek::eval::{
     EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, evaluate_run,
     levels::load_suite, thesis_grid,
 };
+use quadseek::run_dir::Sharing;
 use quadseek::telemetry::Telemetry;
 
 use super::rerun_args::RerunArgs;
@@ -55,9 +56,13 @@ pub struct EvalArgs {
     /// Record the first N episodes as trajectories in OUT/trajectories/.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub save_trajectories: usize,
-    /// Output folder (for --compare: default `compare`).
+    /// Output folder (for --compare: default `compare`): missing or empty, unless --force.
     #[arg(long, value_name = "OUT")]
     pub out: Option<PathBuf>,
+    /// Replace what --out holds: the old contents are moved aside, and deleted once this
+    /// evaluation is written.
+    #[arg(long)]
+    pub force: bool,
     /// Compare earlier evaluation folders instead.
     #[arg(long, num_args = 2.., value_name = "OUT", conflicts_with_all = ["policy", "levels", "grid"])]
     pub compare: Option<Vec<PathBuf>>,
@@ -68,7 +73,9 @@ pub struct EvalArgs {
 pub fn run(args: EvalArgs) -> Result<()> {
     if let Some(inputs) = &args.compare {
         let out = args.out.clone().unwrap_or_else(|| PathBuf::from("compare"));
+        let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
         report::compare(inputs, &out)?;
+        claim.commit()?;
         println!("wrote {}", out.join(report::SUMMARY_FILE).display());
         return Ok(());
     }
@@ -79,10 +86,15 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let Some(out) = args.out.clone() else {
         bail!("--out is required: the folder for results.json, summary.md and the figures");
     };
-    if args.episodes == 0 || args.levels_per_cell == 0 {
-        bail!("--episodes and --levels-per-cell must be at least 1");
-    }
-    let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;
+    let options = EvalOptions {
+        mode: args.mode,
+        episodes_per_level: args.episodes,
+        seed: args.seed,
+        threads: args.threads,
+        save_trajectories: args.save_trajectories,
+        ..EvalOptions::default()
+    };
+    options.validate()?;
     // The levels are drawn for the policy's own object size.
     let object_size = read_config(&dir)?.sim.object_size;
     let grid;
@@ -106,16 +118,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
         policy: &dir,
         name: dir.display().to_string(),
         levels,
-        options: EvalOptions {
-            mode: args.mode,
-            episodes_per_level: args.episodes,
-            seed: args.seed,
-            threads: args.threads,
-            save_trajectories: args.save_trajectories,
-            ..EvalOptions::default()
-        },
+        options,
         out: &out,
     };
+    let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
+    let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;
     let evaluated = evaluate_run(&eval, |run| Training::of_run(&dir, run))?;
     let (scalars, mean) = success_factors(&evaluated.results);
     if let Some(t) = &mut telemetry {
@@ -147,6 +154,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     }
     println!("mean_success_factor: {mean:.3}");
     println!("wrote {}", out.join(report::RESULTS_FILE).display());
+    claim.commit()?;
     Ok(())
 }
 

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
 use quadseek::agent::Algorithm;
@@ -11,6 +11,7 @@ use quadseek::eval::THESIS_LEVELS_PER_CELL;
 use quadseek::experiment::thesis::{Progress, agents};
 use quadseek::experiment::ued::UedProgress;
 use quadseek::experiment::{ThesisExperiment, UedExperiment, run_thesis, run_ued_comparison};
+use quadseek::run_dir::{Existing, RunDir, Sharing};
 use quadseek::ued::Method;
 
 use super::rerun_args::RerunArgs;
@@ -26,19 +27,70 @@ pub enum ExperimentCommand {
     Ued(UedArgs),
 }
 
+/// Where an experiment writes, and what to do with what is there.
 #[derive(Args, Debug)]
-pub struct UedArgs {
-    /// Output folder.
+pub struct ExperimentOut {
+    /// Output folder: missing or empty, unless --resume or --force.
     #[arg(long)]
     pub out: PathBuf,
+    /// Continue the experiment in OUT (or start it there): finished runs are kept,
+    /// interrupted ones go on from their last checkpoint.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
+    /// Replace what OUT holds: the old contents are moved aside, and deleted once this
+    /// experiment's report is written.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ExperimentOut {
+    /// Claims OUT; `resume` is how to continue this experiment after an interruption.
+    fn claim(&self, sharing: Sharing, resume: &str) -> Result<RunDir> {
+        if self.resume {
+            quadseek::interrupt::set_continue_with(resume.to_owned());
+            std::fs::create_dir_all(&self.out)
+                .with_context(|| format!("cannot create {}", self.out.display()))?;
+            Ok(RunDir::claim(&self.out, Existing::Continue, sharing)?)
+        } else {
+            super::claim_out(&self.out, self.force, sharing, Some(resume))
+        }
+    }
+}
+
+/// The command line that continues this invocation: its own arguments with `--resume`.
+fn resume_command() -> String {
+    let mut args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--force")
+        .collect();
+    if !args.iter().any(|a| a == "--resume") {
+        args.push("--resume".to_owned());
+    }
+    format!("quadseek {}", args.join(" "))
+}
+
+/// The experiment's error, or, where Ctrl-C stopped it, how to continue.
+fn or_stopped(error: anyhow::Error) -> anyhow::Error {
+    if super::was_interrupted(&error) {
+        super::stopped(&resume_command())
+    } else {
+        error
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct UedArgs {
+    #[command(flatten)]
+    pub out: ExperimentOut,
     /// Multiplies the budget of 20 M env steps per method and seed.
     #[arg(long, default_value_t = 1.0)]
     pub scale: f64,
     #[arg(long, default_value_t = 3)]
     pub seeds: u32,
-    /// The methods to train, comma-separated (default: all six). Finished runs in OUT are
-    /// kept and runs another invocation is training are left to it, so processes sharing OUT
-    /// divide the work; the report covers the methods of the invocation that writes it.
+    /// The methods to train, comma-separated (default: all six). With --resume, finished
+    /// runs in OUT are kept and runs another invocation is training are left to it, so
+    /// processes sharing OUT (each given --resume) divide the work; the report covers the
+    /// methods of the invocation that writes it.
     #[arg(long, value_delimiter = ',', default_values_t = Method::ALL)]
     pub methods: Vec<Method>,
     /// The agents' algorithm: ppo or a2c.
@@ -68,9 +120,8 @@ pub struct UedArgs {
 
 #[derive(Args, Debug)]
 pub struct ThesisArgs {
-    /// Output folder.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub out: ExperimentOut,
     /// Multiplies every training budget (0.1 for a quick run).
     #[arg(long, default_value_t = 1.0)]
     pub scale: f64,
@@ -97,11 +148,13 @@ pub fn run(command: ExperimentCommand) -> Result<()> {
 }
 
 fn ued(args: UedArgs) -> Result<()> {
+    // Shared: invocations given --resume divide the runs, each locking the one it trains.
+    let mut claim = args.out.claim(Sharing::Shared, &resume_command())?;
     let mut telemetry = args
         .rerun
-        .open(&format!("experiment ued {}", args.out.display()))?;
+        .open(&format!("experiment ued {}", args.out.out.display()))?;
     let experiment = UedExperiment {
-        out: args.out,
+        out: args.out.out,
         scale: args.scale,
         seeds: args.seeds,
         methods: unique(&args.methods),
@@ -147,12 +200,14 @@ fn ued(args: UedArgs) -> Result<()> {
                 "{method} seed {seed}: mean success factor {mean_success_factor:.3} over the grid"
             ));
         }
-    })?;
+    })
+    .map_err(or_stopped)?;
     bar.finish_and_clear();
     if let Some(t) = &mut telemetry {
         t.experiment(&experiment.out)?;
     }
     println!("wrote {}", report.display());
+    claim.commit()?;
     Ok(())
 }
 
@@ -164,11 +219,12 @@ fn warn(result: Result<()>) {
 }
 
 fn thesis(args: ThesisArgs) -> Result<()> {
+    let mut claim = args.out.claim(Sharing::Exclusive, &resume_command())?;
     let mut telemetry = args
         .rerun
-        .open(&format!("experiment thesis {}", args.out.display()))?;
+        .open(&format!("experiment thesis {}", args.out.out.display()))?;
     let experiment = ThesisExperiment {
-        out: args.out,
+        out: args.out.out,
         scale: args.scale,
         seed: args.seed,
         algorithm: args.algo,
@@ -213,12 +269,14 @@ fn thesis(args: ThesisArgs) -> Result<()> {
                 mean_success_factor
             ));
         }
-    })?;
+    })
+    .map_err(or_stopped)?;
     bar.finish_and_clear();
     if let Some(t) = &mut telemetry {
         t.experiment(&experiment.out)?;
     }
     println!("wrote {}", report.display());
+    claim.commit()?;
     Ok(())
 }
 

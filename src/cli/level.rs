@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use quadseek::sim::config::DEFAULT_OBJECT_SIZE;
-use quadseek::sim::level::{Feasibility, feasible_with, generate};
+use quadseek::sim::level::{Feasibility, Verdict, check, feasible_with, generate};
 use quadseek::sim::{Level, derive_seed};
 
 use super::sim_args::SimArgs;
@@ -16,8 +16,9 @@ use super::sim_args::SimArgs;
 pub enum LevelCommand {
     /// Draw a random level (Algorithm 9) and write it as JSON.
     Gen(GenArgs),
-    /// Validate a level file and run the A* feasibility check: prints `feasible` (exit 0)
-    /// or `infeasible` (exit 3); a bad file is an error (exit 2).
+    /// Validate a level file and run the A* feasibility check: prints `feasible` (exit 0),
+    /// `infeasible` (exit 3) or, where it cannot tell, `undecided` (exit 4); a bad file is
+    /// an error (exit 2).
     Check(CheckArgs),
 }
 
@@ -82,12 +83,19 @@ pub fn run(command: LevelCommand) -> Result<ExitCode> {
         LevelCommand::Check(args) => {
             let level = Level::load(&args.file, args.object_size)?;
             let params = Feasibility::for_object_size(args.object_size);
-            if feasible_with(&level, &params) {
-                println!("feasible");
-                Ok(ExitCode::SUCCESS)
-            } else {
-                println!("infeasible");
-                Ok(ExitCode::from(3))
+            match check(&level, &params) {
+                Verdict::Feasible(_) => {
+                    println!("feasible");
+                    Ok(ExitCode::SUCCESS)
+                }
+                Verdict::Infeasible => {
+                    println!("infeasible");
+                    Ok(ExitCode::from(3))
+                }
+                Verdict::Undecided => {
+                    println!("undecided: the level's lattice is too large to search");
+                    Ok(ExitCode::from(4))
+                }
             }
         }
     }

@@ -11,11 +11,14 @@ mod sim_args;
 mod train;
 mod ued;
 
+use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use quadseek::interrupt::Interrupted;
+use quadseek::run_dir::{ClaimError, Existing, RunDir, Sharing};
 
 /// A 2D quadrotor that learns to seek a target among obstacles, and the machinery to
 /// design its training levels.
@@ -56,15 +59,12 @@ enum Command {
 fn open_window() -> Result<()> {
     use quadseek::app::{Sandbox, SandboxApp};
     let mut app = SandboxApp::new(Sandbox::new(quadseek::sim::SimConfig::default(), 0)?);
-    let demo = std::path::Path::new(DEMO_POLICY);
-    if demo.is_dir() {
-        app.policy_path = DEMO_POLICY.to_owned();
+    match quadseek::app::bundled::bundled_policy_dir() {
+        Ok(dir) => app.policy_path = dir.display().to_string(),
+        Err(e) => eprintln!("warning: the bundled policy is not available: {e:#}"),
     }
     quadseek::app::window::run(app)
 }
-
-/// A small policy trained on the whole grid, shipped so the app has one to fly at once.
-const DEMO_POLICY: &str = "assets/policies/ppo_grid";
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
@@ -122,4 +122,55 @@ fn progress_bar(total: Option<u64>, unit: &str) -> ProgressBar {
             .progress_chars("=> "),
     );
     bar
+}
+
+/// Claims the folder `out` a command writes ([`quadseek::run_dir`]). A folder that holds
+/// files is refused unless `force` (then replaced), with the flags that resolve it in the
+/// message: `resume`, where the command can continue a run, is how to continue this one
+/// (also what a Ctrl-C says).
+fn claim_out(out: &Path, force: bool, sharing: Sharing, resume: Option<&str>) -> Result<RunDir> {
+    if let Some(resume) = resume {
+        quadseek::interrupt::set_continue_with(resume.to_owned());
+    }
+    let existing = if force {
+        Existing::Replace
+    } else {
+        Existing::Refuse
+    };
+    let claim = RunDir::claim(out, existing, sharing).map_err(|e| match e {
+        ClaimError::NotEmpty { .. } => match resume {
+            Some(resume) => anyhow::anyhow!(
+                "{e}: continue it with `{resume}`, replace it with `--force`, or choose another --out"
+            ),
+            None => anyhow::anyhow!("{e}: replace it with `--force` or choose another --out"),
+        },
+        e => e.into(),
+    })?;
+    if let Some(aside) = claim.replaced() {
+        eprintln!(
+            "--force: the old contents of {} are kept in {} until this run finishes",
+            out.display(),
+            aside.display()
+        );
+    }
+    Ok(claim)
+}
+
+/// Claims a run folder that the command continues (`--resume DIR`); `resume` is how to
+/// continue it again (what a Ctrl-C says).
+fn claim_to_continue(dir: &Path, resume: &str) -> Result<RunDir> {
+    quadseek::interrupt::set_continue_with(resume.to_owned());
+    Ok(RunDir::claim(dir, Existing::Continue, Sharing::Exclusive)?)
+}
+
+/// Whether Ctrl-C stopped the command (its error then says how to go on).
+pub fn was_interrupted(error: &anyhow::Error) -> bool {
+    error.chain().any(|e| e.is::<Interrupted>())
+}
+
+/// The error of a command whose training Ctrl-C stopped after its checkpoint: how to go on.
+fn stopped(continue_with: &str) -> anyhow::Error {
+    anyhow::Error::new(Interrupted).context(format!(
+        "stopped by Ctrl-C after writing a checkpoint; continue with `{continue_with}`"
+    ))
 }

@@ -11,6 +11,7 @@ use quadseek::agent::checkpoint::{CHECKPOINT_FILE, RUN_FILES};
 use quadseek::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
 use quadseek::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
 use quadseek::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
+use quadseek::run_dir::Sharing;
 use quadseek::sim::{Level, LevelSource};
 
 use quadseek::telemetry::{Logged, TrainLog};
@@ -35,18 +36,23 @@ pub struct TrainArgs {
     /// Updates between checkpoints.
     #[arg(long)]
     pub checkpoint_every: Option<u64>,
-    /// Output directory.
+    /// Output directory: missing or empty, unless --force.
     #[arg(long, required_unless_present = "resume")]
     pub out: Option<PathBuf>,
+    /// Replace what --out holds: the old contents are moved aside, and deleted once this
+    /// run finishes.
+    #[arg(long)]
+    pub force: bool,
     /// Continue the run in DIR from its last checkpoint (into --out if given, else in place).
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
     /// Train on this level file only (instead of random levels of `--env`).
     #[arg(long, value_name = "FILE", conflicts_with = "resume")]
     pub level: Option<PathBuf>,
-    /// Greedy evaluation episodes after training (per grid cell with `--env grid`).
-    #[arg(long, default_value_t = 200)]
-    pub eval_episodes: u32,
+    /// Greedy evaluation episodes after training (per grid cell with `--env grid`);
+    /// default 200, or the resumed run's own.
+    #[arg(long)]
+    pub eval_episodes: Option<u32>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -66,15 +72,14 @@ pub fn run(args: TrainArgs) -> Result<()> {
         .as_ref()
         .or(args.resume.as_ref())
         .map_or("train".to_owned(), |d| format!("train {}", d.display()));
-    let telemetry = args.rerun.open(&name)?;
-    let mut trainer = match &args.resume {
-        Some(from) => {
-            let dir = args.out.clone().unwrap_or_else(|| from.clone());
-            if dir != *from {
-                copy_run(from, &dir)?;
-            }
-            Trainer::resume(&dir)?
-        }
+    let dir = args
+        .out
+        .clone()
+        .or(args.resume.clone())
+        .expect("clap requires --out without --resume");
+    // A new run's config is checked before its folder is touched.
+    let fresh = match &args.resume {
+        Some(_) => None,
         None => {
             let sim = args.sim.config()?;
             let env = match &args.level {
@@ -83,18 +88,31 @@ pub fn run(args: TrainArgs) -> Result<()> {
             };
             let train = args.train_config();
             train.validate()?;
-            let out = args
-                .out
-                .clone()
-                .expect("clap requires --out without --resume");
-            Trainer::new(RunConfig::new(args.seed, env, sim, train), &out)?
+            Some(RunConfig {
+                eval_episodes: args.eval_episodes,
+                ..RunConfig::new(args.seed, env, sim, train)
+            })
         }
     };
-    let dir = args
-        .out
-        .clone()
-        .or(args.resume.clone())
-        .expect("one of them is set");
+    let resume = format!("quadseek train --resume {}", dir.display());
+    let mut claim = match &args.resume {
+        Some(from) if *from == dir => super::claim_to_continue(&dir, &resume)?,
+        _ => super::claim_out(&dir, args.force, Sharing::Exclusive, Some(&resume))?,
+    };
+    let telemetry = args.rerun.open(&name)?;
+    let mut trainer = match fresh {
+        Some(run) => Trainer::new(run, &dir)?,
+        None => {
+            let from = args
+                .resume
+                .as_ref()
+                .expect("without a new config, a run resumes");
+            if dir != *from {
+                copy_run(from, &dir)?;
+            }
+            Trainer::resume(&dir)?
+        }
+    };
     let budget = args.budget.budget();
     let bar = progress_bar(budget, trainer.env_steps());
     let progress = |row: &MetricsRow| {
@@ -122,6 +140,9 @@ pub fn run(args: TrainArgs) -> Result<()> {
         log.finish();
     }
     bar.finish_and_clear();
+    if quadseek::interrupt::requested() {
+        return Err(super::stopped(&resume));
+    }
     println!(
         "trained: {} updates, {} env steps, {} episodes, {:.0} s; last training SF {:.3}",
         last.update, last.env_steps, last.episodes, last.elapsed_s, last.success_factor
@@ -131,11 +152,18 @@ pub fn run(args: TrainArgs) -> Result<()> {
     draw_learning_curve(&dir, trainer.run_config(), &curve)?;
     println!("wrote {}", curve.display());
 
-    if args.eval_episodes > 0 {
-        greedy_report(&mut trainer, args.eval_episodes)?;
+    let episodes = args
+        .eval_episodes
+        .or(trainer.run_config().eval_episodes)
+        .unwrap_or(DEFAULT_EVAL_EPISODES);
+    if episodes > 0 {
+        greedy_report(&mut trainer, episodes)?;
     }
+    claim.commit()?;
     Ok(())
 }
+
+const DEFAULT_EVAL_EPISODES: u32 = 200;
 
 #[derive(Args, Debug)]
 pub struct CurveArgs {

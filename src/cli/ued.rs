@@ -6,6 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
+use quadseek::run_dir::Sharing;
 use quadseek::telemetry::UedLog;
 use quadseek::ued::plr::{ExploratoryUpdates, ScoreFunction};
 use quadseek::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
@@ -52,9 +53,13 @@ pub struct UedArgs {
     pub rerun: RerunArgs,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output directory.
+    /// Output directory: missing or empty, unless --force.
     #[arg(long, required_unless_present = "resume")]
     pub out: Option<PathBuf>,
+    /// Replace what --out holds: the old contents are moved aside, and deleted once this
+    /// run finishes.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
     /// Continue the run in DIR from its last checkpoint.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["method", "out"])]
     pub resume: Option<PathBuf>,
@@ -190,12 +195,24 @@ pub fn run(args: UedArgs) -> Result<()> {
         .as_ref()
         .or(args.resume.as_ref())
         .map_or("ued".to_owned(), |d| format!("ued {}", d.display()));
-    let telemetry = args.rerun.open(&name)?;
-    let mut run = match (&args.resume, args.method, &args.out) {
-        (Some(dir), ..) => UedRun::resume(dir)?,
-        (None, Some(method), Some(out)) => UedRun::new(args.config(method)?, out)?,
+    let (mut claim, mut run) = match (&args.resume, args.method, &args.out) {
+        (Some(dir), ..) => {
+            let resume = format!("quadseek ued --resume {}", dir.display());
+            (
+                super::claim_to_continue(dir, &resume)?,
+                UedRun::resume(dir)?,
+            )
+        }
+        (None, Some(method), Some(out)) => {
+            let config = args.config(method)?;
+            config.validate()?;
+            let resume = format!("quadseek ued --resume {}", out.display());
+            let claim = super::claim_out(out, args.force, Sharing::Exclusive, Some(&resume))?;
+            (claim, UedRun::new(config, out)?)
+        }
         _ => bail!("give --method and --out for a new run, or --resume DIR"),
     };
+    let telemetry = args.rerun.open(&name)?;
     let budget = args.budget.budget();
     let bar = super::progress_bar(budget.env_steps, "");
     let counts = run.config().budget_counts;
@@ -223,6 +240,13 @@ pub fn run(args: UedArgs) -> Result<()> {
         log.finish();
     }
     bar.finish_and_clear();
+    if quadseek::interrupt::requested() {
+        return Err(super::stopped(&format!(
+            "quadseek ued --resume {}",
+            claim.path().display()
+        )));
+    }
+    claim.commit()?;
     println!(
         "{}: {} iterations, {} env steps; last level {:.0}×{:.0} with {:.1} obstacles",
         run.config().method,

@@ -5,6 +5,9 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::EvalError;
+
+/// The most levels per grid cell an evaluation draws (README, "Limits").
+pub const MAX_LEVELS_PER_CELL: u32 = 100_000;
 use crate::sim::level::{Feasibility, feasible_with, generate};
 use crate::sim::{EnvPreset, Level, SimConfig, derive_seed};
 
@@ -45,6 +48,11 @@ pub fn cell_config(preset: EnvPreset, object_size: f32) -> SimConfig {
 /// drawn from `seed`. Cell `c`'s `k`-th draw uses stream `c·2³² + k`, so the grid depends
 /// only on the seed and the object size, never on the thread count.
 pub fn thesis_grid(per_cell: u32, object_size: f32, seed: u64) -> Result<Vec<GridCell>, EvalError> {
+    if !(1..=MAX_LEVELS_PER_CELL).contains(&per_cell) {
+        return Err(EvalError::Grid(format!(
+            "levels per cell must be between 1 and {MAX_LEVELS_PER_CELL}, got {per_cell}"
+        )));
+    }
     let presets: Vec<EnvPreset> = EnvPreset::grid().collect();
     // The A* checks dominate; every core takes a cell.
     super::runner::thread_pool(0)?.install(|| {

@@ -76,6 +76,7 @@ pub fn evaluate_run(
     eval: &RunEval<'_>,
     training: impl FnOnce(&RunConfig) -> Option<Training>,
 ) -> Result<RunEvaluation> {
+    eval.options.validate()?;
     let (run, policy) = load_policy(eval.policy, None, eval.options.seed)?;
     let options = EvalOptions {
         gamma: run.train.gamma,

@@ -10,7 +10,7 @@ use super::EvalError;
 use super::stats::EpisodeSummary;
 use super::trajectory::{Trajectory, TrajectoryStep};
 use crate::agent::{ActionMode, Policy};
-use crate::sim::{Env, Level, SimConfig, SimError, derive_seed};
+use crate::sim::{ConfigError, Env, Level, SimConfig, SimError, derive_seed};
 
 /// How to fly a set of levels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,6 +26,36 @@ pub struct EvalOptions {
     pub save_trajectories: usize,
     /// Discount of the reported discounted returns.
     pub gamma: f32,
+}
+
+/// Bounds on an evaluation's loops (README, "Limits"): episodes per level, recorded
+/// trajectories, worker threads.
+pub const MAX_EPISODES_PER_LEVEL: u64 = 100_000;
+pub const MAX_TRAJECTORIES: usize = 100_000;
+pub const MAX_THREADS: usize = 1024;
+
+impl EvalOptions {
+    /// Checks the counts; the error names the option.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::count(
+            "episodes_per_level",
+            u64::from(self.episodes_per_level),
+            MAX_EPISODES_PER_LEVEL,
+        )?;
+        ConfigError::check(
+            self.save_trajectories <= MAX_TRAJECTORIES,
+            "save_trajectories",
+            || {
+                format!(
+                    "must be at most {MAX_TRAJECTORIES}, got {}",
+                    self.save_trajectories
+                )
+            },
+        )?;
+        ConfigError::check(self.threads <= MAX_THREADS, "threads", || {
+            format!("must be at most {MAX_THREADS}, got {}", self.threads)
+        })
+    }
 }
 
 impl Default for EvalOptions {

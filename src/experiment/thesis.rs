@@ -307,7 +307,7 @@ fn train_ued(
         Control::Continue
     })
     .with_context(|| format!("training {}", dir.display()))?;
-    Ok(())
+    Ok(crate::interrupt::check()?)
 }
 
 fn train_normal(
@@ -351,7 +351,7 @@ fn train_normal(
     trainer
         .train(budget, &mut observer)
         .with_context(|| format!("training {}", spec.name()))?;
-    Ok(())
+    Ok(crate::interrupt::check()?)
 }
 
 fn write_report(

@@ -10,6 +10,10 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use super::action::ActionSet;
+use super::bounds::{
+    MAX_OBSTACLES, MAX_PLACEMENT_TRIES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE,
+    MIN_OBJECT_SIZE,
+};
 use super::error::ConfigError;
 use super::level::LevelSize;
 
@@ -363,15 +367,20 @@ impl SimConfig {
     /// The step limit of a `width`×`height` level: `max_steps` or, by default, three times
     /// the steps needed to fly its width plus height at the initial speed (540 for env
     /// 2.2), generous enough for detours around obstacles while a hovering or circling
-    /// agent still times out.
+    /// agent still times out; at most [`MAX_STEPS`].
     pub fn max_steps_for(&self, width: f32, height: f32) -> u32 {
         self.max_steps.unwrap_or_else(|| {
-            (3.0 * (width + height) / self.kinematics.initial_speed).ceil() as u32
+            ((3.0 * (width + height) / self.kinematics.initial_speed).ceil() as u32).min(MAX_STEPS)
         })
     }
 
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let at_most = |field: &'static str, v: f32, max: f32| {
+            ConfigError::check(v <= max, field, || {
+                format!("must be at most {max} px, got {v}")
+            })
+        };
         let positive = |field: &'static str, v: f32| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -385,6 +394,23 @@ impl SimConfig {
         positive("object_size", self.object_size)?;
         positive("width", self.width)?;
         positive("height", self.height)?;
+        at_most("width", self.width, MAX_WORLD_SIDE)?;
+        at_most("height", self.height, MAX_WORLD_SIDE)?;
+        if self.object_size < MIN_OBJECT_SIZE {
+            return Err(ConfigError::new(
+                "object_size",
+                format!(
+                    "must be at least {MIN_OBJECT_SIZE} px, got {}",
+                    self.object_size
+                ),
+            ));
+        }
+        if self.obstacles > MAX_OBSTACLES {
+            return Err(ConfigError::new(
+                "obstacles",
+                format!("must be at most {MAX_OBSTACLES}, got {}", self.obstacles),
+            ));
+        }
         if self.width < self.object_size || self.height < self.object_size {
             return Err(ConfigError::new(
                 "width",
@@ -401,6 +427,7 @@ impl SimConfig {
             ));
         }
         positive("lidar_range", self.lidar_range)?;
+        at_most("lidar_range", self.lidar_range, MAX_RANGE)?;
         if self.lidar_range <= self.lidar_margin() {
             return Err(ConfigError::new(
                 "lidar_range",
@@ -412,7 +439,9 @@ impl SimConfig {
             ));
         }
         positive("target_range", self.target_range)?;
+        at_most("target_range", self.target_range, MAX_RANGE)?;
         positive("easy_radius", self.easy_radius)?;
+        at_most("easy_radius", self.easy_radius, MAX_RANGE)?;
         super::reward::check_name(&self.reward)?;
         let k = &self.kinematics;
         positive("kinematics.min_speed", k.min_speed)?;
@@ -468,11 +497,22 @@ impl SimConfig {
                 ));
             }
         }
-        if self.max_steps == Some(0) {
-            return Err(ConfigError::new("max_steps", "must be at least 1"));
+        if let Some(steps) = self.max_steps
+            && !(1..=MAX_STEPS).contains(&steps)
+        {
+            return Err(ConfigError::new(
+                "max_steps",
+                format!("must be between 1 and {MAX_STEPS}, got {steps}"),
+            ));
         }
-        if self.placement_tries == 0 {
-            return Err(ConfigError::new("placement_tries", "must be at least 1"));
+        if !(1..=MAX_PLACEMENT_TRIES).contains(&self.placement_tries) {
+            return Err(ConfigError::new(
+                "placement_tries",
+                format!(
+                    "must be between 1 and {MAX_PLACEMENT_TRIES}, got {}",
+                    self.placement_tries
+                ),
+            ));
         }
         Ok(())
     }
@@ -494,9 +534,6 @@ impl SimConfig {
         Ok(config)
     }
 }
-
-/// Upper bound on lidar rays: more would only slow stepping without telling the agent more.
-pub const MAX_RAYS: usize = 720;
 
 /// A cell of the thesis's 3×3 test grid, named `"size.density"` (e.g. `"2.3"`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

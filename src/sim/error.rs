@@ -26,6 +26,13 @@ impl ConfigError {
         ConfigError::check(count >= 1, field, || "must be at least 1".to_owned())
     }
 
+    /// `Ok` for a count in `1..=max`, else the error naming `field` and the bound.
+    pub fn count(field: &'static str, count: u64, max: u64) -> Result<(), Self> {
+        ConfigError::check((1..=max).contains(&count), field, || {
+            format!("must be between 1 and {max}, got {count}")
+        })
+    }
+
     /// `Ok` for a value in [0, 1], else the error naming `field`.
     pub fn fraction(field: &'static str, value: f64) -> Result<(), Self> {
         ConfigError::check((0.0..=1.0).contains(&value), field, || {

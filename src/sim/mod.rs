@@ -5,6 +5,7 @@
 //! evaluation, the app) talks to it through [`Env`] and [`VecEnv`].
 
 pub mod action;
+pub mod bounds;
 pub mod config;
 pub mod env;
 pub mod error;

@@ -11,8 +11,16 @@ use super::params::ParamRanges;
 use super::plr::PlrParams;
 use super::sfl::SflParams;
 use super::thesis::ThesisParams;
+use crate::agent::config::MAX_ROLLOUT_SAMPLES;
 use crate::agent::{Algorithm, TrainConfig};
 use crate::sim::{ConfigError, SimConfig};
+
+/// Bounds on what sizes a curriculum's allocations and loops (README, "Limits"): levels
+/// held or scored at once (PLR⊥'s buffer, SFL's scored batch), PAIRED's output bins, the
+/// thesis method's episodes per phase. Networks and envs share the agent's bounds.
+pub const MAX_LEVELS: u64 = 1_000_000;
+pub const MAX_BINS: u64 = 1024;
+pub const MAX_EPISODES: u64 = 10_000_000;
 
 /// Which agents' env steps a run's budget counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -126,8 +134,8 @@ impl UedConfig {
         self.plr.validate()?;
         self.paired.validate()?;
         self.sfl.validate()?;
+        ConfigError::count("cycle_steps", self.cycle_steps as u64, MAX_ROLLOUT_SAMPLES)?;
         for (field, v) in [
-            ("cycle_steps", self.cycle_steps as u64),
             ("checkpoint_every", self.checkpoint_every),
             ("sample_every", self.sample_every),
         ] {

@@ -21,9 +21,11 @@ use anyhow::{Context, Result};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::config::MAX_BINS;
 use super::params::{LevelParams, ParamRanges};
 use super::{Feedback, LevelGenerator, LevelScore, Method, Step};
 use crate::agent::categorical::CategoricalHeads;
+use crate::agent::config::MAX_WIDTH;
 use crate::agent::policy::sample_log_probs;
 use crate::fsutil::{read_json, write_json};
 use crate::sim::level::generate;
@@ -62,11 +64,12 @@ impl Default for PairedParams {
 
 impl PairedParams {
     pub fn validate(&self) -> Result<(), ConfigError> {
-        ConfigError::at_least_one("paired.noise_dim", self.noise_dim as u64)?;
-        ConfigError::at_least_one("paired.hidden", self.hidden as u64)?;
-        ConfigError::at_least_one("paired.width_bins", self.width_bins as u64)?;
-        ConfigError::at_least_one("paired.aspect_bins", self.aspect_bins as u64)?;
-        ConfigError::at_least_one("paired.density_bins", self.density_bins as u64)?;
+        let width = MAX_WIDTH as u64;
+        ConfigError::count("paired.noise_dim", self.noise_dim as u64, width)?;
+        ConfigError::count("paired.hidden", self.hidden as u64, width)?;
+        ConfigError::count("paired.width_bins", self.width_bins as u64, MAX_BINS)?;
+        ConfigError::count("paired.aspect_bins", self.aspect_bins as u64, MAX_BINS)?;
+        ConfigError::count("paired.density_bins", self.density_bins as u64, MAX_BINS)?;
         ConfigError::positive("paired.learning_rate", self.learning_rate)?;
         let e = self.entropy_coef;
         ConfigError::check(e >= 0.0, "paired.entropy_coef", || {

@@ -4,6 +4,7 @@
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use crate::sim::bounds::MAX_WORLD_SIDE;
 use crate::sim::level::{Feasibility, feasible_with, generate};
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
@@ -80,6 +81,12 @@ impl ParamRanges {
             "min_width",
             self.max_width,
         )?;
+        ConfigError::check(self.max_width <= MAX_WORLD_SIDE, "ranges.max_width", || {
+            format!(
+                "must be at most {MAX_WORLD_SIDE} px, got {}",
+                self.max_width
+            )
+        })?;
         ConfigError::positive("ranges.min_aspect", f64::from(self.min_aspect))?;
         at_least(
             "ranges.max_aspect",

@@ -28,10 +28,12 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::LevelScore;
+use super::config::MAX_LEVELS;
 use super::dr::random_level;
 use super::params::ParamRanges;
 use super::score::max_option;
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
+use crate::agent::config::MAX_ENVS;
 use crate::fsutil::{read_json, write_json};
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
@@ -151,8 +153,8 @@ impl PlrParams {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
-        ConfigError::at_least_one("plr.capacity", self.capacity as u64)?;
-        ConfigError::at_least_one("plr.envs_per_level", self.envs_per_level as u64)?;
+        ConfigError::count("plr.capacity", self.capacity as u64, MAX_LEVELS)?;
+        ConfigError::count("plr.envs_per_level", self.envs_per_level as u64, MAX_ENVS)?;
         ConfigError::fraction("plr.replay_prob", f64::from(self.replay_prob))?;
         ConfigError::fraction("plr.staleness", f64::from(self.staleness))?;
         ConfigError::fraction("plr.min_fill", f64::from(self.min_fill))?;

@@ -220,13 +220,15 @@ impl UedRun {
     }
 
     /// Runs outer iterations until `budget` is spent (the env steps it counts, protagonist
-    /// episodes, wall time) or `observer` stops it, then checkpoints. The observer also sees
-    /// the protagonist, to take a copy of its policy.
+    /// episodes, wall time), `observer` stops it or Ctrl-C asks to ([`crate::interrupt`]),
+    /// then checkpoints. The observer also sees the protagonist, to take a copy of its
+    /// policy.
     pub fn run(
         &mut self,
         budget: Budget,
         observer: &mut dyn FnMut(&UedRow, &Step, &Trainer) -> Control,
     ) -> Result<UedRow> {
+        let _deferral = crate::interrupt::defer();
         let start = Instant::now();
         let elapsed_before = self.state.elapsed_s;
         let mut last = UedRow::default();
@@ -243,7 +245,9 @@ impl UedRun {
             {
                 self.checkpoint()?;
             }
-            if observer(&last, &step, &self.protagonist) == Control::Stop {
+            if observer(&last, &step, &self.protagonist) == Control::Stop
+                || crate::interrupt::requested()
+            {
                 break;
             }
         }

@@ -23,9 +23,11 @@ use anyhow::Result;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::config::MAX_LEVELS;
 use super::dr::random_level;
 use super::params::ParamRanges;
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
+use crate::agent::config::MAX_ENVS;
 use crate::fsutil::{read_json, write_json};
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
@@ -57,9 +59,9 @@ impl Default for SflParams {
 
 impl SflParams {
     pub fn validate(&self) -> Result<(), ConfigError> {
-        ConfigError::at_least_one("sfl.scored_levels", self.scored_levels as u64)?;
-        ConfigError::at_least_one("sfl.envs_per_level", self.envs_per_level as u64)?;
-        ConfigError::at_least_one("sfl.keep", self.keep as u64)?;
+        ConfigError::count("sfl.scored_levels", self.scored_levels as u64, MAX_LEVELS)?;
+        ConfigError::count("sfl.envs_per_level", self.envs_per_level as u64, MAX_ENVS)?;
+        ConfigError::count("sfl.keep", self.keep as u64, MAX_LEVELS)?;
         ConfigError::at_least_one("sfl.refresh_every", u64::from(self.refresh_every))?;
         ConfigError::fraction("sfl.sampled_fraction", f64::from(self.sampled_fraction))
     }

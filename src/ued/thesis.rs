@@ -19,9 +19,11 @@ use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
 use super::LevelScore;
+use super::config::MAX_EPISODES;
 use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
 use super::{Feedback, LevelGenerator, Method, Step, median};
 use crate::fsutil::{read_json, write_json};
+use crate::sim::bounds::{MAX_PLACEMENT_TRIES, MAX_WORLD_SIDE};
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 /// The thesis method's flags.
@@ -69,10 +71,20 @@ impl Default for ThesisParams {
 impl ThesisParams {
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::fraction("thesis.target_sf", f64::from(self.target_sf))?;
-        ConfigError::at_least_one("thesis.train_episodes", u64::from(self.train_episodes))?;
-        ConfigError::at_least_one("thesis.eval_episodes", u64::from(self.eval_episodes))?;
-        ConfigError::at_least_one("thesis.tries", u64::from(self.tries))?;
-        ConfigError::at_least_one("thesis.placement_tries", u64::from(self.placement_tries))?;
+        let (episodes, tries) = (MAX_EPISODES, u64::from(MAX_PLACEMENT_TRIES));
+        let train = u64::from(self.train_episodes);
+        ConfigError::count("thesis.train_episodes", train, episodes)?;
+        ConfigError::count(
+            "thesis.eval_episodes",
+            u64::from(self.eval_episodes),
+            episodes,
+        )?;
+        ConfigError::count("thesis.tries", u64::from(self.tries), tries)?;
+        ConfigError::count(
+            "thesis.placement_tries",
+            u64::from(self.placement_tries),
+            tries,
+        )?;
         let r = self.regret_threshold;
         ConfigError::check(r.is_finite(), "thesis.regret_threshold", || {
             format!("must be a finite number, got {r}")
@@ -84,8 +96,16 @@ impl ThesisParams {
         ConfigError::check(hi.is_finite() && lo <= hi, "thesis.increase_max", || {
             format!("must be a finite number of at least increase_min ({lo}), got {hi}")
         })?;
-        ConfigError::positive("thesis.start_width", f64::from(self.start_width))?;
-        ConfigError::positive("thesis.start_height", f64::from(self.start_height))
+        for (field, side) in [
+            ("thesis.start_width", self.start_width),
+            ("thesis.start_height", self.start_height),
+        ] {
+            ConfigError::positive(field, f64::from(side))?;
+            ConfigError::check(side <= MAX_WORLD_SIDE, field, || {
+                format!("must be at most {MAX_WORLD_SIDE} px, got {side}")
+            })?;
+        }
+        Ok(())
     }
 }
 

@@ -7,6 +7,9 @@ use egui::Ui;
 
 use super::SandboxApp;
 use crate::app::sandbox::Sandbox;
+use crate::sim::bounds::{
+    MAX_OBSTACLES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE, MIN_OBJECT_SIZE,
+};
 use crate::sim::config::obstacles_for_density;
 use crate::sim::reward::REWARD_NAMES;
 use crate::sim::{ActionSet, EnvPreset, LevelSource, LidarMode, Spawn, StateType};
@@ -50,7 +53,7 @@ impl SandboxApp {
                     world_changed |= ui
                         .add(
                             egui::DragValue::new(&mut c.width)
-                                .range(64.0..=8000.0)
+                                .range(64.0..=MAX_WORLD_SIDE)
                                 .suffix(" px"),
                         )
                         .changed();
@@ -59,14 +62,14 @@ impl SandboxApp {
                     world_changed |= ui
                         .add(
                             egui::DragValue::new(&mut c.height)
-                                .range(64.0..=8000.0)
+                                .range(64.0..=MAX_WORLD_SIDE)
                                 .suffix(" px"),
                         )
                         .changed();
                     ui.end_row();
                     ui.label("Obstacles");
                     world_changed |= ui
-                        .add(egui::DragValue::new(&mut c.obstacles).range(0..=5000))
+                        .add(egui::DragValue::new(&mut c.obstacles).range(0..=MAX_OBSTACLES))
                         .changed();
                     ui.end_row();
                     ui.label("Density");
@@ -88,7 +91,8 @@ impl SandboxApp {
                             c.height,
                             density / 100.0,
                             c.object_size,
-                        );
+                        )
+                        .min(MAX_OBSTACLES);
                         world_changed = true;
                     }
                     ui.end_row();
@@ -96,7 +100,7 @@ impl SandboxApp {
                     world_changed |= ui
                         .add(
                             egui::DragValue::new(&mut c.object_size)
-                                .range(4.0..=128.0)
+                                .range(MIN_OBJECT_SIZE..=128.0)
                                 .suffix(" px"),
                         )
                         .changed();
@@ -144,7 +148,7 @@ impl SandboxApp {
                             .add_enabled(
                                 c.easy,
                                 egui::DragValue::new(&mut c.easy_radius)
-                                    .range(8.0..=4000.0)
+                                    .range(8.0..=MAX_RANGE)
                                     .suffix(" px"),
                             )
                             .changed();
@@ -175,7 +179,7 @@ impl SandboxApp {
                     ui.label("Rays");
                     ui.horizontal(|ui| {
                         changed |= ui
-                            .add(egui::DragValue::new(&mut c.rays).range(1..=360))
+                            .add(egui::DragValue::new(&mut c.rays).range(1..=MAX_RAYS))
                             .changed();
                         ui.label(if c.rays % 2 == 1 {
                             "180° front"
@@ -200,7 +204,7 @@ impl SandboxApp {
                     changed |= ui
                         .add(
                             egui::DragValue::new(&mut c.lidar_range)
-                                .range(1.0..=4000.0)
+                                .range(1.0..=MAX_RANGE)
                                 .suffix(" px"),
                         )
                         .changed();
@@ -209,7 +213,7 @@ impl SandboxApp {
                     changed |= ui
                         .add(
                             egui::DragValue::new(&mut c.target_range)
-                                .range(1.0..=8000.0)
+                                .range(1.0..=MAX_RANGE)
                                 .suffix(" px"),
                         )
                         .changed();
@@ -258,7 +262,7 @@ impl SandboxApp {
                         match &mut c.max_steps {
                             Some(steps) => {
                                 changed |= ui
-                                    .add(egui::DragValue::new(steps).range(1..=100_000))
+                                    .add(egui::DragValue::new(steps).range(1..=MAX_STEPS))
                                     .changed();
                             }
                             None => {

@@ -10,14 +10,19 @@ use crate::app::runner::{Job, Progress};
 impl SandboxApp {
     /// Starts the run the training form describes, or says in the status why it cannot.
     pub fn start_job(&mut self) {
-        match self.training.form.job_spec(&self.sandbox.config) {
-            Ok(spec) => {
+        match self
+            .training
+            .form
+            .job_spec(&self.sandbox.config)
+            .and_then(Job::spawn)
+        {
+            Ok(job) => {
                 let t = &mut self.training;
                 t.metrics.clear();
                 t.ued_rows.clear();
                 t.live_level = None;
-                t.status = format!("running into {}", spec.dir.display());
-                t.job = Some(Job::spawn(spec));
+                t.status = format!("running into {}", job.spec.dir.display());
+                t.job = Some(job);
             }
             Err(e) => self.training.status = format!("{e:#}"),
         }

@@ -50,7 +50,6 @@ const TEST_POINTS: u64 = 10;
 /// A run's test-success curve, point by point; complete, it marks the run finished.
 const CURVE_FILE: &str = "test_curve.json";
 /// Locked by the process training a run.
-const LOCK_FILE: &str = "experiment.lock";
 /// Levels per cell of the test-success curves.
 const CURVE_LEVELS_PER_CELL: u32 = 10;
 /// Checkpoints per run flown on the validation levels: one every 5 % of the budget.

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use super::{LOCK_FILE, UedExperiment, UedProgress};
+use super::{UedExperiment, UedProgress};
+use crate::run_dir::{self, Sharing};
 use crate::ued::Method;
 
 /// One method and seed of the comparison.
@@ -56,31 +57,19 @@ pub(super) fn each_run(
     Ok(())
 }
 
-/// Locks `dir` for this process (an OS file lock, released when the process ends, even by
-/// a crash), so that no two invocations train one run. If another process holds it, waits
-/// for it after calling `waiting`, or returns `None` when not to `wait`.
+/// Locks `dir` for this process (released when the process ends, even by a crash), so
+/// that no two invocations train one run. If another process holds it, waits for it after
+/// calling `waiting`, or returns `None` when not to `wait`.
 fn lock_run(dir: &Path, wait: bool, waiting: impl FnOnce()) -> Result<Option<std::fs::File>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let path = dir.join(LOCK_FILE);
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .with_context(|| format!("cannot open {}", path.display()))?;
-    match file.try_lock() {
-        Ok(()) => Ok(Some(file)),
-        Err(std::fs::TryLockError::WouldBlock) if !wait => Ok(None),
-        Err(std::fs::TryLockError::WouldBlock) => {
+    Ok(match run_dir::try_lock(dir, Sharing::Exclusive)? {
+        Some(file) => Some(file),
+        None if !wait => None,
+        None => {
             waiting();
-            file.lock()
-                .with_context(|| format!("cannot lock {}", path.display()))?;
-            Ok(Some(file))
+            Some(run_dir::wait_lock(dir)?)
         }
-        Err(std::fs::TryLockError::Error(e)) => {
-            Err(e).with_context(|| format!("cannot lock {}", path.display()))
-        }
-    }
+    })
 }
 
 #[cfg(test)]

@@ -80,6 +80,7 @@ pub(super) fn train_method(
                 progress(UedProgress::Iteration(row));
                 Control::Continue
             })?;
+            crate::interrupt::check()?;
         }
         let policy = run.protagonist().policy()?;
         let sim = run.config().sim.clone();
@@ -132,7 +133,7 @@ fn pretrain_antagonist(seed: u32, train: &TrainConfig, budget: u64, dir: &Path) 
         },
         &mut |_: &MetricsRow| Control::Continue,
     )?;
-    Ok(())
+    Ok(crate::interrupt::check()?)
 }
 
 #[cfg(test)]

@@ -15,11 +15,12 @@ use std::path::Path;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-pub use feasible::{Feasibility, feasible, feasible_with, shortest_path};
+pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, shortest_path};
 pub(crate) use generate::generate_into;
 pub use generate::{LevelSize, generate};
 pub use source::LevelSource;
 
+use super::bounds::{MAX_OBSTACLES, MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
 use super::config::DEFAULT_OBJECT_SIZE;
 use super::error::LevelError;
 use super::geometry::Aabb;
@@ -167,6 +168,12 @@ impl Level {
                 ))
             }
         };
+        if !(object_size >= MIN_OBJECT_SIZE && object_size.is_finite()) {
+            return Err(LevelError::new(
+                "object_size",
+                format!("must be a number of at least {MIN_OBJECT_SIZE} px, got {object_size}"),
+            ));
+        }
         for (field, v) in [("width", self.width), ("height", self.height)] {
             finite(&|| field.into(), v)?;
             if v < object_size {
@@ -175,6 +182,21 @@ impl Level {
                     format!("{v} is smaller than the object size {object_size}"),
                 ));
             }
+            if v > MAX_WORLD_SIDE {
+                return Err(LevelError::new(
+                    field,
+                    format!("must be at most {MAX_WORLD_SIDE} px, got {v}"),
+                ));
+            }
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(LevelError::new(
+                "obstacles",
+                format!(
+                    "holds {} obstacles, at most {MAX_OBSTACLES} are allowed",
+                    self.obstacles.len()
+                ),
+            ));
         }
         let world = self.world();
         finite(&|| "drone.x".into(), self.drone.x)?;
