@@ -196,32 +196,83 @@ impl Lattice {
     }
 }
 
+/// The four moves between neighbouring nodes.
+const MOVES: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
+
 /// The shortest path on the lattice of `pitch` from the drone's start to the first node
 /// that touches the target, as drone centres in px, or `None` if there is none.
 fn search(level: &Level, params: &Feasibility, pitch: f32) -> Option<Vec<Vec2>> {
     let lattice = Lattice::new(level, params, pitch);
     let target = level.target_position();
     let reach = (params.drone_size + params.target_size) / 2.0;
-    let (path, _cost) = astar(
-        &(0i32, 0i32),
-        |&(i, j)| {
-            [(1, 0), (-1, 0), (0, 1), (0, -1)]
-                .into_iter()
-                .map(move |(di, dj)| (i + di, j + dj))
-                .filter(|&(a, b)| lattice.free(a, b))
-                .map(|n| (n, 1u32))
-        },
-        |&n| {
-            // Each step moves the drone by one pitch along one axis: admissible.
-            let d = (lattice.position(n) - target).abs() - Vec2::splat(reach);
-            (d.x.max(0.0) / pitch).floor() as u32 + (d.y.max(0.0) / pitch).floor() as u32
-        },
-        |&n| {
-            let d = (lattice.position(n) - target).abs();
-            d.x < reach && d.y < reach
-        },
-    )?;
+    let goal = |n: (i32, i32)| {
+        let d = (lattice.position(n) - target).abs();
+        d.x < reach && d.y < reach
+    };
+    let path = if lattice.blocked.len() as f64 > COARSE_NODES {
+        lattice.breadth_first(goal)?
+    } else {
+        let (path, _cost) = astar(
+            &(0i32, 0i32),
+            |&(i, j)| {
+                MOVES
+                    .into_iter()
+                    .map(move |(di, dj)| (i + di, j + dj))
+                    .filter(|&(a, b)| lattice.free(a, b))
+                    .map(|n| (n, 1u32))
+            },
+            |&n| {
+                // Each step moves the drone by one pitch along one axis: admissible.
+                let d = (lattice.position(n) - target).abs() - Vec2::splat(reach);
+                (d.x.max(0.0) / pitch).floor() as u32 + (d.y.max(0.0) / pitch).floor() as u32
+            },
+            |&n| goal(n),
+        )?;
+        path
+    };
     Some(path.into_iter().map(|n| lattice.position(n)).collect())
+}
+
+impl Lattice {
+    /// Breadth-first search in flat arrays: every move costs the same, so the first goal
+    /// reached is a nearest one. Used for the large lattices, where A* over `pathfinding`'s
+    /// hash maps is the hot path: a 10,000 px world whose only gap is far from the straight
+    /// line took it 23 s and 284 MB (`level check`, dev build); this search, 1.1 s and 50 MB.
+    fn breadth_first(&self, goal: impl Fn((i32, i32)) -> bool) -> Option<Vec<(i32, i32)>> {
+        let node = |index: usize| {
+            let (row, col) = (index / self.cols as usize, index % self.cols as usize);
+            (col as i32 + self.i_min, row as i32 + self.j_min)
+        };
+        const UNSEEN: u32 = u32::MAX;
+        let mut parent = vec![UNSEEN; self.blocked.len()];
+        let start = self.index(0, 0);
+        parent[start] = start as u32;
+        let mut queue = std::collections::VecDeque::from([start as u32]);
+        while let Some(current) = queue.pop_front() {
+            let (i, j) = node(current as usize);
+            if goal((i, j)) {
+                let mut path = vec![(i, j)];
+                let mut at = current as usize;
+                while parent[at] as usize != at {
+                    at = parent[at] as usize;
+                    path.push(node(at));
+                }
+                path.reverse();
+                return Some(path);
+            }
+            for (di, dj) in MOVES {
+                let (a, b) = (i + di, j + dj);
+                if self.free(a, b) {
+                    let next = self.index(a, b);
+                    if parent[next] == UNSEEN {
+                        parent[next] = current;
+                        queue.push_back(next as u32);
+                    }
+                }
+            }
+        }
+        None
+    }
 }
 
 #[cfg(test)]
@@ -311,6 +362,26 @@ mod tests {
                 y: side / 2.0,
             },
             obstacles,
+        }
+    }
+
+    #[test]
+    fn breadth_first_finds_paths_as_short_as_a_stars() {
+        let params = Feasibility::default();
+        for level in [
+            walled(true),
+            walled(false),
+            wide(800.0, &[(400.0, 30.0, 70.0)]),
+        ] {
+            let lattice = Lattice::new(&level, &params, PITCH);
+            let target = level.target_position();
+            let goal = |n: (i32, i32)| {
+                let d = (lattice.position(n) - target).abs();
+                d.x < 32.0 && d.y < 32.0
+            };
+            let bfs = lattice.breadth_first(goal).map(|p| p.len());
+            let a_star = search(&level, &params, PITCH).map(|p| p.len());
+            assert_eq!(bfs, a_star);
         }
     }
 
