@@ -12,7 +12,9 @@
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
 //! - [`telemetry`]: run logs for the rerun viewer (training, curricula, evaluations).
 //! - [`app`]: the interactive sandbox (winit, egui, wgpu) and its offscreen renders;
-//!   beside it on top, the binary's command line (`src/cli`).
+//!   beside it on top, the binary's command line (`src/cli`). It and [`telemetry`] are
+//!   the default features `app` and `telemetry`; without them the library builds without
+//!   the GPU and rerun stacks.
 //!
 //! Shared by all: [`fsutil`] (atomic writes, JSON files, copying a run's files),
 //! [`run_dir`] (claiming the folder a run writes: one writer, nothing overwritten unless
@@ -21,6 +23,7 @@
 //! colours, which the run logs draw the world in too).
 
 pub mod agent;
+#[cfg(feature = "app")]
 pub mod app;
 pub mod csvlog;
 pub mod eval;
@@ -31,5 +34,6 @@ pub mod palette;
 pub mod plot;
 pub mod run_dir;
 pub mod sim;
+#[cfg(feature = "telemetry")]
 pub mod telemetry;
 pub mod ued;
