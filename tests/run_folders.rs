@@ -214,6 +214,7 @@ fn a_second_writer_is_told_the_holders_pid() {
     let attempts = [
         (quadseek(&["train", "--resume", run_arg]), &pid),
         (quadseek(&["train", "--out", run_arg, "--force"]), &pid),
+        (quadseek(&["ued", "--resume", run_arg]), &pid),
         (
             quadseek(&["eval", "--policy", run_arg, "--out", run_arg, "--force"]),
             &pid,
