@@ -5,7 +5,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{png_size, quadseek, scratch, stderr, stdout};
+use common::{png_size, quadseek, read_json, scratch, stderr, stdout};
 use quadseek::sim::Level;
 use quadseek::sim::level::feasible;
 
@@ -586,6 +586,38 @@ fn eval_writes_grid_and_suite_results() {
 }
 
 #[test]
+fn the_oracle_flies_every_suite_level_and_the_grid() {
+    let dir = scratch("oracle");
+    let suite = dir.join("suite");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        "oracle",
+        "--levels",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+        "--out",
+        suite.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = read_json(&suite.join("results.json"));
+    assert_eq!(results["policy"], "oracle");
+    assert_eq!(results["mean_success_factor"], 1.0, "{results}");
+    let grid = dir.join("grid");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        "oracle",
+        "--levels-per-cell",
+        "5",
+        "--out",
+        grid.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = read_json(&grid.join("results.json"));
+    assert_eq!(results["mean_success_factor"], 1.0, "{results}");
+}
+
+#[test]
 fn experiment_thesis_trains_evaluates_and_reports() {
     let dir = scratch("experiment");
     let out = dir.join("thesis");
@@ -611,6 +643,7 @@ fn experiment_thesis_trains_evaluates_and_reports() {
         "| normal 2.2 50k | 15k |",
         "normal-2.2-50k |",
         "heatmaps_ued.png",
+        "| – | oracle (the ceiling) | – | – | 100.0 % |",
     ] {
         assert!(report.contains(needle), "{needle} missing from\n{report}");
     }
@@ -722,6 +755,11 @@ fn experiment_ued_compares_every_method() {
         );
     }
     assert!(report.contains("## Selected checkpoints"), "{report}");
+    assert!(
+        report.contains("| oracle (the ceiling) | 100.0 % | – | – | 100.0 % |")
+            && report.contains(" oracle (one episode) |"),
+        "the ceiling beside the methods\n{report}"
+    );
     for png in [
         "heatmaps.png",
         "boxplot.png",

@@ -92,8 +92,25 @@ pub fn read_config(dir: &Path) -> Result<RunConfig> {
         )
     })?;
     let mut json = serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(&mut json)
-        .map_err(|e| anyhow::anyhow!("{} at `{}`: {}", path.display(), e.path(), e.inner()))
+    let run: RunConfig = serde_path_to_error::deserialize(&mut json)
+        .map_err(|e| anyhow::anyhow!("{} at `{}`: {}", path.display(), e.path(), e.inner()))?;
+    // A hand-edited file is checked as a new run's flags are: the networks are sized from it.
+    run.sim
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{} in `sim`: {e}", path.display()))?;
+    run.train
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let (observations, actions) = (run.sim.observation_size(), run.sim.action_set.len());
+    if (run.observation_size, run.action_count) != (observations, actions) {
+        bail!(
+            "{}: `observation_size` {} and `action_count` {} do not match `sim`, which gives {observations} and {actions}",
+            path.display(),
+            run.observation_size,
+            run.action_count,
+        );
+    }
+    Ok(run)
 }
 
 /// The name prefix of the acting network in `policy.safetensors`.

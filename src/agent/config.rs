@@ -301,7 +301,9 @@ pub struct RunConfig {
 }
 
 impl RunConfig {
-    pub fn new(seed: u64, env: LevelSource, sim: SimConfig, train: TrainConfig) -> RunConfig {
+    /// A run of `train` on `sim`, whose shaping discount becomes the agent's `gamma`.
+    pub fn new(seed: u64, env: LevelSource, mut sim: SimConfig, train: TrainConfig) -> RunConfig {
+        sim.shaping_discount = train.gamma;
         RunConfig {
             quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
             seed,

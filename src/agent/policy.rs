@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::Algorithm;
 use super::mlp::MlpWeights;
-use crate::sim::SimRng;
+use crate::sim::{Env, SimRng};
 
 /// How a policy turns its output into an action (eq. 4.5 of the thesis).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -35,6 +35,10 @@ impl std::str::FromStr for ActionMode {
 pub trait Policy: Send {
     fn observation_size(&self) -> usize;
     fn action_count(&self) -> usize;
+    /// Told before the first action of each episode of observation row `row`, with that
+    /// row's environment at the episode's start. A memoryless policy ignores it; a
+    /// privileged one ([`super::Oracle`]) reads the level there.
+    fn begin_episode(&mut self, _row: usize, _env: &Env) {}
     /// The action distribution for one observation (`action_count` probabilities).
     fn probabilities(&mut self, obs: &[f32], out: &mut [f32]);
     /// One action per observation row of `obs`.

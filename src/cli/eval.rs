@@ -10,8 +10,8 @@ use quadseek::agent::ActionMode;
 use quadseek::agent::checkpoint::read_config;
 use quadseek::eval::report::{self, Results, Training};
 use quadseek::eval::{
-    EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, evaluate_run,
-    levels::load_suite, thesis_grid,
+    EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
+    evaluate_run, levels::load_suite, oracle_run, thesis_grid,
 };
 use quadseek::run_dir::Sharing;
 use quadseek::telemetry::Telemetry;
@@ -26,7 +26,9 @@ pub enum GridName {
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    /// A training run directory (its config.json and policy.safetensors).
+    /// A training run directory (its config.json and policy.safetensors), or `oracle`: the
+    /// privileged planner that sees the whole level, the ceiling of every learned policy
+    /// (a run folder named `oracle` is `./oracle`).
     #[arg(long, value_name = "DIR", required_unless_present = "compare")]
     pub policy: Option<PathBuf>,
     /// The test grid to fly (the default when no --levels is given).
@@ -95,8 +97,16 @@ pub fn run(args: EvalArgs) -> Result<()> {
         ..EvalOptions::default()
     };
     options.validate()?;
+    let policy = if dir.as_os_str() == PolicySource::ORACLE {
+        PolicySource::Oracle
+    } else {
+        PolicySource::Run(&dir)
+    };
     // The levels are drawn for the policy's own object size.
-    let object_size = read_config(&dir)?.sim.object_size;
+    let object_size = match policy {
+        PolicySource::Run(dir) => read_config(dir)?.sim.object_size,
+        PolicySource::Oracle => oracle_run().sim.object_size,
+    };
     let grid;
     let suite;
     let levels = match &args.levels {
@@ -115,7 +125,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         }
     };
     let eval = RunEval {
-        policy: &dir,
+        policy,
         name: dir.display().to_string(),
         levels,
         options,

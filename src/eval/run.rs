@@ -11,7 +11,8 @@ use super::report::{self, GridHeader, GridResults, Results, SuiteResults, Traini
 use super::runner::EvalOptions;
 use super::trajectory::Trajectory;
 use super::{evaluate_grid, evaluate_suite};
-use crate::agent::{RunConfig, load_policy};
+use crate::agent::{Algorithm, Oracle, Policy, RunConfig, TrainConfig, load_policy};
+use crate::sim::{LevelSource, SimConfig};
 
 /// What a run's policy is flown on.
 #[derive(Clone, Copy, Debug)]
@@ -26,11 +27,25 @@ pub enum EvalLevels<'a> {
     Suite(&'a [NamedLevel]),
 }
 
-/// One evaluation of a run's policy.
+/// Which policy is flown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PolicySource<'a> {
+    /// A run directory (or a copy of its `config.json` and `policy.safetensors`).
+    Run(&'a Path),
+    /// The privileged planner ([`Oracle`]) under the default simulation parameters: the
+    /// ceiling every learned policy is compared with.
+    Oracle,
+}
+
+impl PolicySource<'_> {
+    /// The name `quadseek eval --policy` takes for the oracle.
+    pub const ORACLE: &'static str = "oracle";
+}
+
+/// One evaluation of a policy.
 #[derive(Clone, Debug)]
 pub struct RunEval<'a> {
-    /// The run directory (or a copy of its `config.json` and `policy.safetensors`).
-    pub policy: &'a Path,
+    pub policy: PolicySource<'a>,
     /// The policy's name in the results and figures.
     pub name: String,
     pub levels: EvalLevels<'a>,
@@ -77,19 +92,50 @@ pub fn evaluate_run(
     training: impl FnOnce(&RunConfig) -> Option<Training>,
 ) -> Result<RunEvaluation> {
     eval.options.validate()?;
-    let (run, policy) = load_policy(eval.policy, None, eval.options.seed)?;
+    match eval.policy {
+        PolicySource::Run(dir) => {
+            let (run, policy) = load_policy(dir, None, eval.options.seed)?;
+            let training = training(&run);
+            fly_and_report(eval, run, training, |s| policy.with_seed(s))
+        }
+        PolicySource::Oracle => {
+            let run = oracle_run();
+            let sim = run.sim.clone();
+            fly_and_report(eval, run, None, |_| Oracle::new(&sim))
+        }
+    }
+}
+
+/// What the oracle's results record as its run: the default simulation, which every
+/// bundled policy and experiment flies.
+pub fn oracle_run() -> RunConfig {
+    RunConfig::new(
+        0,
+        LevelSource::Generated,
+        SimConfig::default(),
+        TrainConfig::defaults(Algorithm::Ppo),
+    )
+}
+
+/// Flies the policies `make_policy` builds on `eval.levels` under `run.sim`, and writes
+/// the results.
+fn fly_and_report<P: Policy>(
+    eval: &RunEval<'_>,
+    run: RunConfig,
+    training: Option<Training>,
+    make_policy: impl Fn(u64) -> P + Sync,
+) -> Result<RunEvaluation> {
     let options = EvalOptions {
         gamma: run.train.gamma,
         ..eval.options
     };
-    let training = training(&run);
     let (results, trajectories) = match eval.levels {
         EvalLevels::Grid {
             cells,
             grid_seed,
             levels_per_cell,
         } => {
-            let cells = evaluate_grid(&run.sim, cells, &options, |s| policy.with_seed(s))?;
+            let cells = evaluate_grid(&run.sim, cells, &options, &make_policy)?;
             let header = GridHeader {
                 policy: eval.name.clone(),
                 grid_seed,
@@ -105,7 +151,7 @@ pub fn evaluate_run(
             (Results::Grid(results), trajectories)
         }
         EvalLevels::Suite(levels) => {
-            let levels = evaluate_suite(&run.sim, levels, &options, |s| policy.with_seed(s))?;
+            let levels = evaluate_suite(&run.sim, levels, &options, &make_policy)?;
             let results = SuiteResults::new(
                 eval.name.clone(),
                 options.episodes_per_level,

@@ -194,6 +194,7 @@ pub(crate) fn fly_episode(
     if let Some(steps) = steps.as_deref_mut() {
         steps.push(TrajectoryStep::of(env, None, 0.0));
     }
+    policy.begin_episode(0, env);
     let mut action = [0u32];
     let (mut discounted, mut discount) = (0.0f32, 1.0f32);
     loop {

@@ -21,7 +21,10 @@ use crate::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE};
 use crate::agent::metrics::read_metrics;
 use crate::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
 use crate::eval::report::{GridResults, Training};
-use crate::eval::{EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, evaluate_run, thesis_grid};
+use crate::eval::{
+    EvalLevels, EvalOptions, GridCell, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run,
+    thesis_grid,
+};
 use crate::plot::{Heatmap, boxplot, heatmaps};
 use crate::sim::{EnvPreset, LevelSource, LidarMode, SimConfig, StateType};
 use crate::ued::runner::UED_CONFIG_FILE;
@@ -241,36 +244,59 @@ pub fn run_thesis(
                 dir.join("protagonist")
             }
         };
-        let eval = RunEval {
-            policy: &dir,
-            name: spec.name(),
-            levels: EvalLevels::Grid {
-                cells: &grid,
-                grid_seed: THESIS_GRID_SEED,
-                levels_per_cell: experiment.levels_per_cell,
+        let grid_results = evaluate_on_grid(
+            experiment,
+            &grid,
+            PolicySource::Run(&dir),
+            &spec.name(),
+            |run| {
+                Training::of_run(&training_dir, run).map(|t| Training {
+                    env: spec.cell.to_string(),
+                    ..t
+                })
             },
-            options: EvalOptions {
-                threads: experiment.threads,
-                ..EvalOptions::default()
-            },
-            out: &experiment.out.join("eval").join(spec.name()),
-        };
-        let evaluated = evaluate_run(&eval, |run| {
-            Training::of_run(&training_dir, run).map(|t| Training {
-                env: spec.cell.to_string(),
-                ..t
-            })
-        })?;
-        let grid_results = evaluated
-            .into_grid()
-            .expect("a grid evaluation has grid results");
+        )?;
         progress(Progress::Evaluated {
             agent: spec,
             mean_success_factor: grid_results.mean_success_factor,
         });
         results.push((*spec, grid_results));
     }
-    write_report(experiment, &results)
+    let oracle = evaluate_on_grid(
+        experiment,
+        &grid,
+        PolicySource::Oracle,
+        PolicySource::ORACLE,
+        |_| None,
+    )?;
+    write_report(experiment, &results, &oracle)
+}
+
+/// `policy` flown greedily on `grid`, written to `eval/NAME/`.
+fn evaluate_on_grid(
+    experiment: &ThesisExperiment,
+    grid: &[GridCell],
+    policy: PolicySource<'_>,
+    name: &str,
+    training: impl FnOnce(&RunConfig) -> Option<Training>,
+) -> Result<GridResults> {
+    let eval = RunEval {
+        policy,
+        name: name.to_owned(),
+        levels: EvalLevels::Grid {
+            cells: grid,
+            grid_seed: THESIS_GRID_SEED,
+            levels_per_cell: experiment.levels_per_cell,
+        },
+        options: EvalOptions {
+            threads: experiment.threads,
+            ..EvalOptions::default()
+        },
+        out: &experiment.out.join("eval").join(name),
+    };
+    Ok(evaluate_run(&eval, training)?
+        .into_grid()
+        .expect("a grid evaluation has grid results"))
 }
 
 /// Trains (or resumes, or skips when done) UED agent number `index` with `antagonist` for
@@ -357,6 +383,7 @@ fn train_normal(
 fn write_report(
     experiment: &ThesisExperiment,
     results: &[(AgentSpec, GridResults)],
+    oracle: &GridResults,
 ) -> Result<PathBuf> {
     let out = &experiment.out;
     let (normal, ued): (Vec<_>, Vec<_>) = results
@@ -442,6 +469,14 @@ fn write_report(
             r.mean_ci95[1] * 100.0,
         );
     }
+    let _ = writeln!(
+        s,
+        "| – | oracle (the ceiling) | – | – | {:.1} % | [{:.1}, {:.1}] | – |",
+        oracle.mean_success_factor * 100.0,
+        oracle.mean_ci95[0] * 100.0,
+        oracle.mean_ci95[1] * 100.0,
+    );
+    s.push_str("\nThe oracle sees the whole level and flies the shortest path on the feasibility lattice with the drone's own actions (`quadseek eval --policy oracle`): the success factor no learned agent can be asked to beat.\n");
     s.push_str("\nThe thesis's best agent (50k episodes at env 2.2) averaged 64.7 %; its heatmap had 84 % at env 2.1, 82 % at env 2.2 and 26 % at env 3.3 (section 5.2.6).\n\n");
     s.push_str("![heatmaps](heatmaps.png)\n\n");
     s.push_str("## UED agents (Tables 5.1–5.4)\n\n");

@@ -222,6 +222,10 @@ pub struct SimConfig {
     pub action_set: ActionSet,
     /// Name of a reward function in [`super::reward::REWARD_NAMES`].
     pub reward: String,
+    /// γ of the `geodesic` reward's potential-based shaping, which keeps the optimal
+    /// policies only under the agent's own discount: a training run sets it to its
+    /// `train.gamma` ([`crate::agent::RunConfig::new`]).
+    pub shaping_discount: f32,
     /// Easy mode: the target spawns within `easy_radius` of the drone.
     pub easy: bool,
     pub easy_radius: f32,
@@ -251,6 +255,7 @@ impl Default for SimConfig {
             target_range: 400.0,
             action_set: ActionSet::Thesis12,
             reward: "thesis".to_owned(),
+            shaping_discount: 0.99,
             easy: false,
             easy_radius: 128.0,
             replace_obstacles: true,
@@ -443,6 +448,12 @@ impl SimConfig {
         positive("easy_radius", self.easy_radius)?;
         at_most("easy_radius", self.easy_radius, MAX_RANGE)?;
         super::reward::check_name(&self.reward)?;
+        if !(self.shaping_discount > 0.0 && self.shaping_discount <= 1.0) {
+            return Err(ConfigError::new(
+                "shaping_discount",
+                format!("must be in (0, 1], got {}", self.shaping_discount),
+            ));
+        }
         let k = &self.kinematics;
         positive("kinematics.min_speed", k.min_speed)?;
         positive("kinematics.max_speed", k.max_speed)?;

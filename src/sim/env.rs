@@ -10,7 +10,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::action::Command;
-use super::config::{EnvPreset, SimConfig, StateType};
+use super::config::{EnvPreset, Kinematics, SimConfig, StateType};
 use super::error::{ConfigError, SimError};
 use super::level::{DroneStart, Level, LevelSource, TargetSpec, generate_into};
 use super::lidar::Lidar;
@@ -53,6 +53,42 @@ impl Drone {
     /// Unit vector to the drone's left.
     pub fn left(&self) -> Vec2 {
         Vec2::new(-self.sin, -self.cos)
+    }
+
+    /// Kinematics of section 3.2.1: speed change, rotation, then motion in the drone frame.
+    pub fn apply(&mut self, c: Command, k: &Kinematics) {
+        if c.accelerate != 0 {
+            self.speed = (self.speed + f32::from(c.accelerate) * k.speed_step)
+                .clamp(k.min_speed, k.max_speed);
+        }
+        if c.rotate != 0 {
+            self.angle_deg =
+                (self.angle_deg + f32::from(c.rotate) * k.turn_rate_deg).rem_euclid(360.0);
+            (self.sin, self.cos) = self.angle_deg.to_radians().sin_cos();
+        }
+        if c.forward != 0 || c.lateral != 0 {
+            let motion = self.forward() * f32::from(c.forward) + self.left() * f32::from(c.lateral);
+            self.position += motion * self.speed;
+        }
+    }
+}
+
+/// How a drone of side `object_size` at `p` ends the episode, if it does: a collision
+/// (its box leaves the world or overlaps an obstacle of `nearby`, gathered around `p`)
+/// before reaching the target (its box overlaps the target's).
+pub(crate) fn contact(level: &Level, nearby: &Nearby, p: Vec2, object_size: f32) -> Outcome {
+    let half = object_size / 2.0;
+    let outside = p.x - half < 0.0
+        || p.y - half < 0.0
+        || p.x + half > level.width
+        || p.y + half > level.height;
+    let to_target = (level.target_position() - p).abs();
+    if outside || nearby.overlaps_square(p, half) {
+        Outcome::Collided
+    } else if to_target.x < object_size && to_target.y < object_size {
+        Outcome::ReachedTarget
+    } else {
+        Outcome::Running
     }
 }
 
@@ -197,7 +233,7 @@ impl Env {
             nearby: Nearby::default(),
             reach: config.lidar_range.max(config.object_size / 2.0),
             lidar: Lidar::new(config.rays, config.lidar_range, config.lidar_margin()),
-            reward_fn: reward::by_name(&config.reward)
+            reward_fn: reward::for_config(&config)
                 .expect("a validated config names a known reward"),
             recent: PositionWindow::default(),
             spread: None,
@@ -271,7 +307,7 @@ impl Env {
         self.drone = Drone::new(self.level.drone, self.config.kinematics.initial_speed);
         self.steps = 0;
         self.episode_return = 0.0;
-        self.reward_fn.reset(self.drone.position);
+        self.reward_fn.reset(&self.level);
         self.recent.reset(self.drone.position);
         self.spread = self.recent.spread();
         self.last_info = StepInfo::default();
@@ -336,6 +372,7 @@ impl Env {
         );
         self.steps = snapshot.steps;
         self.episode_return = snapshot.episode_return;
+        self.reward_fn.reset(&self.level);
         self.reward_fn.restore(&snapshot.reward_state);
         // Snapshots from before the window moved here kept it as the thesis reward's state.
         if !self.recent.restore(&snapshot.recent) && !self.recent.restore(&snapshot.reward_state) {
@@ -400,34 +437,23 @@ impl Env {
                 action,
                 count: self.commands.len(),
             })?;
-        self.apply(command);
+        let previous_position = self.drone.position;
+        self.drone.apply(command, &self.config.kinematics);
         self.steps += 1;
         self.recent.push(self.drone.position);
         self.spread = self.recent.spread();
 
         let previous_distance = self.distance;
-        let half = self.config.object_size / 2.0;
-        let collided = {
-            self.world
-                .gather(self.drone.position, self.reach, &mut self.nearby);
-            let p = self.drone.position;
-            let outside = p.x - half < 0.0
-                || p.y - half < 0.0
-                || p.x + half > self.level.width
-                || p.y + half > self.level.height;
-            outside || self.nearby.overlaps_square(p, half)
-        };
-        let to_target = (self.level.target_position() - self.drone.position).abs();
-        let reached =
-            to_target.x < self.config.object_size && to_target.y < self.config.object_size;
-        let outcome = if collided {
-            Outcome::Collided
-        } else if reached {
-            Outcome::ReachedTarget
-        } else if self.steps >= self.max_steps {
-            Outcome::TimedOut
-        } else {
-            Outcome::Running
+        self.world
+            .gather(self.drone.position, self.reach, &mut self.nearby);
+        let outcome = match contact(
+            &self.level,
+            &self.nearby,
+            self.drone.position,
+            self.config.object_size,
+        ) {
+            Outcome::Running if self.steps >= self.max_steps => Outcome::TimedOut,
+            outcome => outcome,
         };
         self.scan();
         self.distance = self.level.target_position().distance(self.drone.position);
@@ -436,6 +462,7 @@ impl Env {
             previous_distance,
             distance: self.distance,
             lidar: self.lidar.readings(),
+            previous_position,
             position: self.drone.position,
             spread: self.spread,
         });
@@ -448,24 +475,6 @@ impl Env {
             episode_return: self.episode_return,
         };
         Ok(self.last_info)
-    }
-
-    /// Kinematics of section 3.2.1: speed change, rotation, then motion in the drone frame.
-    fn apply(&mut self, c: Command) {
-        let k = &self.config.kinematics;
-        let d = &mut self.drone;
-        if c.accelerate != 0 {
-            d.speed =
-                (d.speed + f32::from(c.accelerate) * k.speed_step).clamp(k.min_speed, k.max_speed);
-        }
-        if c.rotate != 0 {
-            d.angle_deg = (d.angle_deg + f32::from(c.rotate) * k.turn_rate_deg).rem_euclid(360.0);
-            (d.sin, d.cos) = d.angle_deg.to_radians().sin_cos();
-        }
-        if c.forward != 0 || c.lateral != 0 {
-            let motion = d.forward() * f32::from(c.forward) + d.left() * f32::from(c.lateral);
-            d.position += motion * d.speed;
-        }
     }
 
     /// Gathers nearby obstacles at the current position and scans the lidar.

@@ -1,10 +1,12 @@
 //! Reward functions, selected by name. The step code only builds a [`RewardContext`] and
 //! calls [`RewardFunction::reward`]; adding a function means implementing the trait and
-//! adding one arm to [`by_name`].
+//! adding one arm to [`for_config`].
 
 use glam::Vec2;
 
+use super::config::SimConfig;
 use super::error::ConfigError;
+use super::level::{DistanceField, Feasibility, Level};
 
 /// How a step ended the episode, if it did.
 #[derive(
@@ -45,6 +47,8 @@ pub struct RewardContext<'a> {
     pub distance: f32,
     /// Normalised lidar readings after the step.
     pub lidar: &'a [f32],
+    /// The drone's centre before and after the step.
+    pub previous_position: Vec2,
     pub position: Vec2,
     /// The spread of the drone's recent positions ([`PositionWindow::spread`]), which the
     /// environment keeps for every reward and observation.
@@ -67,8 +71,8 @@ impl RewardTerms {
 }
 
 pub trait RewardFunction: Send + std::fmt::Debug {
-    /// Called at every reset with the drone's start.
-    fn reset(&mut self, _start: Vec2) {}
+    /// Called at every reset (and restore) with the level about to be flown.
+    fn reset(&mut self, _level: &Level) {}
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms;
     /// The function's memory within an episode, for checkpoints (empty if stateless).
     fn state(&self) -> Vec<f32> {
@@ -78,8 +82,8 @@ pub trait RewardFunction: Send + std::fmt::Debug {
     fn restore(&mut self, _state: &[f32]) {}
 }
 
-/// Names accepted by [`by_name`] and the `reward` config field.
-pub const REWARD_NAMES: [&str; 3] = ["thesis", "progress", "sparse"];
+/// Names accepted by [`for_config`] and the `reward` config field.
+pub const REWARD_NAMES: [&str; 4] = ["thesis", "progress", "sparse", "geodesic"];
 
 pub fn check_name(name: &str) -> Result<(), ConfigError> {
     if REWARD_NAMES.contains(&name) {
@@ -92,11 +96,13 @@ pub fn check_name(name: &str) -> Result<(), ConfigError> {
     }
 }
 
-pub fn by_name(name: &str) -> Result<Box<dyn RewardFunction>, ConfigError> {
-    check_name(name)?;
-    Ok(match name {
+/// The reward function `config.reward` names.
+pub fn for_config(config: &SimConfig) -> Result<Box<dyn RewardFunction>, ConfigError> {
+    check_name(&config.reward)?;
+    Ok(match config.reward.as_str() {
         "thesis" => Box::new(ThesisReward),
         "progress" => Box::new(ProgressReward),
+        "geodesic" => Box::new(GeodesicReward::new(config)),
         _ => Box::new(SparseReward),
     })
 }
@@ -278,6 +284,72 @@ impl RewardFunction for SparseReward {
     }
 }
 
+/// The thesis reward with its Euclidean progress term replaced by potential-based shaping
+/// `γ·Φ(s′) − Φ(s)`, Φ = −[`GEODESIC_SCALE`] × the geodesic distance to the target (a
+/// [`DistanceField`] flooded once per level), and Φ = 0 once the episode has terminated.
+/// Ng, Harada & Russell (1999): shaping of this form leaves the optimal policies as they
+/// are, so flying round a wall is never punished for the ground it gives up. γ is
+/// [`SimConfig::shaping_discount`], the agent's own discount. Where the field has no value
+/// (the drone cut off from the target), the step is not shaped.
+#[derive(Debug)]
+pub struct GeodesicReward {
+    discount: f32,
+    params: Feasibility,
+    /// The level `field` was flooded for: a fixed level is flooded once, not per episode.
+    flooded: Option<Level>,
+    field: Option<DistanceField>,
+}
+
+/// Reward per px of geodesic progress: the thesis's for Euclidean progress (eq. 4.2).
+pub const GEODESIC_SCALE: f32 = 0.2;
+
+impl GeodesicReward {
+    pub fn new(config: &SimConfig) -> GeodesicReward {
+        GeodesicReward {
+            discount: config.shaping_discount,
+            params: Feasibility::for_object_size(config.object_size),
+            flooded: None,
+            field: None,
+        }
+    }
+
+    /// `γ·Φ(after) − Φ(before)`, with Φ(after) = 0 when `terminated`.
+    fn shaping(&self, before: Vec2, after: Vec2, terminated: bool) -> f32 {
+        let Some(field) = &self.field else {
+            return 0.0;
+        };
+        let potential = |p: Vec2| field.distance(p).map(|d| -GEODESIC_SCALE * d);
+        let after = if terminated {
+            Some(0.0)
+        } else {
+            potential(after)
+        };
+        match (potential(before), after) {
+            (Some(before), Some(after)) => self.discount * after - before,
+            _ => 0.0,
+        }
+    }
+}
+
+impl RewardFunction for GeodesicReward {
+    fn reset(&mut self, level: &Level) {
+        if self.flooded.as_ref() != Some(level) {
+            self.field = Some(DistanceField::new(level, &self.params));
+            match &mut self.flooded {
+                Some(flooded) => flooded.clone_from(level),
+                None => self.flooded = Some(level.clone()),
+            }
+        }
+    }
+
+    fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
+        let terminated = ctx.outcome.terminated();
+        let closer = self.shaping(ctx.previous_position, ctx.position, terminated);
+        let thesis = ThesisReward.reward(ctx);
+        RewardTerms { closer, ..thesis }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -288,6 +360,7 @@ mod tests {
             previous_distance: prev,
             distance: now,
             lidar,
+            previous_position: p,
             position: p,
             spread: None,
         }
@@ -341,9 +414,94 @@ mod tests {
 
     #[test]
     fn every_name_builds_and_unknown_names_are_errors() {
+        let named = |name: &str| {
+            for_config(&SimConfig {
+                reward: name.into(),
+                ..SimConfig::default()
+            })
+        };
         for name in REWARD_NAMES {
-            by_name(name).unwrap();
+            named(name).unwrap();
         }
-        assert_eq!(by_name("nope").unwrap_err().field, "reward");
+        assert_eq!(named("nope").unwrap_err().field, "reward");
+    }
+
+    fn walled() -> Level {
+        crate::sim::level::walled_test_level(60.0)
+    }
+
+    #[test]
+    fn geodesic_shaping_pays_for_going_round_and_telescopes() {
+        let level = walled();
+        let config = SimConfig {
+            reward: "geodesic".into(),
+            shaping_discount: 1.0,
+            ..SimConfig::default()
+        };
+        let mut r = GeodesicReward::new(&config);
+        r.reset(&level);
+        let lidar = [1.0];
+        let step = |r: &mut GeodesicReward, from: Vec2, to: Vec2, outcome| {
+            r.reward(&RewardContext {
+                previous_position: from,
+                position: to,
+                ..ctx(outcome, 0.0, 0.0, &lidar, to)
+            })
+        };
+        // Climbing towards the wall's top moves away from the target in a straight line but
+        // closer round the wall: the thesis term would punish it, this one pays.
+        let (a, b) = (Vec2::new(120.0, 160.0), Vec2::new(118.0, 152.0));
+        assert!(b.distance(level.target_position()) > a.distance(level.target_position()));
+        assert!(step(&mut r, a, b, Outcome::Running).closer > 0.0);
+        assert!(step(&mut r, b, a, Outcome::Running).closer < 0.0);
+        // With γ = 1 the shaping of a whole episode telescopes to −Φ(start), whatever the
+        // path: here a detour, then a crash.
+        let path = [
+            level.drone_position(),
+            Vec2::new(80.0, 100.0),
+            Vec2::new(140.0, 40.0),
+            Vec2::new(150.0, 80.0),
+        ];
+        let mut total = 0.0;
+        for (k, w) in path.windows(2).enumerate() {
+            let outcome = if k + 2 == path.len() {
+                Outcome::Collided
+            } else {
+                Outcome::Running
+            };
+            total += step(&mut r, w[0], w[1], outcome).closer;
+        }
+        let field = DistanceField::new(&level, &Feasibility::default());
+        let start = field.distance(level.drone_position()).unwrap();
+        assert!((total - GEODESIC_SCALE * start).abs() < 1e-3, "{total}");
+    }
+
+    #[test]
+    fn geodesic_keeps_the_thesis_terms_and_floods_a_fixed_level_once() {
+        let level = walled();
+        let mut r = GeodesicReward::new(&SimConfig::default());
+        r.reset(&level);
+        let field = r.field.as_ref().map(|f| f as *const DistanceField);
+        r.reset(&level);
+        assert_eq!(r.field.as_ref().map(|f| f as *const DistanceField), field);
+        let lidar = [0.5];
+        let p = Vec2::new(100.0, 160.0);
+        let terms = r.reward(&ctx(Outcome::Running, 0.0, 0.0, &lidar, p));
+        assert_eq!(
+            terms.laser,
+            ThesisReward
+                .reward(&ctx(Outcome::Running, 0.0, 0.0, &lidar, p))
+                .laser
+        );
+        // Hovering earns (1 − γ)·GEODESIC_SCALE·distance, which the last step's Φ = 0 takes
+        // back: every episode's discounted shaping sums to −Φ(start).
+        let d = DistanceField::new(&level, &Feasibility::default())
+            .distance(p)
+            .unwrap();
+        let hover = terms.closer;
+        assert!((hover - 0.01 * GEODESIC_SCALE * d).abs() < 1e-3, "{hover}");
+        let win = r.reward(&ctx(Outcome::ReachedTarget, 0.0, 0.0, &lidar, p));
+        assert_eq!(win.finish, 50.0);
+        assert_eq!((win.laser, win.stuck), (0.0, 0.0));
     }
 }

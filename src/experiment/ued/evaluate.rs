@@ -11,7 +11,7 @@ use crate::agent::checkpoint::POLICY_FILE;
 use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
 use crate::eval::report::{GridResults, SuiteResults, Training};
-use crate::eval::{EvalLevels, EvalOptions, RunEval, THESIS_GRID_SEED, evaluate_run};
+use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run};
 use crate::fsutil::read_json;
 use crate::ued::runner::UED_METRICS_FILE;
 use crate::ued::{Method, UedRow, read_ued_metrics};
@@ -107,21 +107,79 @@ fn evaluate_protagonist(
             ..t
         })
     };
-    let options = EvalOptions {
+    let (grid_results, suite_results) = grid_and_suite(
+        experiment,
+        name,
+        PolicySource::Run(policy_dir),
+        (grid, suite),
+        training,
+    )?;
+    let out = |folder: &str| experiment.out.join(folder).join(name);
+    let suite_sampled = match sampled {
+        0 => None,
+        episodes => {
+            let sampled = RunEval {
+                policy: PolicySource::Run(policy_dir),
+                name: name.to_owned(),
+                levels: EvalLevels::Suite(suite),
+                options: EvalOptions {
+                    mode: ActionMode::Sample,
+                    episodes_per_level: episodes,
+                    ..options(experiment)
+                },
+                out: &out("suite_sampled"),
+            };
+            evaluate_run(&sampled, |_| None)?.into_suite()
+        }
+    };
+    Ok((grid_results, suite_results, suite_sampled))
+}
+
+/// The oracle on the grid and the suite, under `eval/oracle/` and `suite/oracle/`: the
+/// ceiling the report shows beside the methods. It does not sample, so its greedy suite
+/// stands for the sampled one too.
+pub(super) fn evaluate_oracle(
+    experiment: &UedExperiment,
+    grid: &[GridCell],
+    suite: &[NamedLevel],
+) -> Result<(GridResults, SuiteResults)> {
+    grid_and_suite(
+        experiment,
+        PolicySource::ORACLE,
+        PolicySource::Oracle,
+        (grid, suite),
+        |_| None,
+    )
+}
+
+/// How every policy of the experiment is flown: greedily, once a level.
+fn options(experiment: &UedExperiment) -> EvalOptions {
+    EvalOptions {
         threads: experiment.threads,
         ..EvalOptions::default()
-    };
+    }
+}
+
+/// `policy` flown greedily on the grid and the suite, written under `name` in `eval/` and
+/// `suite/`.
+fn grid_and_suite(
+    experiment: &UedExperiment,
+    name: &str,
+    policy: PolicySource<'_>,
+    (grid, suite): (&[GridCell], &[NamedLevel]),
+    training: impl Fn(&RunConfig) -> Option<Training> + Copy,
+) -> Result<(GridResults, SuiteResults)> {
     let out = |folder: &str| experiment.out.join(folder).join(name);
     let grid_results = evaluate_run(
         &RunEval {
-            policy: policy_dir,
+            policy,
             name: name.to_owned(),
             levels: EvalLevels::Grid {
                 cells: grid,
                 grid_seed: THESIS_GRID_SEED,
                 levels_per_cell: experiment.levels_per_cell,
             },
-            options,
+            options: options(experiment),
             out: &out("eval"),
         },
         training,
@@ -130,32 +188,15 @@ fn evaluate_protagonist(
     .expect("a grid evaluation has grid results");
     let suite_results = evaluate_run(
         &RunEval {
-            policy: policy_dir,
+            policy,
             name: name.to_owned(),
             levels: EvalLevels::Suite(suite),
-            options,
+            options: options(experiment),
             out: &out("suite"),
         },
         training,
     )?
     .into_suite()
     .expect("a suite evaluation has suite results");
-    let suite_sampled = match sampled {
-        0 => None,
-        episodes => {
-            let sampled = RunEval {
-                policy: policy_dir,
-                name: name.to_owned(),
-                levels: EvalLevels::Suite(suite),
-                options: EvalOptions {
-                    mode: ActionMode::Sample,
-                    episodes_per_level: episodes,
-                    ..options
-                },
-                out: &out("suite_sampled"),
-            };
-            evaluate_run(&sampled, |_| None)?.into_suite()
-        }
-    };
-    Ok((grid_results, suite_results, suite_sampled))
+    Ok((grid_results, suite_results))
 }

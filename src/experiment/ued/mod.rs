@@ -157,7 +157,8 @@ pub fn run_ued_comparison(
         (method, *seed)
     });
     let results: Vec<evaluate::RunResult> = results.into_iter().map(|(_, r)| r).collect();
-    report::write_report(experiment, budget, &results)
+    let oracle = evaluate::evaluate_oracle(experiment, &grid, &suite)?;
+    report::write_report(experiment, budget, &results, &oracle)
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use anyhow::Result;
 use super::evaluate::{RunResult, Selected};
 use super::stats::mean_interval;
 use super::{ANTAGONIST_SHARE, UedExperiment, VALIDATION_POINTS};
-use crate::eval::report::SuiteResults;
+use crate::eval::report::{GridResults, SuiteResults};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
 use crate::ued::{Method, UedConfig, UedRow};
 
@@ -75,6 +75,7 @@ fn suite_table(
     results: &[RunResult],
     title: &str,
     pick: impl Fn(&RunResult) -> Option<&SuiteResults>,
+    oracle: Option<&SuiteResults>,
 ) -> String {
     let Some(first) = results.first().and_then(&pick) else {
         return String::new();
@@ -83,8 +84,12 @@ fn suite_table(
     for method in &experiment.methods {
         let _ = write!(s, " {method} |");
     }
+    let columns = experiment.methods.len() + usize::from(oracle.is_some());
+    if oracle.is_some() {
+        s.push_str(" oracle (one episode) |");
+    }
     s.push_str("\n| --- |");
-    s.push_str(&" ---: |".repeat(experiment.methods.len()));
+    s.push_str(&" ---: |".repeat(columns));
     s.push('\n');
     for (i, level) in first.levels.iter().enumerate() {
         let _ = write!(s, "| {} |", level.file.trim_end_matches(".json"));
@@ -96,17 +101,21 @@ fn suite_table(
                 .fold((0, 0), |(s, e), l| (s + l.successes, e + l.episodes));
             let _ = write!(s, " {successes}/{episodes} |");
         }
+        if let Some(l) = oracle.and_then(|o| o.levels.get(i)) {
+            let _ = write!(s, " {}/{} |", l.successes, l.episodes);
+        }
         s.push('\n');
     }
     s
 }
 
-/// Writes `report.md` and its figures into the experiment's folder; returns the report's
-/// path.
+/// Writes `report.md` and its figures into the experiment's folder, the oracle's grid and
+/// suite results beside the methods'; returns the report's path.
 pub(super) fn write_report(
     experiment: &UedExperiment,
     budget: u64,
     results: &[RunResult],
+    (oracle_grid, oracle_suite): &(GridResults, SuiteResults),
 ) -> Result<PathBuf> {
     let out = &experiment.out;
     let of = |m: Method| results.iter().filter(move |o| o.method == m);
@@ -178,24 +187,41 @@ pub(super) fn write_report(
                 .collect(),
         ));
     }
+    let _ = write!(
+        s,
+        "| oracle (the ceiling) | {:.1} % | – | – | {:.1} % |",
+        oracle_grid.mean_success_factor * 100.0,
+        oracle_suite.mean_success_factor * 100.0
+    );
+    if sampled {
+        let _ = write!(s, " {:.1} % |", oracle_suite.mean_success_factor * 100.0);
+    }
+    s.push_str(
+        "\n\nThe oracle sees the whole level and flies the shortest path on the feasibility \
+         lattice with the drone's own actions (`quadseek eval --policy oracle`); it does not \
+         sample, so its sampled rate is its greedy one.\n",
+    );
     s.push_str(&selected_table(experiment, results));
     s.push_str(&suite_table(
         experiment,
         results,
         "The level suite, level by level (greedy)",
         |o| Some(&o.suite),
+        Some(oracle_suite),
     ));
     s.push_str(&suite_table(
         experiment,
         results,
         "The level suite, level by level (sampled actions)",
         |o| o.suite_sampled.as_ref(),
+        Some(oracle_suite),
     ));
     s.push_str(&suite_table(
         experiment,
         results,
         "The level suite, level by level (selected checkpoints, greedy)",
         |o| o.selected.as_ref().map(|x| &x.suite),
+        None,
     ));
     heatmaps(&maps, &out.join("heatmaps.png"))?;
     boxplot(

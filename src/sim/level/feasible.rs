@@ -1,12 +1,6 @@
-//! Can the drone reach the target at all? A* (the `pathfinding` crate) over an occupancy
-//! grid of drone centres.
-//!
-//! The grid is a lattice of pitch `r` anchored at the drone's start, so the start is a node.
-//! A node is free when the drone's box, inflated by `r/2`, overlaps no obstacle: the union of
-//! two such inflated boxes one step apart covers the whole box swept between them, so every
-//! edge of the path is collision-free, not just its nodes. A node is a goal when the drone's
-//! box there overlaps the target's (the simulator's success test). The check is conservative
-//! by at most `r/2` of clearance.
+//! Can the drone reach the target at all? A* (the `pathfinding` crate) over the occupancy
+//! [`Lattice`] of drone centres, whose edges are collision-free, so the check is
+//! conservative by at most half a pitch of clearance.
 //!
 //! The answer is the lattice of pitch [`PITCH`]'s. Large worlds are searched first on a
 //! coarse lattice, a multiple of it: its nodes are nodes of the fine one and its free nodes
@@ -18,6 +12,7 @@ use glam::Vec2;
 use pathfinding::prelude::astar;
 
 use super::Level;
+use super::lattice::{Lattice, MOVES};
 use crate::sim::bounds::{MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
 use crate::sim::config::DEFAULT_OBJECT_SIZE;
 
@@ -76,7 +71,7 @@ impl Verdict {
 /// Decides whether the drone can fly from its start to the target.
 pub fn check(level: &Level, params: &Feasibility) -> Verdict {
     let pitch = params.resolution.unwrap_or(PITCH);
-    let nodes = Lattice::node_count(level, params, pitch);
+    let nodes = Lattice::node_count(level, params.drone_size, pitch);
     if nodes > COARSE_NODES {
         let factor = (nodes / COARSE_NODES).sqrt().ceil() as f32;
         if let Some(path) = search(level, params, pitch * factor) {
@@ -107,109 +102,14 @@ pub fn shortest_path(level: &Level, params: &Feasibility) -> Option<Vec<Vec2>> {
     }
 }
 
-/// The lattice and its occupancy.
-struct Lattice {
-    origin: Vec2,
-    pitch: f32,
-    i_min: i32,
-    j_min: i32,
-    cols: i32,
-    rows: i32,
-    blocked: Vec<bool>,
-}
-
-/// The node index range of one axis: drone centres at least `half` inside `[0, extent]`,
-/// on the lattice of `pitch` through `origin` (which is always in it).
-fn axis(origin: f32, extent: f32, half: f32, pitch: f32) -> (f64, f64) {
-    let lo = f64::from(((half - origin) / pitch).ceil());
-    let hi = f64::from(((extent - half - origin) / pitch).floor());
-    (lo.min(0.0), hi.max(0.0))
-}
-
-impl Lattice {
-    /// How many nodes the lattice of `pitch` has (as a float: huge for a tiny pitch).
-    fn node_count(level: &Level, params: &Feasibility, pitch: f32) -> f64 {
-        let half = params.drone_size / 2.0;
-        let origin = level.drone_position();
-        let (i_min, i_max) = axis(origin.x, level.width, half, pitch);
-        let (j_min, j_max) = axis(origin.y, level.height, half, pitch);
-        (i_max - i_min + 1.0) * (j_max - j_min + 1.0)
-    }
-
-    /// The lattice of `pitch`; [`check`] keeps its node count within [`MAX_NODES`].
-    fn new(level: &Level, params: &Feasibility, pitch: f32) -> Lattice {
-        let origin = level.drone_position();
-        let half = params.drone_size / 2.0;
-        let (i_min, i_max) = axis(origin.x, level.width, half, pitch);
-        let (j_min, j_max) = axis(origin.y, level.height, half, pitch);
-        let (i_min, j_min) = (i_min as i32, j_min as i32);
-        let cols = i_max as i32 - i_min + 1;
-        let rows = j_max as i32 - j_min + 1;
-        let mut lattice = Lattice {
-            origin,
-            pitch,
-            i_min,
-            j_min,
-            cols,
-            rows,
-            blocked: vec![false; (cols * rows) as usize],
-        };
-        // Rasterise each obstacle: node x is blocked when the inflated drone box overlaps
-        // it strictly, i.e. x lies in the open interval (min - reach, max + reach).
-        let reach = half + pitch / 2.0;
-        for o in &level.obstacles {
-            let b = o.aabb();
-            let span = |lo: f32, hi: f32, o: f32, first: i32, count: i32| {
-                let a = ((lo - reach - o) / pitch).floor() as i32 + 1;
-                let z = ((hi + reach - o) / pitch).ceil() as i32 - 1;
-                (a.max(first), z.min(first + count - 1))
-            };
-            let (ia, iz) = span(b.min.x, b.max.x, origin.x, i_min, cols);
-            let (ja, jz) = span(b.min.y, b.max.y, origin.y, j_min, rows);
-            for j in ja..=jz {
-                for i in ia..=iz {
-                    let node = lattice.index(i, j);
-                    lattice.blocked[node] = true;
-                }
-            }
-        }
-        // The start is valid by level validation even if its inflated box grazes an obstacle.
-        let start = lattice.index(0, 0);
-        lattice.blocked[start] = false;
-        lattice
-    }
-
-    fn index(&self, i: i32, j: i32) -> usize {
-        ((j - self.j_min) * self.cols + (i - self.i_min)) as usize
-    }
-
-    fn position(&self, node: (i32, i32)) -> Vec2 {
-        self.origin + Vec2::new(node.0 as f32, node.1 as f32) * self.pitch
-    }
-
-    fn free(&self, i: i32, j: i32) -> bool {
-        i >= self.i_min
-            && j >= self.j_min
-            && i < self.i_min + self.cols
-            && j < self.j_min + self.rows
-            && !self.blocked[self.index(i, j)]
-    }
-}
-
-/// The four moves between neighbouring nodes.
-const MOVES: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
-
 /// The shortest path on the lattice of `pitch` from the drone's start to the first node
 /// that touches the target, as drone centres in px, or `None` if there is none.
 fn search(level: &Level, params: &Feasibility, pitch: f32) -> Option<Vec<Vec2>> {
-    let lattice = Lattice::new(level, params, pitch);
+    let lattice = Lattice::new(level, params.drone_size, pitch);
     let target = level.target_position();
     let reach = (params.drone_size + params.target_size) / 2.0;
-    let goal = |n: (i32, i32)| {
-        let d = (lattice.position(n) - target).abs();
-        d.x < reach && d.y < reach
-    };
-    let path = if lattice.blocked.len() as f64 > COARSE_NODES {
+    let goal = |n| lattice.is_goal(n, target, params.drone_size, params.target_size);
+    let path = if lattice.len() as f64 > COARSE_NODES {
         lattice.breadth_first(goal)?
     } else {
         let (path, _cost) = astar(
@@ -233,80 +133,14 @@ fn search(level: &Level, params: &Feasibility, pitch: f32) -> Option<Vec<Vec2>> 
     Some(path.into_iter().map(|n| lattice.position(n)).collect())
 }
 
-impl Lattice {
-    /// Breadth-first search in flat arrays: every move costs the same, so the first goal
-    /// reached is a nearest one. Used for the large lattices, where A* over `pathfinding`'s
-    /// hash maps is the hot path: a 10,000 px world whose only gap is far from the straight
-    /// line took it 23 s and 284 MB (`level check`, dev build); this search, 1.1 s and 50 MB.
-    fn breadth_first(&self, goal: impl Fn((i32, i32)) -> bool) -> Option<Vec<(i32, i32)>> {
-        let node = |index: usize| {
-            let (row, col) = (index / self.cols as usize, index % self.cols as usize);
-            (col as i32 + self.i_min, row as i32 + self.j_min)
-        };
-        const UNSEEN: u32 = u32::MAX;
-        let mut parent = vec![UNSEEN; self.blocked.len()];
-        let start = self.index(0, 0);
-        parent[start] = start as u32;
-        let mut queue = std::collections::VecDeque::from([start as u32]);
-        while let Some(current) = queue.pop_front() {
-            let (i, j) = node(current as usize);
-            if goal((i, j)) {
-                let mut path = vec![(i, j)];
-                let mut at = current as usize;
-                while parent[at] as usize != at {
-                    at = parent[at] as usize;
-                    path.push(node(at));
-                }
-                path.reverse();
-                return Some(path);
-            }
-            for (di, dj) in MOVES {
-                let (a, b) = (i + di, j + dj);
-                if self.free(a, b) {
-                    let next = self.index(a, b);
-                    if parent[next] == UNSEEN {
-                        parent[next] = current;
-                        queue.push_back(next as u32);
-                    }
-                }
-            }
-        }
-        None
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::level::{DroneStart, Obstacle, TargetSpec};
+    use crate::sim::level::{DroneStart, Obstacle, TargetSpec, walled_test_level};
 
+    /// The wall with a 48 px gap at the top, or closed.
     fn walled(gap: bool) -> Level {
-        // A wall across the whole height at x = 200, with a 48 px gap at the top if `gap`.
-        let mut obstacles = vec![Obstacle {
-            x: 200.0,
-            y: 184.0,
-            w: 16.0,
-            h: 272.0,
-        }];
-        if !gap {
-            obstacles.push(Obstacle {
-                x: 200.0,
-                y: 24.0,
-                w: 16.0,
-                h: 48.0,
-            });
-        }
-        Level {
-            width: 400.0,
-            height: 320.0,
-            drone: DroneStart {
-                x: 50.0,
-                y: 160.0,
-                angle_deg: 0.0,
-            },
-            target: TargetSpec { x: 350.0, y: 160.0 },
-            obstacles,
-        }
+        walled_test_level(if gap { 48.0 } else { 0.0 })
     }
 
     #[test]
@@ -373,12 +207,9 @@ mod tests {
             walled(false),
             wide(800.0, &[(400.0, 30.0, 70.0)]),
         ] {
-            let lattice = Lattice::new(&level, &params, PITCH);
+            let lattice = Lattice::new(&level, params.drone_size, PITCH);
             let target = level.target_position();
-            let goal = |n: (i32, i32)| {
-                let d = (lattice.position(n) - target).abs();
-                d.x < 32.0 && d.y < 32.0
-            };
+            let goal = |n| lattice.is_goal(n, target, 32.0, 32.0);
             let bfs = lattice.breadth_first(goal).map(|p| p.len());
             let a_star = search(&level, &params, PITCH).map(|p| p.len());
             assert_eq!(bfs, a_star);

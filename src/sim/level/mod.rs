@@ -6,8 +6,10 @@
 //! walls and corridors. Generated levels ([`generate`]) and file levels reach the
 //! environment through the same [`Level::validate`] and install path.
 
+mod distance_field;
 mod feasible;
 mod generate;
+mod lattice;
 mod source;
 
 use std::path::Path;
@@ -15,6 +17,7 @@ use std::path::Path;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
+pub use distance_field::DistanceField;
 pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, shortest_path};
 pub(crate) use generate::generate_into;
 pub use generate::{LevelSize, generate};
@@ -279,6 +282,28 @@ pub(crate) fn open_test_level() -> Level {
         },
         TargetSpec { x: 200.0, y: 100.0 },
     )
+}
+
+/// A 400×320 level, the drone at the left and the target at the right, with a 16 px wall
+/// at x = 200 from the floor up to `top` (0 closes it; a fixture of the crate's tests).
+#[cfg(test)]
+pub(crate) fn walled_test_level(top: f32) -> Level {
+    Level {
+        width: 400.0,
+        height: 320.0,
+        drone: DroneStart {
+            x: 50.0,
+            y: 160.0,
+            angle_deg: 0.0,
+        },
+        target: TargetSpec { x: 350.0, y: 160.0 },
+        obstacles: vec![Obstacle {
+            x: 200.0,
+            y: (top + 320.0) / 2.0,
+            w: 16.0,
+            h: 320.0 - top,
+        }],
+    }
 }
 
 #[cfg(test)]
