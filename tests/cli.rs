@@ -615,6 +615,56 @@ fn the_oracle_flies_every_suite_level_and_the_grid() {
     assert!(o.status.success(), "{}", stderr(&o));
     let results = read_json(&grid.join("results.json"));
     assert_eq!(results["mean_success_factor"], 1.0, "{results}");
+    // A held-out family's grid: the oracle still flies all of it.
+    let traps = dir.join("traps");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        "oracle",
+        "--family",
+        "traps",
+        "--levels-per-cell",
+        "3",
+        "--out",
+        traps.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = read_json(&traps.join("results.json"));
+    assert_eq!(results["grid"], "thesis/traps");
+    assert_eq!(results["mean_success_factor"], 1.0, "{results}");
+}
+
+#[test]
+fn structured_levels_are_generated_feasible_and_bad_knobs_are_named() {
+    let dir = scratch("structured");
+    for family in ["walls", "rooms", "traps", "maze"] {
+        let file = dir.join(format!("{family}.json"));
+        let o = quadseek(&[
+            "level",
+            "gen",
+            "--family",
+            family,
+            "--env",
+            "3.2",
+            "--feasible",
+            "--out",
+            file.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{family}: {}", stderr(&o));
+        let level = Level::load(&file, 32.0).unwrap();
+        assert!(
+            level.obstacles.iter().any(|o| o.w != o.h),
+            "{family}: walls"
+        );
+        let o = quadseek(&["level", "check", file.to_str().unwrap()]);
+        assert_eq!(stdout(&o).trim(), "feasible", "{family}");
+    }
+    let o = quadseek(&["level", "gen", "--family", "maze", "--door", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`door`"), "{}", stderr(&o));
+    let o = quadseek(&["ued", "--families", "squares,caves", "--out", "x"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("caves"), "{}", stderr(&o));
 }
 
 #[test]

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use glam::Vec2;
 
 use crate::agent::{ActionMode, MlpPolicy, Policy, RunConfig, checkpoint};
-use crate::sim::level::{Feasibility, shortest_path};
+use crate::sim::level::{Family, Feasibility, Structure, generate_structured, shortest_path};
 use crate::sim::{Env, Level, LevelSource, Outcome, SimConfig, StepInfo};
 
 /// Who picks the actions.
@@ -39,6 +39,9 @@ pub struct Sandbox {
     pub config: SimConfig,
     /// What is flown: levels generated from `config`, or a loaded level.
     pub source: LevelSource,
+    /// The walls of generated levels: a structured family's are drawn once per seed and
+    /// flown as a fixed level.
+    pub structure: Structure,
     pub seed: u64,
     env: Env,
     pub pilot: Pilot,
@@ -62,6 +65,7 @@ impl Sandbox {
         let mut sandbox = Sandbox {
             config,
             source,
+            structure: Structure::default(),
             seed,
             env,
             pilot: Pilot::Keyboard,
@@ -95,8 +99,14 @@ impl Sandbox {
         self.generate()
     }
 
-    /// Flies levels generated from the config from now on.
+    /// Flies levels generated from the config (and the structure) from now on.
     pub fn generate(&mut self) -> Result<()> {
+        if self.structure.family != Family::Squares {
+            self.structure.validate()?;
+            self.config.validate()?;
+            let level = generate_structured(&self.config, &self.structure, self.seed)?;
+            return self.load_level(level);
+        }
         let loaded = std::mem::replace(&mut self.source, LevelSource::Generated);
         self.rebuild().inspect_err(|_| self.source = loaded)
     }
@@ -314,6 +324,20 @@ mod tests {
         sandbox.regenerate().unwrap();
         assert_eq!(sandbox.source, LevelSource::Generated);
         assert_eq!(sandbox.env().level().width, SimConfig::default().width);
+    }
+
+    #[test]
+    fn a_family_draws_walls_and_a_new_seed_a_new_layout() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        sandbox.structure.family = Family::Maze;
+        sandbox.generate().unwrap();
+        let maze = sandbox.env().level().clone();
+        assert!(maze.obstacles.iter().any(|o| o.w != o.h), "walls");
+        sandbox.regenerate().unwrap();
+        assert_ne!(sandbox.env().level(), &maze);
+        sandbox.structure.door = 0.0;
+        assert!(sandbox.generate().unwrap_err().to_string().contains("door"));
+        assert_ne!(sandbox.env().level(), &maze, "the last level stays");
     }
 
     #[test]

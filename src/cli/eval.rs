@@ -11,9 +11,12 @@ use quadseek::agent::checkpoint::read_config;
 use quadseek::eval::report::{self, Results, Training};
 use quadseek::eval::{
     EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
-    evaluate_run, levels::load_suite, oracle_run, thesis_grid,
+    evaluate_run,
+    levels::{family_grid, load_suite},
+    oracle_run,
 };
 use quadseek::run_dir::Sharing;
+use quadseek::sim::level::Family;
 use quadseek::telemetry::Telemetry;
 
 use super::rerun_args::RerunArgs;
@@ -49,6 +52,10 @@ pub struct EvalArgs {
     /// Seed of sampled actions.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// What the grid's levels are made of: the thesis's squares, or a held-out family of
+    /// structured levels (walls, rooms, traps, maze) at the grid's nine sizes.
+    #[arg(long, default_value = "squares", conflicts_with = "levels")]
+    pub family: Family,
     /// Seed of the grid's levels (the fixed thesis grid by default).
     #[arg(long, default_value_t = THESIS_GRID_SEED)]
     pub grid_seed: u64,
@@ -116,11 +123,17 @@ pub fn run(args: EvalArgs) -> Result<()> {
             EvalLevels::Suite(&suite)
         }
         None => {
-            grid = thesis_grid(args.levels_per_cell, object_size, args.grid_seed)?;
+            grid = family_grid(
+                args.family,
+                args.levels_per_cell,
+                object_size,
+                args.grid_seed,
+            )?;
             EvalLevels::Grid {
                 cells: &grid,
                 grid_seed: args.grid_seed,
                 levels_per_cell: args.levels_per_cell,
+                family: args.family,
             }
         }
     };

@@ -13,6 +13,7 @@ use quadseek::experiment::ued::UedProgress;
 use quadseek::experiment::{ThesisExperiment, UedExperiment, run_thesis, run_ued_comparison};
 use quadseek::run_dir::{Existing, RunDir, Sharing};
 use quadseek::ued::Method;
+use quadseek::ued::params::Families;
 
 use super::rerun_args::RerunArgs;
 
@@ -111,6 +112,10 @@ pub struct UedArgs {
     /// (default: as many as the grid's 450).
     #[arg(long, default_value_t = 450, value_parser = clap::value_parser!(u32).range(1..))]
     pub validation_levels: u32,
+    /// The level families every method trains on, comma-separated (squares, walls, rooms,
+    /// traps, maze); each is drawn equally often.
+    #[arg(long, default_value = "squares")]
+    pub families: Families,
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -163,6 +168,7 @@ fn ued(args: UedArgs) -> Result<()> {
         suite: args.levels,
         suite_sampled: args.suite_sampled,
         validation_levels: args.validation_levels as usize,
+        families: args.families,
         threads: args.threads,
     };
     let runs = u64::from(args.seeds) * experiment.methods.len() as u64;

@@ -7,14 +7,17 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use quadseek::sim::config::DEFAULT_OBJECT_SIZE;
-use quadseek::sim::level::{Feasibility, Verdict, check, feasible_with, generate};
+use quadseek::sim::level::{
+    Family, Feasibility, Verdict, check, feasible_with, generate_structured,
+};
 use quadseek::sim::{Level, derive_seed};
 
 use super::sim_args::SimArgs;
+use super::structure_args::StructureArgs;
 
 #[derive(Subcommand, Debug)]
 pub enum LevelCommand {
-    /// Draw a random level (Algorithm 9) and write it as JSON.
+    /// Draw a random level (Algorithm 9, or a structured family's) and write it as JSON.
     Gen(GenArgs),
     /// Validate a level file and run the A* feasibility check: prints `feasible` (exit 0),
     /// `infeasible` (exit 3) or, where it cannot tell, `undecided` (exit 4); a bad file is
@@ -26,6 +29,8 @@ pub enum LevelCommand {
 pub struct GenArgs {
     #[command(flatten)]
     pub sim: SimArgs,
+    #[command(flatten)]
+    pub structure: StructureArgs,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output file (stdout if absent).
@@ -49,9 +54,16 @@ const FEASIBLE_TRIES: u64 = 100;
 pub fn run(command: LevelCommand) -> Result<ExitCode> {
     match command {
         LevelCommand::Gen(args) => {
-            let config = args.sim.single_config()?;
+            let mut config = args.sim.single_config()?;
+            let structure = args.structure.structure();
+            structure.validate()?;
+            // A structured level holds only the squares asked for with --obstacles.
+            if structure.family != Family::Squares && args.sim.obstacles.is_none() {
+                config.obstacles = 0;
+            }
             let params = Feasibility::for_object_size(config.object_size);
-            let mut level = generate(&config, args.seed)?;
+            let generate = |seed| generate_structured(&config, &structure, seed);
+            let mut level = generate(args.seed)?;
             if args.feasible {
                 let mut draw = 0;
                 while !feasible_with(&level, &params) {
@@ -59,7 +71,7 @@ pub fn run(command: LevelCommand) -> Result<ExitCode> {
                     if draw == FEASIBLE_TRIES {
                         bail!("no feasible level in {FEASIBLE_TRIES} draws: lower the density");
                     }
-                    level = generate(&config, derive_seed(args.seed, draw))?;
+                    level = generate(derive_seed(args.seed, draw))?;
                 }
             }
             match &args.out {

@@ -8,6 +8,7 @@ mod level;
 mod render;
 mod rerun_args;
 mod sim_args;
+mod structure_args;
 mod train;
 mod ued;
 

@@ -8,6 +8,7 @@ use clap::Args;
 use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
 use quadseek::run_dir::Sharing;
 use quadseek::telemetry::UedLog;
+use quadseek::ued::params::Families;
 use quadseek::ued::plr::{ExploratoryUpdates, ScoreFunction};
 use quadseek::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
 
@@ -76,6 +77,10 @@ pub struct UedArgs {
     /// Maximum obstacle density of generated levels (all methods).
     #[arg(long, default_value_t = 0.075)]
     pub density_max: f32,
+    /// The level families generated (all methods), comma-separated: squares (Algorithm 9),
+    /// walls, rooms, traps, maze; each drawn equally often.
+    #[arg(long, default_value = "squares")]
+    pub families: Families,
     /// Thesis: success factor that lets difficulty grow (SF).
     #[arg(long)]
     pub sf: Option<f32>,
@@ -149,6 +154,7 @@ impl UedArgs {
         self.agent.apply(&mut c.train);
         c.cycle_steps = self.cycle_steps;
         c.ranges.max_density = self.density_max;
+        c.ranges.families = self.families;
         c.antagonist = self.antagonist.clone();
         set(&mut c.budget_counts, self.budget_counts);
         let t = &mut c.thesis;

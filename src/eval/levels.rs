@@ -8,7 +8,7 @@ use super::EvalError;
 
 /// The most levels per grid cell an evaluation draws (README, "Limits").
 pub const MAX_LEVELS_PER_CELL: u32 = 100_000;
-use crate::sim::level::{Feasibility, feasible_with, generate};
+use crate::sim::level::{Family, Feasibility, Structure, feasible_with, generate_structured};
 use crate::sim::{EnvPreset, Level, SimConfig, derive_seed};
 
 /// The seed of the thesis grid. Fixed, so that every policy meets the same 450 levels.
@@ -48,6 +48,18 @@ pub fn cell_config(preset: EnvPreset, object_size: f32) -> SimConfig {
 /// drawn from `seed`. Cell `c`'s `k`-th draw uses stream `c·2³² + k`, so the grid depends
 /// only on the seed and the object size, never on the thread count.
 pub fn thesis_grid(per_cell: u32, object_size: f32, seed: u64) -> Result<Vec<GridCell>, EvalError> {
+    family_grid(Family::Squares, per_cell, object_size, seed)
+}
+
+/// The grid's nine sizes and densities built as `family` ([`Structure::for_cell`]: walls
+/// instead of the cell's squares, denser cells with more walls and narrower doors), a
+/// held-out set no curriculum trains on; [`Family::Squares`] is the thesis grid.
+pub fn family_grid(
+    family: Family,
+    per_cell: u32,
+    object_size: f32,
+    seed: u64,
+) -> Result<Vec<GridCell>, EvalError> {
     if !(1..=MAX_LEVELS_PER_CELL).contains(&per_cell) {
         return Err(EvalError::Grid(format!(
             "levels per cell must be between 1 and {MAX_LEVELS_PER_CELL}, got {per_cell}"
@@ -60,8 +72,12 @@ pub fn thesis_grid(per_cell: u32, object_size: f32, seed: u64) -> Result<Vec<Gri
             .par_iter()
             .enumerate()
             .map(|(c, &preset)| {
-                let config = cell_config(preset, object_size);
-                let levels = draw_feasible(&config, per_cell, |draw| {
+                let mut config = cell_config(preset, object_size);
+                let structure = Structure::for_cell(family, preset.density);
+                if family != Family::Squares {
+                    config.obstacles = 0;
+                }
+                let levels = draw_feasible(&config, &structure, per_cell, |draw| {
                     derive_seed(seed, ((c as u64) << 32) | draw)
                 })
                 .map_err(|e| EvalError::Grid(format!("env {preset}: {e}")))?;
@@ -77,13 +93,17 @@ pub fn thesis_grid(per_cell: u32, object_size: f32, seed: u64) -> Result<Vec<Gri
 
 /// `count` fresh feasible levels of `config` from `seed` (training's final report).
 pub fn fresh_levels(config: &SimConfig, count: u32, seed: u64) -> Result<Vec<Level>, EvalError> {
-    draw_feasible(config, count, |draw| derive_seed(seed, draw)).map_err(EvalError::Grid)
+    draw_feasible(config, &Structure::default(), count, |draw| {
+        derive_seed(seed, draw)
+    })
+    .map_err(EvalError::Grid)
 }
 
-/// Generates levels from the seeds `seed_of(0)`, `seed_of(1)`, … until `count` pass the
-/// A* check.
+/// Generates levels of `structure` from the seeds `seed_of(0)`, `seed_of(1)`, … until
+/// `count` pass the A* check.
 fn draw_feasible(
     config: &SimConfig,
+    structure: &Structure,
     count: u32,
     seed_of: impl Fn(u64) -> u64,
 ) -> Result<Vec<Level>, String> {
@@ -97,7 +117,8 @@ fn draw_feasible(
                 levels.len()
             ));
         }
-        let level = generate(config, seed_of(draw)).map_err(|e| e.to_string())?;
+        let level =
+            generate_structured(config, structure, seed_of(draw)).map_err(|e| e.to_string())?;
         draw += 1;
         if feasible_with(&level, &feasibility) {
             levels.push(level);

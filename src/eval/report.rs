@@ -155,6 +155,8 @@ pub enum Results {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridHeader {
     pub policy: String,
+    /// `thesis`, or `thesis/FAMILY` for a held-out family grid.
+    pub grid: String,
     pub grid_seed: u64,
     pub levels_per_cell: u32,
     pub episodes_per_level: u32,
@@ -171,7 +173,7 @@ impl GridResults {
         let mean = cells.iter().map(|c| c.success_factor).sum::<f64>() / cells.len().max(1) as f64;
         GridResults {
             policy: header.policy,
-            grid: "thesis".into(),
+            grid: header.grid,
             grid_seed: header.grid_seed,
             levels_per_cell: header.levels_per_cell,
             episodes_per_level: header.episodes_per_level,

@@ -12,6 +12,7 @@ use super::runner::EvalOptions;
 use super::trajectory::Trajectory;
 use super::{evaluate_grid, evaluate_suite};
 use crate::agent::{Algorithm, Oracle, Policy, RunConfig, TrainConfig, load_policy};
+use crate::sim::level::Family;
 use crate::sim::{LevelSource, SimConfig};
 
 /// What a run's policy is flown on.
@@ -22,6 +23,8 @@ pub enum EvalLevels<'a> {
         cells: &'a [GridCell],
         grid_seed: u64,
         levels_per_cell: u32,
+        /// What the cells' levels are made of ([`super::levels::family_grid`]).
+        family: Family,
     },
     /// Level files.
     Suite(&'a [NamedLevel]),
@@ -134,9 +137,14 @@ fn fly_and_report<P: Policy>(
             cells,
             grid_seed,
             levels_per_cell,
+            family,
         } => {
             let cells = evaluate_grid(&run.sim, cells, &options, &make_policy)?;
             let header = GridHeader {
+                grid: match family {
+                    Family::Squares => "thesis".to_owned(),
+                    family => format!("thesis/{family}"),
+                },
                 policy: eval.name.clone(),
                 grid_seed,
                 levels_per_cell,

@@ -26,6 +26,7 @@ use crate::eval::{
     thesis_grid,
 };
 use crate::plot::{Heatmap, boxplot, heatmaps};
+use crate::sim::level::Family;
 use crate::sim::{EnvPreset, LevelSource, LidarMode, SimConfig, StateType};
 use crate::ued::runner::UED_CONFIG_FILE;
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
@@ -287,6 +288,7 @@ fn evaluate_on_grid(
             cells: grid,
             grid_seed: THESIS_GRID_SEED,
             levels_per_cell: experiment.levels_per_cell,
+            family: Family::Squares,
         },
         options: EvalOptions {
             threads: experiment.threads,

@@ -187,14 +187,16 @@ impl World {
     /// Whether the world holds exactly `obstacles` of a `width`×`height` world (same count,
     /// same first and last boxes): true for a kept layout, which then needs no rebuild.
     pub fn holds(&self, obstacles: &[Obstacle], width: f32, height: f32) -> bool {
+        if (self.width, self.height) != (width, height) || self.len() != obstacles.len() {
+            return false;
+        }
         let stored = |j: usize| Vec2::new(self.min_x[j], self.min_y[j]);
-        let ends_match = match (obstacles.first(), obstacles.last()) {
+        match (obstacles.first(), obstacles.last()) {
             (Some(first), Some(last)) => {
                 first.aabb().min == stored(0) && last.aabb().min == stored(self.len() - 1)
             }
             _ => true,
-        };
-        (self.width, self.height) == (width, height) && self.len() == obstacles.len() && ends_match
+        }
     }
 
     #[inline]

@@ -1,15 +1,13 @@
-//! Domain randomisation: every level drawn uniformly from the parameter ranges (width,
-//! aspect ratio, density), with no feasibility check: the baseline every UED paper
-//! reports.
+//! Domain randomisation: every level drawn uniformly from the parameter ranges (family,
+//! width, aspect ratio, density, walls), with no feasibility check: the baseline every UED
+//! paper reports.
 
 use std::path::Path;
 
 use anyhow::Result;
-use rand::RngExt;
 
-use super::params::ParamRanges;
+use super::params::{ParamRanges, place};
 use super::{Feedback, LevelGenerator, Method, Step};
-use crate::sim::level::generate;
 use crate::sim::{Level, SimConfig, SimRng};
 
 pub struct DomainRandomisation {
@@ -24,16 +22,9 @@ impl DomainRandomisation {
     }
 }
 
-/// One uniformly random level. A layout that cannot be placed loses an obstacle.
+/// One uniformly random level ([`place`]d).
 pub fn random_level(ranges: &ParamRanges, base: &SimConfig, rng: &mut SimRng) -> Result<Level> {
-    let mut params = ranges.sample(base.object_size, rng);
-    loop {
-        match generate(&params.config(base), rng.random()) {
-            Ok(level) => return Ok(level),
-            Err(e) if params.obstacles == 0 => return Err(e.into()),
-            Err(_) => params.obstacles -= 1,
-        }
-    }
+    place(ranges.sample(base.object_size, rng), base, rng)
 }
 
 impl LevelGenerator for DomainRandomisation {

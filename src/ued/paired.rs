@@ -22,13 +22,12 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::config::MAX_BINS;
-use super::params::{LevelParams, ParamRanges};
+use super::params::{LevelParams, ParamRanges, place};
 use super::{Feedback, LevelGenerator, LevelScore, Method, Step};
 use crate::agent::categorical::CategoricalHeads;
 use crate::agent::config::MAX_WIDTH;
 use crate::agent::policy::sample_log_probs;
 use crate::fsutil::{read_json, write_json};
-use crate::sim::level::generate;
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -207,18 +206,6 @@ fn normal(rng: &mut SimRng) -> f32 {
     let u1: f32 = rng.random::<f32>().max(f32::MIN_POSITIVE);
     let u2: f32 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
-}
-
-/// A level of `params`; a layout that cannot be placed loses an obstacle.
-fn place(params: LevelParams, base: &SimConfig, rng: &mut SimRng) -> Result<Level> {
-    let mut p = params;
-    loop {
-        match generate(&p.config(base), rng.random()) {
-            Ok(level) => return Ok(level),
-            Err(e) if p.obstacles == 0 => return Err(e.into()),
-            Err(_) => p.obstacles -= 1,
-        }
-    }
 }
 
 impl LevelGenerator for Paired {

@@ -24,6 +24,7 @@ use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
 use super::{Feedback, LevelGenerator, Method, Step, median};
 use crate::fsutil::{read_json, write_json};
 use crate::sim::bounds::{MAX_PLACEMENT_TRIES, MAX_WORLD_SIDE};
+use crate::sim::level::Structure;
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 /// The thesis method's flags.
@@ -138,6 +139,7 @@ impl ThesisCurriculum {
                     width: params.start_width,
                     height: params.start_height,
                     obstacles: 1,
+                    structure: Structure::default(),
                 },
                 iterations_here: 0,
             },

@@ -11,8 +11,51 @@ use crate::sim::bounds::{
     MAX_OBSTACLES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE, MIN_OBJECT_SIZE,
 };
 use crate::sim::config::obstacles_for_density;
+use crate::sim::level::{Family, MAX_WALLS, Structure};
 use crate::sim::reward::REWARD_NAMES;
 use crate::sim::{ActionSet, EnvPreset, LevelSource, LidarMode, Spawn, StateType};
+
+/// The family of generated levels and its knobs; true when one was changed.
+fn structure_rows(ui: &mut Ui, s: &mut Structure) -> bool {
+    let mut changed = false;
+    ui.label("Family")
+        .on_hover_text("What generated levels are made of besides the squares above");
+    egui::ComboBox::from_id_salt("family")
+        .selected_text(s.family.name())
+        .show_ui(ui, |ui| {
+            for family in Family::ALL {
+                changed |= ui
+                    .selectable_value(&mut s.family, family, family.name())
+                    .changed();
+            }
+        });
+    ui.end_row();
+    let rows: &[&str] = match s.family {
+        Family::Squares => &[],
+        Family::Walls => &["Walls", "Wall length"],
+        Family::Rooms => &["Walls", "Door"],
+        Family::Traps => &["Cups", "Mouth", "Cup depth"],
+        Family::Maze => &["Corridor"],
+    };
+    for &label in rows {
+        ui.label(format!("  {label}"));
+        let drag = match label {
+            "Walls" | "Cups" => egui::DragValue::new(&mut s.walls).range(1..=MAX_WALLS),
+            "Wall length" => egui::DragValue::new(&mut s.wall_length)
+                .range(0.05..=1.0)
+                .speed(0.01),
+            "Cup depth" => egui::DragValue::new(&mut s.cup_depth)
+                .range(MIN_OBJECT_SIZE..=MAX_WORLD_SIDE)
+                .suffix(" px"),
+            _ => egui::DragValue::new(&mut s.door)
+                .range(MIN_OBJECT_SIZE..=MAX_WORLD_SIDE)
+                .suffix(" px"),
+        };
+        changed |= ui.add(drag).changed();
+        ui.end_row();
+    }
+    changed
+}
 
 impl SandboxApp {
     /// Every parameter of the simulation, applied as it is edited; level files.
@@ -24,6 +67,7 @@ impl SandboxApp {
         let loaded = matches!(self.sandbox.source, LevelSource::Level(_))
             .then(|| (flown.width, flown.height, flown.obstacles.len()));
         let c = &mut self.sandbox.config;
+        let structure = &mut self.sandbox.structure;
         egui::CollapsingHeader::new("World")
             .default_open(true)
             .show(ui, |ui| {
@@ -72,6 +116,7 @@ impl SandboxApp {
                         .add(egui::DragValue::new(&mut c.obstacles).range(0..=MAX_OBSTACLES))
                         .changed();
                     ui.end_row();
+                    world_changed |= structure_rows(ui, structure);
                     ui.label("Density");
                     let area = c.width * c.height;
                     let mut density =
@@ -251,6 +296,18 @@ impl SandboxApp {
                             }
                         });
                     ui.end_row();
+                    if c.reward == "geodesic" {
+                        ui.label("Shaping γ")
+                            .on_hover_text("The potential's discount; training uses the agent's γ");
+                        changed |= ui
+                            .add(
+                                egui::DragValue::new(&mut c.shaping_discount)
+                                    .range(0.5..=1.0)
+                                    .speed(0.001),
+                            )
+                            .changed();
+                        ui.end_row();
+                    }
                     ui.label("Step limit");
                     let mut limited = c.max_steps.is_some();
                     ui.horizontal(|ui| {

@@ -13,6 +13,7 @@ use crate::eval::levels::{GridCell, NamedLevel};
 use crate::eval::report::{GridResults, SuiteResults, Training};
 use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run};
 use crate::fsutil::read_json;
+use crate::sim::level::Family;
 use crate::ued::runner::UED_METRICS_FILE;
 use crate::ued::{Method, UedRow, read_ued_metrics};
 
@@ -178,6 +179,7 @@ fn grid_and_suite(
                 cells: grid,
                 grid_seed: THESIS_GRID_SEED,
                 levels_per_cell: experiment.levels_per_cell,
+                family: Family::Squares,
             },
             options: options(experiment),
             out: &out("eval"),

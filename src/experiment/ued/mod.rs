@@ -36,6 +36,7 @@ use crate::agent::Algorithm;
 use crate::eval::levels::load_suite;
 use crate::eval::{THESIS_GRID_SEED, thesis_grid};
 use crate::sim::SimConfig;
+use crate::ued::params::Families;
 use crate::ued::{Method, UedRow};
 
 pub use selection::HeldOut;
@@ -78,6 +79,8 @@ pub struct UedExperiment {
     pub suite_sampled: u32,
     /// Levels of checkpoint selection ([`HeldOut`]).
     pub validation_levels: usize,
+    /// The level families every method trains on.
+    pub families: Families,
     pub threads: usize,
 }
 

@@ -12,6 +12,7 @@ use super::stats::mean_interval;
 use super::{ANTAGONIST_SHARE, UedExperiment, VALIDATION_POINTS};
 use crate::eval::report::{GridResults, SuiteResults};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
+use crate::ued::params::Families;
 use crate::ued::{Method, UedConfig, UedRow};
 
 /// The selected checkpoints' results per method; empty when no run has one.
@@ -140,6 +141,19 @@ pub(super) fn write_report(
             k => format!(" Each suite level is also flown {k} times with sampled actions."),
         }
     );
+    if experiment.families != Families::SQUARES {
+        let names: Vec<String> = experiment
+            .families
+            .list()
+            .iter()
+            .map(|f| f.to_string())
+            .collect();
+        let _ = writeln!(
+            s,
+            "Every method's levels are drawn from the families {}, each equally often.\n",
+            names.join(", ")
+        );
+    }
     let sampled = experiment.suite_sampled > 0;
     s.push_str(
         "| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |",

@@ -43,6 +43,7 @@ pub(super) fn train_method(
     }
     let mut config = UedConfig::new(method, u64::from(seed));
     config.train = TrainConfig::defaults(experiment.algorithm);
+    config.ranges.families = experiment.families;
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
         config.antagonist = Some(pre.clone());
@@ -142,6 +143,7 @@ mod tests {
     use super::*;
     use crate::agent::Algorithm;
     use crate::agent::checkpoint::POLICY_FILE;
+    use crate::ued::params::Families;
 
     #[test]
     fn an_interrupted_run_resumes_where_it_stopped() {
@@ -156,6 +158,7 @@ mod tests {
             suite: PathBuf::new(),
             suite_sampled: 0,
             validation_levels: 4,
+            families: Families::SQUARES,
             threads: 1,
         };
         let held_out = HeldOut::new(1, 4, SimConfig::default().object_size).unwrap();

@@ -153,19 +153,25 @@ pub(crate) fn generate_into(
     Err(error("the target".into(), level.obstacles.len()))
 }
 
+/// An empty level of `config`'s size whose drone and target are still to be placed.
+pub(super) fn unplaced(config: &SimConfig) -> Level {
+    let origin = DroneStart {
+        x: 0.0,
+        y: 0.0,
+        angle_deg: 0.0,
+    };
+    Level::empty(
+        config.width,
+        config.height,
+        origin,
+        TargetSpec { x: 0.0, y: 0.0 },
+    )
+}
+
 /// A fresh level of the config's size and obstacle count from `seed` (the `level gen`
 /// command, the curricula and tests use this; an environment keeps its own generator state).
 pub fn generate(config: &SimConfig, seed: u64) -> Result<Level, PlacementError> {
-    let mut level = Level::empty(
-        config.width,
-        config.height,
-        DroneStart {
-            x: 0.0,
-            y: 0.0,
-            angle_deg: 0.0,
-        },
-        TargetSpec { x: 0.0, y: 0.0 },
-    );
+    let mut level = unplaced(config);
     let mut rng = crate::sim::rng_from_seed(seed);
     generate_into(
         &mut level,

@@ -11,6 +11,7 @@ mod feasible;
 mod generate;
 mod lattice;
 mod source;
+mod structure;
 
 use std::path::Path;
 
@@ -22,6 +23,7 @@ pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, 
 pub(crate) use generate::generate_into;
 pub use generate::{LevelSize, generate};
 pub use source::LevelSource;
+pub use structure::{Family, MAX_WALLS, Structure, WALL_THICKNESS, generate_structured};
 
 use super::bounds::{MAX_OBSTACLES, MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
 use super::config::DEFAULT_OBJECT_SIZE;
