@@ -3,8 +3,10 @@
 //! learning) and offered to the buffer, so difficulty grows from levels at the frontier.
 //!
 //! An edit is one of: move, add or remove an obstacle, move the target, move the start,
-//! resize the world. `num_edits` = 5 follows JaxUED's maze example. An edited level must
-//! still be a valid level; an edit that breaks it is redrawn.
+//! resize the world; and where the ranges hold structured families, add, remove, move,
+//! lengthen (or shorten) or turn by 90° a wall segment. `num_edits` = 5 follows JaxUED's
+//! maze example. An edited level must still be a valid level; an edit that breaks it is
+//! redrawn.
 
 use std::path::Path;
 
@@ -15,7 +17,7 @@ use super::params::{ParamRanges, uniform};
 use super::plr::{ExploratoryUpdates, Plr, PlrParams};
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step};
 use crate::fsutil::{read_json, write_json};
-use crate::sim::level::Obstacle;
+use crate::sim::level::{Family, Obstacle, Structure, build_walls};
 use crate::sim::{Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -91,8 +93,25 @@ fn random_point(level: &Level, object_size: f32, rng: &mut SimRng) -> (f32, f32)
     )
 }
 
+/// Whether `o` is a wall segment (longer than wide) rather than a square.
+fn is_wall(o: &Obstacle) -> bool {
+    o.w != o.h
+}
+
+/// A random wall segment of `level`, if it has one.
+fn pick_wall(level: &Level, rng: &mut SimRng) -> Option<usize> {
+    let walls: Vec<usize> = (0..level.obstacles.len())
+        .filter(|&i| is_wall(&level.obstacles[i]))
+        .collect();
+    (!walls.is_empty()).then(|| walls[rng.random_range(0..walls.len())])
+}
+
 fn apply_edit(level: &mut Level, ranges: &ParamRanges, object_size: f32, rng: &mut SimRng) {
-    match rng.random_range(0..6u8) {
+    // The wall edits only where walls are asked for, so that squares-only runs draw as
+    // they always did.
+    let structured = ranges.families.list() != [Family::Squares];
+    let kinds: u8 = if structured { 11 } else { 6 };
+    match rng.random_range(0..kinds) {
         0 if !level.obstacles.is_empty() => {
             let i = rng.random_range(0..level.obstacles.len());
             let (x, y) = random_point(level, object_size, rng);
@@ -127,6 +146,45 @@ fn apply_edit(level: &mut Level, ranges: &ParamRanges, object_size: f32, rng: &m
                 ranges.min_width * ranges.min_aspect,
                 ranges.max_width * ranges.max_aspect,
             );
+        }
+        6 => {
+            let r = &ranges.structure;
+            let segment = Structure {
+                family: Family::Walls,
+                walls: 1,
+                wall_length: uniform(rng, r.min_wall_length, r.max_wall_length),
+                ..Structure::default()
+            };
+            let walls = build_walls(level.width, level.height, &segment, rng);
+            level.obstacles.extend(walls);
+        }
+        7 => {
+            if let Some(i) = pick_wall(level, rng) {
+                level.obstacles.swap_remove(i);
+            }
+        }
+        8 => {
+            if let Some(i) = pick_wall(level, rng) {
+                let (x, y) = random_point(level, object_size, rng);
+                (level.obstacles[i].x, level.obstacles[i].y) = (x, y);
+            }
+        }
+        9 => {
+            if let Some(i) = pick_wall(level, rng) {
+                let o = &mut level.obstacles[i];
+                let f = uniform(rng, 0.7, 1.4);
+                if o.w > o.h {
+                    o.w *= f;
+                } else {
+                    o.h *= f;
+                }
+            }
+        }
+        10 => {
+            if let Some(i) = pick_wall(level, rng) {
+                let o = &mut level.obstacles[i];
+                (o.w, o.h) = (o.h, o.w);
+            }
         }
         _ => {}
     }
@@ -209,6 +267,42 @@ mod tests {
         assert!(
             changed >= 45,
             "only {changed} of 50 edits changed the level"
+        );
+    }
+
+    #[test]
+    fn structured_ranges_edit_walls_too() {
+        let base = SimConfig::default();
+        let ranges = ParamRanges {
+            families: "walls".parse().unwrap(),
+            ..ParamRanges::default()
+        };
+        let mut rng = crate::sim::rng_from_seed(3);
+        let walls =
+            |l: &Level| -> Vec<Obstacle> { l.obstacles.iter().copied().filter(is_wall).collect() };
+        let structure = Structure {
+            family: Family::Walls,
+            ..Structure::default()
+        };
+        let level = crate::sim::level::generate_structured(&base, &structure, 5).unwrap();
+        let (mut grown, mut shrunk, mut reshaped) = (0, 0, 0);
+        for _ in 0..100 {
+            let edited = edit_level(&level, 1, &ranges, base.object_size, &mut rng);
+            assert!(edited.validate(base.object_size).is_ok());
+            let (before, after) = (walls(&level), walls(&edited));
+            grown += usize::from(after.len() > before.len());
+            shrunk += usize::from(after.len() < before.len());
+            reshaped += usize::from(
+                after.len() == before.len()
+                    && after
+                        .iter()
+                        .zip(&before)
+                        .any(|(a, b)| (a.w, a.h) != (b.w, b.h)),
+            );
+        }
+        assert!(
+            grown > 0 && shrunk > 0 && reshaped > 0,
+            "{grown} {shrunk} {reshaped}"
         );
     }
 

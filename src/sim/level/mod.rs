@@ -23,7 +23,9 @@ pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, 
 pub(crate) use generate::generate_into;
 pub use generate::{LevelSize, generate};
 pub use source::LevelSource;
-pub use structure::{Family, MAX_WALLS, Structure, WALL_THICKNESS, generate_structured};
+pub use structure::{
+    Family, MAX_WALLS, Structure, WALL_THICKNESS, build_walls, generate_structured,
+};
 
 use super::bounds::{MAX_OBSTACLES, MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
 use super::config::DEFAULT_OBJECT_SIZE;

@@ -144,7 +144,12 @@ pub const MAX_WALLS: u32 = 1000;
 pub const WALL_THICKNESS: f32 = 16.0;
 
 /// The walls of `structure` in a `width`×`height` world, each inside it.
-pub fn walls(width: f32, height: f32, structure: &Structure, rng: &mut SimRng) -> Vec<Obstacle> {
+pub fn build_walls(
+    width: f32,
+    height: f32,
+    structure: &Structure,
+    rng: &mut SimRng,
+) -> Vec<Obstacle> {
     let t = WALL_THICKNESS;
     let mut out = Vec::new();
     // A rectangle of `size`, centred uniformly where it fits.
@@ -340,7 +345,7 @@ pub fn generate_structured(
     seed: u64,
 ) -> Result<Level, PlacementError> {
     let mut rng = crate::sim::rng_from_seed(seed);
-    let walls = walls(config.width, config.height, structure, &mut rng);
+    let walls = build_walls(config.width, config.height, structure, &mut rng);
     let size = LevelSize {
         width: config.width,
         height: config.height,
