@@ -93,15 +93,10 @@ fn random_point(level: &Level, object_size: f32, rng: &mut SimRng) -> (f32, f32)
     )
 }
 
-/// Whether `o` is a wall segment (longer than wide) rather than a square.
-fn is_wall(o: &Obstacle) -> bool {
-    o.w != o.h
-}
-
 /// A random wall segment of `level`, if it has one.
 fn pick_wall(level: &Level, rng: &mut SimRng) -> Option<usize> {
     let walls: Vec<usize> = (0..level.obstacles.len())
-        .filter(|&i| is_wall(&level.obstacles[i]))
+        .filter(|&i| level.obstacles[i].is_wall())
         .collect();
     (!walls.is_empty()).then(|| walls[rng.random_range(0..walls.len())])
 }
@@ -278,8 +273,13 @@ mod tests {
             ..ParamRanges::default()
         };
         let mut rng = crate::sim::rng_from_seed(3);
-        let walls =
-            |l: &Level| -> Vec<Obstacle> { l.obstacles.iter().copied().filter(is_wall).collect() };
+        let walls = |l: &Level| -> Vec<Obstacle> {
+            l.obstacles
+                .iter()
+                .copied()
+                .filter(Obstacle::is_wall)
+                .collect()
+        };
         let structure = Structure {
             family: Family::Walls,
             ..Structure::default()

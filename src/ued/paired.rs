@@ -6,6 +6,8 @@
 //! level's *parameters* rather than placing tiles one by one: an MLP
 //! ([`CategoricalHeads`]) maps a random noise vector (the paper's z) to three categorical heads — width, aspect ratio and
 //! obstacle density bins over the shared ranges — and the layout is placed at random.
+//! Where the ranges hold structured families, five more heads choose the family, the wall
+//! count and bins of the wall length, the door width and the cup depth.
 //! One proposal is a one-step episode, so the adversary learns by REINFORCE with a running
 //! regret baseline, an entropy bonus and gradient clipping, on our Adam. Where a layout
 //! cannot hold every obstacle asked for, the adversary is credited with the density bin
@@ -28,6 +30,7 @@ use crate::agent::categorical::CategoricalHeads;
 use crate::agent::config::MAX_WIDTH;
 use crate::agent::policy::sample_log_probs;
 use crate::fsutil::{read_json, write_json};
+use crate::sim::level::{Family, Structure};
 use crate::sim::{ConfigError, Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +43,13 @@ pub struct PairedParams {
     pub width_bins: usize,
     pub aspect_bins: usize,
     pub density_bins: usize,
+    /// Bins of the wall length, door width and cup depth of structured levels.
+    #[serde(default = "default_structure_bins")]
+    pub structure_bins: usize,
+}
+
+fn default_structure_bins() -> usize {
+    4
 }
 
 impl Default for PairedParams {
@@ -57,6 +67,7 @@ impl Default for PairedParams {
             width_bins: 12,
             aspect_bins: 5,
             density_bins: 8,
+            structure_bins: default_structure_bins(),
         }
     }
 }
@@ -69,6 +80,11 @@ impl PairedParams {
         ConfigError::count("paired.width_bins", self.width_bins as u64, MAX_BINS)?;
         ConfigError::count("paired.aspect_bins", self.aspect_bins as u64, MAX_BINS)?;
         ConfigError::count("paired.density_bins", self.density_bins as u64, MAX_BINS)?;
+        ConfigError::count(
+            "paired.structure_bins",
+            self.structure_bins as u64,
+            MAX_BINS,
+        )?;
         ConfigError::positive("paired.learning_rate", self.learning_rate)?;
         let e = self.entropy_coef;
         ConfigError::check(e >= 0.0, "paired.entropy_coef", || {
@@ -77,16 +93,35 @@ impl PairedParams {
         ConfigError::positive("paired.max_grad_norm", f64::from(self.max_grad_norm))
     }
 
-    fn heads(&self) -> [usize; 3] {
-        [self.width_bins, self.aspect_bins, self.density_bins]
+    /// Width, aspect and density; and family, walls, wall length, door and cup depth
+    /// where `ranges` hold structured families.
+    fn heads(&self, ranges: &ParamRanges) -> Vec<usize> {
+        let mut heads = vec![self.width_bins, self.aspect_bins, self.density_bins];
+        if structured(ranges) {
+            let b = self.structure_bins;
+            let walls = ranges.structure.max_walls as usize;
+            heads.extend([ranges.families.list().len(), walls, b, b, b]);
+        }
+        heads
     }
 }
+
+/// Whether levels of `ranges` may have walls.
+fn structured(ranges: &ParamRanges) -> bool {
+    ranges.families.list() != [Family::Squares]
+}
+
+/// The density head's index in a choice.
+const DENSITY: usize = 2;
+/// The family head's index in a structured choice.
+const FAMILY: usize = 3;
 
 /// What the adversary chose, kept until the regret comes back.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 struct Pending {
     noise: Vec<f32>,
-    choices: Vec<[u32; 3]>,
+    /// One index per head and row.
+    choices: Vec<Vec<u32>>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -126,7 +161,7 @@ impl Paired {
         let adversary = CategoricalHeads::new(
             params.noise_dim,
             params.hidden,
-            &params.heads(),
+            &params.heads(&ranges),
             params.learning_rate,
             rng,
         )?;
@@ -140,18 +175,35 @@ impl Paired {
         })
     }
 
-    fn params_of(&self, choice: [u32; 3]) -> LevelParams {
+    fn params_of(&self, choice: &[u32]) -> LevelParams {
         let r = &self.ranges;
-        let [w, a, d] = choice;
-        let width = bin_centre(w, self.params.width_bins, r.min_width, r.max_width);
-        let height = width * bin_centre(a, self.params.aspect_bins, r.min_aspect, r.max_aspect);
-        let density = bin_centre(d, self.params.density_bins, 0.0, r.max_density);
-        r.params_at(width, height, density, self.base.object_size)
+        let p = &self.params;
+        let (w, a, d) = (choice[0], choice[1], choice[DENSITY]);
+        let width = bin_centre(w, p.width_bins, r.min_width, r.max_width);
+        let height = width * bin_centre(a, p.aspect_bins, r.min_aspect, r.max_aspect);
+        let density = bin_centre(d, p.density_bins, 0.0, r.max_density);
+        let mut params = r.params_at(width, height, density, self.base.object_size);
+        if let [family, walls, length, door, depth] = choice[FAMILY..] {
+            let s = &r.structure;
+            let bin = |i, lo, hi| bin_centre(i, p.structure_bins, lo, hi);
+            params.structure = Structure {
+                family: r.families.list()[family as usize],
+                walls: walls + 1,
+                wall_length: bin(length, s.min_wall_length, s.max_wall_length),
+                door: bin(door, s.min_door, s.max_door),
+                cup_depth: bin(depth, s.min_cup_depth, s.max_cup_depth),
+            };
+        }
+        params
     }
 
-    /// The density bin `level` falls in.
-    fn density_bin(&self, level: &Level) -> u32 {
-        let density = LevelParams::of_level(level).density(self.base.object_size);
+    /// The density bin of `squares` squares in `level`.
+    fn density_bin(&self, squares: usize, level: &Level) -> u32 {
+        let density = LevelParams {
+            obstacles: squares,
+            ..LevelParams::of_level(level)
+        }
+        .density(self.base.object_size);
         let bins = self.params.density_bins;
         let bin = (density / self.ranges.max_density * bins as f32).floor();
         (bin.max(0.0) as usize).min(bins - 1) as u32
@@ -219,20 +271,32 @@ impl LevelGenerator for Paired {
             .map(|_| normal(rng))
             .collect();
         let log_probs = self.adversary.log_probs(&noise, rows)?;
-        let heads = self.params.heads();
+        let heads = self.params.heads(&self.ranges);
         let mut choices = Vec::with_capacity(rows);
         let mut levels = Vec::with_capacity(rows);
         for row in &log_probs {
-            let mut choice = [0u32; 3];
             let mut start = 0;
-            for (k, &n) in heads.iter().enumerate() {
-                choice[k] = sample_log_probs(&row[start..start + n], rng);
-                start += n;
-            }
-            let asked = self.params_of(choice);
+            let mut choice: Vec<u32> = heads
+                .iter()
+                .map(|&n| {
+                    start += n;
+                    sample_log_probs(&row[start - n..start], rng)
+                })
+                .collect();
+            let asked = self.params_of(&choice);
             let level = place(asked, &self.base, rng)?;
-            if level.obstacles.len() < asked.obstacles {
-                choice[2] = self.density_bin(&level);
+            let squares = level.obstacles.iter().filter(|o| !o.is_wall()).count();
+            if squares < asked.obstacles {
+                choice[DENSITY] = self.density_bin(squares, &level);
+            }
+            // Walls dropped for want of room: credited as squares where it may ask for them.
+            let families = self.ranges.families.list();
+            let plain = families.iter().position(|&f| f == Family::Squares);
+            if let (Some(plain), Some(family)) = (plain, choice.get_mut(FAMILY))
+                && asked.structure.family != Family::Squares
+                && squares == level.obstacles.len()
+            {
+                *family = plain as u32;
             }
             levels.push(level);
             choices.push(choice);
@@ -324,6 +388,46 @@ mod tests {
     }
 
     #[test]
+    fn with_families_the_adversary_chooses_walls_and_learns_them() {
+        let ranges = ParamRanges {
+            families: "squares,rooms".parse().unwrap(),
+            ..ParamRanges::default()
+        };
+        let params = PairedParams {
+            learning_rate: 0.02,
+            ..PairedParams::default()
+        };
+        let mut rng = crate::sim::rng_from_seed(2);
+        let base = SimConfig::default();
+        let mut paired = Paired::new(params, ranges, base, 32, &mut rng).unwrap();
+        let walled = |step: &Step| {
+            step.levels()
+                .iter()
+                .filter(|l| l.obstacles.iter().any(|o| o.is_wall()))
+                .count() as f32
+                / 32.0
+        };
+        let mut step = paired.propose(&mut rng).unwrap();
+        let before = walled(&step);
+        assert!(step.levels().iter().all(|l| l.validate(32.0).is_ok()));
+        for _ in 0..100 {
+            let regret = step
+                .levels()
+                .iter()
+                .map(|l| l.obstacles.iter().filter(|o| o.is_wall()).count() as f32)
+                .collect();
+            let feedback = Feedback {
+                regret,
+                ..Feedback::default()
+            };
+            paired.observe(&step, &feedback, &mut rng).unwrap();
+            step = paired.propose(&mut rng).unwrap();
+        }
+        let after = walled(&step);
+        assert!(after > before + 0.2, "walled levels {before} → {after}");
+    }
+
+    #[test]
     fn regret_is_dcds_clipped_estimate() {
         let outcomes = |returns: &[(bool, f32)]| {
             let mut s = LevelScore::default();
@@ -366,7 +470,12 @@ mod tests {
                 choice[2]
             );
         }
-        let mean_bin = pending.choices.iter().map(|c| c[2] as f32).sum::<f32>() / 32.0;
+        let mean_bin = pending
+            .choices
+            .iter()
+            .map(|c| c[DENSITY] as f32)
+            .sum::<f32>()
+            / 32.0;
         assert!(
             mean_bin < 3.0,
             "the bins asked for, not those got: {mean_bin}"

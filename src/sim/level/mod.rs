@@ -66,6 +66,11 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
+    /// Longer than wide: a wall segment ([`structure`]) rather than a square.
+    pub fn is_wall(&self) -> bool {
+        self.w != self.h
+    }
+
     pub fn aabb(&self) -> Aabb {
         Aabb::from_center(Vec2::new(self.x, self.y), Vec2::new(self.w, self.h))
     }
