@@ -211,6 +211,7 @@ fn reports_and_figures_are_written_and_compared() {
             evaluate_grid(&config, &grid, &EvalOptions::default(), |_| Constant(a)).unwrap();
         let header = GridHeader {
             policy: name.into(),
+            grid: "thesis".into(),
             grid_seed: THESIS_GRID_SEED,
             levels_per_cell: 2,
             episodes_per_level: 1,

@@ -116,7 +116,6 @@ impl SandboxApp {
                         .add(egui::DragValue::new(&mut c.obstacles).range(0..=MAX_OBSTACLES))
                         .changed();
                     ui.end_row();
-                    world_changed |= structure_rows(ui, structure);
                     ui.label("Density");
                     let area = c.width * c.height;
                     let mut density =
@@ -141,6 +140,7 @@ impl SandboxApp {
                         world_changed = true;
                     }
                     ui.end_row();
+                    world_changed |= structure_rows(ui, structure);
                     ui.label("Object size");
                     world_changed |= ui
                         .add(
