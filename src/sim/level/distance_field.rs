@@ -4,12 +4,9 @@
 //!
 //! The flood is Dijkstra's over the eight neighbours of each node (a diagonal only where
 //! both nodes beside it are free, so it reaches exactly the nodes the feasibility check
-//! does), from every goal node at once. Between nodes the field is the shortest
-//! continuation through a nearby node, `D(n) + |p − n|`, so it is continuous and falls
-//! along every path to the target.
-
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+//! does), from every goal node at once, a diagonal costing 7/5 of a straight move.
+//! Between nodes the field is the shortest continuation through a nearby node,
+//! `D(n) + |p − n|`, so it is continuous and falls along every path to the target.
 
 use glam::Vec2;
 
@@ -20,6 +17,17 @@ use super::lattice::Lattice;
 /// The largest lattice flooded: a 4,000 px square world at [`PITCH`]. Larger worlds are
 /// flooded at a coarser pitch (a gap narrower than it may then read as closed).
 const MAX_FIELD_NODES: f64 = 1_000_000.0;
+/// The eight moves of the flood.
+const NEIGHBOURS: [(i32, i32); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
 /// Nodes either side of a point's cell that [`DistanceField::distance`] looks through: a
 /// drone flying clear of every obstacle has a free node within two pitches.
 const LOOKUP_RADIUS: i32 = 2;
@@ -49,51 +57,72 @@ impl DistanceField {
         }
         let lattice = Lattice::new(level, params.drone_size, pitch);
         let target = level.target_position();
-        let mut distance = vec![f32::INFINITY; lattice.len()];
-        // Distances are positive floats, whose bit patterns order as the numbers do; the
-        // index breaks ties, so the flood is the same on every run.
-        let mut queue = BinaryHeap::new();
-        for (index, d) in distance.iter_mut().enumerate() {
+        // Dial's algorithm: with integer costs (a straight move 5, a diagonal 7, √2 to
+        // 1 %) the open set is a ring of 8 buckets, one per cost mod 8, and the flood is
+        // linear. A binary heap of float costs took 1.1 ms to flood env 2.2 (400×320,
+        // 6,600 nodes), 91 % of a geodesic `bench sim --envs 64` in release, where the
+        // simulator steps 1.5 M times a second otherwise.
+        const STRAIGHT: u32 = 5;
+        const DIAGONAL: u32 = 7;
+        const BUCKETS: usize = DIAGONAL as usize + 1;
+        let mut cost = vec![u32::MAX; lattice.len()];
+        let mut buckets: [Vec<u32>; BUCKETS] = Default::default();
+        for (index, c) in cost.iter_mut().enumerate() {
             let node = lattice.node(index);
             if lattice.free(node.0, node.1)
                 && lattice.is_goal(node, target, params.drone_size, params.target_size)
             {
-                *d = 0.0;
-                queue.push(Reverse((0u32, index as u32)));
+                *c = 0;
+                buckets[0].push(index as u32);
             }
         }
-        let diagonal = pitch * std::f32::consts::SQRT_2;
-        while let Some(Reverse((bits, index))) = queue.pop() {
-            let d = f32::from_bits(bits);
-            if d > distance[index as usize] {
-                continue;
-            }
-            let (i, j) = lattice.node(index as usize);
-            for (di, dj) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
-                let (a, b) = (i + di, j + dj);
-                let straight = di == 0 || dj == 0;
-                if !lattice.free(a, b)
-                    || !(straight || (lattice.free(i + di, j) && lattice.free(i, j + dj)))
-                {
+        let mut pending: usize = buckets[0].len();
+        let mut at = 0u32;
+        while pending > 0 {
+            let bucket = std::mem::take(&mut buckets[at as usize % BUCKETS]);
+            pending -= bucket.len();
+            for &index in &bucket {
+                // A node queued again at a lower cost left its stale entry behind.
+                if cost[index as usize] != at {
                     continue;
                 }
-                let next = lattice.index(a, b);
-                let through = d + if straight { pitch } else { diagonal };
-                if through < distance[next] {
-                    distance[next] = through;
-                    queue.push(Reverse((through.to_bits(), next as u32)));
+                let (i, j) = lattice.node(index as usize);
+                for (di, dj) in NEIGHBOURS {
+                    let (a, b) = (i + di, j + dj);
+                    let straight = di == 0 || dj == 0;
+                    if !lattice.free(a, b)
+                        || !(straight || (lattice.free(i + di, j) && lattice.free(i, j + dj)))
+                    {
+                        continue;
+                    }
+                    let next = lattice.index(a, b);
+                    let through = at + if straight { STRAIGHT } else { DIAGONAL };
+                    if through < cost[next] {
+                        cost[next] = through;
+                        buckets[through as usize % BUCKETS].push(next as u32);
+                        pending += 1;
+                    }
                 }
             }
+            // Keep the bucket's allocation for the next round of costs.
+            let slot = &mut buckets[at as usize % BUCKETS];
+            if slot.is_empty() {
+                *slot = bucket;
+                slot.clear();
+            }
+            at += 1;
         }
+        let unit = pitch / STRAIGHT as f32;
+        let distance = cost
+            .into_iter()
+            .map(|c| {
+                if c == u32::MAX {
+                    f32::INFINITY
+                } else {
+                    c as f32 * unit
+                }
+            })
+            .collect();
         DistanceField { lattice, distance }
     }
 
