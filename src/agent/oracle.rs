@@ -27,10 +27,7 @@ struct Flight {
 impl Flight {
     fn new(level: &Level, drone: Drone, object_size: f32) -> Flight {
         let mut world = World::default();
-        world.clear(level.width, level.height, object_size);
-        for o in &level.obstacles {
-            world.insert(o);
-        }
+        world.index_level(level, object_size);
         Flight {
             level: level.clone(),
             world,

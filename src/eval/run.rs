@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use super::levels::{GridCell, NamedLevel};
+use super::levels::{GridCell, NamedLevel, THESIS_GRID_SEED};
 use super::report::{self, GridHeader, GridResults, Results, SuiteResults, Training};
 use super::runner::EvalOptions;
 use super::trajectory::Trajectory;
@@ -43,6 +43,19 @@ pub enum PolicySource<'a> {
 impl PolicySource<'_> {
     /// The name `quadseek eval --policy` takes for the oracle.
     pub const ORACLE: &'static str = "oracle";
+}
+
+impl<'a> EvalLevels<'a> {
+    /// The thesis grid of `cells` (drawn from [`THESIS_GRID_SEED`], squares), as the
+    /// experiments fly it.
+    pub fn thesis(cells: &'a [GridCell], levels_per_cell: u32) -> EvalLevels<'a> {
+        EvalLevels::Grid {
+            cells,
+            grid_seed: THESIS_GRID_SEED,
+            levels_per_cell,
+            family: Family::Squares,
+        }
+    }
 }
 
 /// One evaluation of a policy.

@@ -26,7 +26,6 @@ use crate::eval::{
     thesis_grid,
 };
 use crate::plot::{Heatmap, boxplot, heatmaps};
-use crate::sim::level::Family;
 use crate::sim::{EnvPreset, LevelSource, LidarMode, SimConfig, StateType};
 use crate::ued::runner::UED_CONFIG_FILE;
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
@@ -284,12 +283,7 @@ fn evaluate_on_grid(
     let eval = RunEval {
         policy,
         name: name.to_owned(),
-        levels: EvalLevels::Grid {
-            cells: grid,
-            grid_seed: THESIS_GRID_SEED,
-            levels_per_cell: experiment.levels_per_cell,
-            family: Family::Squares,
-        },
+        levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
         options: EvalOptions {
             threads: experiment.threads,
             ..EvalOptions::default()

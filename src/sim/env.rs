@@ -387,11 +387,7 @@ impl Env {
 
     /// Indexes a fixed level's obstacles; the level was validated when it was handed over.
     fn install(&mut self) {
-        self.world
-            .clear(self.level.width, self.level.height, self.config.object_size);
-        for o in &self.level.obstacles {
-            self.world.insert(o);
-        }
+        self.world.index_level(&self.level, self.config.object_size);
     }
 
     /// The check every generated level passes once its obstacles are in the world: the

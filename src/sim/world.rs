@@ -17,7 +17,7 @@
 use glam::Vec2;
 
 use super::geometry::{Aabb, cell_index};
-use super::level::{Obstacle, obstacle_fits};
+use super::level::{Level, Obstacle, obstacle_fits};
 
 const NONE: u32 = u32::MAX;
 
@@ -149,6 +149,14 @@ impl World {
 
     pub fn len(&self) -> usize {
         self.min_x.len()
+    }
+
+    /// Empties the world and indexes `level`'s obstacles, reusing the storage.
+    pub fn index_level(&mut self, level: &Level, object_size: f32) {
+        self.clear(level.width, level.height, object_size);
+        for o in &level.obstacles {
+            self.insert(o);
+        }
     }
 
     /// Adds an obstacle. One that does not fit (see [`obstacle_fits`]) is stored all the

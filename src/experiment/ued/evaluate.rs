@@ -11,9 +11,8 @@ use crate::agent::checkpoint::POLICY_FILE;
 use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
 use crate::eval::report::{GridResults, SuiteResults, Training};
-use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run};
+use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, evaluate_run};
 use crate::fsutil::read_json;
-use crate::sim::level::Family;
 use crate::ued::runner::UED_METRICS_FILE;
 use crate::ued::{Method, UedRow, read_ued_metrics};
 
@@ -175,12 +174,7 @@ fn grid_and_suite(
         &RunEval {
             policy,
             name: name.to_owned(),
-            levels: EvalLevels::Grid {
-                cells: grid,
-                grid_seed: THESIS_GRID_SEED,
-                levels_per_cell: experiment.levels_per_cell,
-                family: Family::Squares,
-            },
+            levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
             options: options(experiment),
             out: &out("eval"),
         },
