@@ -8,8 +8,8 @@ use common::scratch;
 use quadseek::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, load_tensors};
 use quadseek::agent::metrics::read_metrics;
 use quadseek::agent::{
-    ActionMode, Algorithm, Budget, Control, Diverged, MetricsRow, Policy, RunConfig, TrainConfig,
-    Trainer, load_policy,
+    ActionMode, Algorithm, Budget, Control, Diverged, MetricsRow, Policy, Recurrent, RunConfig,
+    TrainConfig, Trainer, load_policy,
 };
 use quadseek::eval::evaluate_env;
 use quadseek::sim::level::{DroneStart, TargetSpec};
@@ -105,8 +105,20 @@ fn deterministic_part(rows: &[MetricsRow]) -> Vec<MetricsRow> {
 
 #[test]
 fn resume_continues_bit_identically() {
-    for algorithm in [Algorithm::Ppo, Algorithm::Dqn] {
+    let gru = Some(Recurrent::Gru { units: 8 });
+    for (algorithm, recurrent) in [
+        (Algorithm::Ppo, None),
+        (Algorithm::Dqn, None),
+        // The in-flight hidden states travel in the checkpoint.
+        (Algorithm::Ppo, gru),
+        (Algorithm::A2c, gru),
+    ] {
         let mut run = tiny_run(algorithm, 7);
+        run.train.recurrent = recurrent;
+        let algorithm = format!(
+            "{algorithm}{}",
+            if recurrent.is_some() { "-gru" } else { "" }
+        );
         run.env = LevelSource::Generated; // random levels: the environments' state must travel too
         run.train.learning_starts = 500;
         run.train.replay_size = 2_000;
@@ -228,4 +240,67 @@ fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
     policy.act(&[0.5; 12], ActionMode::Greedy, &mut actions);
     assert!(actions[0] < 12);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_recurrent_policy_carries_its_memory_and_its_layout_is_checked() {
+    let dir = scratch("recurrent-policy");
+    let mut run = tiny_run(Algorithm::Ppo, 4);
+    run.train.recurrent = Some(Recurrent::Gru { units: 8 });
+    let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
+    trainer.train(steps(512), &mut never_stop).unwrap();
+
+    // The trained policy and the one loaded from its files act alike, step by step, and
+    // forget on a new episode.
+    let mut live = trainer.policy().unwrap();
+    let (_, mut loaded) = load_policy(&dir, Some(&run.sim), 0).unwrap();
+    let mut env = Env::from_level(run.sim.clone(), tiny_level()).unwrap();
+    for policy in [&mut live, &mut loaded] {
+        policy.begin_episode(0, &env);
+        assert_eq!(policy.memory_norm(), Some(0.0));
+    }
+    let (mut a, mut b) = ([0], [0]);
+    let mut probabilities = [[0.0; 12]; 2];
+    for _ in 0..20 {
+        live.probabilities(env.observation(), &mut probabilities[0]);
+        live.act(env.observation(), ActionMode::Greedy, &mut a);
+        loaded.act(env.observation(), ActionMode::Greedy, &mut b);
+        assert_eq!(a, b);
+        if env.step(a[0]).unwrap().info.outcome.done() {
+            break;
+        }
+    }
+    assert_eq!(live.memory_norm(), loaded.memory_norm());
+    assert!(live.memory_norm().unwrap() > 0.0, "the state moved");
+    // Peeking at the distribution does not advance the memory.
+    let norm = live.memory_norm();
+    live.probabilities(env.observation(), &mut probabilities[1]);
+    assert_eq!(live.memory_norm(), norm);
+    live.begin_episode(0, &env);
+    assert_eq!(live.memory_norm(), Some(0.0));
+
+    // A config that no longer describes the network is refused, naming what to check.
+    let config = dir.join("config.json");
+    let text = std::fs::read_to_string(&config).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json["train"].as_object_mut().unwrap().remove("recurrent");
+    std::fs::write(&config, json.to_string()).unwrap();
+    let err = format!("{:#}", load_policy(&dir, None, 0).unwrap_err());
+    assert!(
+        err.contains("train.recurrent") && err.contains("policy.safetensors"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn dqn_refuses_a_recurrent_core() {
+    let mut run = tiny_run(Algorithm::Dqn, 0);
+    run.train.recurrent = Some(Recurrent::Gru { units: 8 });
+    let err = run.train.validate().unwrap_err();
+    assert_eq!(err.field, "train.recurrent");
+    assert!(err.to_string().contains("ppo or a2c"), "{err}");
+    let dir = scratch("recurrent-dqn");
+    assert!(Trainer::new(run, &dir).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -254,6 +254,56 @@ fn a_bad_policy_file_is_a_message_in_the_panel() {
     assert!(notice.text.contains("/no/such/run"), "{}", notice.text);
 }
 
+#[test]
+fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
+    use quadseek::agent::{Control, MetricsRow, Policy, Recurrent, Trainer};
+    use quadseek::app::sandbox::Pilot;
+    let dir = scratch("recurrent-playback");
+    let train = TrainConfig {
+        recurrent: Some(Recurrent::Gru { units: 8 }),
+        ..small_ppo()
+    };
+    let run = RunConfig::new(0, LevelSource::Level(level()), sim(), train);
+    let budget = Budget {
+        env_steps: Some(512),
+        ..Budget::default()
+    };
+    Trainer::new(run, &dir)
+        .unwrap()
+        .train(budget, &mut |_: &MetricsRow| Control::Continue)
+        .unwrap();
+
+    let mut sandbox = Sandbox::new(sim(), 3).unwrap();
+    sandbox.load_level(level()).unwrap();
+    sandbox.load_policy(&dir).unwrap();
+    let norm = |s: &Sandbox| match &s.pilot {
+        Pilot::Policy(p) => p.policy.memory_norm().expect("a recurrent policy"),
+        Pilot::Keyboard => panic!("the policy is loaded"),
+    };
+    assert_eq!(norm(&sandbox), 0.0);
+    sandbox.policy_step().unwrap().expect("a step");
+    assert!(norm(&sandbox) > 0.0, "the memory moved");
+    // R: a new episode, a fresh memory.
+    sandbox.reset().unwrap();
+    assert_eq!(norm(&sandbox), 0.0);
+    // An episode that ends starts the next one with a fresh memory too.
+    sandbox.auto_reset = true;
+    let episodes = sandbox.episodes;
+    while sandbox.episodes == episodes {
+        sandbox.policy_step().unwrap().expect("a step");
+    }
+    assert_eq!(norm(&sandbox), 0.0);
+    sandbox.policy_step().unwrap().expect("a step");
+
+    // The readings show the memory's norm.
+    let app = SandboxApp::new(sandbox);
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    h.run();
+    use egui_kittest::kittest::Queryable;
+    assert!(h.query_by_label_contains("memory |h|").is_some());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
     let mut train = TrainConfig::defaults(Algorithm::Ppo);
     train.envs = 8;

@@ -381,18 +381,20 @@ fn render_rejects_bad_input_by_name() {
 
 #[test]
 fn shipped_levels_load_and_are_feasible() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/levels");
-    let mut count = 0;
-    for entry in std::fs::read_dir(dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "json") {
-            continue; // the suite's README
+    for (folder, levels) in [("assets/levels", 17), ("assets/levels_held_out", 3)] {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
+        let mut count = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "json") {
+                continue; // the suite's README
+            }
+            let level = Level::load(&path, 32.0).unwrap();
+            assert!(feasible(&level), "{}", path.display());
+            count += 1;
         }
-        let level = Level::load(&path, 32.0).unwrap();
-        assert!(feasible(&level), "{}", path.display());
-        count += 1;
+        assert_eq!(count, levels, "{folder}");
     }
-    assert_eq!(count, 14);
 }
 
 #[test]
@@ -840,6 +842,26 @@ fn experiment_ued_compares_every_method() {
     let sampled = out.join("suite_sampled/sfl-s0/results.json");
     let sampled = std::fs::read_to_string(sampled).unwrap();
     assert!(sampled.contains("\"episodes\": 2"), "{sampled}");
+    // A recurrent protagonist beside the feedforward one.
+    let o = tiny(&[
+        "--resume",
+        "--methods",
+        "dr",
+        "--agents",
+        "feedforward,gru:8",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let both = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        both.contains("| dr |") && both.contains("| dr (gru:8) |") && both.contains("side by side"),
+        "{both}"
+    );
+    let recurrent = out.join("runs/dr-gru8-s0/protagonist/config.json");
+    let recurrent = std::fs::read_to_string(recurrent).unwrap();
+    assert!(recurrent.contains("\"gru\""), "{recurrent}");
+    let o = quadseek(&["experiment", "ued", "--out", "x", "--agents", "lstm:8"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("feedforward"), "{}", stderr(&o));
     let o = quadseek(&["experiment", "ued", "--out", "x", "--methods", "sfl,bogus"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("bogus"), "{}", stderr(&o));

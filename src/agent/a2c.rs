@@ -22,8 +22,8 @@ impl RolloutUpdate for A2c {
         train: &TrainConfig,
         _: &mut SimRng,
     ) -> Result<Losses> {
-        let rows: Vec<usize> = (0..rollout.steps * rollout.envs).collect();
-        let batch = Batch::gather(rollout, &rows)?;
+        let envs: Vec<usize> = (0..rollout.envs).collect();
+        let batch = Batch::envs(rollout, &envs)?;
         let (loss, losses) = A2c::loss(net, &batch, train)?;
         if losses.non_finite {
             return Ok(losses);

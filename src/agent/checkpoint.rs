@@ -13,8 +13,10 @@ use anyhow::{Context, Result, bail};
 use candle_core::{DType, Device, Tensor};
 
 use super::config::{Algorithm, RunConfig};
-use super::mlp::{Mlp, MlpWeights};
-use super::policy::{MlpPolicy, OutputKind};
+use super::learner::ActingNet;
+use super::mlp::Mlp;
+use super::policy::{NetworkPolicy, OutputKind};
+use super::recurrent_core::RecurrentCore;
 use crate::sim::SimConfig;
 
 pub const CONFIG_FILE: &str = "config.json";
@@ -55,6 +57,25 @@ pub fn load_tensors(path: &Path) -> Result<HashMap<String, Tensor>> {
             path.display()
         )
     })
+}
+
+/// The tensor `name` of a loaded file; missing, an error naming it.
+pub fn named<'a>(tensors: &'a HashMap<String, Tensor>, name: &str) -> Result<&'a Tensor> {
+    tensors
+        .get(name)
+        .ok_or_else(|| anyhow::anyhow!("tensor `{name}` is missing"))
+}
+
+/// Checks that tensor `name` is f32 of shape `dims`.
+pub fn check_shape(name: &str, t: &Tensor, dims: &[usize]) -> Result<()> {
+    if t.dims() != dims || t.dtype() != DType::F32 {
+        bail!(
+            "tensor `{name}` has shape {:?} ({:?}), expected {dims:?} (f32)",
+            t.dims(),
+            t.dtype(),
+        );
+    }
+    Ok(())
 }
 
 /// A JSON string as a `u8` tensor, to travel inside a safetensors file.
@@ -127,7 +148,7 @@ pub fn load_policy(
     dir: &Path,
     sim: Option<&SimConfig>,
     seed: u64,
-) -> Result<(RunConfig, MlpPolicy)> {
+) -> Result<(RunConfig, NetworkPolicy)> {
     let run = read_config(dir)?;
     if let Some(sim) = sim {
         let layout = sim.observation_layout();
@@ -148,13 +169,33 @@ pub fn load_policy(
             );
         }
     }
-    let tensors = load_tensors(&dir.join(POLICY_FILE))?;
-    let widths = run.train.widths(run.observation_size, run.action_count);
+    let path = dir.join(POLICY_FILE);
+    let tensors = load_tensors(&path)?;
+    let (o, a) = (run.observation_size, run.action_count);
     let mut rng = crate::sim::rng_from_seed(0);
-    let net = Mlp::init(&widths, 1.0, &mut rng)?;
-    net.load_named(policy_prefix(run.train.algorithm), &tensors)
-        .with_context(|| format!("in {}", dir.join(POLICY_FILE).display()))?;
-    let weights: MlpWeights = net.weights()?;
-    let kind = OutputKind::of(run.train.algorithm);
-    Ok((run, MlpPolicy::new(weights, kind, seed)))
+    let (core, head) = match run.train.recurrent {
+        None => (None, Mlp::init(&run.train.widths(o, a), 1.0, &mut rng)?),
+        Some(recurrent) => {
+            let units = recurrent.units();
+            let core = RecurrentCore::init(o, &run.train.hidden, units, &mut rng)?;
+            (Some(core), Mlp::init(&[units, a], 1.0, &mut rng)?)
+        }
+    };
+    let net = ActingNet {
+        core: core.as_ref(),
+        head: &head,
+    };
+    let prefix = policy_prefix(run.train.algorithm);
+    head.load_named(prefix, &tensors)
+        .and_then(|()| core.iter().try_for_each(|core| core.load_named(&tensors)))
+        .with_context(|| {
+            format!(
+                "in {} (does its `config.json`, `train.hidden` {:?} and `train.recurrent` {}, describe it?)",
+                path.display(),
+                run.train.hidden,
+                run.train.recurrent.map_or("none".to_owned(), |r| r.to_string())
+            )
+        })?;
+    let policy = net.policy(OutputKind::of(run.train.algorithm), seed)?;
+    Ok((run, policy))
 }

@@ -43,6 +43,46 @@ impl std::fmt::Display for Algorithm {
     }
 }
 
+/// The memory of a recurrent agent (`--recurrent gru:64`): a GRU of that many units between
+/// the encoder and the heads of A2C and PPO ([`super::recurrent_core`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Recurrent {
+    Gru { units: usize },
+}
+
+impl Recurrent {
+    pub fn units(self) -> usize {
+        match self {
+            Recurrent::Gru { units } => units,
+        }
+    }
+}
+
+impl std::str::FromStr for Recurrent {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let units = s
+            .strip_prefix("gru:")
+            .and_then(|u| u.parse::<usize>().ok())
+            .filter(|u| (1..=MAX_WIDTH).contains(u));
+        match units {
+            Some(units) => Ok(Recurrent::Gru { units }),
+            None => Err(format!(
+                "recurrent core: expected `gru:UNITS` with 1 to {MAX_WIDTH} units (e.g. `gru:64`), got `{s}`"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Recurrent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Recurrent::Gru { units } => write!(f, "gru:{units}"),
+        }
+    }
+}
+
 /// Every hyper-parameter of a run. Each algorithm has its own defaults
 /// ([`TrainConfig::defaults`]); fields an algorithm does not use are ignored by it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -51,8 +91,12 @@ pub struct TrainConfig {
     pub algorithm: Algorithm,
     /// Parallel environments.
     pub envs: usize,
-    /// Hidden layer widths of every network (the thesis: one layer of 32).
+    /// Hidden layer widths of every network (the thesis: one layer of 32); a recurrent
+    /// agent's encoder.
     pub hidden: Vec<usize>,
+    /// A recurrent core between the encoder and the heads (A2C and PPO); none by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recurrent: Option<Recurrent>,
     pub gamma: f32,
     /// Rewards are multiplied by this before learning (metrics keep the raw ones). The
     /// thesis's ±50 and per-step penalties give value errors in the thousands, whose
@@ -145,6 +189,7 @@ impl TrainConfig {
             algorithm,
             envs: 64,
             hidden: vec![32],
+            recurrent: None,
             gamma: 0.99,
             reward_scale: 0.02,
             learning_rate: 2.5e-4,
@@ -229,6 +274,21 @@ impl TrainConfig {
                 )
             },
         )?;
+        if let Some(core) = self.recurrent {
+            ConfigError::check(self.algorithm != Algorithm::Dqn, "train.recurrent", || {
+                "DQN learns from single transitions drawn from its replay buffer, which carry no \
+                 hidden state: use --algorithm ppo or a2c with --recurrent"
+                    .to_owned()
+            })?;
+            ConfigError::count("train.recurrent", core.units() as u64, MAX_WIDTH as u64)?;
+            // Minibatches split envs, never time steps.
+            ConfigError::check(self.minibatches <= self.envs, "train.minibatches", || {
+                format!(
+                    "a recurrent agent's minibatches split the {} envs, so there can be at most {} of them",
+                    self.envs, self.envs
+                )
+            })?;
+        }
         ConfigError::check(self.gamma > 0.0 && self.gamma <= 1.0, "train.gamma", || {
             format!("must be in (0, 1], got {}", self.gamma)
         })?;

@@ -12,7 +12,7 @@ use rand::RngExt;
 use super::adam::Adam;
 use super::config::TrainConfig;
 use super::experience::Experience;
-use super::learner::{Learner, LearnerState, Losses};
+use super::learner::{ActingNet, Learner, LearnerState, Losses};
 use super::mlp::Mlp;
 use super::policy::argmax;
 use crate::sim::SimRng;
@@ -223,8 +223,11 @@ impl Learner for Dqn {
         Ok(total)
     }
 
-    fn acting_net(&self) -> &Mlp {
-        &self.q
+    fn acting_net(&self) -> ActingNet<'_> {
+        ActingNet {
+            core: None,
+            head: &self.q,
+        }
     }
 
     fn save(&self) -> Result<(Vec<(String, Tensor)>, LearnerState)> {

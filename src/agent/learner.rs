@@ -14,7 +14,9 @@ use super::dqn::Dqn;
 use super::experience::Experience;
 use super::mlp::Mlp;
 use super::on_policy::OnPolicy;
+use super::policy::{NetworkPolicy, OutputKind};
 use super::ppo::Ppo;
+use super::recurrent_core::RecurrentCore;
 use super::rollout::Rollout;
 use crate::sim::SimRng;
 
@@ -43,7 +45,10 @@ pub trait Learner {
     fn update(&mut self, exp: &mut Experience, train: &TrainConfig, learn: bool) -> Result<Losses>;
 
     /// The network that picks the actions, saved as `policy.safetensors`.
-    fn acting_net(&self) -> &Mlp;
+    fn acting_net(&self) -> ActingNet<'_>;
+
+    /// Forgets what a recurrent agent remembers (its envs start fresh episodes).
+    fn reset_memory(&mut self) {}
 
     /// The rollout of the last update (A2C and PPO), which curricula score levels from.
     fn last_rollout(&self) -> Option<&Rollout> {
@@ -56,6 +61,29 @@ pub trait Learner {
 
     /// Restores what [`Learner::save`] wrote.
     fn load(&mut self, tensors: &HashMap<String, Tensor>, state: &LearnerState) -> Result<()>;
+}
+
+/// The network that acts: a recurrent agent's core, if any, and the head (or whole MLP)
+/// that turns its features into action logits or values.
+pub struct ActingNet<'a> {
+    pub core: Option<&'a RecurrentCore>,
+    pub head: &'a Mlp,
+}
+
+impl ActingNet<'_> {
+    /// The tensors of `policy.safetensors`: the core's (`encoder.*`, `gru.*`) and the
+    /// head's under `prefix` (`actor` or `q`).
+    pub fn named_tensors(&self, prefix: &str) -> Vec<(String, Tensor)> {
+        let mut tensors = self.head.named_tensors(prefix);
+        tensors.extend(self.core.iter().flat_map(|core| core.named_tensors()));
+        tensors
+    }
+
+    /// A plain copy to act with, one observation at a time.
+    pub fn policy(&self, kind: OutputKind, seed: u64) -> candle_core::Result<NetworkPolicy> {
+        let core = self.core.map(RecurrentCore::weights).transpose()?;
+        Ok(NetworkPolicy::new(self.head.weights()?, core, kind, seed))
+    }
 }
 
 /// A fresh learner of `train.algorithm`, its weights drawn from `rng`.

@@ -9,6 +9,7 @@
 use candle_core::{DType, Device, Tensor, Var};
 use rand::RngExt;
 
+use super::checkpoint::{check_shape, named};
 use crate::sim::SimRng;
 
 /// Layer widths from input to output, e.g. `[12, 32, 12]`.
@@ -105,22 +106,13 @@ impl Mlp {
         tensors: &std::collections::HashMap<String, Tensor>,
     ) -> anyhow::Result<()> {
         for (name, var) in self.named_vars(prefix) {
-            let t = tensors
-                .get(&name)
-                .ok_or_else(|| anyhow::anyhow!("tensor `{name}` is missing"))?;
+            let t = named(tensors, &name)?;
             let t = if name.ends_with(".bias") && t.rank() == 1 {
                 &t.unsqueeze(0)?
             } else {
                 t
             };
-            if t.dims() != var.dims() || t.dtype() != DType::F32 {
-                anyhow::bail!(
-                    "tensor `{name}` has shape {:?} ({:?}), expected {:?} (f32)",
-                    t.dims(),
-                    t.dtype(),
-                    var.dims()
-                );
-            }
+            check_shape(&name, t, var.dims())?;
             var.set(t)?;
         }
         Ok(())

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::Algorithm;
 use super::mlp::MlpWeights;
+use super::recurrent_core::CoreWeights;
 use crate::sim::{Env, SimRng};
 
 /// How a policy turns its output into an action (eq. 4.5 of the thesis).
@@ -37,12 +38,19 @@ pub trait Policy: Send {
     fn action_count(&self) -> usize;
     /// Told before the first action of each episode of observation row `row`, with that
     /// row's environment at the episode's start. A memoryless policy ignores it; a
-    /// privileged one ([`super::Oracle`]) reads the level there.
+    /// recurrent one forgets that row's hidden state; a privileged one
+    /// ([`super::Oracle`]) reads the level there.
     fn begin_episode(&mut self, _row: usize, _env: &Env) {}
-    /// The action distribution for one observation (`action_count` probabilities).
+    /// The action distribution for one observation (`action_count` probabilities), of row
+    /// 0; a recurrent policy reads its memory without advancing it.
     fn probabilities(&mut self, obs: &[f32], out: &mut [f32]);
-    /// One action per observation row of `obs`.
+    /// One action per observation row of `obs`; a recurrent policy advances each row's
+    /// memory by its observation.
     fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [u32]);
+    /// The Euclidean norm of row 0's hidden state, for a policy that has one.
+    fn memory_norm(&self) -> Option<f32> {
+        None
+    }
 }
 
 /// What the network's outputs mean.
@@ -65,12 +73,15 @@ impl OutputKind {
     }
 }
 
-/// A policy over a hand-written MLP forward pass: one observation at a time (evaluation,
-/// the app), where it is 6.8× faster than a candle forward of batch 1 (`quadseek bench
-/// policy --batch 1`). Training acts on all environments at once through candle instead.
+/// A trained network as a policy, over hand-written forward passes: one observation at a
+/// time (evaluation, the app), where it is 6.8× faster than a candle forward of batch 1
+/// (`quadseek bench policy --batch 1`). Training acts on all environments at once through
+/// candle instead. A recurrent network keeps a hidden state per observation row.
 #[derive(Debug, Clone)]
-pub struct MlpPolicy {
+pub struct NetworkPolicy {
+    /// The whole MLP, or a recurrent network's head over its hidden state.
     net: MlpWeights,
+    memory: Option<Memory>,
     kind: OutputKind,
     /// Exploration rate of sampled Q-value actions (DQN's final ε).
     epsilon: f32,
@@ -79,11 +90,44 @@ pub struct MlpPolicy {
     probs: Vec<f32>,
 }
 
-impl MlpPolicy {
-    pub fn new(net: MlpWeights, kind: OutputKind, seed: u64) -> MlpPolicy {
+/// A recurrent policy's core and each observation row's hidden state.
+#[derive(Debug, Clone)]
+struct Memory {
+    core: CoreWeights,
+    /// Row-major, `units` per row; grown to the rows seen.
+    states: Vec<f32>,
+    /// Row 0's state advanced by [`Policy::probabilities`], which does not keep it.
+    preview: Vec<f32>,
+}
+
+impl Memory {
+    /// The span of row `row`'s hidden state in `states`, grown (with zeros) to hold it.
+    fn row(&mut self, row: usize) -> std::ops::Range<usize> {
+        let units = self.core.units();
+        let span = row * units..(row + 1) * units;
+        if self.states.len() < span.end {
+            self.states.resize(span.end, 0.0);
+        }
+        span
+    }
+}
+
+impl NetworkPolicy {
+    pub fn new(
+        net: MlpWeights,
+        core: Option<CoreWeights>,
+        kind: OutputKind,
+        seed: u64,
+    ) -> NetworkPolicy {
         let n = net.output_size();
-        MlpPolicy {
+        let memory = core.map(|core| Memory {
+            preview: vec![0.0; core.units()],
+            states: Vec::new(),
+            core,
+        });
+        NetworkPolicy {
             net,
+            memory,
             kind,
             epsilon: 0.05,
             rng: crate::sim::rng_from_seed(seed),
@@ -93,16 +137,40 @@ impl MlpPolicy {
     }
 
     /// The same network with its own sampling stream (one per evaluation episode).
-    pub fn with_seed(&self, seed: u64) -> MlpPolicy {
-        MlpPolicy {
+    pub fn with_seed(&self, seed: u64) -> NetworkPolicy {
+        NetworkPolicy {
             rng: crate::sim::rng_from_seed(seed),
             ..self.clone()
         }
     }
 
-    /// Acts on one observation.
-    pub fn act_one(&mut self, obs: &[f32], mode: ActionMode) -> u32 {
-        self.net.forward(obs, &mut self.outputs);
+    /// Whether the network has a memory (`--recurrent`).
+    pub fn is_recurrent(&self) -> bool {
+        self.memory.is_some()
+    }
+
+    /// The network's outputs for observation row `row`, into `self.outputs`; with `keep`,
+    /// a recurrent network's hidden state of that row advances.
+    fn forward(&mut self, row: usize, obs: &[f32], keep: bool) {
+        match &mut self.memory {
+            None => self.net.forward(obs, &mut self.outputs),
+            Some(memory) => {
+                let span = memory.row(row);
+                let state = if keep {
+                    &mut memory.states[span]
+                } else {
+                    memory.preview.copy_from_slice(&memory.states[span]);
+                    &mut memory.preview[..]
+                };
+                memory.core.step(obs, state);
+                self.net.forward(state, &mut self.outputs);
+            }
+        }
+    }
+
+    /// Acts on observation row `row`.
+    fn act_row(&mut self, row: usize, obs: &[f32], mode: ActionMode) -> u32 {
+        self.forward(row, obs, true);
         match (self.kind, mode) {
             (_, ActionMode::Greedy) => argmax(&self.outputs),
             (OutputKind::Logits, ActionMode::Sample) => {
@@ -120,17 +188,27 @@ impl MlpPolicy {
     }
 }
 
-impl Policy for MlpPolicy {
+impl Policy for NetworkPolicy {
     fn observation_size(&self) -> usize {
-        self.net.input_size()
+        match &self.memory {
+            Some(memory) => memory.core.input_size(),
+            None => self.net.input_size(),
+        }
     }
 
     fn action_count(&self) -> usize {
         self.net.output_size()
     }
 
+    fn begin_episode(&mut self, row: usize, _env: &Env) {
+        if let Some(memory) = &mut self.memory {
+            let span = memory.row(row);
+            memory.states[span].fill(0.0);
+        }
+    }
+
     fn probabilities(&mut self, obs: &[f32], out: &mut [f32]) {
-        self.net.forward(obs, &mut self.outputs);
+        self.forward(0, obs, false);
         match self.kind {
             OutputKind::Logits => {
                 softmax(&self.outputs, out);
@@ -146,9 +224,15 @@ impl Policy for MlpPolicy {
 
     fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [u32]) {
         let size = self.observation_size();
-        for (row, action) in obs.chunks_exact(size).zip(actions) {
-            *action = self.act_one(row, mode);
+        for (row, (obs, action)) in obs.chunks_exact(size).zip(actions).enumerate() {
+            *action = self.act_row(row, obs, mode);
         }
+    }
+
+    fn memory_norm(&self) -> Option<f32> {
+        let memory = self.memory.as_ref()?;
+        let state = memory.states.get(..memory.core.units()).unwrap_or(&[]);
+        Some(state.iter().map(|v| v * v).sum::<f32>().sqrt())
     }
 }
 

@@ -24,7 +24,14 @@ impl RolloutUpdate for Ppo {
         train: &TrainConfig,
         rng: &mut SimRng,
     ) -> Result<Losses> {
-        let n = rollout.steps * rollout.envs;
+        // A feedforward agent's minibatches are rollout rows; a recurrent agent's are whole
+        // env sequences, so that its hidden state can be replayed through them.
+        let recurrent = rollout.hidden_size > 0;
+        let n = if recurrent {
+            rollout.envs
+        } else {
+            rollout.steps * rollout.envs
+        };
         let mut order: Vec<usize> = (0..n).collect();
         let size = n / train.minibatches;
         let mut total = Losses::default();
@@ -34,8 +41,12 @@ impl RolloutUpdate for Ppo {
                 shuffle(&mut order, rng);
             }
             for chunk in order.chunks_exact(size) {
-                let mut batch = Batch::gather(rollout, chunk)?;
-                if chunk.len() > 1 {
+                let mut batch = if recurrent {
+                    Batch::envs(rollout, chunk)?
+                } else {
+                    Batch::gather(rollout, chunk)?
+                };
+                if batch.advantages.len() > 1 {
                     normalise(&mut batch.advantages);
                 }
                 let (loss, losses) = Ppo::loss(net, &batch, train)?;
@@ -190,5 +201,123 @@ mod tests {
             }
         }
         assert_eq!(checked, 24);
+    }
+
+    /// The memory test: a cue shown only on an episode's first step says which of two
+    /// actions pays on its last, and the steps between show nothing. A feedforward policy
+    /// sees the same observation at the decision whatever the cue was, so no more than
+    /// half its greedy episodes can succeed; a GRU agent learns to carry the cue.
+    fn cue_task_success(recurrent: Option<crate::agent::Recurrent>) -> f64 {
+        use crate::agent::Policy;
+        use crate::agent::policy::{OutputKind, sample_log_probs};
+        use candle_core::D;
+        use candle_nn::ops::log_softmax;
+        const LENGTH: usize = 4;
+        let observe = |cue: usize, t: usize| -> [f32; 3] {
+            match t {
+                0 => [(cue == 0) as u8 as f32, (cue == 1) as u8 as f32, 0.0],
+                t if t == LENGTH - 1 => [0.0, 0.0, 1.0],
+                _ => [0.0; 3],
+            }
+        };
+        let config = TrainConfig {
+            envs: 16,
+            rollout_steps: 16,
+            hidden: vec![16],
+            recurrent,
+            learning_rate: 3e-3,
+            gamma: 0.99,
+            reward_scale: 1.0,
+            ..TrainConfig::defaults(Algorithm::Ppo)
+        };
+        let mut rng = crate::sim::rng_from_seed(21);
+        let mut net = ActorCritic::new(&config, 3, 2, &mut rng).unwrap();
+        let (envs, steps) = (config.envs, config.rollout_steps);
+        let units = recurrent.map_or(0, |r| r.units());
+        let mut rollout = Rollout::new(steps, envs, 3).with_memory(units);
+        let mut hidden = vec![0.0; envs * units];
+        let mut cues: Vec<usize> = (0..envs).map(|_| rng.random_range(0..2)).collect();
+        for _ in 0..300 {
+            rollout.initial_hidden.copy_from_slice(&hidden);
+            for t in 0..=steps {
+                let phase = t % LENGTH;
+                for (i, &cue) in cues.iter().enumerate() {
+                    let row = (t * envs + i) * 3;
+                    rollout.obs[row..row + 3].copy_from_slice(&observe(cue, phase));
+                }
+                let x = Tensor::from_slice(rollout.obs_at(t), (envs, 3), &Device::Cpu).unwrap();
+                let features = net.features(x, &hidden).unwrap();
+                let values = net
+                    .critic
+                    .forward(&features)
+                    .unwrap()
+                    .flatten_all()
+                    .unwrap();
+                let values = values.to_vec1::<f32>().unwrap();
+                rollout.values[t * envs..(t + 1) * envs].copy_from_slice(&values);
+                if t == steps {
+                    break;
+                }
+                if units > 0 {
+                    hidden = features.flatten_all().unwrap().to_vec1().unwrap();
+                }
+                let logits = net.actor.forward(&features).unwrap();
+                let log_probs = log_softmax(&logits, D::Minus1)
+                    .unwrap()
+                    .to_vec2::<f32>()
+                    .unwrap();
+                for (i, row) in log_probs.iter().enumerate() {
+                    let k = t * envs + i;
+                    let action = sample_log_probs(row, &mut rng);
+                    let done = phase == LENGTH - 1;
+                    rollout.actions[k] = action;
+                    rollout.log_probs[k] = row[action as usize];
+                    rollout.dones[k] = done;
+                    rollout.rewards[k] = if done && action as usize == cues[i] {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    if done {
+                        cues[i] = rng.random_range(0..2);
+                        hidden[i * units..(i + 1) * units].fill(0.0);
+                    }
+                }
+            }
+            rollout.compute_advantages(config.gamma, config.gae_lambda);
+            let losses = Ppo.learn(&mut net, &rollout, &config, &mut rng).unwrap();
+            assert!(!losses.non_finite);
+        }
+        // Greedy episodes of the plain policy, as evaluation flies them.
+        let mut policy = net.acting_net().policy(OutputKind::Logits, 0).unwrap();
+        let env = crate::sim::Env::new(
+            crate::sim::SimConfig::default(),
+            crate::sim::LevelSource::Generated,
+            0,
+        )
+        .unwrap();
+        let mut successes = 0;
+        for episode in 0..200 {
+            let cue = episode % 2;
+            policy.begin_episode(0, &env);
+            let mut action = [0];
+            for t in 0..LENGTH {
+                policy.act(
+                    &observe(cue, t),
+                    crate::agent::ActionMode::Greedy,
+                    &mut action,
+                );
+            }
+            successes += usize::from(action[0] as usize == cue);
+        }
+        successes as f64 / 200.0
+    }
+
+    #[test]
+    fn only_a_recurrent_agent_remembers_a_cue() {
+        let feedforward = cue_task_success(None);
+        assert!(feedforward <= 0.5, "feedforward: {feedforward}");
+        let gru = cue_task_success(Some(crate::agent::Recurrent::Gru { units: 16 }));
+        assert!(gru >= 0.95, "GRU: {gru}");
     }
 }

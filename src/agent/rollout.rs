@@ -20,6 +20,10 @@ pub struct Rollout {
     pub dones: Vec<bool>,
     pub advantages: Vec<f32>,
     pub returns: Vec<f32>,
+    /// A recurrent agent's hidden-state width (0 for a feedforward one), and each env's
+    /// hidden state where the rollout began, `envs` rows of it.
+    pub hidden_size: usize,
+    pub initial_hidden: Vec<f32>,
 }
 
 impl Rollout {
@@ -37,6 +41,17 @@ impl Rollout {
             dones: vec![false; n],
             advantages: vec![0.0; n],
             returns: vec![0.0; n],
+            hidden_size: 0,
+            initial_hidden: Vec::new(),
+        }
+    }
+
+    /// The rollout of a recurrent agent whose hidden state is `units` wide.
+    pub fn with_memory(self, units: usize) -> Rollout {
+        Rollout {
+            hidden_size: units,
+            initial_hidden: vec![0.0; self.envs * units],
+            ..self
         }
     }
 

@@ -17,7 +17,7 @@ use super::config::RunConfig;
 use super::experience::{EpisodeStats, Experience};
 use super::learner::{Learner, LearnerState, Losses, new_learner};
 use super::metrics::{EpisodeRecord, EpisodeTracker, EpisodeWindow, MetricsRow, MetricsWriter};
-use super::policy::{MlpPolicy, OutputKind};
+use super::policy::{NetworkPolicy, OutputKind};
 use super::rollout::Rollout;
 use crate::sim::{Env, EnvSnapshot, Level, SimRng, VecBuffers, VecEnv, derive_seed, rng_from_seed};
 
@@ -70,7 +70,7 @@ pub trait Observer {
         false
     }
 
-    fn on_policy(&mut self, _row: &MetricsRow, _policy: MlpPolicy) -> Result<()> {
+    fn on_policy(&mut self, _row: &MetricsRow, _policy: NetworkPolicy) -> Result<()> {
         Ok(())
     }
 }
@@ -245,6 +245,7 @@ impl Trainer {
         }
         self.exp.reread_observations();
         self.exp.stats.tracker = EpisodeTracker::new(self.run.train.envs);
+        self.learner.reset_memory();
         Ok(())
     }
 
@@ -279,13 +280,9 @@ impl Trainer {
     }
 
     /// The trained policy as it is now, for evaluation.
-    pub fn policy(&self) -> Result<MlpPolicy> {
+    pub fn policy(&self) -> Result<NetworkPolicy> {
         let kind = OutputKind::of(self.run.train.algorithm);
-        Ok(MlpPolicy::new(
-            self.learner.acting_net().weights()?,
-            kind,
-            self.run.seed,
-        ))
+        Ok(self.learner.acting_net().policy(kind, self.run.seed)?)
     }
 
     /// Trains until `budget` is spent, `observer` says stop or Ctrl-C asks to

@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 
-use crate::agent::{Budget, Control, MetricsRow, MlpPolicy, RunConfig, Trainer};
+use crate::agent::{Budget, Control, MetricsRow, NetworkPolicy, RunConfig, Trainer};
 use crate::sim::Level;
 use crate::telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
 use crate::ued::{UedConfig, UedRow, UedRun};
@@ -50,7 +50,7 @@ pub enum Progress {
     /// A UED iteration and the first level it proposed.
     Ued(Box<UedRow>, Box<Level>),
     /// The policy as trained so far, with the run it belongs to.
-    Policy(Box<MlpPolicy>, Box<RunConfig>),
+    Policy(Box<NetworkPolicy>, Box<RunConfig>),
     /// The run ended (budget spent or stopped); its files are complete.
     Finished {
         env_steps: u64,

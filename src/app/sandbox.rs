@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use glam::Vec2;
 
-use crate::agent::{ActionMode, MlpPolicy, Policy, RunConfig, checkpoint};
+use crate::agent::{ActionMode, NetworkPolicy, Policy, RunConfig, checkpoint};
 use crate::sim::level::{Family, Feasibility, Structure, generate_structured, shortest_path};
 use crate::sim::{Env, Level, LevelSource, Outcome, SimConfig, StepInfo};
 
@@ -18,7 +18,7 @@ pub enum Pilot {
 
 /// A trained policy and where it came from.
 pub struct LoadedPolicy {
-    pub policy: MlpPolicy,
+    pub policy: NetworkPolicy,
     pub run: RunConfig,
     pub source: PathBuf,
     pub mode: ActionMode,
@@ -119,6 +119,10 @@ impl Sandbox {
     }
 
     fn start_episode(&mut self) {
+        if let Pilot::Policy(p) = &mut self.pilot {
+            // A recurrent policy forgets the last episode.
+            p.policy.begin_episode(0, &self.env);
+        }
         self.trail.clear();
         self.trail.push(self.env.drone().position);
         self.path = None;
@@ -183,7 +187,7 @@ impl Sandbox {
     }
 
     /// Flies `policy` from now on (also used for the live policy of a training run).
-    pub fn install_policy(&mut self, policy: MlpPolicy, run: RunConfig, source: PathBuf) {
+    pub fn install_policy(&mut self, policy: NetworkPolicy, run: RunConfig, source: PathBuf) {
         let mode = match &self.pilot {
             Pilot::Policy(p) => p.mode,
             Pilot::Keyboard => ActionMode::Greedy,

@@ -3,7 +3,7 @@
 
 use clap::Args;
 
-use quadseek::agent::TrainConfig;
+use quadseek::agent::{Recurrent, TrainConfig};
 
 /// Flags left out keep the algorithm's defaults (`TrainConfig::defaults`).
 #[derive(Args, Debug)]
@@ -14,6 +14,10 @@ pub struct AgentArgs {
     /// Hidden layer widths, comma-separated (default 32, the thesis's).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
+    /// A recurrent core between the encoder (the hidden layers) and the heads, e.g.
+    /// `gru:64`, for A2C and PPO (default: none, a feedforward MLP).
+    #[arg(long, value_name = "gru:UNITS")]
+    pub recurrent: Option<Recurrent>,
     /// Learning rate (default: the algorithm's).
     #[arg(long)]
     pub lr: Option<f64>,
@@ -51,6 +55,9 @@ impl AgentArgs {
     pub fn apply(&self, train: &mut TrainConfig) {
         set(&mut train.envs, self.envs);
         set(&mut train.hidden, self.hidden.clone());
+        if self.recurrent.is_some() {
+            train.recurrent = self.recurrent;
+        }
         set(&mut train.learning_rate, self.lr);
         if self.lr_end.is_some() {
             train.learning_rate_end = self.lr_end;

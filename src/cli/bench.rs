@@ -10,7 +10,7 @@ use rand_pcg::Pcg32;
 
 use candle_core::{Device, Tensor};
 use quadseek::agent::mlp::Mlp;
-use quadseek::agent::{Algorithm, Budget, Control, RunConfig, TrainConfig, Trainer};
+use quadseek::agent::{Algorithm, Budget, Control, Recurrent, RunConfig, TrainConfig, Trainer};
 use quadseek::sim::level::generate;
 use quadseek::sim::lidar::{Lidar, reference_scan};
 use quadseek::sim::world::Nearby;
@@ -75,6 +75,12 @@ pub struct TrainBench {
     /// Hidden layer widths, comma-separated (default: the thesis's 32).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
+    /// Also train this recurrent agent (e.g. `gru:64`), alternating with the feedforward
+    /// one for `--rounds` rounds, and report both medians and their ratio.
+    #[arg(long, value_name = "gru:UNITS")]
+    pub recurrent: Option<Recurrent>,
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    pub rounds: u32,
 }
 
 #[derive(Args, Debug)]
@@ -307,22 +313,58 @@ fn bench_train(args: &TrainBench) -> Result<()> {
     if let Some(h) = &args.hidden {
         train.hidden = h.clone();
     }
-    let dir = std::env::temp_dir().join(format!("quadseek-bench-train-{}", std::process::id()));
-    let run = RunConfig::new(0, LevelSource::Generated, sim, train.clone());
     println!(
         "{} on {}×{}, {} obstacles, hidden {:?}, {} envs × {} steps per update",
         args.algo,
-        run.sim.width,
-        run.sim.height,
-        run.sim.obstacles,
+        sim.width,
+        sim.height,
+        sim.obstacles,
         train.hidden,
         train.envs,
         train.rollout_steps
     );
+    let Some(recurrent) = args.recurrent else {
+        let steps_per_s = train_steps_per_s(&sim, &train, args.env_steps)?;
+        println!("steps_per_s: {steps_per_s:.0}");
+        return Ok(());
+    };
+    let recurrent_train = TrainConfig {
+        recurrent: Some(recurrent),
+        ..train.clone()
+    };
+    recurrent_train.validate()?;
+    // Alternated, so both see the same load on shared cores.
+    let (mut feedforward, mut memory) = (Vec::new(), Vec::new());
+    for round in 1..=args.rounds {
+        feedforward.push(train_steps_per_s(&sim, &train, args.env_steps)?);
+        memory.push(train_steps_per_s(&sim, &recurrent_train, args.env_steps)?);
+        println!(
+            "round {round}: feedforward {:.0}, {recurrent} {:.0} steps/s",
+            feedforward.last().unwrap_or(&0.0),
+            memory.last().unwrap_or(&0.0)
+        );
+    }
+    let (f, m) = (median(&mut feedforward), median(&mut memory));
+    println!("feedforward_steps_per_s_median: {f:.0}");
+    println!("recurrent_steps_per_s_median: {m:.0}");
+    println!("recurrent_over_feedforward: {:.3}", m / f);
+    Ok(())
+}
+
+/// The middle value (the upper of the two middle ones for an even count).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Trains a fresh run of `train` for `env_steps` steps in a scratch folder; its steps/s.
+fn train_steps_per_s(sim: &SimConfig, train: &TrainConfig, env_steps: u64) -> Result<f64> {
+    let dir = std::env::temp_dir().join(format!("quadseek-bench-train-{}", std::process::id()));
+    let run = RunConfig::new(0, LevelSource::Generated, sim.clone(), train.clone());
     let mut trainer = Trainer::new(run, &dir)?;
     let start = Instant::now();
     let budget = Budget {
-        env_steps: Some(args.env_steps),
+        env_steps: Some(env_steps),
         ..Budget::default()
     };
     let last = trainer.train(budget, &mut |_: &quadseek::agent::MetricsRow| {
@@ -334,8 +376,7 @@ fn bench_train(args: &TrainBench) -> Result<()> {
         "updates: {}, env steps: {}, elapsed_s: {elapsed:.2}",
         last.update, last.env_steps
     );
-    println!("steps_per_s: {:.0}", last.env_steps as f64 / elapsed);
-    Ok(())
+    Ok(last.env_steps as f64 / elapsed)
 }
 
 /// One app frame per iteration, the drone stepping forward each frame so rays and trail
@@ -388,10 +429,6 @@ fn bench_frame(args: &FrameBench) -> Result<()> {
         offscreen.render_ui(&ctx, w, h, 1.0, 1, |ui| app.ui(ui))?;
         frame_ms.push(start.elapsed().as_secs_f64() * 1e3);
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
     println!(
         "world {}x{} with {} obstacles, frame {w}x{h}, {} frames",
         args.width, args.height, args.obstacles, args.frames

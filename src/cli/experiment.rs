@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use quadseek::agent::Algorithm;
+use quadseek::agent::{Algorithm, Recurrent};
 use quadseek::eval::THESIS_LEVELS_PER_CELL;
 use quadseek::experiment::thesis::{Progress, agents};
 use quadseek::experiment::ued::UedProgress;
@@ -97,6 +97,10 @@ pub struct UedArgs {
     /// The agents' algorithm: ppo or a2c.
     #[arg(long, default_value = "ppo")]
     pub algo: Algorithm,
+    /// The protagonists' networks, comma-separated, each trained by every method and
+    /// reported side by side: `feedforward` (the MLP) or a recurrent core, `gru:UNITS`.
+    #[arg(long, value_delimiter = ',', default_value = "feedforward", value_parser = parse_agent)]
+    pub agents: Vec<Option<Recurrent>>,
     /// Feasible levels per grid cell of the final evaluation.
     #[arg(long, default_value_t = THESIS_LEVELS_PER_CELL)]
     pub levels_per_cell: u32,
@@ -164,6 +168,7 @@ fn ued(args: UedArgs) -> Result<()> {
         seeds: args.seeds,
         methods: unique(&args.methods),
         algorithm: args.algo,
+        agents: unique(&args.agents),
         levels_per_cell: args.levels_per_cell,
         suite: args.levels,
         suite_sampled: args.suite_sampled,
@@ -175,11 +180,11 @@ fn ued(args: UedArgs) -> Result<()> {
     let bar = super::progress_bar(Some(runs), " runs");
     let mut current = String::new();
     let report = run_ued_comparison(&experiment, &mut |p| match p {
-        UedProgress::Started { method, seed, .. } => {
-            current = format!("{method} seed {seed}");
+        UedProgress::Started { arm, seed, .. } => {
+            current = format!("{arm} seed {seed}");
             bar.set_message(current.clone());
         }
-        UedProgress::Waiting { method, seed } => {
+        UedProgress::Waiting { arm: method, seed } => {
             bar.set_message(format!(
                 "{method} seed {seed}: waiting for the other invocation that trains it"
             ));
@@ -197,7 +202,7 @@ fn ued(args: UedArgs) -> Result<()> {
             ));
         }
         UedProgress::Finished {
-            method,
+            arm: method,
             seed,
             mean_success_factor,
         } => {
@@ -287,12 +292,24 @@ fn thesis(args: ThesisArgs) -> Result<()> {
 }
 
 /// `methods` in their order, each once (`--methods dr,dr` compares DR once).
-fn unique(methods: &[Method]) -> Vec<Method> {
-    let mut out: Vec<Method> = Vec::with_capacity(methods.len());
-    for &m in methods {
+/// `items` in order, each once.
+fn unique<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
+    let mut out: Vec<T> = Vec::with_capacity(items.len());
+    for &m in items {
         if !out.contains(&m) {
             out.push(m);
         }
     }
     out
+}
+
+/// `--agents`' values: `feedforward`, or a recurrent core such as `gru:64`.
+fn parse_agent(s: &str) -> Result<Option<Recurrent>, String> {
+    match s {
+        "feedforward" => Ok(None),
+        _ => s
+            .parse()
+            .map(Some)
+            .map_err(|e| format!("{e}, or `feedforward`")),
+    }
 }

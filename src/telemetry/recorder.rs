@@ -3,7 +3,7 @@
 use anyhow::Result;
 
 use super::Telemetry;
-use crate::agent::{ActionMode, MlpPolicy, RunConfig};
+use crate::agent::{ActionMode, NetworkPolicy, RunConfig};
 use crate::sim::{Env, Level, SimConfig, derive_seed};
 
 /// Records an episode of the training policy every `every` training episodes: the level of
@@ -36,7 +36,7 @@ impl EpisodeRecorder {
         &mut self,
         telemetry: &mut Telemetry,
         episodes: u64,
-        policy: &MlpPolicy,
+        policy: &NetworkPolicy,
         level: Option<&Level>,
     ) -> Result<()> {
         self.next_at = (episodes / self.every + 1) * self.every;

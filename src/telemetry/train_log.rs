@@ -3,7 +3,7 @@
 use anyhow::Result;
 
 use super::{EpisodeRecorder, Telemetry};
-use crate::agent::{MetricsRow, MlpPolicy, RunConfig};
+use crate::agent::{MetricsRow, NetworkPolicy, RunConfig};
 
 /// A training run's recording: every metrics row, and an episode now and then. A logging
 /// failure (a viewer that went away, a full disk) is reported once and ends the recording,
@@ -58,7 +58,7 @@ impl TrainLog {
         self.telemetry.is_some() && self.episodes.due(row.episodes)
     }
 
-    pub fn policy(&mut self, row: &MetricsRow, policy: &MlpPolicy) {
+    pub fn policy(&mut self, row: &MetricsRow, policy: &NetworkPolicy) {
         self.attempt(|telemetry, episodes| episodes.record(telemetry, row.episodes, policy, None));
     }
 
@@ -87,7 +87,7 @@ impl<O: crate::agent::Observer> crate::agent::Observer for Logged<'_, O> {
         self.inner.wants_policy(row) || logged
     }
 
-    fn on_policy(&mut self, row: &MetricsRow, policy: MlpPolicy) -> Result<()> {
+    fn on_policy(&mut self, row: &MetricsRow, policy: NetworkPolicy) -> Result<()> {
         if let Some(log) = &mut self.log
             && log.wants_policy(row)
         {

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::bail;
 
-use crate::agent::{Algorithm, Budget, RunConfig, TrainConfig};
+use crate::agent::{Algorithm, Budget, Recurrent, RunConfig, TrainConfig};
 use crate::app::runner::{JobKind, JobSpec};
 use crate::sim::{EnvPreset, LevelSource, SimConfig};
 use crate::telemetry::Destination;
@@ -27,6 +27,8 @@ pub enum RunKind {
 pub struct JobForm {
     pub kind: RunKind,
     pub algorithm: Algorithm,
+    /// Units of a recurrent GRU core; 0 for a feedforward agent.
+    pub gru_units: usize,
     /// A grid cell, or `None` for the whole grid.
     pub env: Option<EnvPreset>,
     /// Budget in millions of env steps.
@@ -46,6 +48,7 @@ impl Default for JobForm {
         JobForm {
             kind: RunKind::Train,
             algorithm: Algorithm::Ppo,
+            gru_units: 0,
             env: Some(EnvPreset {
                 size: 2,
                 density: 2,
@@ -84,7 +87,12 @@ impl JobForm {
         if !self.offers(self.algorithm) {
             bail!(UED_ALGORITHMS);
         }
-        let train = TrainConfig::defaults(self.algorithm);
+        let train = TrainConfig {
+            recurrent: (self.gru_units > 0).then_some(Recurrent::Gru {
+                units: self.gru_units,
+            }),
+            ..TrainConfig::defaults(self.algorithm)
+        };
         train.validate()?;
         let rerun = self
             .record
@@ -128,6 +136,21 @@ mod tests {
             algorithm,
             ..JobForm::default()
         }
+    }
+
+    #[test]
+    fn the_memory_row_makes_a_recurrent_agent_and_dqn_refuses_it() {
+        let sensors = SimConfig::default();
+        let mut f = form(RunKind::Ued(Method::Plr), Algorithm::Ppo);
+        f.gru_units = 16;
+        let JobKind::Ued(config) = f.job_spec(&sensors).unwrap().kind else {
+            panic!("a UED run");
+        };
+        assert_eq!(config.train.recurrent, Some(Recurrent::Gru { units: 16 }));
+        let mut f = form(RunKind::Train, Algorithm::Dqn);
+        f.gru_units = 16;
+        let err = f.job_spec(&sensors).unwrap_err().to_string();
+        assert!(err.contains("train.recurrent"), "{err}");
     }
 
     #[test]

@@ -3,13 +3,14 @@
 use egui::{RichText, Ui};
 
 use super::{SandboxApp, color32};
+use crate::agent::Policy;
 use crate::app::sandbox::Pilot;
 use crate::palette;
 use crate::sim::Outcome;
 
 impl SandboxApp {
     /// The observation, the last step's reward terms, the episode so far, how the last one
-    /// ended and the policy's action probabilities.
+    /// ended, the policy's action probabilities and a recurrent policy's memory.
     pub(super) fn readings(&mut self, ui: &mut Ui) {
         let env = self.sandbox.env();
         let config = env.config();
@@ -83,6 +84,13 @@ impl SandboxApp {
                         .desired_height(14.0)
                         .text(format!("{name} {:.0}%", prob * 100.0)),
                 );
+            }
+            if let Some(norm) = p.policy.memory_norm() {
+                ui.label(format!("memory |h|: {norm:.2} (resets each episode)"))
+                    .on_hover_text(
+                        "The Euclidean norm of the recurrent policy's hidden state: zero at an \
+                         episode's start, then what it carries from step to step",
+                    );
             }
         }
     }

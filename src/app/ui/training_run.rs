@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::SandboxApp;
-use crate::agent::{MlpPolicy, RunConfig};
+use crate::agent::{NetworkPolicy, RunConfig};
 use crate::app::runner::{Job, Progress};
 
 impl SandboxApp {
@@ -74,7 +74,7 @@ impl SandboxApp {
     }
 
     /// Flies a fresh copy of the run's policy, in the curriculum's latest level if there is one.
-    fn fly_live(&mut self, policy: MlpPolicy, run: RunConfig, dir: PathBuf) {
+    fn fly_live(&mut self, policy: NetworkPolicy, run: RunConfig, dir: PathBuf) {
         if let Some(level) = self.training.live_level.clone()
             && let Err(e) = self.sandbox.load_level(level)
         {

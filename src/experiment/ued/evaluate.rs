@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::selection::Selection;
-use super::{SELECTED_DIR, SELECTION_FILE, UedExperiment};
+use super::{Arm, SELECTED_DIR, SELECTION_FILE, UedExperiment};
 use crate::agent::checkpoint::POLICY_FILE;
 use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
@@ -14,11 +14,11 @@ use crate::eval::report::{GridResults, SuiteResults, Training};
 use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, evaluate_run};
 use crate::fsutil::read_json;
 use crate::ued::runner::UED_METRICS_FILE;
-use crate::ued::{Method, UedRow, read_ued_metrics};
+use crate::ued::{UedRow, read_ued_metrics};
 
-/// One method and seed's results.
+/// One method, agent and seed's results.
 pub(super) struct RunResult {
-    pub method: Method,
+    pub arm: Arm,
     pub grid: GridResults,
     pub suite: SuiteResults,
     /// The suite flown with sampled actions (`suite_sampled` episodes a level).
@@ -43,7 +43,7 @@ pub(super) struct Selected {
 /// and gathers them with the run's test curve and metrics.
 pub(super) fn evaluate_final_and_selected(
     experiment: &UedExperiment,
-    method: Method,
+    arm: Arm,
     name: &str,
     dir: &Path,
     grid: &[GridCell],
@@ -52,7 +52,7 @@ pub(super) fn evaluate_final_and_selected(
 ) -> Result<RunResult> {
     let (grid_results, suite_results, suite_sampled) = evaluate_protagonist(
         experiment,
-        method,
+        arm,
         name,
         (dir, dir),
         (grid, suite),
@@ -64,7 +64,7 @@ pub(super) fn evaluate_final_and_selected(
         Some(best) if dir.join(SELECTED_DIR).join(POLICY_FILE).exists() => {
             let (grid, suite, _) = evaluate_protagonist(
                 experiment,
-                method,
+                arm,
                 &format!("{name}-selected"),
                 (dir, &dir.join(SELECTED_DIR)),
                 (grid, suite),
@@ -79,7 +79,7 @@ pub(super) fn evaluate_final_and_selected(
         _ => None,
     };
     Ok(RunResult {
-        method,
+        arm,
         grid: grid_results,
         suite: suite_results,
         suite_sampled,
@@ -94,16 +94,16 @@ pub(super) fn evaluate_final_and_selected(
 /// for 0), writing each evaluation under `name` in `eval/`, `suite/` and `suite_sampled/`.
 fn evaluate_protagonist(
     experiment: &UedExperiment,
-    method: Method,
+    arm: Arm,
     name: &str,
     (run_dir, policy_dir): (&Path, &Path),
     (grid, suite): (&[GridCell], &[NamedLevel]),
     sampled: u32,
 ) -> Result<(GridResults, SuiteResults, Option<SuiteResults>)> {
-    // The protagonist's own metrics, under the method's name.
+    // The protagonist's own metrics, under the method's (and agent's) name.
     let training = |run: &RunConfig| {
         Training::of_run(&run_dir.join("protagonist"), run).map(|t| Training {
-            env: method.to_string(),
+            env: arm.to_string(),
             ..t
         })
     };

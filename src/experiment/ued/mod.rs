@@ -32,7 +32,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::agent::Algorithm;
+use crate::agent::{Algorithm, Recurrent};
 use crate::eval::levels::load_suite;
 use crate::eval::{THESIS_GRID_SEED, thesis_grid};
 use crate::sim::SimConfig;
@@ -69,6 +69,9 @@ pub struct UedExperiment {
     /// The methods compared, in the report's order.
     pub methods: Vec<Method>,
     pub algorithm: Algorithm,
+    /// The protagonists' networks, each trained by every method: `None` a feedforward
+    /// MLP, or a recurrent core. The report shows them side by side.
+    pub agents: Vec<Option<Recurrent>>,
     /// Levels per cell of the final grid evaluation.
     pub levels_per_cell: u32,
     /// The level suite (the repository's `assets/levels`).
@@ -84,27 +87,68 @@ pub struct UedExperiment {
     pub threads: usize,
 }
 
+/// One protagonist of the comparison: a method and the network it trains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Arm {
+    pub method: Method,
+    pub recurrent: Option<Recurrent>,
+}
+
+impl Arm {
+    /// `METHOD-sSEED`, or `METHOD-gruH-sSEED` for a recurrent protagonist.
+    fn run_name(self, seed: u32) -> String {
+        match self.recurrent {
+            None => format!("{}-s{seed}", self.method),
+            Some(Recurrent::Gru { units }) => format!("{}-gru{units}-s{seed}", self.method),
+        }
+    }
+}
+
+impl std::fmt::Display for Arm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.recurrent {
+            None => write!(f, "{}", self.method),
+            Some(recurrent) => write!(f, "{} ({recurrent})", self.method),
+        }
+    }
+}
+
+impl UedExperiment {
+    /// Every method with every agent, in the report's order.
+    fn arms(&self) -> Vec<Arm> {
+        self.methods
+            .iter()
+            .flat_map(|&method| {
+                self.agents
+                    .iter()
+                    .map(move |&recurrent| Arm { method, recurrent })
+            })
+            .collect()
+    }
+}
+
 /// What the caller hears while the comparison runs.
 pub enum UedProgress<'a> {
     Started {
-        method: Method,
+        arm: Arm,
         seed: u32,
         budget: u64,
     },
     /// Another process is training this run; this one waits for it.
     Waiting {
-        method: Method,
+        arm: Arm,
         seed: u32,
     },
     Iteration(&'a UedRow),
     Finished {
-        method: Method,
+        arm: Arm,
         seed: u32,
         mean_success_factor: f64,
     },
 }
 
-/// Runs the comparison into `experiment.out`: `runs/METHOD-sSEED/` (the UED runs),
+/// Runs the comparison into `experiment.out`: `runs/METHOD-sSEED/` (the UED runs;
+/// `METHOD-gruH-sSEED/` for recurrent protagonists),
 /// `eval/`, `suite/` and `suite_sampled/` (their evaluations), the figures and
 /// `report.md`, whose path it returns.
 pub fn run_ued_comparison(
@@ -118,6 +162,14 @@ pub fn run_ued_comparison(
     );
     anyhow::ensure!(experiment.seeds > 0, "--seeds must be at least 1");
     anyhow::ensure!(!experiment.methods.is_empty(), "--methods names no method");
+    anyhow::ensure!(!experiment.agents.is_empty(), "--agents names no agent");
+    for recurrent in experiment.agents.iter().flatten() {
+        let train = crate::agent::TrainConfig {
+            recurrent: Some(*recurrent),
+            ..crate::agent::TrainConfig::defaults(experiment.algorithm)
+        };
+        train.validate()?;
+    }
     let budget = ((BUDGET as f64 * experiment.scale).round() as u64).max(1);
 
     // The levels: the final grid and the suite, and the held-out ones flown while training.
@@ -135,18 +187,18 @@ pub fn run_ued_comparison(
     let mut results = Vec::new();
     schedule::each_run(experiment, progress, |progress, run| {
         progress(UedProgress::Started {
-            method: run.method,
+            arm: run.arm,
             seed: run.seed,
             budget,
         });
         let test_curve = train::train_method(
-            experiment, run.method, run.seed, budget, &run.dir, &held_out, progress,
+            experiment, run.arm, run.seed, budget, &run.dir, &held_out, progress,
         )?;
         let result = evaluate::evaluate_final_and_selected(
-            experiment, run.method, &run.name, &run.dir, &grid, &suite, test_curve,
+            experiment, run.arm, &run.name, &run.dir, &grid, &suite, test_curve,
         )?;
         progress(UedProgress::Finished {
-            method: run.method,
+            arm: run.arm,
             seed: run.seed,
             mean_success_factor: result.grid.mean_success_factor,
         });
@@ -155,10 +207,8 @@ pub fn run_ued_comparison(
     })?;
 
     // The report's order: methods as given, seeds in turn.
-    results.sort_by_key(|(seed, r)| {
-        let method = experiment.methods.iter().position(|&m| m == r.method);
-        (method, *seed)
-    });
+    let arms = experiment.arms();
+    results.sort_by_key(|(seed, r)| (arms.iter().position(|&a| a == r.arm), *seed));
     let results: Vec<evaluate::RunResult> = results.into_iter().map(|(_, r)| r).collect();
     let oracle = evaluate::evaluate_oracle(experiment, &grid, &suite)?;
     report::write_report(experiment, budget, &results, &oracle)

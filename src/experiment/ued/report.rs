@@ -9,7 +9,7 @@ use anyhow::Result;
 
 use super::evaluate::{RunResult, Selected};
 use super::stats::mean_interval;
-use super::{ANTAGONIST_SHARE, UedExperiment, VALIDATION_POINTS};
+use super::{ANTAGONIST_SHARE, Arm, UedExperiment, VALIDATION_POINTS};
 use crate::eval::report::{GridResults, SuiteResults};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
 use crate::ued::params::Families;
@@ -27,10 +27,10 @@ fn selected_table(experiment: &UedExperiment, results: &[RunResult]) -> String {
         VALIDATION_POINTS, experiment.validation_levels
     );
     s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) | selected at (M steps) |\n| --- | ---: | --- | --- | ---: | --- |\n");
-    for &method in &experiment.methods {
+    for arm in experiment.arms() {
         let runs: Vec<&Selected> = results
             .iter()
-            .filter(|o| o.method == method)
+            .filter(|o| o.arm == arm)
             .filter_map(|o| o.selected.as_ref())
             .collect();
         if runs.is_empty() {
@@ -42,7 +42,7 @@ fn selected_table(experiment: &UedExperiment, results: &[RunResult]) -> String {
         let (mean, interval, per_seed) = seed_summary(&grid);
         let _ = writeln!(
             s,
-            "| {method} | **{:.1} %** | {interval} | {per_seed} | {:.1} % | {} |",
+            "| {arm} | **{:.1} %** | {interval} | {per_seed} | {:.1} % | {} |",
             mean * 100.0,
             mean_interval(&suite).0 * 100.0,
             at.join(", ")
@@ -82,10 +82,10 @@ fn suite_table(
         return String::new();
     };
     let mut s = format!("\n## {title}\n\nSuccessful episodes over all seeds.\n\n| level |");
-    for method in &experiment.methods {
-        let _ = write!(s, " {method} |");
+    for arm in experiment.arms() {
+        let _ = write!(s, " {arm} |");
     }
-    let columns = experiment.methods.len() + usize::from(oracle.is_some());
+    let columns = experiment.arms().len() + usize::from(oracle.is_some());
     if oracle.is_some() {
         s.push_str(" oracle (one episode) |");
     }
@@ -94,10 +94,10 @@ fn suite_table(
     s.push('\n');
     for (i, level) in first.levels.iter().enumerate() {
         let _ = write!(s, "| {} |", level.file.trim_end_matches(".json"));
-        for &method in &experiment.methods {
+        for arm in experiment.arms() {
             let (successes, episodes) = results
                 .iter()
-                .filter(|o| o.method == method)
+                .filter(|o| o.arm == arm)
                 .filter_map(|o| pick(o)?.levels.get(i))
                 .fold((0, 0), |(s, e), l| (s + l.successes, e + l.episodes));
             let _ = write!(s, " {successes}/{episodes} |");
@@ -119,7 +119,7 @@ pub(super) fn write_report(
     (oracle_grid, oracle_suite): &(GridResults, SuiteResults),
 ) -> Result<PathBuf> {
     let out = &experiment.out;
-    let of = |m: Method| results.iter().filter(move |o| o.method == m);
+    let of = |a: Arm| results.iter().filter(move |o| o.arm == a);
     let mut maps = Vec::new();
     let mut groups = Vec::new();
     let mut s = String::from("# UED methods compared at equal budgets\n\n");
@@ -141,6 +141,14 @@ pub(super) fn write_report(
             k => format!(" Each suite level is also flown {k} times with sampled actions."),
         }
     );
+    if experiment.agents != [None] {
+        let names: Vec<String> = experiment.agents.iter().map(|a| agent_name(*a)).collect();
+        let _ = writeln!(
+            s,
+            "Every method trains each protagonist network, side by side: {}.\n",
+            names.join(", ")
+        );
+    }
     if experiment.families != Families::SQUARES {
         let names: Vec<String> = experiment
             .families
@@ -163,18 +171,18 @@ pub(super) fn write_report(
     }
     s.push_str("\n| --- | ---: | --- | --- | ---: |");
     s.push_str(if sampled { " ---: |\n" } else { "\n" });
-    for &method in &experiment.methods {
-        let grid: Vec<f64> = of(method).map(|o| o.grid.mean_success_factor).collect();
-        let suite: Vec<f64> = of(method).map(|o| o.suite.mean_success_factor).collect();
+    for arm in experiment.arms() {
+        let grid: Vec<f64> = of(arm).map(|o| o.grid.mean_success_factor).collect();
+        let suite: Vec<f64> = of(arm).map(|o| o.suite.mean_success_factor).collect();
         let (mean, interval, per_seed) = seed_summary(&grid);
         let _ = write!(
             s,
-            "| {method} | **{:.1} %** | {interval} | {per_seed} | {:.1} % |",
+            "| {arm} | **{:.1} %** | {interval} | {per_seed} | {:.1} % |",
             mean * 100.0,
             mean_interval(&suite).0 * 100.0
         );
         if sampled {
-            let rates: Vec<f64> = of(method)
+            let rates: Vec<f64> = of(arm)
                 .filter_map(|o| o.suite_sampled.as_ref())
                 .map(|r| r.mean_success_factor)
                 .collect();
@@ -182,7 +190,7 @@ pub(super) fn write_report(
         }
         s.push('\n');
         let mut matrix = [[0.0; 3]; 3];
-        let runs: Vec<&RunResult> = of(method).collect();
+        let runs: Vec<&RunResult> = of(arm).collect();
         for o in &runs {
             for (row, r) in matrix.iter_mut().zip(o.grid.matrix()) {
                 for (v, x) in row.iter_mut().zip(r) {
@@ -191,11 +199,11 @@ pub(super) fn write_report(
             }
         }
         maps.push(Heatmap {
-            title: format!("{method}: mean {:.1} %", mean * 100.0),
+            title: format!("{arm}: mean {:.1} %", mean * 100.0),
             values: matrix,
         });
         groups.push((
-            method.to_string(),
+            arm.to_string(),
             runs.iter()
                 .flat_map(|o| o.grid.cells.iter().map(|c| c.success_factor))
                 .collect(),
@@ -243,12 +251,12 @@ pub(super) fn write_report(
         "success factor per cell (all seeds)",
         &out.join("boxplot.png"),
     )?;
-    let seed0 = |m: Method| results.iter().find(|o| o.method == m);
+    let seed0 = |a: Arm| results.iter().find(|o| o.arm == a);
     let series = |f: &dyn Fn(&UedRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
         experiment
-            .methods
-            .iter()
-            .filter_map(|&m| seed0(m).map(|o| (m.to_string(), binned(m, &o.metrics, f))))
+            .arms()
+            .into_iter()
+            .filter_map(|a| seed0(a).map(|o| (a.to_string(), binned(a.method, &o.metrics, f))))
             .collect()
     };
     curves(
@@ -266,9 +274,9 @@ pub(super) fn write_report(
         &out.join("difficulty_width.png"),
     )?;
     let test: Vec<(String, Vec<(f64, f64)>)> = experiment
-        .methods
-        .iter()
-        .filter_map(|&m| seed0(m).map(|o| (m.to_string(), o.test_curve.clone())))
+        .arms()
+        .into_iter()
+        .filter_map(|a| seed0(a).map(|o| (a.to_string(), o.test_curve.clone())))
         .collect();
     curves(
         &test,
@@ -279,10 +287,15 @@ pub(super) fn write_report(
     )?;
     s.push_str("\n## Heatmaps (seed mean; size down, density across)\n\n![heatmaps](heatmaps.png)\n\n![box plots](boxplot.png)\n\n");
     s.push_str("## Curricula and test success over training\n\n![density](difficulty_density.png)\n\n![width](difficulty_width.png)\n\n![test success](test_success.png)\n\n");
-    s.push_str("Per run: `runs/METHOD-sSEED/` (the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
+    s.push_str("Per run: `runs/METHOD-sSEED/` (`METHOD-gruH-sSEED/` for a recurrent protagonist; the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
     let path = out.join("report.md");
     crate::fsutil::write_file(&path, s.as_bytes())?;
     Ok(path)
+}
+
+/// `feedforward` or the recurrent core (`gru:64`), as `--agents` names them.
+pub(super) fn agent_name(recurrent: Option<crate::agent::Recurrent>) -> String {
+    recurrent.map_or_else(|| "feedforward".to_owned(), |r| r.to_string())
 }
 
 /// `(env steps in millions, value)` averaged over at most 200 bins of `method`'s rows, the

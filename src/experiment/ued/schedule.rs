@@ -5,21 +5,20 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use super::{UedExperiment, UedProgress};
+use super::{Arm, UedExperiment, UedProgress};
 use crate::run_dir::{self, Sharing};
-use crate::ued::Method;
 
-/// One method and seed of the comparison.
+/// One method, agent and seed of the comparison.
 pub(super) struct RunSlot {
-    pub method: Method,
+    pub arm: Arm,
     pub seed: u32,
-    /// `METHOD-sSEED`, the run's name in every output folder.
+    /// `METHOD-sSEED` ([`Arm::run_name`]), the run's name in every output folder.
     pub name: String,
     /// `OUT/runs/NAME`, the UED run.
     pub dir: PathBuf,
 }
 
-/// Calls `train` for every method and seed of `experiment`, in order, each with its run's
+/// Calls `train` for every method, agent and seed of `experiment`, in order, each with its run's
 /// lock held: first the runs no other invocation is training, then, waiting for each
 /// (after [`UedProgress::Waiting`]), the rest.
 pub(super) fn each_run(
@@ -27,25 +26,24 @@ pub(super) fn each_run(
     progress: &mut dyn FnMut(UedProgress<'_>),
     mut train: impl FnMut(&mut dyn FnMut(UedProgress<'_>), &RunSlot) -> Result<()>,
 ) -> Result<()> {
-    let mut pending: Vec<(Method, u32)> = experiment
-        .methods
-        .iter()
-        .flat_map(|&m| (0..experiment.seeds).map(move |s| (m, s)))
+    let mut pending: Vec<(Arm, u32)> = experiment
+        .arms()
+        .into_iter()
+        .flat_map(|a| (0..experiment.seeds).map(move |s| (a, s)))
         .collect();
     for wait in [false, true] {
         let mut busy = Vec::new();
-        for (method, seed) in pending {
-            let name = format!("{method}-s{seed}");
+        for (arm, seed) in pending {
+            let name = arm.run_name(seed);
             let dir = experiment.out.join("runs").join(&name);
-            let Some(_lock) = lock_run(&dir, wait, || {
-                progress(UedProgress::Waiting { method, seed })
-            })?
+            let Some(_lock) =
+                lock_run(&dir, wait, || progress(UedProgress::Waiting { arm, seed }))?
             else {
-                busy.push((method, seed));
+                busy.push((arm, seed));
                 continue;
             };
             let run = RunSlot {
-                method,
+                arm,
                 seed,
                 name,
                 dir,

@@ -8,7 +8,7 @@ use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
 use super::SELECTED_DIR;
-use crate::agent::MlpPolicy;
+use crate::agent::NetworkPolicy;
 use crate::agent::checkpoint::POLICY_FILES;
 use crate::eval::levels::{GridCell, NamedLevel};
 use crate::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid};
@@ -67,7 +67,7 @@ impl HeldOut {
         &self,
         sim: &SimConfig,
         options: &EvalOptions,
-        policy: &MlpPolicy,
+        policy: &NetworkPolicy,
     ) -> Result<f64> {
         let cells = evaluate_grid(sim, &self.curve_grid, options, |s| policy.with_seed(s))?;
         Ok(cells.iter().map(|c| c.tally.success_factor()).sum::<f64>() / cells.len() as f64)
@@ -78,7 +78,7 @@ impl HeldOut {
         &self,
         sim: &SimConfig,
         options: &EvalOptions,
-        policy: &MlpPolicy,
+        policy: &NetworkPolicy,
     ) -> Result<f64> {
         let flown = evaluate_suite(sim, &self.validation, options, |s| policy.with_seed(s))?;
         Ok(flown.iter().map(|l| l.tally.success_factor()).sum::<f64>() / flown.len() as f64)

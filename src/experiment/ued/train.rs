@@ -8,7 +8,7 @@ use anyhow::Result;
 
 use super::selection::{HeldOut, Selection, ValidationPoint};
 use super::{
-    ANTAGONIST_SHARE, CURVE_FILE, SELECTION_FILE, TEST_POINTS, UedExperiment, UedProgress,
+    ANTAGONIST_SHARE, Arm, CURVE_FILE, SELECTION_FILE, TEST_POINTS, UedExperiment, UedProgress,
     VALIDATION_POINTS,
 };
 use crate::agent::checkpoint::CHECKPOINT_FILE;
@@ -26,7 +26,7 @@ use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
 /// second of those points is also a point of the test curve.
 pub(super) fn train_method(
     experiment: &UedExperiment,
-    method: Method,
+    arm: Arm,
     seed: u32,
     budget: u64,
     dir: &Path,
@@ -41,8 +41,10 @@ pub(super) fn train_method(
     if curve.len() as u64 == TEST_POINTS {
         return Ok(curve);
     }
+    let method = arm.method;
     let mut config = UedConfig::new(method, u64::from(seed));
     config.train = TrainConfig::defaults(experiment.algorithm);
+    config.train.recurrent = arm.recurrent;
     config.ranges.families = experiment.families;
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
@@ -154,6 +156,7 @@ mod tests {
             seeds: 1,
             methods: vec![Method::Dr],
             algorithm: Algorithm::Ppo,
+            agents: vec![None],
             levels_per_cell: 1,
             suite: PathBuf::new(),
             suite_sampled: 0,
@@ -162,6 +165,10 @@ mod tests {
             threads: 1,
         };
         let held_out = HeldOut::new(1, 4, SimConfig::default().object_size).unwrap();
+        let dr = Arm {
+            method: Method::Dr,
+            recurrent: None,
+        };
         // One 16,384-step iteration (64 envs × 256 steps) per validation point.
         let budget = VALIDATION_POINTS * 16_384;
         // Trains run `run`, panicking at iteration `stop_at`; returns the curve and the
@@ -175,15 +182,7 @@ mod tests {
                 }
             };
             let dir = dir.join(run);
-            let curve = train_method(
-                &experiment,
-                Method::Dr,
-                0,
-                budget,
-                &dir,
-                &held_out,
-                &mut progress,
-            );
+            let curve = train_method(&experiment, dr, 0, budget, &dir, &held_out, &mut progress);
             (curve.unwrap(), flown)
         };
         let (whole, _) = train("whole", None);
@@ -199,15 +198,7 @@ mod tests {
             "the points before the interruption are kept"
         );
         let mut quiet = |_: UedProgress<'_>| {};
-        let other_seed = train_method(
-            &experiment,
-            Method::Dr,
-            1,
-            budget,
-            &split,
-            &held_out,
-            &mut quiet,
-        );
+        let other_seed = train_method(&experiment, dr, 1, budget, &split, &held_out, &mut quiet);
         let message = other_seed.unwrap_err().to_string();
         assert!(message.contains("other settings"), "{message}");
         let (resumed, flown) = train("split", None);
