@@ -304,6 +304,25 @@ fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn the_training_tab_keeps_a_feedforward_agent_until_asked() {
+    let mut app = SandboxApp::new(Sandbox::new(sim(), 1).unwrap());
+    app.tab = Tab::Training;
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    h.run();
+    h.run();
+    let form = &h.state().training.form;
+    assert!(
+        !form.recurrent,
+        "drawing the memory row must not switch it on"
+    );
+    let spec = form.job_spec(&sim()).unwrap();
+    let quadseek::app::runner::JobKind::Train(run) = spec.kind else {
+        panic!("a training run");
+    };
+    assert_eq!(run.train.recurrent, None);
+}
+
 fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
     let mut train = TrainConfig::defaults(Algorithm::Ppo);
     train.envs = 8;

@@ -27,7 +27,8 @@ pub enum RunKind {
 pub struct JobForm {
     pub kind: RunKind,
     pub algorithm: Algorithm,
-    /// Units of a recurrent GRU core; 0 for a feedforward agent.
+    /// A recurrent GRU core of `gru_units` units, or a feedforward agent.
+    pub recurrent: bool,
     pub gru_units: usize,
     /// A grid cell, or `None` for the whole grid.
     pub env: Option<EnvPreset>,
@@ -48,7 +49,8 @@ impl Default for JobForm {
         JobForm {
             kind: RunKind::Train,
             algorithm: Algorithm::Ppo,
-            gru_units: 0,
+            recurrent: false,
+            gru_units: 64,
             env: Some(EnvPreset {
                 size: 2,
                 density: 2,
@@ -88,7 +90,7 @@ impl JobForm {
             bail!(UED_ALGORITHMS);
         }
         let train = TrainConfig {
-            recurrent: (self.gru_units > 0).then_some(Recurrent::Gru {
+            recurrent: self.recurrent.then_some(Recurrent::Gru {
                 units: self.gru_units,
             }),
             ..TrainConfig::defaults(self.algorithm)
@@ -142,13 +144,13 @@ mod tests {
     fn the_memory_row_makes_a_recurrent_agent_and_dqn_refuses_it() {
         let sensors = SimConfig::default();
         let mut f = form(RunKind::Ued(Method::Plr), Algorithm::Ppo);
-        f.gru_units = 16;
+        (f.recurrent, f.gru_units) = (true, 16);
         let JobKind::Ued(config) = f.job_spec(&sensors).unwrap().kind else {
             panic!("a UED run");
         };
         assert_eq!(config.train.recurrent, Some(Recurrent::Gru { units: 16 }));
         let mut f = form(RunKind::Train, Algorithm::Dqn);
-        f.gru_units = 16;
+        f.recurrent = true;
         let err = f.job_spec(&sensors).unwrap_err().to_string();
         assert!(err.contains("train.recurrent"), "{err}");
     }

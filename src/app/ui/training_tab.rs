@@ -134,17 +134,10 @@ fn job_form_ui(ui: &mut Ui, f: &mut JobForm) {
         ui.end_row();
         ui.label("Memory");
         ui.horizontal(|ui| {
-            let mut recurrent = f.gru_units > 0;
-            ui.checkbox(&mut recurrent, "GRU")
+            ui.checkbox(&mut f.recurrent, "GRU")
                 .on_hover_text("A recurrent core between the encoder and the heads (A2C, PPO)");
-            if recurrent && f.gru_units == 0 {
-                f.gru_units = 64;
-            }
-            if !recurrent {
-                f.gru_units = 0;
-            }
             ui.add_enabled(
-                recurrent,
+                f.recurrent,
                 egui::DragValue::new(&mut f.gru_units)
                     .range(1..=256)
                     .suffix(" units"),
