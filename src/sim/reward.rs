@@ -83,7 +83,13 @@ pub trait RewardFunction: Send + std::fmt::Debug {
 }
 
 /// Names accepted by [`for_config`] and the `reward` config field.
-pub const REWARD_NAMES: [&str; 4] = ["thesis", "progress", "sparse", "geodesic"];
+pub const REWARD_NAMES: [&str; 5] = [
+    "thesis",
+    "progress",
+    "sparse",
+    "geodesic",
+    "geodesic_progress",
+];
 
 pub fn check_name(name: &str) -> Result<(), ConfigError> {
     if REWARD_NAMES.contains(&name) {
@@ -103,6 +109,7 @@ pub fn for_config(config: &SimConfig) -> Result<Box<dyn RewardFunction>, ConfigE
         "thesis" => Box::new(ThesisReward),
         "progress" => Box::new(ProgressReward),
         "geodesic" => Box::new(GeodesicReward::new(config)),
+        "geodesic_progress" => Box::new(GeodesicReward::without_thesis_terms(config)),
         _ => Box::new(SparseReward),
     })
 }
@@ -291,8 +298,14 @@ impl RewardFunction for SparseReward {
 /// are, so flying round a wall is never punished for the ground it gives up. γ is
 /// [`SimConfig::shaping_discount`], the agent's own discount. Where the field has no value
 /// (the drone cut off from the target), the step is not shaped.
+///
+/// `geodesic_progress` is the same shaping on [`ProgressReward`] instead: without the
+/// thesis's lidar and stuck terms, which on levels made of walls charge every step near
+/// one, so that crashing at once pays best (BENCHMARKS.md, "Agents that remember").
 #[derive(Debug)]
 pub struct GeodesicReward {
+    /// The thesis's lidar and stuck terms too (`geodesic`), or only finish and shaping.
+    thesis_terms: bool,
     discount: f32,
     params: Feasibility,
     /// The level `field` was flooded for: a fixed level is flooded once, not per episode.
@@ -306,10 +319,19 @@ pub const GEODESIC_SCALE: f32 = 0.2;
 impl GeodesicReward {
     pub fn new(config: &SimConfig) -> GeodesicReward {
         GeodesicReward {
+            thesis_terms: true,
             discount: config.shaping_discount,
             params: Feasibility::for_object_size(config.object_size),
             flooded: None,
             field: None,
+        }
+    }
+
+    /// `geodesic_progress`: the finish term and the shaping only.
+    pub fn without_thesis_terms(config: &SimConfig) -> GeodesicReward {
+        GeodesicReward {
+            thesis_terms: false,
+            ..GeodesicReward::new(config)
         }
     }
 
@@ -345,8 +367,12 @@ impl RewardFunction for GeodesicReward {
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
         let terminated = ctx.outcome.terminated();
         let closer = self.shaping(ctx.previous_position, ctx.position, terminated);
-        let thesis = ThesisReward.reward(ctx);
-        RewardTerms { closer, ..thesis }
+        let rest = if self.thesis_terms {
+            ThesisReward.reward(ctx)
+        } else {
+            ProgressReward.reward(ctx)
+        };
+        RewardTerms { closer, ..rest }
     }
 }
 
@@ -503,5 +529,19 @@ mod tests {
         let win = r.reward(&ctx(Outcome::ReachedTarget, 0.0, 0.0, &lidar, p));
         assert_eq!(win.finish, 50.0);
         assert_eq!((win.laser, win.stuck), (0.0, 0.0));
+
+        // `geodesic_progress`: the same shaping, no lidar term beside a wall.
+        let config = SimConfig {
+            reward: "geodesic_progress".into(),
+            ..SimConfig::default()
+        };
+        let mut plain = for_config(&config).unwrap();
+        plain.reset(&level);
+        let near = plain.reward(&ctx(Outcome::Running, 0.0, 0.0, &lidar, p));
+        assert!(terms.laser < 0.0);
+        assert_eq!((near.laser, near.stuck), (0.0, 0.0));
+        assert_eq!(near.closer, terms.closer);
+        let crash = plain.reward(&ctx(Outcome::Collided, 0.0, 0.0, &lidar, p));
+        assert_eq!(crash.finish, -50.0);
     }
 }

@@ -296,7 +296,7 @@ impl SandboxApp {
                             }
                         });
                     ui.end_row();
-                    if c.reward == "geodesic" {
+                    if c.reward.starts_with("geodesic") {
                         ui.label("Shaping γ")
                             .on_hover_text("The potential's discount; training uses the agent's γ");
                         changed |= ui
