@@ -173,14 +173,8 @@ pub fn load_policy(
     let tensors = load_tensors(&path)?;
     let (o, a) = (run.observation_size, run.action_count);
     let mut rng = crate::sim::rng_from_seed(0);
-    let (core, head) = match run.train.recurrent {
-        None => (None, Mlp::init(&run.train.widths(o, a), 1.0, &mut rng)?),
-        Some(recurrent) => {
-            let units = recurrent.units();
-            let core = RecurrentCore::init(o, &run.train.hidden, units, &mut rng)?;
-            (Some(core), Mlp::init(&[units, a], 1.0, &mut rng)?)
-        }
-    };
+    let core = RecurrentCore::for_config(&run.train, o, &mut rng)?;
+    let head = Mlp::init(&run.train.head_widths(o, a), 1.0, &mut rng)?;
     let net = ActingNet {
         core: core.as_ref(),
         head: &head,

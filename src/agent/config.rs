@@ -332,6 +332,15 @@ impl TrainConfig {
         )
     }
 
+    /// Widths of a network's head: the whole MLP from `inputs`, or for a recurrent agent
+    /// one linear layer from the core's hidden state.
+    pub fn head_widths(&self, inputs: usize, outputs: usize) -> Vec<usize> {
+        match self.recurrent {
+            None => self.widths(inputs, outputs),
+            Some(recurrent) => vec![recurrent.units(), outputs],
+        }
+    }
+
     /// Input, hidden and output widths of a network for this run.
     pub fn widths(&self, inputs: usize, outputs: usize) -> Vec<usize> {
         std::iter::once(inputs)

@@ -61,20 +61,9 @@ impl ActorCritic {
         actions: usize,
         rng: &mut SimRng,
     ) -> candle_core::Result<ActorCritic> {
-        let (core, actor, critic) = match config.recurrent {
-            None => (
-                None,
-                Mlp::init(&config.widths(obs, actions), 0.01, rng)?,
-                Mlp::init(&config.widths(obs, 1), 1.0, rng)?,
-            ),
-            Some(recurrent) => {
-                let units = recurrent.units();
-                let core = RecurrentCore::init(obs, &config.hidden, units, rng)?;
-                let actor = Mlp::init(&[units, actions], 0.01, rng)?;
-                let critic = Mlp::init(&[units, 1], 1.0, rng)?;
-                (Some(core), actor, critic)
-            }
-        };
+        let core = RecurrentCore::for_config(config, obs, rng)?;
+        let actor = Mlp::init(&config.head_widths(obs, actions), 0.01, rng)?;
+        let critic = Mlp::init(&config.head_widths(obs, 1), 1.0, rng)?;
         let mut vars: Vec<_> = actor.vars().into_iter().chain(critic.vars()).collect();
         vars.extend(core.iter().flat_map(RecurrentCore::vars));
         let adam = Adam::new(vars, config.learning_rate)?;

@@ -144,11 +144,6 @@ impl NetworkPolicy {
         }
     }
 
-    /// Whether the network has a memory (`--recurrent`).
-    pub fn is_recurrent(&self) -> bool {
-        self.memory.is_some()
-    }
-
     /// The network's outputs for observation row `row`, into `self.outputs`; with `keep`,
     /// a recurrent network's hidden state of that row advances.
     fn forward(&mut self, row: usize, obs: &[f32], keep: bool) {

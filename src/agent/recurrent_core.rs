@@ -10,6 +10,7 @@ use std::collections::HashMap;
 
 use candle_core::Tensor;
 
+use super::config::TrainConfig;
 use super::gru::{Gru, GruWeights};
 use super::mlp::{Mlp, MlpWeights};
 use super::rollout::Rollout;
@@ -44,6 +45,18 @@ impl RecurrentCore {
         let encoder = Mlp::init(&widths, 1.0, rng)?;
         let gru = Gru::init(*widths.last().expect("an input width"), units, rng)?;
         Ok(RecurrentCore { encoder, gru })
+    }
+
+    /// The core `train.recurrent` asks for over `observations` inputs, if any.
+    pub fn for_config(
+        train: &TrainConfig,
+        observations: usize,
+        rng: &mut SimRng,
+    ) -> candle_core::Result<Option<RecurrentCore>> {
+        train
+            .recurrent
+            .map(|r| RecurrentCore::init(observations, &train.hidden, r.units(), rng))
+            .transpose()
     }
 
     pub fn units(&self) -> usize {
