@@ -12,19 +12,24 @@
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
 //! - [`telemetry`]: run logs for the rerun viewer (training, curricula, evaluations).
 //! - [`app`]: the interactive sandbox (winit, egui, wgpu) and its offscreen renders;
-//!   beside it on top, the binary's command line (`src/cli`). It and [`telemetry`] are
-//!   the default features `app` and `telemetry`; without them the library builds without
-//!   the GPU and rerun stacks.
+//!   beside it on top, [`cli`], the command line that the binary and the Python package
+//!   (`python/`) run. [`app`] and [`telemetry`] are the default features `app` and
+//!   `telemetry`; without them the library builds without the GPU and rerun stacks, and
+//!   [`cli`] (which needs `telemetry`) without its drawing subcommands.
 //!
-//! Shared by all: [`fsutil`] (atomic writes, JSON files, copying a run's files),
+//! Shared by all: [`alloc_count`] (counting heap allocations, for the allocation-free
+//! checks), [`fsutil`] (atomic writes, JSON files, copying a run's files),
 //! [`run_dir`] (claiming the folder a run writes: one writer, nothing overwritten unless
 //! asked), [`interrupt`] (Ctrl-C as a request to checkpoint and stop), [`csvlog`]
 //! (per-step CSV logs, written and read back by column name) and [`palette`] (the app's
 //! colours, which the run logs draw the world in too).
 
 pub mod agent;
+pub mod alloc_count;
 #[cfg(feature = "app")]
 pub mod app;
+#[cfg(feature = "telemetry")]
+pub mod cli;
 pub mod csvlog;
 pub mod eval;
 pub mod experiment;

@@ -1,8 +1,7 @@
-mod cli;
-
 use std::process::ExitCode;
 
 use clap::Parser;
+use quadseek::cli;
 
 fn main() -> ExitCode {
     single_threaded_candle();
@@ -17,27 +16,10 @@ fn main() -> ExitCode {
             ExitCode::from(quadseek::interrupt::EXIT_CODE)
         }
         Err(error) => {
-            eprintln!("error: {}", chain(&error));
+            eprintln!("error: {}", cli::error_message(&error));
             ExitCode::from(2)
         }
     }
-}
-
-/// The error and its causes, each said once: a cause already quoted by the message before
-/// it (an OS error that its wrapper prints too) is not repeated.
-fn chain(error: &anyhow::Error) -> String {
-    let mut text = String::new();
-    for cause in error.chain() {
-        let part = cause.to_string();
-        if text.contains(&part) {
-            continue;
-        }
-        if !text.is_empty() {
-            text.push_str(": ");
-        }
-        text.push_str(&part);
-    }
-    text
 }
 
 /// candle's CPU kernels size their thread pools from `RAYON_NUM_THREADS` and, when it is
@@ -50,28 +32,5 @@ fn single_threaded_candle() {
             // SAFETY: the first statement of `main`, before any other thread exists.
             unsafe { std::env::set_var(var, "1") };
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// An error that prints its source and also returns it as its source.
-    #[derive(Debug, thiserror::Error)]
-    #[error("write failed: {0}")]
-    struct Quoting(#[source] std::io::Error);
-
-    #[test]
-    fn an_os_error_quoted_by_its_wrapper_is_said_once() {
-        let quoted = anyhow::Error::new(Quoting(std::io::Error::from_raw_os_error(28)));
-        let text = chain(&quoted.context("cannot write run/checkpoint.safetensors"));
-        assert_eq!(text.matches("os error 28").count(), 1, "{text}");
-        let os = std::io::Error::from_raw_os_error(28);
-        let plain = anyhow::Error::new(os).context("cannot write run/config.json");
-        assert_eq!(
-            chain(&plain),
-            "cannot write run/config.json: No space left on device (os error 28)"
-        );
     }
 }

@@ -751,7 +751,7 @@ fn experiment_thesis_trains_evaluates_and_reports() {
 fn experiment_ued_compares_every_method() {
     let dir = scratch("experiment-ued");
     let out = dir.join("ued");
-    let tiny = |extra: &[&str]| {
+    let tiny_in = |out: &Path, extra: &[&str]| {
         let mut args = vec![
             "experiment",
             "ued",
@@ -771,6 +771,7 @@ fn experiment_ued_compares_every_method() {
         args.extend_from_slice(extra);
         quadseek(&args)
     };
+    let tiny = |extra: &[&str]| tiny_in(&out, extra);
     let o = tiny(&[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -843,13 +844,14 @@ fn experiment_ued_compares_every_method() {
     let sampled = std::fs::read_to_string(sampled).unwrap();
     assert!(sampled.contains("\"episodes\": 2"), "{sampled}");
     // A recurrent protagonist beside the feedforward one.
-    let o = tiny(&[
+    let both_agents = [
         "--resume",
         "--methods",
         "dr",
         "--agents",
         "feedforward,gru:8",
-    ]);
+    ];
+    let o = tiny(&both_agents);
     assert!(o.status.success(), "{}", stderr(&o));
     let both = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
@@ -859,6 +861,74 @@ fn experiment_ued_compares_every_method() {
     let recurrent = out.join("runs/dr-gru8-s0/protagonist/config.json");
     let recurrent = std::fs::read_to_string(recurrent).unwrap();
     assert!(recurrent.contains("\"gru\""), "{recurrent}");
+    // One run trained apart (as a Ray task does), its folders gathered beside another
+    // run's, then reported with --resume: nothing is trained or flown again.
+    let apart = dir.join("apart");
+    let o = tiny_in(
+        &apart,
+        &[
+            "--methods",
+            "dr",
+            "--agents",
+            "feedforward,gru:8",
+            "--only",
+            "dr-gru8-s0",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let alone = std::fs::read_to_string(apart.join("report.md")).unwrap();
+    assert!(
+        alone.contains("| dr (gru:8) |") && !alone.contains("| dr |"),
+        "{alone}"
+    );
+    assert!(!apart.join("runs/dr-s0").exists(), "--only trains one run");
+    let gathered = dir.join("gathered");
+    for folder in ["runs", "eval", "suite"] {
+        for run in [
+            "dr-s0",
+            "dr-gru8-s0",
+            "dr-s0-selected",
+            "dr-gru8-s0-selected",
+        ] {
+            let from = if run.starts_with("dr-gru8") {
+                &apart
+            } else {
+                &out
+            };
+            let source = from.join(folder).join(run);
+            if source.exists() {
+                std::fs::create_dir_all(gathered.join(folder)).unwrap();
+                let copied = std::process::Command::new("cp")
+                    .arg("-a")
+                    .arg(&source)
+                    .arg(gathered.join(folder))
+                    .status()
+                    .unwrap();
+                assert!(copied.success());
+            }
+        }
+    }
+    let evaluated = gathered.join("eval/dr-gru8-s0/results.json");
+    let modified = std::fs::metadata(&evaluated).unwrap().modified().unwrap();
+    let o = tiny_in(&gathered, &both_agents);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(gathered.join("report.md")).unwrap();
+    assert!(
+        report.contains("| dr |") && report.contains("| dr (gru:8) |"),
+        "{report}"
+    );
+    assert_eq!(
+        std::fs::metadata(&evaluated).unwrap().modified().unwrap(),
+        modified,
+        "a finished run's evaluation is read back, not flown again"
+    );
+    let o = tiny(&["--resume", "--only", "dr-s7"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--only") && stderr(&o).contains("dr-s0"),
+        "{}",
+        stderr(&o)
+    );
     let o = quadseek(&["experiment", "ued", "--out", "x", "--agents", "lstm:8"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("feedforward"), "{}", stderr(&o));

@@ -1,30 +1,8 @@
 //! Stepping a `VecEnv`, auto-resets and level regeneration included, allocates nothing once
 //! its buffers have grown to size. A counting global allocator checks it.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
+use quadseek::alloc_count::{Counting, allocations};
 use quadseek::sim::{LevelSource, SimConfig, VecBuffers, VecEnv};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -52,16 +30,16 @@ fn stepping_allocates_nothing() {
         for t in 0..2_000 {
             step(t, &mut env, &mut buffers);
         }
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = allocations();
         let mut episodes = 0;
         for t in 2_000..12_000 {
             episodes += step(t, &mut env, &mut buffers);
         }
-        let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        let made = allocations() - before;
         assert!(
             episodes > 1_000,
             "auto-reset was exercised ({episodes} episodes)"
         );
-        assert_eq!(allocations, 0, "{allocations} allocations in 320,000 steps");
+        assert_eq!(made, 0, "{made} allocations in 320,000 steps");
     }
 }

@@ -137,6 +137,15 @@ impl NetworkPolicy {
     }
 
     /// The same network with its own sampling stream (one per evaluation episode).
+    /// Zeroes row `row`'s hidden state (nothing for a feedforward policy): the start of
+    /// that row's episode, for callers without an [`Env`] (the Python package).
+    pub fn forget(&mut self, row: usize) {
+        if let Some(memory) = &mut self.memory {
+            let span = memory.row(row);
+            memory.states[span].fill(0.0);
+        }
+    }
+
     pub fn with_seed(&self, seed: u64) -> NetworkPolicy {
         NetworkPolicy {
             rng: crate::sim::rng_from_seed(seed),
@@ -196,10 +205,7 @@ impl Policy for NetworkPolicy {
     }
 
     fn begin_episode(&mut self, row: usize, _env: &Env) {
-        if let Some(memory) = &mut self.memory {
-            let span = memory.row(row);
-            memory.states[span].fill(0.0);
-        }
+        self.forget(row);
     }
 
     fn probabilities(&mut self, obs: &[f32], out: &mut [f32]) {

@@ -3,7 +3,7 @@
 
 use clap::Args;
 
-use quadseek::agent::{Recurrent, TrainConfig};
+use crate::agent::{Recurrent, TrainConfig};
 
 /// Flags left out keep the algorithm's defaults (`TrainConfig::defaults`).
 #[derive(Args, Debug)]

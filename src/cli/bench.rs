@@ -8,13 +8,13 @@ use glam::Vec2;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg32;
 
+use crate::agent::mlp::Mlp;
+use crate::agent::{Algorithm, Budget, Control, Recurrent, RunConfig, TrainConfig, Trainer};
+use crate::sim::level::generate;
+use crate::sim::lidar::{Lidar, reference_scan};
+use crate::sim::world::Nearby;
+use crate::sim::{LevelSource, SimConfig, VecBuffers, VecEnv, derive_seed};
 use candle_core::{Device, Tensor};
-use quadseek::agent::mlp::Mlp;
-use quadseek::agent::{Algorithm, Budget, Control, Recurrent, RunConfig, TrainConfig, Trainer};
-use quadseek::sim::level::generate;
-use quadseek::sim::lidar::{Lidar, reference_scan};
-use quadseek::sim::world::Nearby;
-use quadseek::sim::{LevelSource, SimConfig, VecBuffers, VecEnv, derive_seed};
 
 use super::sim_args::SimArgs;
 
@@ -30,9 +30,11 @@ pub enum BenchCommand {
     /// line is `steps_per_s: N`.
     Train(TrainBench),
     /// Frame times of the app (UI pass, scene, GPU render) on a large world, offscreen.
+    #[cfg(feature = "app")]
     Frame(FrameBench),
 }
 
+#[cfg(feature = "app")]
 #[derive(Args, Debug)]
 pub struct FrameBench {
     #[arg(long, default_value_t = 4000.0)]
@@ -49,7 +51,7 @@ pub struct FrameBench {
     #[arg(long, default_value_t = 100)]
     pub frames: usize,
     #[arg(long, default_value = "auto")]
-    pub adapter: quadseek::app::AdapterChoice,
+    pub adapter: crate::app::AdapterChoice,
 }
 
 #[derive(Args, Debug)]
@@ -114,6 +116,7 @@ pub fn run(command: BenchCommand) -> Result<()> {
         BenchCommand::Lidar(args) => bench_lidar(&args),
         BenchCommand::Policy(args) => bench_policy(&args),
         BenchCommand::Train(args) => bench_train(&args),
+        #[cfg(feature = "app")]
         BenchCommand::Frame(args) => bench_frame(&args),
     }
 }
@@ -271,7 +274,7 @@ fn bench_policy(args: &PolicyBench) -> Result<()> {
         .chain(args.hidden.iter().copied())
         .chain(std::iter::once(12))
         .collect();
-    let net = Mlp::init(&widths, 1.0, &mut quadseek::sim::rng_from_seed(0))?;
+    let net = Mlp::init(&widths, 1.0, &mut crate::sim::rng_from_seed(0))?;
     let mut weights = net.weights()?;
     let mut rng = Pcg32::seed_from_u64(2);
     let obs: Vec<f32> = (0..args.batch * 12)
@@ -367,7 +370,7 @@ fn train_steps_per_s(sim: &SimConfig, train: &TrainConfig, env_steps: u64) -> Re
         env_steps: Some(env_steps),
         ..Budget::default()
     };
-    let last = trainer.train(budget, &mut |_: &quadseek::agent::MetricsRow| {
+    let last = trainer.train(budget, &mut |_: &crate::agent::MetricsRow| {
         Control::Continue
     })?;
     let elapsed = start.elapsed().as_secs_f64();
@@ -386,10 +389,11 @@ fn train_steps_per_s(sim: &SimConfig, train: &TrainConfig, env_steps: u64) -> Re
 /// options, not the predictable filtering of snapshots. The read-back is extra work a
 /// window does not do, so the GPU figures are an upper bound of a windowed frame on the
 /// same adapter.
+#[cfg(feature = "app")]
 fn bench_frame(args: &FrameBench) -> Result<()> {
-    use quadseek::app::scene::{Layers, Scene};
-    use quadseek::app::{Offscreen, Sandbox, SandboxApp};
-    use quadseek::sim::SimConfig;
+    use crate::app::scene::{Layers, Scene};
+    use crate::app::{Offscreen, Sandbox, SandboxApp};
+    use crate::sim::SimConfig;
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }

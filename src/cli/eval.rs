@@ -6,18 +6,18 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
-use quadseek::agent::ActionMode;
-use quadseek::agent::checkpoint::read_config;
-use quadseek::eval::report::{self, Results, Training};
-use quadseek::eval::{
+use crate::agent::ActionMode;
+use crate::agent::checkpoint::read_config;
+use crate::eval::report::{self, Results, Training};
+use crate::eval::{
     EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
     evaluate_run,
     levels::{family_grid, load_suite},
     oracle_run,
 };
-use quadseek::run_dir::Sharing;
-use quadseek::sim::level::Family;
-use quadseek::telemetry::Telemetry;
+use crate::run_dir::Sharing;
+use crate::sim::level::Family;
+use crate::telemetry::Telemetry;
 
 use super::rerun_args::RerunArgs;
 
@@ -211,7 +211,7 @@ fn success_factors(results: &Results) -> (Vec<(String, f64)>, f64) {
 fn log_figures(
     t: &mut Telemetry,
     out: &Path,
-    trajectories: &[quadseek::eval::Trajectory],
+    trajectories: &[crate::eval::Trajectory],
     object_size: f32,
 ) -> Result<()> {
     for (name, file) in [

@@ -6,14 +6,14 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use quadseek::agent::{Algorithm, Recurrent};
-use quadseek::eval::THESIS_LEVELS_PER_CELL;
-use quadseek::experiment::thesis::{Progress, agents};
-use quadseek::experiment::ued::UedProgress;
-use quadseek::experiment::{ThesisExperiment, UedExperiment, run_thesis, run_ued_comparison};
-use quadseek::run_dir::{Existing, RunDir, Sharing};
-use quadseek::ued::Method;
-use quadseek::ued::params::Families;
+use crate::agent::{Algorithm, Recurrent};
+use crate::eval::THESIS_LEVELS_PER_CELL;
+use crate::experiment::thesis::{Progress, agents};
+use crate::experiment::ued::UedProgress;
+use crate::experiment::{ThesisExperiment, UedExperiment, run_thesis, run_ued_comparison};
+use crate::run_dir::{Existing, RunDir, Sharing};
+use crate::ued::Method;
+use crate::ued::params::Families;
 
 use super::rerun_args::RerunArgs;
 
@@ -48,7 +48,7 @@ impl ExperimentOut {
     /// Claims OUT; `resume` is how to continue this experiment after an interruption.
     fn claim(&self, sharing: Sharing, resume: &str) -> Result<RunDir> {
         if self.resume {
-            quadseek::interrupt::set_continue_with(resume.to_owned());
+            crate::interrupt::set_continue_with(resume.to_owned());
             std::fs::create_dir_all(&self.out)
                 .with_context(|| format!("cannot create {}", self.out.display()))?;
             Ok(RunDir::claim(&self.out, Existing::Continue, sharing)?)
@@ -123,6 +123,12 @@ pub struct UedArgs {
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Only these runs, comma-separated, named as in OUT/runs (`dr-s0`, `plr-gru32-s1`):
+    /// trained, evaluated and reported alone. A finished run's evaluations already in OUT
+    /// are read back, not flown again, so runs trained elsewhere and copied into OUT (as
+    /// `python -m quadseek.ray experiment-ued` does) get their report with `--resume`.
+    #[arg(long, value_delimiter = ',', value_name = "RUNS")]
+    pub only: Vec<String>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -156,27 +162,38 @@ pub fn run(command: ExperimentCommand) -> Result<()> {
     }
 }
 
+impl UedArgs {
+    /// The experiment these flags describe.
+    pub fn experiment(&self) -> UedExperiment {
+        UedExperiment {
+            out: self.out.out.clone(),
+            scale: self.scale,
+            seeds: self.seeds,
+            methods: unique(&self.methods),
+            algorithm: self.algo,
+            agents: unique(&self.agents),
+            levels_per_cell: self.levels_per_cell,
+            suite: self.levels.clone(),
+            suite_sampled: self.suite_sampled,
+            validation_levels: self.validation_levels as usize,
+            families: self.families,
+            threads: self.threads,
+            only: self.only.clone(),
+        }
+    }
+}
+
 fn ued(args: UedArgs) -> Result<()> {
     // Shared: invocations given --resume divide the runs, each locking the one it trains.
     let mut claim = args.out.claim(Sharing::Shared, &resume_command())?;
     let mut telemetry = args
         .rerun
         .open(&format!("experiment ued {}", args.out.out.display()))?;
-    let experiment = UedExperiment {
-        out: args.out.out,
-        scale: args.scale,
-        seeds: args.seeds,
-        methods: unique(&args.methods),
-        algorithm: args.algo,
-        agents: unique(&args.agents),
-        levels_per_cell: args.levels_per_cell,
-        suite: args.levels,
-        suite_sampled: args.suite_sampled,
-        validation_levels: args.validation_levels as usize,
-        families: args.families,
-        threads: args.threads,
+    let experiment = args.experiment();
+    let runs = match experiment.only.len() {
+        0 => u64::from(args.seeds) * (experiment.methods.len() * experiment.agents.len()) as u64,
+        only => only as u64,
     };
-    let runs = u64::from(args.seeds) * experiment.methods.len() as u64;
     let bar = super::progress_bar(Some(runs), " runs");
     let mut current = String::new();
     let report = run_ued_comparison(&experiment, &mut |p| match p {

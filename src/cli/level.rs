@@ -6,11 +6,9 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
-use quadseek::sim::config::DEFAULT_OBJECT_SIZE;
-use quadseek::sim::level::{
-    Family, Feasibility, Verdict, check, feasible_with, generate_structured,
-};
-use quadseek::sim::{Level, derive_seed};
+use crate::sim::config::DEFAULT_OBJECT_SIZE;
+use crate::sim::level::{Family, Feasibility, Verdict, check, feasible_with, generate_structured};
+use crate::sim::{Level, derive_seed};
 
 use super::sim_args::SimArgs;
 use super::structure_args::StructureArgs;

@@ -1,13 +1,16 @@
-//! The command line. Every subcommand is a thin layer over the library.
+//! The command line. Every subcommand is a thin layer over the library. The binary
+//! (`src/main.rs`) and the Python package run it; the subcommands that draw (`render`,
+//! `screenshots`, `bench frame`, the window) need the `app` feature.
 
 mod agent_args;
 mod bench;
 mod eval;
 mod experiment;
 mod level;
+#[cfg(feature = "app")]
 mod render;
 mod rerun_args;
-mod sim_args;
+pub mod sim_args;
 mod structure_args;
 mod train;
 mod ued;
@@ -15,11 +18,12 @@ mod ued;
 use std::path::Path;
 use std::process::ExitCode;
 
+use crate::agent::{Control, MetricsRow};
+use crate::interrupt::Interrupted;
+use crate::run_dir::{ClaimError, Existing, RunDir, Sharing};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use quadseek::interrupt::Interrupted;
-use quadseek::run_dir::{ClaimError, Existing, RunDir, Sharing};
 
 /// A 2D quadrotor that learns to seek a target among obstacles, and the machinery to
 /// design its training levels.
@@ -51,32 +55,53 @@ enum Command {
     Experiment(experiment::ExperimentCommand),
     /// Draw a level (and a policy flying it, and optionally the app's panels) to a PNG,
     /// offscreen: no window or GPU needed.
+    #[cfg(feature = "app")]
     Render(Box<render::RenderArgs>),
     /// Regenerate the README's screenshots.
+    #[cfg(feature = "app")]
     Screenshots(render::ScreenshotsArgs),
 }
 
 /// The sandbox window, on env 2.2 with the bundled policy ready to load.
+#[cfg(feature = "app")]
 fn open_window() -> Result<()> {
-    use quadseek::app::{Sandbox, SandboxApp};
-    let mut app = SandboxApp::new(Sandbox::new(quadseek::sim::SimConfig::default(), 0)?);
-    match quadseek::app::bundled::bundled_policy_dir() {
+    use crate::app::{Sandbox, SandboxApp};
+    let mut app = SandboxApp::new(Sandbox::new(crate::sim::SimConfig::default(), 0)?);
+    match crate::app::bundled::bundled_policy_dir() {
         Ok(dir) => app.policy_path = dir.display().to_string(),
         Err(e) => eprintln!("warning: the bundled policy is not available: {e:#}"),
     }
-    quadseek::app::window::run(app)
+    crate::app::window::run(app)
+}
+
+#[cfg(not(feature = "app"))]
+fn open_window() -> Result<()> {
+    anyhow::bail!(
+        "this quadseek was built without the `app` feature, so it has no window; name a subcommand (--help lists them)"
+    )
 }
 
 pub fn run(cli: Cli) -> Result<ExitCode> {
+    run_observed(cli, &mut |_| Control::Continue)
+}
+
+/// [`run`], with `on_update` seeing every metrics row of `train` (the Python package's
+/// per-update callback); it may stop the training early.
+pub fn run_observed(
+    cli: Cli,
+    on_update: &mut dyn FnMut(&MetricsRow) -> Control,
+) -> Result<ExitCode> {
     match cli.command {
         None => {
             open_window()?;
             Ok(ExitCode::SUCCESS)
         }
+        #[cfg(feature = "app")]
         Some(Command::Render(args)) => {
             render::run(*args)?;
             Ok(ExitCode::SUCCESS)
         }
+        #[cfg(feature = "app")]
         Some(Command::Screenshots(args)) => {
             render::screenshots(args)?;
             Ok(ExitCode::SUCCESS)
@@ -87,7 +112,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
         Some(Command::Level(command)) => level::run(command),
         Some(Command::Train(args)) => {
-            train::run(*args)?;
+            train::run(*args, on_update)?;
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Eval(args)) => {
@@ -109,6 +134,21 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
+/// The runs `quadseek experiment ued ARGS…` would train, named as in its `runs/` folder
+/// (the Python package's Ray fan-out gives each its own task).
+pub fn ued_run_names(args: &[String]) -> Result<Vec<String>> {
+    let argv = ["quadseek", "experiment", "ued"]
+        .map(str::to_owned)
+        .into_iter()
+        .chain(args.iter().cloned());
+    match Cli::try_parse_from(argv)?.command {
+        Some(Command::Experiment(experiment::ExperimentCommand::Ued(args))) => {
+            Ok(args.experiment().run_names())
+        }
+        _ => unreachable!("parsed as `experiment ued`"),
+    }
+}
+
 /// A progress bar over `total` (a spinner when unknown), `unit` after the counts.
 fn progress_bar(total: Option<u64>, unit: &str) -> ProgressBar {
     let bar = match total {
@@ -125,13 +165,13 @@ fn progress_bar(total: Option<u64>, unit: &str) -> ProgressBar {
     bar
 }
 
-/// Claims the folder `out` a command writes ([`quadseek::run_dir`]). A folder that holds
+/// Claims the folder `out` a command writes ([`crate::run_dir`]). A folder that holds
 /// files is refused unless `force` (then replaced), with the flags that resolve it in the
 /// message: `resume`, where the command can continue a run, is how to continue this one
 /// (also what a Ctrl-C says).
 fn claim_out(out: &Path, force: bool, sharing: Sharing, resume: Option<&str>) -> Result<RunDir> {
     if let Some(resume) = resume {
-        quadseek::interrupt::set_continue_with(resume.to_owned());
+        crate::interrupt::set_continue_with(resume.to_owned());
     }
     let existing = if force {
         Existing::Replace
@@ -160,7 +200,7 @@ fn claim_out(out: &Path, force: bool, sharing: Sharing, resume: Option<&str>) ->
 /// Claims a run folder that the command continues (`--resume DIR`); `resume` is how to
 /// continue it again (what a Ctrl-C says).
 fn claim_to_continue(dir: &Path, resume: &str) -> Result<RunDir> {
-    quadseek::interrupt::set_continue_with(resume.to_owned());
+    crate::interrupt::set_continue_with(resume.to_owned());
     Ok(RunDir::claim(dir, Existing::Continue, Sharing::Exclusive)?)
 }
 
@@ -174,4 +214,44 @@ fn stopped(continue_with: &str) -> anyhow::Error {
     anyhow::Error::new(Interrupted).context(format!(
         "stopped by Ctrl-C after writing a checkpoint; continue with `{continue_with}`"
     ))
+}
+
+/// The error and its causes, each said once: a cause already quoted by the message before
+/// it (an OS error that its wrapper prints too) is not repeated.
+pub fn error_message(error: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in error.chain() {
+        let part = cause.to_string();
+        if text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An error that prints its source and also returns it as its source.
+    #[derive(Debug, thiserror::Error)]
+    #[error("write failed: {0}")]
+    struct Quoting(#[source] std::io::Error);
+
+    #[test]
+    fn an_os_error_quoted_by_its_wrapper_is_said_once() {
+        let quoted = anyhow::Error::new(Quoting(std::io::Error::from_raw_os_error(28)));
+        let text = error_message(&quoted.context("cannot write run/checkpoint.safetensors"));
+        assert_eq!(text.matches("os error 28").count(), 1, "{text}");
+        let os = std::io::Error::from_raw_os_error(28);
+        let plain = anyhow::Error::new(os).context("cannot write run/config.json");
+        assert_eq!(
+            error_message(&plain),
+            "cannot write run/config.json: No space left on device (os error 28)"
+        );
+    }
 }

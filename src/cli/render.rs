@@ -8,11 +8,11 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use image::ImageEncoder;
 
-use quadseek::agent::ActionMode;
-use quadseek::app::scene::{Layers, Scene};
-use quadseek::app::ui::Tab;
-use quadseek::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp};
-use quadseek::sim::{EnvPreset, Level, SimConfig};
+use crate::agent::ActionMode;
+use crate::app::scene::{Layers, Scene};
+use crate::app::ui::Tab;
+use crate::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp};
+use crate::sim::{EnvPreset, Level, SimConfig};
 
 use super::sim_args::SimArgs;
 
@@ -114,7 +114,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
 
 /// Up to `steps` policy steps in the current episode.
 fn fly(sandbox: &mut Sandbox, mode: ActionMode, steps: u32) -> Result<()> {
-    if let quadseek::app::sandbox::Pilot::Policy(p) = &mut sandbox.pilot {
+    if let crate::app::sandbox::Pilot::Policy(p) = &mut sandbox.pilot {
         p.mode = mode;
     }
     sandbox.auto_reset = false;
@@ -148,7 +148,7 @@ pub fn save_png(image: &image::RgbaImage, path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    quadseek::fsutil::write_file(path, &encoded)
+    crate::fsutil::write_file(path, &encoded)
 }
 
 #[derive(Args, Debug)]

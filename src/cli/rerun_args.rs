@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use quadseek::telemetry::{Destination, Telemetry};
+use crate::telemetry::{Destination, Telemetry};
 
 #[derive(Args, Debug, Clone)]
 pub struct RerunArgs {

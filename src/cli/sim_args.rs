@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use quadseek::sim::config::obstacles_for_density;
-use quadseek::sim::{ActionSet, EnvPreset, LevelSource, LidarMode, SimConfig, Spawn, StateType};
+use crate::sim::config::obstacles_for_density;
+use crate::sim::{ActionSet, EnvPreset, LevelSource, LidarMode, SimConfig, Spawn, StateType};
 
 /// A grid cell, or the whole grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,14 +122,23 @@ impl SimArgs {
 
     /// The validated config these flags describe.
     pub fn config(&self) -> Result<SimConfig> {
-        let mut c = match &self.config {
-            Some(path) => SimConfig::load(path)?,
-            None => SimConfig::default().with_preset(self.env.preset()),
+        let file = match &self.config {
+            Some(path) => Some(SimConfig::load(path)?),
+            None => None,
         };
-        // A resized world keeps the density of the file's world, or of the preset's cell.
-        let density = match &self.config {
-            Some(_) => (c.obstacles as f32 * c.object_size * c.object_size) / (c.width * c.height),
-            None => self.env.preset().density_fraction(),
+        self.config_over(file)
+    }
+
+    /// The validated config of these flags over `base` (a `--config` file's, or the Python
+    /// package's `config` dict), or over the preset's cell without one.
+    pub fn config_over(&self, base: Option<SimConfig>) -> Result<SimConfig> {
+        let from_base = base.is_some();
+        let mut c = base.unwrap_or_else(|| SimConfig::default().with_preset(self.env.preset()));
+        // A resized world keeps the density of the base's world, or of the preset's cell.
+        let density = if from_base {
+            (c.obstacles as f32 * c.object_size * c.object_size) / (c.width * c.height)
+        } else {
+            self.env.preset().density_fraction()
         };
         let resized = self.width.is_some() || self.height.is_some() || self.object_size.is_some();
         if let Some(v) = self.width {
@@ -196,8 +205,8 @@ pub struct BudgetArgs {
 }
 
 impl BudgetArgs {
-    pub fn budget(&self) -> quadseek::agent::Budget {
-        quadseek::agent::Budget {
+    pub fn budget(&self) -> crate::agent::Budget {
+        crate::agent::Budget {
             env_steps: self.env_steps,
             episodes: self.episodes,
             max_minutes: self.max_minutes,

@@ -2,7 +2,7 @@
 
 use clap::Args;
 
-use quadseek::sim::level::{Family, Structure};
+use crate::sim::level::{Family, Structure};
 
 #[derive(Args, Debug, Clone)]
 pub struct StructureArgs {

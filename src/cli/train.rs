@@ -7,14 +7,14 @@ use anyhow::{Result, bail};
 use clap::Args;
 use indicatif::ProgressBar;
 
-use quadseek::agent::checkpoint::{CHECKPOINT_FILE, RUN_FILES};
-use quadseek::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
-use quadseek::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
-use quadseek::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
-use quadseek::run_dir::Sharing;
-use quadseek::sim::{Level, LevelSource};
+use crate::agent::checkpoint::{CHECKPOINT_FILE, RUN_FILES};
+use crate::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
+use crate::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
+use crate::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
+use crate::run_dir::Sharing;
+use crate::sim::{Level, LevelSource};
 
-use quadseek::telemetry::{Logged, TrainLog};
+use crate::telemetry::{Logged, TrainLog};
 
 use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
@@ -66,7 +66,9 @@ impl TrainArgs {
     }
 }
 
-pub fn run(args: TrainArgs) -> Result<()> {
+/// Trains as `args` say; `on_update` sees every metrics row and may stop the run early,
+/// which then ends checkpointed and evaluated as if its budget were spent.
+pub fn run(args: TrainArgs, on_update: &mut dyn FnMut(&MetricsRow) -> Control) -> Result<()> {
     let name = args
         .out
         .as_ref()
@@ -121,7 +123,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
             "SF {:.2} | return {:.1} | {:.0} steps/s",
             row.success_factor, row.mean_return, row.steps_per_s
         ));
-        Control::Continue
+        on_update(row)
     };
     let mut log = telemetry.map(|t| {
         TrainLog::new(
@@ -140,7 +142,7 @@ pub fn run(args: TrainArgs) -> Result<()> {
         log.finish();
     }
     bar.finish_and_clear();
-    if quadseek::interrupt::requested() {
+    if crate::interrupt::requested() {
         return Err(super::stopped(&resume));
     }
     println!(
@@ -175,7 +177,7 @@ pub struct CurveArgs {
 }
 
 pub fn curve(args: &CurveArgs) -> Result<()> {
-    let run = quadseek::agent::checkpoint::read_config(&args.run)?;
+    let run = crate::agent::checkpoint::read_config(&args.run)?;
     let out = args
         .out
         .clone()
@@ -189,15 +191,15 @@ pub fn curve(args: &CurveArgs) -> Result<()> {
 fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
     let run = trainer.run_config().clone();
     let mut policy = trainer.policy()?;
-    let seed = quadseek::sim::derive_seed(run.seed, 0xE7A1);
+    let seed = crate::sim::derive_seed(run.seed, 0xE7A1);
     match run.env {
         LevelSource::Level(level) => {
-            let mut env = quadseek::sim::Env::from_level(run.sim.clone(), level.clone())?;
-            let tally = quadseek::eval::evaluate_env(
+            let mut env = crate::sim::Env::from_level(run.sim.clone(), level.clone())?;
+            let tally = crate::eval::evaluate_env(
                 &mut policy,
                 &mut env,
                 1,
-                quadseek::agent::ActionMode::Greedy,
+                crate::agent::ActionMode::Greedy,
             )?;
             println!(
                 "greedy evaluation on the training level: {}",
@@ -246,5 +248,5 @@ fn copy_run(from: &Path, to: &Path) -> Result<()> {
     if !from.join(CHECKPOINT_FILE).exists() {
         bail!("{} holds no checkpoint to resume from", from.display());
     }
-    quadseek::fsutil::copy_files(from, to, &RUN_FILES)
+    crate::fsutil::copy_files(from, to, &RUN_FILES)
 }

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use quadseek::agent::{Algorithm, Control, TrainConfig, Trainer};
-use quadseek::run_dir::Sharing;
-use quadseek::telemetry::UedLog;
-use quadseek::ued::params::Families;
-use quadseek::ued::plr::{ExploratoryUpdates, ScoreFunction};
-use quadseek::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
+use crate::agent::{Algorithm, Control, TrainConfig, Trainer};
+use crate::run_dir::Sharing;
+use crate::telemetry::UedLog;
+use crate::ued::params::Families;
+use crate::ued::plr::{ExploratoryUpdates, ScoreFunction};
+use crate::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
 
 use super::agent_args::{AgentArgs, set};
 use super::rerun_args::RerunArgs;
@@ -230,7 +230,7 @@ pub fn run(args: UedArgs) -> Result<()> {
             args.rerun.rerun_episode_every,
         )
     });
-    let mut observer = |row: &UedRow, step: &quadseek::ued::Step, protagonist: &Trainer| {
+    let mut observer = |row: &UedRow, step: &crate::ued::Step, protagonist: &Trainer| {
         if let Some(log) = &mut log {
             log.iteration(row, step, protagonist);
         }
@@ -246,7 +246,7 @@ pub fn run(args: UedArgs) -> Result<()> {
         log.finish();
     }
     bar.finish_and_clear();
-    if quadseek::interrupt::requested() {
+    if crate::interrupt::requested() {
         return Err(super::stopped(&format!(
             "quadseek ued --resume {}",
             claim.path().display()

@@ -151,6 +151,24 @@ pub enum Results {
     Suite(SuiteResults),
 }
 
+impl Results {
+    /// The results of a grid evaluation.
+    pub fn into_grid(self) -> Option<GridResults> {
+        match self {
+            Results::Grid(g) => Some(g),
+            Results::Suite(_) => None,
+        }
+    }
+
+    /// The results of a suite evaluation.
+    pub fn into_suite(self) -> Option<SuiteResults> {
+        match self {
+            Results::Suite(s) => Some(s),
+            Results::Grid(_) => None,
+        }
+    }
+}
+
 /// What the grid results are about, besides the cells.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GridHeader {

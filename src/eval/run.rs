@@ -82,24 +82,6 @@ pub struct RunEvaluation {
     pub trajectories: Vec<Trajectory>,
 }
 
-impl RunEvaluation {
-    /// The results of a grid evaluation.
-    pub fn into_grid(self) -> Option<GridResults> {
-        match self.results {
-            Results::Grid(g) => Some(g),
-            Results::Suite(_) => None,
-        }
-    }
-
-    /// The results of a suite evaluation.
-    pub fn into_suite(self) -> Option<SuiteResults> {
-        match self.results {
-            Results::Suite(s) => Some(s),
-            Results::Grid(_) => None,
-        }
-    }
-}
-
 /// Loads the policy of `eval.policy`, flies it on `eval.levels` under its own simulation
 /// config, and writes the results into `eval.out`. `training(run)` says how the policy was
 /// trained, for the results' header (`None`: not stated).

@@ -291,6 +291,7 @@ fn evaluate_on_grid(
         out: &experiment.out.join("eval").join(name),
     };
     Ok(evaluate_run(&eval, training)?
+        .results
         .into_grid()
         .expect("a grid evaluation has grid results"))
 }

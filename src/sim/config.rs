@@ -138,6 +138,13 @@ pub enum StateType {
 }
 
 impl StateType {
+    pub const ALL: [StateType; 4] = [
+        StateType::Lidar,
+        StateType::LidarStuck,
+        StateType::LidarBearing,
+        StateType::Position,
+    ];
+
     /// Number of floats in one observation.
     pub fn observation_size(self, rays: usize) -> usize {
         match self {
@@ -342,6 +349,29 @@ impl SimConfig {
         }
     }
 
+    /// The least and greatest value of each observation entry, in the order of
+    /// [`SimConfig::observation_names`]: lidar readings, speed and spread are fractions of
+    /// their range; target readings and directions lie in [-1, 1] (the target sensor's
+    /// readings become a unit direction beyond its range).
+    pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        let unit = (0.0, 1.0);
+        let signed = (-1.0, 1.0);
+        match self.state {
+            StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => {
+                let mut bounds = vec![unit; self.rays];
+                bounds.extend([unit, signed, signed]);
+                if self.state == StateType::LidarBearing {
+                    bounds.extend([signed, signed]);
+                }
+                if self.state != StateType::Lidar {
+                    bounds.push(unit);
+                }
+                bounds
+            }
+            StateType::Position => vec![unit, unit, signed, signed, unit, unit, unit],
+        }
+    }
+
     /// `lidar9x40` for the thesis's centre rays, `swept9x40` for swept readings.
     fn lidar_layout(&self) -> String {
         let kind = match self.lidar_mode {
@@ -533,14 +563,22 @@ impl SimConfig {
         let text = std::fs::read_to_string(path).map_err(|e| {
             ConfigError::new("file", format!("cannot read {}: {e}", path.display()))
         })?;
-        let config: SimConfig = if path.extension().is_some_and(|e| e == "toml") {
-            toml::from_str(&text).map_err(|e| ConfigError::new("file", e.to_string()))?
+        if path.extension().is_some_and(|e| e == "toml") {
+            let config: SimConfig =
+                toml::from_str(&text).map_err(|e| ConfigError::new("file", e.to_string()))?;
+            config.validate()?;
+            Ok(config)
         } else {
-            let mut json = serde_json::Deserializer::from_str(&text);
-            serde_path_to_error::deserialize(&mut json).map_err(|e| {
-                ConfigError::new("file", format!("at `{}`: {}", e.path(), e.inner()))
-            })?
-        };
+            SimConfig::from_json(&text)
+        }
+    }
+
+    /// A validated config from JSON text (a file's, or the Python package's `config` dict);
+    /// fields left out keep their defaults.
+    pub fn from_json(text: &str) -> Result<Self, ConfigError> {
+        let mut json = serde_json::Deserializer::from_str(text);
+        let config: SimConfig = serde_path_to_error::deserialize(&mut json)
+            .map_err(|e| ConfigError::new("file", format!("at `{}`: {}", e.path(), e.inner())))?;
         config.validate()?;
         Ok(config)
     }
@@ -714,12 +752,7 @@ mod tests {
 
     #[test]
     fn every_observation_entry_has_a_name() {
-        for state in [
-            StateType::Lidar,
-            StateType::LidarStuck,
-            StateType::LidarBearing,
-            StateType::Position,
-        ] {
+        for state in StateType::ALL {
             let config = SimConfig {
                 state,
                 ..SimConfig::default()

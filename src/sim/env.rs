@@ -616,6 +616,30 @@ mod tests {
     const FORWARD: u32 = 2;
 
     #[test]
+    fn every_observation_lies_within_its_bounds() {
+        for state in StateType::ALL {
+            let config = SimConfig {
+                state,
+                ..SimConfig::default()
+            };
+            let bounds = config.observation_bounds();
+            assert_eq!(bounds.len(), config.observation_size());
+            let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
+            let mut action = 7u32;
+            for _ in 0..20_000 {
+                action = action.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                let step = env.step((action >> 16) % 12).unwrap();
+                for (i, (&x, &(low, high))) in step.obs.iter().zip(&bounds).enumerate() {
+                    assert!((low..=high).contains(&x), "{state:?} entry {i}: {x}");
+                }
+                if step.terminated || step.truncated {
+                    env.reset(None).unwrap();
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_spread_reading_falls_while_hovering_and_stays_full_in_flight() {
         const ROTATE_CW: u32 = 6;
         let config = SimConfig {

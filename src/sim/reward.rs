@@ -70,7 +70,7 @@ impl RewardTerms {
     }
 }
 
-pub trait RewardFunction: Send + std::fmt::Debug {
+pub trait RewardFunction: Send + Sync + std::fmt::Debug {
     /// Called at every reset (and restore) with the level about to be flown.
     fn reset(&mut self, _level: &Level) {}
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms;

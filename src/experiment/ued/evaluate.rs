@@ -10,7 +10,7 @@ use super::{Arm, SELECTED_DIR, SELECTION_FILE, UedExperiment};
 use crate::agent::checkpoint::POLICY_FILE;
 use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
-use crate::eval::report::{GridResults, SuiteResults, Training};
+use crate::eval::report::{GridResults, Results, SuiteResults, Training, read_results};
 use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, evaluate_run};
 use crate::fsutil::read_json;
 use crate::ued::runner::UED_METRICS_FILE;
@@ -40,7 +40,10 @@ pub(super) struct Selected {
 
 /// Evaluates the run `name` in `dir`: its final protagonist (greedily, and with sampled
 /// actions on the suite when the experiment asks), then its selected checkpoint (greedily),
-/// and gathers them with the run's test curve and metrics.
+/// and gathers them with the run's test curve and metrics. With `reuse` (the run was
+/// finished before this invocation), evaluations already on disk that flew the same levels
+/// the same way are read back instead of flown again.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn evaluate_final_and_selected(
     experiment: &UedExperiment,
     arm: Arm,
@@ -49,6 +52,7 @@ pub(super) fn evaluate_final_and_selected(
     grid: &[GridCell],
     suite: &[NamedLevel],
     test_curve: Vec<(f64, f64)>,
+    reuse: bool,
 ) -> Result<RunResult> {
     let (grid_results, suite_results, suite_sampled) = evaluate_protagonist(
         experiment,
@@ -57,6 +61,7 @@ pub(super) fn evaluate_final_and_selected(
         (dir, dir),
         (grid, suite),
         experiment.suite_sampled,
+        reuse,
     )?;
     // Runs of versions before checkpoint selection have none.
     let selection: Option<Selection> = read_json(&dir.join(SELECTION_FILE)).ok();
@@ -69,6 +74,7 @@ pub(super) fn evaluate_final_and_selected(
                 (dir, &dir.join(SELECTED_DIR)),
                 (grid, suite),
                 0,
+                reuse,
             )?;
             Some(Selected {
                 env_steps: best.env_steps,
@@ -99,6 +105,7 @@ fn evaluate_protagonist(
     (run_dir, policy_dir): (&Path, &Path),
     (grid, suite): (&[GridCell], &[NamedLevel]),
     sampled: u32,
+    reuse: bool,
 ) -> Result<(GridResults, SuiteResults, Option<SuiteResults>)> {
     // The protagonist's own metrics, under the method's (and agent's) name.
     let training = |run: &RunConfig| {
@@ -113,6 +120,7 @@ fn evaluate_protagonist(
         PolicySource::Run(policy_dir),
         (grid, suite),
         training,
+        reuse,
     )?;
     let out = |folder: &str| experiment.out.join(folder).join(name);
     let suite_sampled = match sampled {
@@ -129,7 +137,7 @@ fn evaluate_protagonist(
                 },
                 out: &out("suite_sampled"),
             };
-            evaluate_run(&sampled, |_| None)?.into_suite()
+            evaluated(&sampled, |_| None, reuse)?.into_suite()
         }
     };
     Ok((grid_results, suite_results, suite_sampled))
@@ -149,6 +157,7 @@ pub(super) fn evaluate_oracle(
         PolicySource::Oracle,
         (grid, suite),
         |_| None,
+        false,
     )
 }
 
@@ -168,9 +177,10 @@ fn grid_and_suite(
     policy: PolicySource<'_>,
     (grid, suite): (&[GridCell], &[NamedLevel]),
     training: impl Fn(&RunConfig) -> Option<Training> + Copy,
+    reuse: bool,
 ) -> Result<(GridResults, SuiteResults)> {
     let out = |folder: &str| experiment.out.join(folder).join(name);
-    let grid_results = evaluate_run(
+    let grid_results = evaluated(
         &RunEval {
             policy,
             name: name.to_owned(),
@@ -179,10 +189,11 @@ fn grid_and_suite(
             out: &out("eval"),
         },
         training,
+        reuse,
     )?
     .into_grid()
     .expect("a grid evaluation has grid results");
-    let suite_results = evaluate_run(
+    let suite_results = evaluated(
         &RunEval {
             policy,
             name: name.to_owned(),
@@ -191,8 +202,58 @@ fn grid_and_suite(
             out: &out("suite"),
         },
         training,
+        reuse,
     )?
     .into_suite()
     .expect("a suite evaluation has suite results");
     Ok((grid_results, suite_results))
+}
+
+/// The results of `eval`: with `reuse`, those in its folder when they flew the same levels
+/// the same way (so an experiment gathered from runs trained elsewhere, or resumed after
+/// its evaluations, only writes its report); otherwise flown now.
+fn evaluated(
+    eval: &RunEval<'_>,
+    training: impl FnOnce(&RunConfig) -> Option<Training>,
+    reuse: bool,
+) -> Result<Results> {
+    if reuse
+        && let Ok(results) = read_results(eval.out)
+        && flew_the_same(&results, eval)
+    {
+        return Ok(results);
+    }
+    Ok(evaluate_run(eval, training)?.results)
+}
+
+/// Whether `results` are those of `eval`: its policy's name, mode and episodes, and its
+/// levels (the grid's draw, or the suite's files in order).
+fn flew_the_same(results: &Results, eval: &RunEval<'_>) -> bool {
+    let options = &eval.options;
+    match (results, eval.levels) {
+        (
+            Results::Grid(r),
+            EvalLevels::Grid {
+                cells,
+                grid_seed,
+                levels_per_cell,
+                ..
+            },
+        ) => {
+            r.policy == eval.name
+                && r.mode == options.mode
+                && r.episodes_per_level == options.episodes_per_level
+                && r.grid_seed == grid_seed
+                && r.levels_per_cell == levels_per_cell
+                && r.cells.len() == cells.len()
+        }
+        (Results::Suite(r), EvalLevels::Suite(levels)) => {
+            r.policy == eval.name
+                && r.mode == options.mode
+                && r.episodes_per_level == options.episodes_per_level
+                && r.levels.len() == levels.len()
+                && r.levels.iter().zip(levels).all(|(r, l)| r.file == l.name)
+        }
+        _ => false,
+    }
 }

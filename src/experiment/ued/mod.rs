@@ -85,6 +85,10 @@ pub struct UedExperiment {
     /// The level families every method trains on.
     pub families: Families,
     pub threads: usize,
+    /// Only these runs (named as in `runs/`, `METHOD-sSEED` or `METHOD-gruH-sSEED`) are
+    /// trained, evaluated and reported; empty, every run. Lets a scheduler (the Python
+    /// package's Ray fan-out) give each machine one run.
+    pub only: Vec<String>,
 }
 
 /// One protagonist of the comparison: a method and the network it trains.
@@ -114,6 +118,50 @@ impl std::fmt::Display for Arm {
 }
 
 impl UedExperiment {
+    /// The runs, in the report's order: every method with every agent (each with every
+    /// seed), or those of [`UedExperiment::only`].
+    fn runs(&self) -> Vec<(Arm, u32)> {
+        self.arms()
+            .into_iter()
+            .flat_map(|a| (0..self.seeds).map(move |s| (a, s)))
+            .filter(|&(a, s)| self.only.is_empty() || self.only.contains(&a.run_name(s)))
+            .collect()
+    }
+
+    /// The names of [`UedExperiment::runs`], as their folders in `runs/` are named.
+    pub fn run_names(&self) -> Vec<String> {
+        self.runs()
+            .into_iter()
+            .map(|(arm, seed)| arm.run_name(seed))
+            .collect()
+    }
+
+    /// The arms the report shows: those with a run in [`UedExperiment::runs`].
+    fn reported_arms(&self) -> Vec<Arm> {
+        let runs = self.runs();
+        self.arms()
+            .into_iter()
+            .filter(|&arm| runs.iter().any(|&(a, _)| a == arm))
+            .collect()
+    }
+
+    /// `--only` names runs of this experiment.
+    fn check_only(&self) -> Result<()> {
+        let names: Vec<String> = self
+            .arms()
+            .into_iter()
+            .flat_map(|a| (0..self.seeds).map(move |s| a.run_name(s)))
+            .collect();
+        for name in &self.only {
+            anyhow::ensure!(
+                names.contains(name),
+                "--only names `{name}`, which is not a run of this experiment; its runs are {}",
+                names.join(", ")
+            );
+        }
+        Ok(())
+    }
+
     /// Every method with every agent, in the report's order.
     fn arms(&self) -> Vec<Arm> {
         self.methods
@@ -163,6 +211,7 @@ pub fn run_ued_comparison(
     anyhow::ensure!(experiment.seeds > 0, "--seeds must be at least 1");
     anyhow::ensure!(!experiment.methods.is_empty(), "--methods names no method");
     anyhow::ensure!(!experiment.agents.is_empty(), "--agents names no agent");
+    experiment.check_only()?;
     for recurrent in experiment.agents.iter().flatten() {
         let train = crate::agent::TrainConfig {
             recurrent: Some(*recurrent),
@@ -191,11 +240,19 @@ pub fn run_ued_comparison(
             seed: run.seed,
             budget,
         });
+        let finished_before = train::is_finished(&run.dir);
         let test_curve = train::train_method(
             experiment, run.arm, run.seed, budget, &run.dir, &held_out, progress,
         )?;
         let result = evaluate::evaluate_final_and_selected(
-            experiment, run.arm, &run.name, &run.dir, &grid, &suite, test_curve,
+            experiment,
+            run.arm,
+            &run.name,
+            &run.dir,
+            &grid,
+            &suite,
+            test_curve,
+            finished_before,
         )?;
         progress(UedProgress::Finished {
             arm: run.arm,

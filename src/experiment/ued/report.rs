@@ -27,7 +27,7 @@ fn selected_table(experiment: &UedExperiment, results: &[RunResult]) -> String {
         VALIDATION_POINTS, experiment.validation_levels
     );
     s.push_str("| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) | selected at (M steps) |\n| --- | ---: | --- | --- | ---: | --- |\n");
-    for arm in experiment.arms() {
+    for arm in experiment.reported_arms() {
         let runs: Vec<&Selected> = results
             .iter()
             .filter(|o| o.arm == arm)
@@ -82,10 +82,10 @@ fn suite_table(
         return String::new();
     };
     let mut s = format!("\n## {title}\n\nSuccessful episodes over all seeds.\n\n| level |");
-    for arm in experiment.arms() {
+    for arm in experiment.reported_arms() {
         let _ = write!(s, " {arm} |");
     }
-    let columns = experiment.arms().len() + usize::from(oracle.is_some());
+    let columns = experiment.reported_arms().len() + usize::from(oracle.is_some());
     if oracle.is_some() {
         s.push_str(" oracle (one episode) |");
     }
@@ -94,7 +94,7 @@ fn suite_table(
     s.push('\n');
     for (i, level) in first.levels.iter().enumerate() {
         let _ = write!(s, "| {} |", level.file.trim_end_matches(".json"));
-        for arm in experiment.arms() {
+        for arm in experiment.reported_arms() {
             let (successes, episodes) = results
                 .iter()
                 .filter(|o| o.arm == arm)
@@ -171,7 +171,7 @@ pub(super) fn write_report(
     }
     s.push_str("\n| --- | ---: | --- | --- | ---: |");
     s.push_str(if sampled { " ---: |\n" } else { "\n" });
-    for arm in experiment.arms() {
+    for arm in experiment.reported_arms() {
         let grid: Vec<f64> = of(arm).map(|o| o.grid.mean_success_factor).collect();
         let suite: Vec<f64> = of(arm).map(|o| o.suite.mean_success_factor).collect();
         let (mean, interval, per_seed) = seed_summary(&grid);
@@ -254,7 +254,7 @@ pub(super) fn write_report(
     let seed0 = |a: Arm| results.iter().find(|o| o.arm == a);
     let series = |f: &dyn Fn(&UedRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
         experiment
-            .arms()
+            .reported_arms()
             .into_iter()
             .filter_map(|a| seed0(a).map(|o| (a.to_string(), binned(a.method, &o.metrics, f))))
             .collect()
@@ -274,7 +274,7 @@ pub(super) fn write_report(
         &out.join("difficulty_width.png"),
     )?;
     let test: Vec<(String, Vec<(f64, f64)>)> = experiment
-        .arms()
+        .reported_arms()
         .into_iter()
         .filter_map(|a| seed0(a).map(|o| (a.to_string(), o.test_curve.clone())))
         .collect();

@@ -18,7 +18,7 @@ pub(super) struct RunSlot {
     pub dir: PathBuf,
 }
 
-/// Calls `train` for every method, agent and seed of `experiment`, in order, each with its run's
+/// Calls `train` for every run of `experiment` ([`UedExperiment::runs`]), in order, each with its run's
 /// lock held: first the runs no other invocation is training, then, waiting for each
 /// (after [`UedProgress::Waiting`]), the rest.
 pub(super) fn each_run(
@@ -26,11 +26,7 @@ pub(super) fn each_run(
     progress: &mut dyn FnMut(UedProgress<'_>),
     mut train: impl FnMut(&mut dyn FnMut(UedProgress<'_>), &RunSlot) -> Result<()>,
 ) -> Result<()> {
-    let mut pending: Vec<(Arm, u32)> = experiment
-        .arms()
-        .into_iter()
-        .flat_map(|a| (0..experiment.seeds).map(move |s| (a, s)))
-        .collect();
+    let mut pending = experiment.runs();
     for wait in [false, true] {
         let mut busy = Vec::new();
         for (arm, seed) in pending {

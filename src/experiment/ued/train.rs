@@ -18,6 +18,11 @@ use crate::fsutil::{read_json, write_json};
 use crate::sim::{EnvPreset, LevelSource, SimConfig, derive_seed};
 use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
 
+/// Whether the run in `dir` has its whole test curve: trained to its end.
+pub(super) fn is_finished(dir: &Path) -> bool {
+    read_json::<Vec<(f64, f64)>>(&dir.join(CURVE_FILE)).is_ok_and(|c| c.len() as u64 == TEST_POINTS)
+}
+
 /// Trains one method and seed, or resumes it from its last checkpoint, or, when its test
 /// curve is complete, only returns that. The caller holds the run's lock.
 ///
@@ -36,11 +41,11 @@ pub(super) fn train_method(
     let curve_file = dir.join(CURVE_FILE);
     let selection_file = dir.join(SELECTION_FILE);
     // Missing (a fresh run) or unreadable, they start empty.
+    if is_finished(dir) {
+        return read_json(&curve_file);
+    }
     let mut curve: Vec<(f64, f64)> = read_json(&curve_file).unwrap_or_default();
     let mut selection: Selection = read_json(&selection_file).unwrap_or_default();
-    if curve.len() as u64 == TEST_POINTS {
-        return Ok(curve);
-    }
     let method = arm.method;
     let mut config = UedConfig::new(method, u64::from(seed));
     config.train = TrainConfig::defaults(experiment.algorithm);
@@ -163,6 +168,7 @@ mod tests {
             validation_levels: 4,
             families: Families::SQUARES,
             threads: 1,
+            only: Vec::new(),
         };
         let held_out = HeldOut::new(1, 4, SimConfig::default().object_size).unwrap();
         let dr = Arm {

@@ -1,0 +1,297 @@
+//! `num_envs` environments stepped together into numpy arrays the caller owns
+//! (`quadseek.VectorEnv`'s engine). A step converts the actions into a buffer made once,
+//! steps the library's `VecEnv` with the GIL released and writes every output in place:
+//! no allocation on the Rust side (`python/tests/test_vector.py` counts them).
+
+use std::path::PathBuf;
+
+use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, npyffi};
+use pyo3::prelude::*;
+use quadseek::sim::{StepBuffers, StepInfo};
+
+use crate::env::{checked_action, outcome_code, sim_setup};
+use crate::py_err;
+
+#[pyclass(module = "quadseek._native")]
+pub struct VecEnv {
+    envs: quadseek::sim::VecEnv,
+    actions: Vec<u32>,
+    infos: Vec<StepInfo>,
+    /// The caller's output arrays, checked once by [`VecEnv::bind`].
+    outputs: Option<Outputs>,
+}
+
+/// Where a step writes: numpy arrays the caller made, held here so they outlive every
+/// step (numpy refuses to resize an array something else references, so their memory
+/// stays put).
+struct Outputs {
+    obs: Py<PyArray2<f32>>,
+    rewards: Py<PyArray1<f32>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    final_obs: Py<PyArray2<f32>>,
+    outcomes: Py<PyArray1<u8>>,
+    episode_steps: Py<PyArray1<u32>>,
+    episode_returns: Py<PyArray1<f32>>,
+    ended: Py<PyArray1<bool>>,
+    /// Their memory, which each step's actions must not share.
+    spans: Lent,
+}
+
+/// The arrays of a step, lent to Rust without rust-numpy's borrow tracking: that keeps a
+/// table of borrows that allocates on every borrow (measured: 9 allocations a step, one per
+/// array), and checking 10 arrays' types every step cost about 5 µs of a 256-env step's
+/// 130 (BENCHMARKS.md, "From Python"). Instead the outputs are checked once, when bound, to
+/// be C-contiguous, writeable and of their size, and to share no byte with each other,
+/// which is what makes the slices exclusive. Python code that writes into them from
+/// another thread during a step races, as with any numpy buffer handed to native code.
+#[derive(Clone, Copy)]
+struct Lent {
+    spans: [(usize, usize); 10],
+    count: usize,
+}
+
+impl Lent {
+    fn new() -> Lent {
+        Lent {
+            spans: [(0, 0); 10],
+            count: 0,
+        }
+    }
+
+    fn check<T: Element, D>(
+        &mut self,
+        array: &Bound<'_, numpy::PyArray<T, D>>,
+        name: &str,
+        len: usize,
+        write: bool,
+    ) -> PyResult<()> {
+        if !array.is_c_contiguous() {
+            return Err(py_err(anyhow::anyhow!(
+                "{name} must be a C-contiguous array"
+            )));
+        }
+        if write && !is_writeable(array) {
+            return Err(py_err(anyhow::anyhow!("{name} must be writeable")));
+        }
+        if array.len() != len {
+            return Err(py_err(anyhow::anyhow!(
+                "{name} has {} entries; this vector env needs {len}",
+                array.len()
+            )));
+        }
+        let start = array.data() as usize;
+        let span = (start, start + len * std::mem::size_of::<T>());
+        for &(lo, hi) in &self.spans[..self.count] {
+            if span.0 < hi && lo < span.1 {
+                return Err(py_err(anyhow::anyhow!(
+                    "{name} shares memory with another array of the step"
+                )));
+            }
+        }
+        self.spans[self.count] = span;
+        self.count += 1;
+        Ok(())
+    }
+}
+
+fn is_writeable<T: Element, D>(array: &Bound<'_, numpy::PyArray<T, D>>) -> bool {
+    // SAFETY: the pointer is the live array object that `array` holds.
+    unsafe { (*array.as_array_ptr()).fields.flags & npyffi::NPY_ARRAY_WRITEABLE != 0 }
+}
+
+/// `array`'s elements, mutable; [`Lent::check`] has made them exclusive.
+///
+/// # Safety
+/// `array` passed [`Lent::check`] with `write` for this step, and nothing else borrows it.
+// The memory is numpy's, not the `Bound`'s: its exclusivity comes from those checks.
+#[allow(clippy::mut_from_ref)]
+unsafe fn elements<'a, T: Element, D>(array: &'a Bound<'_, numpy::PyArray<T, D>>) -> &'a mut [T] {
+    // SAFETY: C-contiguous (checked), so its `len` elements start at `data`; exclusive
+    // (checked: no overlap with the step's other arrays) for the step's duration.
+    unsafe { std::slice::from_raw_parts_mut(array.data(), array.len()) }
+}
+
+#[pymethods]
+impl VecEnv {
+    #[new]
+    #[pyo3(signature = (flags, num_envs, config=None, level=None, seed=0))]
+    fn new(
+        flags: Vec<String>,
+        num_envs: usize,
+        config: Option<&str>,
+        level: Option<PathBuf>,
+        seed: u64,
+    ) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(py_err(anyhow::anyhow!("num_envs must be at least 1")));
+        }
+        let (config, source) = sim_setup(flags, config, level)?;
+        let envs =
+            quadseek::sim::VecEnv::for_source(&config, &source, num_envs, seed).map_err(py_err)?;
+        Ok(VecEnv {
+            envs,
+            actions: vec![0; num_envs],
+            infos: vec![StepInfo::default(); num_envs],
+            outputs: None,
+        })
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.num_envs()
+    }
+
+    #[getter]
+    fn observation_size(&self) -> usize {
+        self.envs.observation_size()
+    }
+
+    /// Resets every environment into `obs` (`num_envs × observation_size`); with `seed`,
+    /// environment `i` is reseeded with `derive_seed(seed, i)`.
+    #[pyo3(signature = (obs, seed=None))]
+    fn reset_into(&mut self, obs: Bound<'_, PyArray2<f32>>, seed: Option<u64>) -> PyResult<()> {
+        let size = self.envs.num_envs() * self.envs.observation_size();
+        Lent::new().check(&obs, "obs", size, true)?;
+        // SAFETY: checked above, and the only array of this call.
+        let obs = unsafe { elements(&obs) };
+        self.envs.reset(seed, obs).map_err(py_err)
+    }
+
+    /// Makes these arrays the outputs of every [`VecEnv::step`]: observations and final
+    /// observations (`num_envs × observation_size`), and per environment the reward, the
+    /// two flags, the outcome code, the episode's steps and return, and whether it ended.
+    #[allow(clippy::too_many_arguments)]
+    fn bind(
+        &mut self,
+        obs: Bound<'_, PyArray2<f32>>,
+        rewards: Bound<'_, PyArray1<f32>>,
+        terminated: Bound<'_, PyArray1<bool>>,
+        truncated: Bound<'_, PyArray1<bool>>,
+        final_obs: Bound<'_, PyArray2<f32>>,
+        outcomes: Bound<'_, PyArray1<u8>>,
+        episode_steps: Bound<'_, PyArray1<u32>>,
+        episode_returns: Bound<'_, PyArray1<f32>>,
+        ended: Bound<'_, PyArray1<bool>>,
+    ) -> PyResult<()> {
+        let n = self.actions.len();
+        let rows = n * self.envs.observation_size();
+        let mut lent = Lent::new();
+        lent.check(&obs, "obs", rows, true)?;
+        lent.check(&rewards, "rewards", n, true)?;
+        lent.check(&terminated, "terminated", n, true)?;
+        lent.check(&truncated, "truncated", n, true)?;
+        lent.check(&final_obs, "final_obs", rows, true)?;
+        lent.check(&outcomes, "outcomes", n, true)?;
+        lent.check(&episode_steps, "episode_steps", n, true)?;
+        lent.check(&episode_returns, "episode_returns", n, true)?;
+        lent.check(&ended, "ended", n, true)?;
+        self.outputs = Some(Outputs {
+            obs: obs.unbind(),
+            rewards: rewards.unbind(),
+            terminated: terminated.unbind(),
+            truncated: truncated.unbind(),
+            final_obs: final_obs.unbind(),
+            outcomes: outcomes.unbind(),
+            episode_steps: episode_steps.unbind(),
+            episode_returns: episode_returns.unbind(),
+            ended: ended.unbind(),
+            spans: lent,
+        });
+        Ok(())
+    }
+
+    /// Steps environment `i` with `actions[i]`, resetting those whose episode ends (their
+    /// last observation goes to `final_obs`, and `ended` marks them), writes every output
+    /// into the bound arrays and returns how many episodes ended.
+    fn step(&mut self, py: Python<'_>, actions: Bound<'_, PyArray1<i64>>) -> PyResult<usize> {
+        let n = self.actions.len();
+        let Some(out) = &self.outputs else {
+            return Err(py_err(anyhow::anyhow!(
+                "bind the output arrays before stepping"
+            )));
+        };
+        if actions.len() != n {
+            return Err(py_err(anyhow::anyhow!(
+                "actions has {} entries for {n} environments",
+                actions.len()
+            )));
+        }
+        let (obs, rewards, terminated, truncated, final_obs) = (
+            out.obs.bind(py),
+            out.rewards.bind(py),
+            out.terminated.bind(py),
+            out.truncated.bind(py),
+            out.final_obs.bind(py),
+        );
+        let (outcomes, episode_steps, episode_returns, ended) = (
+            out.outcomes.bind(py),
+            out.episode_steps.bind(py),
+            out.episode_returns.bind(py),
+            out.ended.bind(py),
+        );
+        // Layout and overlap were checked by `bind` and cannot change while the arrays are
+        // held; only the writeable flag can, and the actions are new each step.
+        let mut lent = out.spans;
+        lent.check(&actions, "actions", n, false)?;
+        for (writeable, name) in [
+            (is_writeable(obs), "obs"),
+            (is_writeable(rewards), "rewards"),
+            (is_writeable(terminated), "terminated"),
+            (is_writeable(truncated), "truncated"),
+            (is_writeable(final_obs), "final_obs"),
+            (is_writeable(outcomes), "outcomes"),
+            (is_writeable(episode_steps), "episode_steps"),
+            (is_writeable(episode_returns), "episode_returns"),
+            (is_writeable(ended), "ended"),
+        ] {
+            if !writeable {
+                return Err(py_err(anyhow::anyhow!("{name} must be writeable")));
+            }
+        }
+        // SAFETY: the outputs passed `bind`'s checks, which hold while they are held, and
+        // `actions` passed `lent.check` against them (contiguous, of its length, sharing
+        // none of their memory), so each slice is the only one over its memory.
+        let given = unsafe { elements(&actions) };
+        let count = self.envs.envs()[0].action_count();
+        for (i, (&a, slot)) in given.iter().zip(&mut self.actions).enumerate() {
+            *slot = checked_action(a, count, || format!("actions[{i}]"))?;
+        }
+        // SAFETY: as above.
+        let buffers = unsafe {
+            StepBuffers {
+                obs: elements(obs),
+                rewards: elements(rewards),
+                terminated: elements(terminated),
+                truncated: elements(truncated),
+                final_obs: elements(final_obs),
+                infos: &mut self.infos,
+            }
+        };
+        let (envs, actions) = (&mut self.envs, &self.actions);
+        py.detach(|| envs.step(actions, buffers)).map_err(py_err)?;
+        // SAFETY: as above.
+        let (outcomes, steps, returns, ended) = unsafe {
+            (
+                elements(outcomes),
+                elements(episode_steps),
+                elements(episode_returns),
+                elements(ended),
+            )
+        };
+        let mut finished = 0;
+        for (i, info) in self.infos.iter().enumerate() {
+            outcomes[i] = outcome_code(info.outcome);
+            steps[i] = info.episode_steps;
+            returns[i] = info.episode_return;
+            ended[i] = info.outcome.done();
+            finished += usize::from(ended[i]);
+        }
+        Ok(finished)
+    }
+
+    /// The simulation config, as JSON.
+    fn config_json(&self) -> String {
+        serde_json::to_string(self.envs.envs()[0].config()).expect("a config serialises")
+    }
+}
