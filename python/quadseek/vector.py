@@ -43,13 +43,12 @@ class VectorEnv(gymnasium.vector.VectorEnv):
     ) -> None:
         args, config_json, level_path = native_arguments(env, config, level, flags)
         self._env = _native.VecEnv(args, num_envs, config_json, level_path, seed)
-        probe = _native.Env(args, config_json, level_path, seed)
         self.num_envs = num_envs
-        self.single_observation_space = observation_space(probe.observation_bounds)
-        self.single_action_space = spaces.Discrete(probe.action_count)
+        self.single_observation_space = observation_space(self._env.observation_bounds)
+        self.single_action_space = spaces.Discrete(self._env.action_count)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self.observation_names: list[str] = probe.observation_names
+        self.observation_names: list[str] = self._env.observation_names
         size = self._env.observation_size
         self._obs = np.zeros((num_envs, size), dtype=np.float32)
         self._final_obs = np.zeros((num_envs, size), dtype=np.float32)

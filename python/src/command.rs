@@ -64,7 +64,7 @@ fn exit_code(code: std::process::ExitCode) -> i32 {
 /// The runs `quadseek experiment ued ARGS…` would train, named as in its `runs/` folder.
 #[pyfunction]
 pub fn ued_run_names(args: Vec<String>) -> PyResult<Vec<String>> {
-    quadseek::cli::ued_run_names(&args).map_err(to_py)
+    quadseek::cli::ued_run_names(&args).map_err(clap_err)
 }
 
 /// Parses `quadseek ARGS…` without running it: an error names a bad flag or value.

@@ -147,6 +147,22 @@ impl VecEnv {
         self.envs.observation_size()
     }
 
+    #[getter]
+    fn action_count(&self) -> usize {
+        self.envs.envs()[0].action_count()
+    }
+
+    /// Each observation entry's least and greatest value.
+    #[getter]
+    fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        self.envs.envs()[0].config().observation_bounds()
+    }
+
+    #[getter]
+    fn observation_names(&self) -> Vec<String> {
+        self.envs.envs()[0].config().observation_names()
+    }
+
     /// Resets every environment into `obs` (`num_envs × observation_size`); with `seed`,
     /// environment `i` is reseeded with `derive_seed(seed, i)`.
     #[pyo3(signature = (obs, seed=None))]
@@ -253,7 +269,7 @@ impl VecEnv {
         // `actions` passed `lent.check` against them (contiguous, of its length, sharing
         // none of their memory), so each slice is the only one over its memory.
         let given = unsafe { elements(&actions) };
-        let count = self.envs.envs()[0].action_count();
+        let count = self.action_count();
         for (i, (&a, slot)) in given.iter().zip(&mut self.actions).enumerate() {
             *slot = checked_action(a, count, || format!("actions[{i}]"))?;
         }

@@ -147,3 +147,16 @@ def test_the_fan_out_survives_a_lost_node(cluster: Cluster, tmp_path: Path) -> N
     for seed in range(3):
         assert (out / "eval" / f"dr-s{seed}" / "results.json").exists()
         assert (out / "runs" / f"dr-s{seed}" / "policy.safetensors").exists()
+
+
+def test_bad_flags_are_refused_before_anything_starts(tmp_path: Path) -> None:
+    for args, needle in (
+        (("experiment-ued", "--out", str(tmp_path / "ued"), "--methods", "bogus"), "bogus"),
+        (("sweep", "--out", str(tmp_path / "sweep"), "--grid", "lr=0.001", "--env-steps", "100",
+          "--algo", "sarsa"), "sarsa"),
+        (("sweep", "--out", str(tmp_path / "sweep"), "--grid", "lr", "--env-steps", "100"), "FLAG=VALUES"),
+    ):
+        o = subprocess.run(quadseek_ray(*args), capture_output=True, text=True, check=False)
+        assert o.returncode == 2 and needle in o.stderr, o.stderr
+        assert o.stderr.count("error:") == 1, o.stderr
+    assert not any(tmp_path.iterdir()), "nothing was written"

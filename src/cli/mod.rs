@@ -136,7 +136,7 @@ pub fn run_observed(
 
 /// The runs `quadseek experiment ued ARGS…` would train, named as in its `runs/` folder
 /// (the Python package's Ray fan-out gives each its own task).
-pub fn ued_run_names(args: &[String]) -> Result<Vec<String>> {
+pub fn ued_run_names(args: &[String]) -> Result<Vec<String>, clap::Error> {
     let argv = ["quadseek", "experiment", "ued"]
         .map(str::to_owned)
         .into_iter()
