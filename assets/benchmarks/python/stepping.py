@@ -7,6 +7,8 @@
   drawn 1,024 steps at a time (as a rollout's actions arrive in a batch);
 - `VectorEnv, per-step draw`: the same with one `rng.integers` call a step (that call
   alone costs about a quarter of a 256-env step);
+- `VectorEnv, drawn beforehand`: every action of the round drawn before the clock starts,
+  so the loop times the binding alone;
 - `SyncVectorEnv`: `gymnasium.vector.SyncVectorEnv` over 256 `quadseek/Seek-v0` envs.
 
 Prints each round's steps/s, then the medians, their ratios and the median of each round's
@@ -43,14 +45,18 @@ def bench_sim(envs: int, steps: int) -> float:
         return float(re.search(r"steps_per_s: ([0-9.]+)", captured.read()).group(1))
 
 
-def vector_env(envs: int, steps: int, per_step_draw: bool) -> float:
+def vector_env(envs: int, steps: int, draw: str) -> float:
     vec = quadseek.VectorEnv(envs, env="2.2", seed=0)
     vec.reset(seed=0)
     rng = np.random.default_rng(0)
     batch = 1024
+    drawn = rng.integers(0, 12, size=(steps // envs, envs)) if draw == "beforehand" else None
     start = time.perf_counter()
     for t in range(steps // envs):
-        if per_step_draw:
+        if drawn is not None:
+            vec.step(drawn[t])
+            continue
+        if draw == "per step":
             vec.step(rng.integers(0, 12, size=envs))
             continue
         if t % batch == 0:
@@ -80,20 +86,25 @@ def main() -> None:
     p.add_argument("--sync-steps", type=int, default=50_000, help="per round of SyncVectorEnv")
     args = p.parse_args()
     rates: dict[str, list[float]] = {
-        "bench sim": [], "VectorEnv": [], "VectorEnv, per-step draw": [], "SyncVectorEnv": []
+        "bench sim": [],
+        "VectorEnv": [],
+        "VectorEnv, per-step draw": [],
+        "VectorEnv, drawn beforehand": [],
+        "SyncVectorEnv": [],
     }
     for round in range(args.rounds):
         rates["bench sim"].append(bench_sim(args.envs, args.steps))
-        rates["VectorEnv"].append(vector_env(args.envs, args.steps, per_step_draw=False))
-        rates["VectorEnv, per-step draw"].append(vector_env(args.envs, args.steps, per_step_draw=True))
+        rates["VectorEnv"].append(vector_env(args.envs, args.steps, "batched"))
+        rates["VectorEnv, per-step draw"].append(vector_env(args.envs, args.steps, "per step"))
+        rates["VectorEnv, drawn beforehand"].append(vector_env(args.envs, args.steps, "beforehand"))
         rates["SyncVectorEnv"].append(sync_vector_env(args.envs, args.sync_steps))
         print(f"round {round}: " + ", ".join(f"{k} {v[-1]:,.0f}" for k, v in rates.items()), flush=True)
     medians = {k: statistics.median(v) for k, v in rates.items()}
     for k, v in medians.items():
         print(f"median {k}: {v:,.0f} steps/s")
     print(f"VectorEnv / bench sim: {medians['VectorEnv'] / medians['bench sim']:.2f}")
-    print("VectorEnv, per-step draw / bench sim: "
-          f"{medians['VectorEnv, per-step draw'] / medians['bench sim']:.2f}")
+    for variant in ("VectorEnv, per-step draw", "VectorEnv, drawn beforehand"):
+        print(f"{variant} / bench sim: {medians[variant] / medians['bench sim']:.2f}")
     print(f"VectorEnv / SyncVectorEnv: {medians['VectorEnv'] / medians['SyncVectorEnv']:.1f}")
     paired = [v / b for v, b in zip(rates["VectorEnv"], rates["bench sim"])]
     print(f"median of the rounds' VectorEnv / bench sim: {statistics.median(paired):.2f}")
