@@ -40,8 +40,8 @@ struct Outputs {
 
 /// The arrays of a step, lent to Rust without rust-numpy's borrow tracking: that keeps a
 /// table of borrows that allocates on every borrow (measured: 9 allocations a step, one per
-/// array), and checking 10 arrays' types every step cost about 5 µs of a 256-env step's
-/// 130 (BENCHMARKS.md, "From Python"). Instead the outputs are checked once, when bound, to
+/// array; BENCHMARKS.md, "From Python"), and would check 10 arrays' types every step.
+/// Instead the outputs are checked once, when bound, to
 /// be C-contiguous, writeable and of their size, and to share no byte with each other,
 /// which is what makes the slices exclusive. Python code that writes into them from
 /// another thread during a step races, as with any numpy buffer handed to native code.
