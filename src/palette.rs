@@ -23,6 +23,9 @@ pub const RAY_HIT: [f32; 4] = [0.85, 0.10, 0.10, 1.0];
 pub const TRAIL: [f32; 4] = [0.16, 0.40, 0.85, 0.55];
 /// The A* path to the target.
 pub const PATH: [f32; 4] = [0.55, 0.20, 0.70, 0.85];
+/// The second drone of a race, and its trail.
+pub const RIVAL: [f32; 4] = [0.05, 0.62, 0.66, 1.0];
+pub const RIVAL_TRAIL: [f32; 4] = [0.05, 0.62, 0.66, 0.55];
 
 /// A world colour as 8-bit RGBA, as it lands in a rendered image.
 pub fn to_rgba8(c: [f32; 4]) -> [u8; 4] {
@@ -43,6 +46,10 @@ pub const BAR_POSITIVE: [u8; 3] = [70, 140, 220];
 pub const BAR_NEGATIVE: [u8; 3] = [220, 110, 60];
 /// The level caption drawn over the world view (a light grey).
 pub const WORLD_CAPTION: [u8; 3] = [225, 225, 225];
+/// The edit mode's outlines and handles over the world view.
+pub const EDIT_HANDLE: [u8; 3] = [250, 200, 40];
+/// The edit mode's refusals over the world view.
+pub const EDIT_REFUSAL: [u8; 3] = [255, 110, 90];
 
 #[cfg(test)]
 mod tests {

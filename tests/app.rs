@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use egui::Key;
+use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
 use glam::Vec2;
 
@@ -246,7 +247,6 @@ fn a_bad_policy_file_is_a_message_in_the_panel() {
     app.policy_path = "/no/such/run".to_owned();
     let mut h = harness(app, egui::vec2(1280.0, 800.0));
     h.run();
-    use egui_kittest::kittest::Queryable;
     h.get_by_label("Load").click();
     h.run();
     let notice = h.state().notice.clone().expect("a notice");
@@ -299,7 +299,6 @@ fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
     let app = SandboxApp::new(sandbox);
     let mut h = harness(app, egui::vec2(1280.0, 800.0));
     h.run();
-    use egui_kittest::kittest::Queryable;
     assert!(h.query_by_label_contains("memory |h|").is_some());
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -404,16 +403,20 @@ fn a_background_run_can_be_paused_and_stopped() {
     assert!(steps < 100_000_000, "{steps}");
 }
 
-#[test]
-fn a_background_ued_run_reports_its_levels() {
-    use quadseek::ued::{Method, UedConfig};
-    let dir = scratch("ued");
-    let mut config = UedConfig::new(Method::Plr, 5);
+/// A PLR⊥ run of a small PPO agent with a buffer of `capacity` levels.
+fn small_plr(capacity: usize) -> quadseek::ued::UedConfig {
+    let mut config = quadseek::ued::UedConfig::new(quadseek::ued::Method::Plr, 5);
     config.train = small_ppo();
     config.cycle_steps = 64;
-    config.plr.capacity = 16;
+    config.plr.capacity = capacity;
+    config
+}
+
+#[test]
+fn a_background_ued_run_reports_its_levels() {
+    let dir = scratch("ued");
     let job = Job::spawn(JobSpec {
-        kind: JobKind::Ued(Box::new(config)),
+        kind: JobKind::Ued(Box::new(small_plr(16))),
         budget: Budget {
             env_steps: Some(3_000),
             ..Budget::default()
@@ -422,7 +425,7 @@ fn a_background_ued_run_reports_its_levels() {
         rerun: None,
     })
     .unwrap();
-    let mut iterations = 0;
+    let (mut iterations, mut curricula) = (0, 0);
     loop {
         match job.next(Duration::from_secs(120)).expect("the run reports") {
             Progress::Ued(row, level) => {
@@ -433,6 +436,11 @@ fn a_background_ued_run_reports_its_levels() {
                 assert!(level.validate(32.0).is_ok());
             }
             Progress::Policy(..) => {}
+            Progress::Curriculum(view) => {
+                assert_eq!(view.capacity, 16);
+                assert!(view.size <= 16 && view.top.len() <= 8);
+                curricula += 1;
+            }
             Progress::Finished { env_steps } => {
                 assert!(env_steps >= 3_000);
                 break;
@@ -441,6 +449,7 @@ fn a_background_ued_run_reports_its_levels() {
         }
     }
     assert!(iterations > 0);
+    assert_eq!(curricula, iterations, "the buffer after every iteration");
     for file in [
         "ued.json",
         "metrics.csv",
@@ -449,4 +458,266 @@ fn a_background_ued_run_reports_its_levels() {
     ] {
         assert!(dir.join(file).exists(), "{file} is written");
     }
+}
+
+/// An empty 400×320 level, the drone at (48, 160) facing +x, the target at (352, 160).
+fn workshop_app() -> SandboxApp {
+    let mut sandbox = Sandbox::new(sim(), 0).unwrap();
+    sandbox.load_level(Level::open(400.0, 320.0, 32.0)).unwrap();
+    let mut app = SandboxApp::new(sandbox);
+    app.tab = Tab::Level;
+    app
+}
+
+/// The screen position of world point `(x, y)` in the harness's last frame.
+fn at(h: &Harness<'_, SandboxApp>, x: f32, y: f32) -> egui::Pos2 {
+    h.state().world_to_screen(Vec2::new(x, y))
+}
+
+/// A click of the mouse's `button` at world point `(x, y)`.
+fn click(h: &mut Harness<'_, SandboxApp>, x: f32, y: f32, button: egui::PointerButton) {
+    let pos = at(h, x, y);
+    h.hover_at(pos);
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    // As `drop_at` does: a widget's press and release in one frame (kittest's `click`)
+    // count only when the pointer was not last seen elsewhere.
+    h.remove_cursor();
+}
+
+/// A click on the button labelled `label`, with the pointer coming from outside the
+/// window, as in [`click`].
+fn press_button(h: &mut Harness<'_, SandboxApp>, label: &str) {
+    h.remove_cursor();
+    h.step();
+    h.get_by_label(label).click();
+    h.step();
+}
+
+/// A drag with the primary button from one world point to another, in a few moves.
+fn drag(h: &mut Harness<'_, SandboxApp>, from: (f32, f32), to: (f32, f32)) {
+    let start = at(h, from.0, from.1);
+    let end = at(h, to.0, to.1);
+    h.hover_at(start);
+    h.step();
+    h.drag_at(start);
+    h.step();
+    for t in [0.25, 0.5, 0.75, 1.0] {
+        h.hover_at(start + (end - start) * t);
+        h.step();
+    }
+    h.drop_at(end);
+    h.step();
+}
+
+#[test]
+fn a_wall_drawn_with_the_mouse_the_target_moved_and_undone_saves_a_level_that_checks() {
+    let mut h = harness(workshop_app(), egui::vec2(1280.0, 800.0));
+    h.run();
+    let level = |h: &Harness<'_, SandboxApp>| h.state().sandbox.env().level().clone();
+    h.key_press(Key::Tab);
+    h.run();
+    assert!(h.state().workshop.editing, "Tab turns edit mode on");
+
+    // A click on the floor adds a square; pulling its bottom edge down makes it a wall.
+    click(&mut h, 208.0, 80.0, egui::PointerButton::Primary);
+    let obstacles = level(&h).obstacles;
+    assert_eq!(obstacles.len(), 1, "the click added an obstacle");
+    assert_eq!((obstacles[0].x, obstacles[0].y), (208.0, 80.0));
+    drag(&mut h, (208.0, 95.0), (208.0, 250.0));
+    let wall = level(&h).obstacles[0];
+    assert_eq!((wall.w, wall.h, wall.y), (32.0, 192.0, 160.0), "{wall:?}");
+
+    // The A* verdict follows the edit: the wall leaves a way around.
+    assert!(h.state_mut().workshop.watch.wait(Duration::from_secs(30)));
+    h.run();
+    assert!(h.query_by_label_contains("feasible: A* path").is_some());
+
+    // Dragged onto the wall, the target stops where it last fitted, against the wall's
+    // face, and the reason is shown; undo puts it back.
+    drag(&mut h, (352.0, 160.0), (208.0, 160.0));
+    assert_eq!(level(&h).target, TargetSpec { x: 240.0, y: 160.0 });
+    let why = h
+        .state()
+        .workshop
+        .editor
+        .refusal
+        .clone()
+        .expect("a refusal");
+    assert!(why.contains("overlaps the target"), "{why}");
+    h.run();
+    assert!(h.query_all_by_label_contains("overlaps the target").count() >= 1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(level(&h).target, TargetSpec { x: 352.0, y: 160.0 });
+    drag(&mut h, (352.0, 160.0), (336.0, 60.0));
+    assert_eq!(level(&h).target, TargetSpec { x: 336.0, y: 64.0 });
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(
+        level(&h).target,
+        TargetSpec { x: 352.0, y: 160.0 },
+        "undone"
+    );
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, Key::Z);
+    h.run();
+    assert_eq!(level(&h).target, TargetSpec { x: 336.0, y: 64.0 }, "redone");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
+    h.run();
+
+    // A right-click removes an obstacle, and undo brings it back.
+    click(&mut h, 208.0, 200.0, egui::PointerButton::Secondary);
+    assert!(level(&h).obstacles.is_empty());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
+    h.run();
+    assert_eq!(level(&h).obstacles, vec![wall]);
+
+    // Saved under a name, the file passes `quadseek level check`.
+    let dir = scratch("workshop-save");
+    let file = dir.join("wall.json");
+    h.state_mut().workshop.name = file.display().to_string();
+    press_button(&mut h, "Save level");
+    let notice = h.state().notice.clone().unwrap();
+    assert!(notice.text.starts_with("saved"), "{}", notice.text);
+    let check = common::quadseek(&["level", "check", file.to_str().unwrap()]);
+    assert!(check.status.success(), "{}", common::stderr(&check));
+    assert_eq!(common::stdout(&check).trim(), "feasible");
+    let saved = Level::load(&file, 32.0).unwrap();
+    assert_eq!(saved, level(&h));
+    assert_eq!(saved.obstacles, vec![wall]);
+
+    // Tab again: the keys fly the drone on the edited level.
+    h.key_press(Key::Tab);
+    h.run();
+    assert!(!h.state().workshop.editing);
+    h.key_press(Key::W);
+    h.run();
+    assert_eq!(
+        h.state().sandbox.env().drone().position,
+        Vec2::new(52.0, 160.0)
+    );
+    assert_eq!(level(&h), saved);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_policy_races_the_oracle_on_the_edited_level() {
+    use quadseek::app::race::Entrant;
+    let mut app = workshop_app();
+    let policy = quadseek::app::bundled::bundled_policy_dir().unwrap();
+    app.workshop.entrants = [
+        Entrant::Policy(policy.display().to_string()),
+        Entrant::Oracle,
+    ];
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    h.run();
+    press_button(&mut h, "Start race");
+    assert!(h.state().workshop.race.is_some(), "{:?}", h.state().notice);
+    h.state_mut().workshop.race_playback.max_speed = true;
+    for _ in 0..200 {
+        h.step();
+        if h.state().workshop.race.as_ref().unwrap().finished() {
+            break;
+        }
+    }
+    let race = h.state().workshop.race.as_ref().unwrap();
+    assert!(race.finished());
+    let [policy, oracle] = &race.lanes[..] else {
+        panic!("two lanes")
+    };
+    assert!(policy.name.contains("ppo"), "{}", policy.name);
+    assert_eq!(oracle.name, "oracle");
+    assert_eq!(
+        oracle.end.unwrap().outcome,
+        quadseek::sim::Outcome::ReachedTarget
+    );
+    assert!(policy.trail.len() > 1 && oracle.trail.len() > 1);
+    // Each lane's step count is shown.
+    h.run();
+    for lane in &h.state().workshop.race.as_ref().unwrap().lanes {
+        let steps = format!("{} steps", lane.steps());
+        assert!(h.query_by_label(&steps).is_some(), "{steps}");
+    }
+}
+
+#[test]
+fn a_level_sent_to_a_running_plr_run_lands_in_its_buffer_file() {
+    use quadseek::ued::{Method, UedConfig};
+    let dir = scratch("send-plr");
+    let mut config = small_plr(64);
+    // Every env ends an episode within a cycle, so the level gets a score.
+    config.sim.max_steps = Some(32);
+    let spec = |config: UedConfig, dir: PathBuf| JobSpec {
+        kind: JobKind::Ued(Box::new(config)),
+        budget: Budget {
+            env_steps: Some(50_000_000),
+            ..Budget::default()
+        },
+        dir,
+        rerun: None,
+    };
+    let mut app = workshop_app();
+    app.workshop.name = "dead end".into();
+    // Without a run, and with a method that keeps no levels, the app says why not.
+    app.send_to_curriculum();
+    assert!(app.notice.as_ref().unwrap().text.contains("No curriculum"));
+    let mut dr = config.clone();
+    dr.method = Method::Dr;
+    app.training.job = Some(Job::spawn(spec(dr, dir.join("dr"))).unwrap());
+    app.send_to_curriculum();
+    let said = app.notice.clone().unwrap();
+    assert!(
+        said.error && said.text.contains("no level buffer"),
+        "{}",
+        said.text
+    );
+    app.training.job = None;
+
+    app.training.job = Some(Job::spawn(spec(config, dir.join("plr"))).unwrap());
+    app.send_to_curriculum();
+    let said = app.notice.clone().unwrap();
+    assert!(!said.error, "{}", said.text);
+    let sent = app.sandbox.env().level().clone();
+    app.tab = Tab::Training;
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    loop {
+        h.step();
+        let view = h.state().training.curriculum.clone();
+        if let Some(view) = view
+            && let Some((verdict, held)) = view.verdicts.first()
+        {
+            assert_eq!(verdict.name, "dead end");
+            assert!(verdict.admitted && *held, "{verdict:?}");
+            assert!(verdict.score.is_some());
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "no verdict came");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    h.step();
+    assert!(
+        h.query_all_by_label_contains("`dead end`").count() >= 1,
+        "the curriculum view shows it"
+    );
+    let job = h.state_mut().training.job.take().unwrap();
+    job.stop();
+    drop(job);
+    let buffer = common::read_json(&dir.join("plr/level_buffer.json"));
+    let entries = buffer["buffer"]["entries"].as_array().unwrap();
+    let ours: Vec<_> = entries
+        .iter()
+        .filter(|e| e["submitted_as"] == "dead end")
+        .collect();
+    assert_eq!(ours.len(), 1, "{entries:?}");
+    assert_eq!(ours[0]["level"], serde_json::to_value(&sent).unwrap());
+    assert!(ours[0]["score"].is_number());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

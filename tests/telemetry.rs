@@ -147,8 +147,8 @@ fn a_curriculum_recording_holds_its_iterations() {
     config.cycle_steps = 64;
     let mut run = UedRun::new(config, &dir.join("run")).unwrap();
     let mut log = UedLog::new(telemetry, run.config(), run.protagonist(), 1);
-    let mut observer = |row: &UedRow, step: &quadseek::ued::Step, p: &Trainer| {
-        log.iteration(row, step, p);
+    let mut observer = |row: &UedRow, step: &quadseek::ued::Step, run: &UedRun| {
+        log.iteration(row, step, run.protagonist());
         if row.iteration >= 4 {
             Control::Stop
         } else {

@@ -27,9 +27,7 @@ fn small(method: Method, seed: u64) -> UedConfig {
     c
 }
 
-fn iterations(
-    n: u64,
-) -> impl FnMut(&UedRow, &quadseek::ued::Step, &quadseek::agent::Trainer) -> Control {
+fn iterations(n: u64) -> impl FnMut(&UedRow, &quadseek::ued::Step, &UedRun) -> Control {
     move |row, _, _| {
         if row.iteration >= n {
             Control::Stop

@@ -9,7 +9,7 @@ use egui::{InputState, Key};
 use crate::sim::{ActionSet, action::Command};
 
 /// The mapping as the panel shows it: keys, then what they do.
-pub const KEY_HELP: [(&str, &str); 10] = [
+pub const KEY_HELP: [(&str, &str); 11] = [
     ("W / Up", "forward"),
     ("S / Down", "backward"),
     ("A / Left", "move left"),
@@ -20,6 +20,7 @@ pub const KEY_HELP: [(&str, &str); 10] = [
     ("R", "reset (new layout if re-placing)"),
     ("Space", "pause / resume the policy"),
     ("N", "single step"),
+    ("Tab", "edit the level / fly it"),
 ];
 
 /// The motion the held keys ask for.

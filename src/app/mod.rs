@@ -7,6 +7,9 @@
 //!   images through the same pipeline and egui renderer as the window.
 //! - [`sandbox`], [`playback`], [`controls`], [`runner`]: the model, play/pause/speed and
 //!   the steps a frame asks for, the key mapping, and the run worker (none of them draws).
+//! - [`workshop`], [`editor`], [`feasibility_watch`], [`race`]: the level workshop: what
+//!   the Level tab holds, the editor's gestures, snap and history, the A* check on a thread
+//!   of its own, and two pilots raced on one level (none of them draws either).
 //! - [`ui`]: the egui frame, a file per panel, and the training form's job
 //!   ([`ui::job_form`]); [`window`]: winit plumbing around it; [`bundled`]: the policy
 //!   shipped in the binary.
@@ -14,15 +17,19 @@
 pub mod bundled;
 pub mod camera;
 pub mod controls;
+pub mod editor;
+pub mod feasibility_watch;
 pub mod gpu;
 pub mod offscreen;
 pub mod playback;
+pub mod race;
 pub mod render;
 pub mod runner;
 pub mod sandbox;
 pub mod scene;
 pub mod ui;
 pub mod window;
+pub mod workshop;
 
 pub use gpu::AdapterChoice;
 pub use offscreen::Offscreen;

@@ -2,7 +2,8 @@
 //!
 //! The worker owns the [`Trainer`] or [`UedRun`] and talks to the UI through a channel of
 //! [`Progress`] messages; the UI controls it through two atomic flags (pause, stop) read
-//! between updates. Runs are split into short chunks so the worker can hand the UI a fresh
+//! between updates, and sends levels to a curriculum's buffer through a second channel
+//! ([`Job::submit`]). Runs are split into short chunks so the worker can hand the UI a fresh
 //! copy of the policy (the live policy flying in the sandbox) between them; every chunk ends
 //! with the run's usual checkpoint, so a run started here writes the same files as the CLI
 //! and can be resumed by it.
@@ -19,7 +20,7 @@ use anyhow::Result;
 use crate::agent::{Budget, Control, MetricsRow, NetworkPolicy, RunConfig, Trainer};
 use crate::sim::Level;
 use crate::telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
-use crate::ued::{UedConfig, UedRow, UedRun};
+use crate::ued::{BufferView, Submission, UedConfig, UedRow, UedRun};
 
 /// Env steps between two copies of the live policy.
 const POLICY_EVERY_STEPS: u64 = 100_000;
@@ -42,6 +43,8 @@ pub enum JobKind {
 
 /// Training episodes between two recorded episodes (as `--rerun-episode-every`).
 const RERUN_EPISODE_EVERY: u64 = 5000;
+/// Levels of the buffer listed in the curriculum view.
+const BUFFER_VIEW_TOP: usize = 8;
 
 /// A message from the worker.
 #[derive(Debug)]
@@ -49,6 +52,8 @@ pub enum Progress {
     Train(MetricsRow),
     /// A UED iteration and the first level it proposed.
     Ued(Box<UedRow>, Box<Level>),
+    /// The curriculum's buffer after an iteration (methods that keep levels).
+    Curriculum(Box<BufferView>),
     /// The policy as trained so far, with the run it belongs to.
     Policy(Box<NetworkPolicy>, Box<RunConfig>),
     /// The run ended (budget spent or stopped); its files are complete.
@@ -68,6 +73,7 @@ struct Flags {
 pub struct Job {
     pub spec: JobSpec,
     receiver: Receiver<Progress>,
+    submissions: Sender<Submission>,
     flags: Arc<Flags>,
     handle: Option<JoinHandle<()>>,
 }
@@ -85,6 +91,7 @@ impl Job {
         }
         spec.dir = claim.path().to_path_buf();
         let (sender, receiver) = channel();
+        let (submissions, inbox) = channel();
         let flags = Arc::new(Flags::default());
         let worker = Worker {
             sender,
@@ -97,7 +104,7 @@ impl Job {
                 // Held until the run ends, so no other writer can enter its folder.
                 let _claim = claim;
                 let sender = worker.sender.clone();
-                let message = match worker.run(job_spec) {
+                let message = match worker.run(job_spec, inbox) {
                     Ok(env_steps) => Progress::Finished { env_steps },
                     Err(e) => Progress::Failed(format!("{e:#}")),
                 };
@@ -107,6 +114,7 @@ impl Job {
         Ok(Job {
             spec,
             receiver,
+            submissions,
             flags,
             handle: Some(handle),
         })
@@ -137,6 +145,34 @@ impl Job {
 
     pub fn is_finished(&self) -> bool {
         self.handle.as_ref().is_none_or(JoinHandle::is_finished)
+    }
+
+    /// Sends `level` to the curriculum's buffer, to be scored at its next iteration; says
+    /// why not for a training run, a method without a buffer or a level the run's agents
+    /// cannot fly.
+    pub fn submit(&self, name: &str, level: &Level) -> Result<(), String> {
+        let JobKind::Ued(config) = &self.spec.kind else {
+            return Err("this is a training run, which has no curriculum: start a PLR, ACCEL or SFL run in the Training tab".to_owned());
+        };
+        if let Some(reason) = config.method.no_buffer_reason() {
+            return Err(reason.to_owned());
+        }
+        if name.trim().is_empty() {
+            return Err("give the level a name first".to_owned());
+        }
+        let object_size = config.sim.object_size;
+        level.validate(object_size).map_err(|e| {
+            format!("the run's agents (object size {object_size}) cannot fly this level: {e}")
+        })?;
+        if self.is_finished() {
+            return Err("the run has ended".to_owned());
+        }
+        self.submissions
+            .send(Submission {
+                name: name.trim().to_owned(),
+                level: level.clone(),
+            })
+            .map_err(|_| "the run has ended".to_owned())
     }
 }
 
@@ -180,7 +216,8 @@ impl Worker {
         }
     }
 
-    fn run(&self, spec: JobSpec) -> Result<u64> {
+    /// Runs the job; a UED run takes the levels sent on `inbox`.
+    fn run(&self, spec: JobSpec, inbox: Receiver<Submission>) -> Result<u64> {
         let JobSpec {
             kind,
             budget,
@@ -223,6 +260,7 @@ impl Worker {
             }
             JobKind::Ued(config) => {
                 let mut run = UedRun::new(*config, &dir)?;
+                run.accept_submissions(inbox);
                 let mut log = telemetry.map(|telemetry| {
                     UedLog::new(
                         telemetry,
@@ -237,18 +275,22 @@ impl Worker {
                     else {
                         break;
                     };
-                    let mut observer =
-                        |row: &UedRow, step: &crate::ued::Step, protagonist: &Trainer| {
-                            if let Some(log) = &mut log {
-                                log.iteration(row, step, protagonist);
+                    let mut observer = |row: &UedRow, step: &crate::ued::Step, run: &UedRun| {
+                        if let Some(log) = &mut log {
+                            log.iteration(row, step, run.protagonist());
+                        }
+                        if let Some(view) = run.buffer_view(BUFFER_VIEW_TOP)
+                            && self.send(Progress::Curriculum(Box::new(view))) == Control::Stop
+                        {
+                            return Control::Stop;
+                        }
+                        match step.levels().first().cloned() {
+                            Some(level) => {
+                                self.send(Progress::Ued(Box::new(row.clone()), Box::new(level)))
                             }
-                            match step.levels().first().cloned() {
-                                Some(level) => {
-                                    self.send(Progress::Ued(Box::new(row.clone()), Box::new(level)))
-                                }
-                                None => self.control(),
-                            }
-                        };
+                            None => self.control(),
+                        }
+                    };
                     run.run(chunk, &mut observer)?;
                     let protagonist = run.protagonist();
                     self.send(Progress::Policy(

@@ -177,6 +177,27 @@ impl Scene {
             over,
         }
     }
+
+    /// Adds a race's second drone and its trail, in the rival's colour, over the rest.
+    pub fn add_rival(&mut self, env: &Env, trail: &[Vec2]) {
+        self.lines.extend(trail.windows(2).map(|w| Line {
+            start: w[0].to_array(),
+            end: w[1].to_array(),
+            width_px: 2.0,
+            color: palette::RIVAL_TRAIL,
+        }));
+        let drone = env.drone();
+        self.over.push(Quad {
+            angle: drone.angle_deg.to_radians(),
+            shape: Shape::Drone as u32,
+            min_half_px: 5.0,
+            ..Quad::rect(
+                drone.position,
+                Vec2::splat(env.config().object_size),
+                palette::RIVAL,
+            )
+        });
+    }
 }
 
 #[cfg(test)]

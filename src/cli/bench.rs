@@ -394,6 +394,7 @@ fn bench_frame(args: &FrameBench) -> Result<()> {
     use crate::app::scene::{Layers, Scene};
     use crate::app::{Offscreen, Sandbox, SandboxApp};
     use crate::sim::SimConfig;
+    use anyhow::Context as _;
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }
@@ -433,6 +434,38 @@ fn bench_frame(args: &FrameBench) -> Result<()> {
         offscreen.render_ui(&ctx, w, h, 1.0, 1, |ui| app.ui(ui))?;
         frame_ms.push(start.elapsed().as_secs_f64() * 1e3);
     }
+    // Editing: the same frames in edit mode, an obstacle dragged back and forth, so that
+    // every frame re-installs the level, asks for its A* check (answered on the watch's
+    // thread) and draws the handles.
+    app.set_editing(true);
+    offscreen.run_frames(&ctx, w, h, 1.0, 1, |ui| app.ui(ui));
+    let (grab, nudge) = movable_obstacle(app.sandbox.env().level(), app.sandbox.config.object_size)
+        .context("no obstacle of this level can be dragged 8 px: give it more room")?;
+    let editor = &mut app.workshop.editor;
+    editor.snap = false;
+    editor.press(grab, 1.0);
+    let mut edit_ui_ms = Vec::with_capacity(args.frames);
+    let mut edit_frame_ms = Vec::with_capacity(args.frames);
+    for frame in 0..args.frames {
+        let to = if frame % 2 == 0 { grab + nudge } else { grab };
+        app.workshop.editor.drag_to(to);
+        let start = Instant::now();
+        offscreen.run_frames(&ctx, w, h, 1.0, 1, |ui| app.ui(ui));
+        edit_ui_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        app.workshop
+            .editor
+            .drag_to(if frame % 2 == 0 { grab } else { grab + nudge });
+        let start = Instant::now();
+        offscreen.render_ui(&ctx, w, h, 1.0, 1, |ui| app.ui(ui))?;
+        edit_frame_ms.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    let edits = app.workshop.editor.revision();
+    if edits < args.frames as u64 {
+        bail!(
+            "only {edits} of the {} drags were accepted",
+            2 * args.frames
+        );
+    }
     println!(
         "world {}x{} with {} obstacles, frame {w}x{h}, {} frames",
         args.width, args.height, args.obstacles, args.frames
@@ -441,5 +474,30 @@ fn bench_frame(args: &FrameBench) -> Result<()> {
     println!("world_render_ms_median: {:.2}", median(&mut world_ms));
     println!("ui_pass_ms_median: {:.2}", median(&mut ui_ms));
     println!("frame_ms_median: {:.2}", median(&mut frame_ms));
+    println!("edit_ui_pass_ms_median: {:.2}", median(&mut edit_ui_ms));
+    println!("edit_frame_ms_median: {:.2}", median(&mut edit_frame_ms));
     Ok(())
+}
+
+/// The centre of an obstacle of `level` that can move 8 px along x or y and stay valid,
+/// and that move.
+#[cfg(feature = "app")]
+fn movable_obstacle(level: &crate::sim::Level, object_size: f32) -> Option<(Vec2, Vec2)> {
+    let nudges = [
+        Vec2::new(8.0, 0.0),
+        Vec2::new(0.0, 8.0),
+        Vec2::new(-8.0, 0.0),
+    ];
+    (0..level.obstacles.len()).find_map(|i| {
+        nudges.into_iter().find_map(|nudge| {
+            let mut moved = level.clone();
+            moved.obstacles[i].x += nudge.x;
+            moved.obstacles[i].y += nudge.y;
+            let o = &level.obstacles[i];
+            moved
+                .validate(object_size)
+                .is_ok()
+                .then(|| (Vec2::new(o.x, o.y), nudge))
+        })
+    })
 }

@@ -9,6 +9,7 @@ use clap::Args;
 use image::ImageEncoder;
 
 use crate::agent::ActionMode;
+use crate::app::race::Entrant;
 use crate::app::scene::{Layers, Scene};
 use crate::app::ui::Tab;
 use crate::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp};
@@ -209,6 +210,40 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
     app.tab = Tab::Flight;
     app.layers.path = true;
     write("policy_level.png", &render_app(&offscreen, &mut app, w, h)?)?;
+
+    // The workshop: the dead end of `u_trap.json` being edited, its back wall selected,
+    // the live A* path around it.
+    let mut app = SandboxApp::new(Sandbox::new(SimConfig::default(), 0)?);
+    app.sandbox
+        .load_level_file(Path::new("assets/levels/u_trap.json"))?;
+    app.tab = Tab::Level;
+    app.set_editing(true);
+    app.workshop.name = "u_trap_wide".to_owned();
+    app.workshop.editor.selected = Some(0);
+    let ctx = egui::Context::default();
+    offscreen.run_frames(&ctx, w, h, 1.0, 1, |ui| app.ui(ui));
+    if !app.workshop.watch.wait(Duration::from_secs(60)) {
+        bail!("the A* check of u_trap.json did not answer");
+    }
+    write(
+        "workshop.png",
+        &offscreen.render_ui(&ctx, w, h, 1.0, 2, |ui| app.ui(ui))?,
+    )?;
+
+    // A race on it: the bundled policy (blue) against the oracle (teal), part-way.
+    app.set_editing(false);
+    app.workshop.entrants = [
+        Entrant::Policy(args.policy.display().to_string()),
+        Entrant::Oracle,
+    ];
+    app.workshop.start_race(&app.sandbox)?;
+    app.workshop.race_playback.playing = false;
+    if let Some(race) = &mut app.workshop.race {
+        for _ in 0..60 {
+            race.step()?;
+        }
+    }
+    write("race.png", &render_app(&offscreen, &mut app, w, h)?)?;
 
     // Live training: a short PPO run on env 2.2 started from the training tab.
     let run_dir = std::env::temp_dir().join(format!("quadseek-screenshots-{}", std::process::id()));

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::agent::{Algorithm, Control, TrainConfig, Trainer};
+use crate::agent::{Algorithm, Control, TrainConfig};
 use crate::run_dir::Sharing;
 use crate::telemetry::UedLog;
 use crate::ued::params::Families;
@@ -230,9 +230,9 @@ pub fn run(args: UedArgs) -> Result<()> {
             args.rerun.rerun_episode_every,
         )
     });
-    let mut observer = |row: &UedRow, step: &crate::ued::Step, protagonist: &Trainer| {
+    let mut observer = |row: &UedRow, step: &crate::ued::Step, run: &UedRun| {
         if let Some(log) = &mut log {
-            log.iteration(row, step, protagonist);
+            log.iteration(row, step, run.protagonist());
         }
         bar.set_position(row.budget_steps(counts));
         bar.set_message(format!(

@@ -325,7 +325,7 @@ fn train_ued(
         episodes: Some(episodes),
         ..Budget::default()
     };
-    run.run(budget, &mut |row: &UedRow, _: &Step, _: &Trainer| {
+    run.run(budget, &mut |row: &UedRow, _: &Step, _: &UedRun| {
         progress(Progress::Curriculum(row));
         Control::Continue
     })

@@ -47,6 +47,11 @@ impl Aabb {
             && self.max.y <= outer.max.y
     }
 
+    /// Whether point `p` lies in the box (its border included).
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
     /// The box grown by `margin` on every side.
     pub fn inflated(&self, margin: f32) -> Aabb {
         Aabb {

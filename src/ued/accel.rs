@@ -15,6 +15,7 @@ use rand::RngExt;
 
 use super::params::{ParamRanges, uniform};
 use super::plr::{ExploratoryUpdates, Plr, PlrParams};
+use super::submission::{BufferView, Submission};
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step};
 use crate::fsutil::{read_json, write_json};
 use crate::sim::level::{Family, Obstacle, Structure, build_walls};
@@ -229,6 +230,14 @@ impl LevelGenerator for Accel {
         self.plr.stats()
     }
 
+    fn submit(&mut self, submission: Submission) -> Result<()> {
+        self.plr.submit(submission)
+    }
+
+    fn buffer_view(&self, top: usize) -> Option<BufferView> {
+        Some(self.plr.view(Method::Accel, top))
+    }
+
     fn save(&self, dir: &Path) -> Result<()> {
         self.plr.save_state(dir)?;
         write_json(&dir.join(STATE_FILE), &self.to_edit)
@@ -245,6 +254,41 @@ impl LevelGenerator for Accel {
 mod tests {
     use super::*;
     use crate::ued::LevelScore;
+
+    #[test]
+    fn a_submitted_level_goes_into_the_replay_buffer_and_is_not_edited() {
+        let base = SimConfig::default();
+        let mut accel = Accel::new(
+            PlrParams::default(),
+            AccelParams::default(),
+            ParamRanges::default(),
+            base.clone(),
+            8,
+        );
+        let mut rng = crate::sim::rng_from_seed(3);
+        let level = crate::sim::level::generate(&base, 5).unwrap();
+        accel
+            .submit(Submission {
+                name: "mine".into(),
+                level: level.clone(),
+            })
+            .unwrap();
+        let step = accel.propose(&mut rng).unwrap();
+        assert_eq!(step.levels(), std::slice::from_ref(&level));
+        let feedback = Feedback {
+            protagonist: vec![crate::ued::score::outcomes(1, 1)],
+            ..Feedback::default()
+        };
+        accel.observe(&step, &feedback, &mut rng).unwrap();
+        let view = accel.buffer_view(8).unwrap();
+        assert_eq!(view.method, Method::Accel);
+        assert_eq!(view.top[0].level, level);
+        assert!(view.verdicts[0].1, "held");
+        assert!(
+            accel.to_edit.is_empty(),
+            "scored, not replayed: nothing to edit"
+        );
+    }
 
     #[test]
     fn edits_keep_levels_valid_and_change_them() {

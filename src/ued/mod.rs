@@ -25,13 +25,14 @@ pub mod plr;
 pub mod runner;
 pub mod score;
 pub mod sfl;
+pub mod submission;
 pub mod thesis;
 
 use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::sim::{Level, SimRng};
@@ -40,6 +41,7 @@ pub use config::{BudgetCounts, UedConfig};
 pub use metrics::{UedRow, read_ued_metrics};
 pub use runner::UedRun;
 pub use score::LevelScore;
+pub use submission::{BufferView, Submission};
 
 /// What the agents do with the proposed levels in one outer iteration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,6 +105,24 @@ pub trait LevelGenerator: Send {
     fn observe(&mut self, step: &Step, feedback: &Feedback, rng: &mut SimRng) -> Result<()>;
     fn stats(&self) -> GeneratorStats {
         GeneratorStats::default()
+    }
+    /// Queues a level sent in from outside, to be scored by the protagonist at the next
+    /// iteration and offered to the buffer like any other ([`submission`]). A method
+    /// without a buffer refuses it and says why.
+    fn submit(&mut self, submission: Submission) -> Result<()> {
+        let method = self.method();
+        bail!(
+            "cannot send `{}`: {}",
+            submission.name,
+            method
+                .no_buffer_reason()
+                .unwrap_or("this curriculum takes no levels")
+        )
+    }
+    /// The buffer as the app's curriculum view shows it, its `top` best levels listed;
+    /// `None` for a method without one.
+    fn buffer_view(&self, _top: usize) -> Option<BufferView> {
+        None
     }
     /// Writes the generator's state into the run directory (atomically).
     fn save(&self, dir: &Path) -> Result<()>;

@@ -32,6 +32,7 @@ use super::config::MAX_LEVELS;
 use super::dr::random_level;
 use super::params::ParamRanges;
 use super::score::max_option;
+use super::submission::{BufferView, BufferedLevel, Submission, Submissions};
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
 use crate::agent::config::MAX_ENVS;
 use crate::fsutil::{read_json, write_json};
@@ -76,6 +77,17 @@ impl std::str::FromStr for ExploratoryUpdates {
             _ => Err(format!(
                 "exploratory updates: expected none, fresh or all, got `{s}`"
             )),
+        }
+    }
+}
+
+impl ScoreFunction {
+    /// How the curriculum view names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScoreFunction::PositiveValueLoss => "positive value loss",
+            ScoreFunction::MaxMc => "MaxMC",
+            ScoreFunction::Learnability => "learnability",
         }
     }
 }
@@ -172,6 +184,9 @@ struct Entry {
     max_return: Option<f32>,
     /// The buffer clock when the level was last drawn or offered.
     last_seen: u64,
+    /// The name of a level sent in from outside ([`super::submission`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    submitted_as: Option<String>,
 }
 
 /// The scored levels.
@@ -288,6 +303,7 @@ impl LevelBuffer {
             score: Some(new_score),
             max_return,
             last_seen: self.clock,
+            submitted_as: None,
         };
         if self.entries.len() < params.capacity {
             self.entries.push(entry);
@@ -303,6 +319,33 @@ impl LevelBuffer {
         } else {
             false
         }
+    }
+
+    /// The held entry of `level`.
+    fn find(&self, level: &Level) -> Option<&Entry> {
+        self.entries.iter().find(|e| &e.level == level)
+    }
+
+    /// Names a held level as sent in from outside.
+    fn mark_submitted(&mut self, level: &Level, name: &str) {
+        if let Some(e) = self.entries.iter_mut().find(|e| &e.level == level) {
+            e.submitted_as = Some(name.to_owned());
+        }
+    }
+
+    /// The `count` best-scored levels, best first.
+    fn best(&self, count: usize) -> Vec<BufferedLevel> {
+        let mut order: Vec<&Entry> = self.entries.iter().collect();
+        order.sort_by(|a, b| best_first(a.score, b.score));
+        order
+            .into_iter()
+            .take(count)
+            .map(|e| BufferedLevel {
+                level: e.level.clone(),
+                score: e.score,
+                submitted_as: e.submitted_as.clone(),
+            })
+            .collect()
     }
 }
 
@@ -356,12 +399,16 @@ fn level_score(
 enum Pending {
     Fresh,
     Replay(Vec<usize>),
+    /// Levels sent in from outside, scored to be offered to the buffer.
+    Submitted,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct State {
     buffer: LevelBuffer,
     pending: Option<Pending>,
+    #[serde(default, skip_serializing_if = "Submissions::is_empty")]
+    submissions: Submissions,
 }
 
 const STATE_FILE: &str = "level_buffer.json";
@@ -385,6 +432,7 @@ impl Plr {
             state: State {
                 buffer: LevelBuffer::default(),
                 pending: None,
+                submissions: Submissions::default(),
             },
         }
     }
@@ -404,8 +452,16 @@ impl Plr {
         filled && !self.state.buffer.is_empty() && rng.random::<f32>() < self.params.replay_prob
     }
 
-    /// Levels from the buffer to learn from, or fresh ones to score.
+    /// Levels from the buffer to learn from, or fresh ones to score; levels sent in from
+    /// outside are scored first.
     pub fn propose_plr(&mut self, rng: &mut SimRng) -> Result<Step> {
+        if let Some(levels) = self.state.submissions.take() {
+            self.state.pending = Some(Pending::Submitted);
+            return Ok(Step::Rollout {
+                levels,
+                learn: false,
+            });
+        }
         let count = levels_per_proposal(self.envs, self.params.envs_per_level);
         if self.replays(rng) {
             let picks = self.state.buffer.sample(count, &self.params, rng);
@@ -444,6 +500,50 @@ impl Plr {
                 self.admit(step.levels(), &feedback.protagonist);
                 Vec::new()
             }
+            Some(Pending::Submitted) => {
+                let (buffer, params) = (&mut self.state.buffer, &self.params);
+                self.state.submissions.judge(
+                    step.levels(),
+                    &feedback.protagonist,
+                    |name, level, flight| {
+                        let admitted = buffer.insert(level.clone(), flight, params);
+                        if admitted {
+                            buffer.mark_submitted(level, name);
+                        }
+                        let score = match buffer.find(level) {
+                            Some(held) => held.score,
+                            None => level_score(flight, flight.max_discounted_return, params.score),
+                        };
+                        (score, admitted)
+                    },
+                );
+                Vec::new()
+            }
+        }
+    }
+
+    /// The buffer for the curriculum view, as `method` (PLR⊥ or ACCEL).
+    pub fn view(&self, method: Method, top: usize) -> BufferView {
+        let buffer = &self.state.buffer;
+        let submissions = &self.state.submissions;
+        BufferView {
+            method,
+            size: buffer.len(),
+            capacity: self.params.capacity,
+            mean_score: buffer.mean_score(),
+            score_name: self.params.score.name(),
+            top: buffer.best(top),
+            queued: submissions.queued_names(),
+            verdicts: submissions
+                .verdicts()
+                .iter()
+                .map(|v| {
+                    let held = buffer
+                        .find(&v.level)
+                        .is_some_and(|e| e.submitted_as.as_deref() == Some(v.name.as_str()));
+                    (v.clone(), held)
+                })
+                .collect(),
         }
     }
 
@@ -488,6 +588,15 @@ impl LevelGenerator for Plr {
             buffer_size: self.state.buffer.len(),
             buffer_mean_score: self.state.buffer.mean_score(),
         }
+    }
+
+    fn submit(&mut self, submission: Submission) -> Result<()> {
+        self.state.submissions.push(submission);
+        Ok(())
+    }
+
+    fn buffer_view(&self, top: usize) -> Option<BufferView> {
+        Some(self.view(Method::Plr, top))
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
@@ -649,6 +758,93 @@ mod tests {
         buffer.update(1, &LevelScore::default(), &params);
         assert_eq!(buffer.entries[1].score, None);
         assert_eq!(mean_ranks(&[None, Some(0.0)]), [2.0, 1.0]);
+    }
+
+    #[test]
+    fn a_submitted_level_is_scored_next_and_offered_to_the_buffer_under_its_name() {
+        let params = PlrParams {
+            capacity: 2,
+            min_fill: 0.0,
+            replay_prob: 1.0,
+            ..PlrParams::default()
+        };
+        let mut plr = Plr::new(params, ParamRanges::default(), SimConfig::default(), 8);
+        let mut rng = crate::sim::rng_from_seed(4);
+        let ours = levels(3).pop().unwrap();
+        plr.submit(Submission {
+            name: "mine".into(),
+            level: ours.clone(),
+        })
+        .unwrap();
+        assert_eq!(plr.view(Method::Plr, 4).queued, ["mine"]);
+        // Scored before anything else, without learning, whatever the replay coin says.
+        let step = plr.propose(&mut rng).unwrap();
+        assert_eq!(
+            step,
+            Step::Rollout {
+                levels: vec![ours.clone()],
+                learn: false
+            }
+        );
+        let feedback = Feedback {
+            protagonist: vec![outcomes(1, 3)],
+            ..Feedback::default()
+        };
+        plr.observe(&step, &feedback, &mut rng).unwrap();
+        let view = plr.view(Method::Plr, 4);
+        assert!(view.queued.is_empty());
+        let (verdict, held) = &view.verdicts[0];
+        assert!(verdict.admitted && *held);
+        assert_eq!(
+            (verdict.score, verdict.success_rate),
+            (Some(0.1875), Some(0.25))
+        );
+        assert_eq!(view.top[0].submitted_as.as_deref(), Some("mine"));
+        // The buffer's file names it, and reads back the same.
+        let dir = std::env::temp_dir().join(format!("quadseek-plr-submit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        plr.save_state(&dir).unwrap();
+        let text = std::fs::read_to_string(dir.join(STATE_FILE)).unwrap();
+        assert!(text.contains("\"submitted_as\": \"mine\""), "{text}");
+        let mut back = Plr::new(params, ParamRanges::default(), SimConfig::default(), 8);
+        back.load_state(&dir).unwrap();
+        assert_eq!(back.state, plr.state);
+        std::fs::remove_dir_all(&dir).unwrap();
+        // Better-scored offers evict it, as any other level; the view says so.
+        for (level, s) in levels(2).into_iter().zip([outcomes(2, 2), outcomes(2, 2)]) {
+            plr.state.buffer.insert(level, &s, &params);
+        }
+        let view = plr.view(Method::Plr, 4);
+        assert!(
+            view.verdicts[0].0.admitted && !view.verdicts[0].1,
+            "{view:?}"
+        );
+    }
+
+    #[test]
+    fn a_level_on_which_no_episode_finished_is_not_admitted() {
+        let mut plr = Plr::new(
+            PlrParams::default(),
+            ParamRanges::default(),
+            SimConfig::default(),
+            8,
+        );
+        let mut rng = crate::sim::rng_from_seed(4);
+        let level = levels(1).pop().unwrap();
+        plr.submit(Submission {
+            name: "long".into(),
+            level,
+        })
+        .unwrap();
+        let step = plr.propose(&mut rng).unwrap();
+        let feedback = Feedback {
+            protagonist: vec![LevelScore::default()],
+            ..Feedback::default()
+        };
+        plr.observe(&step, &feedback, &mut rng).unwrap();
+        let (verdict, held) = &plr.view(Method::Plr, 4).verdicts[0];
+        assert!(!verdict.admitted && !held && verdict.score.is_none());
+        assert!(plr.buffer().is_empty());
     }
 
     #[test]

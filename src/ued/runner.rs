@@ -15,6 +15,7 @@
 //! itself and carries on from there when the run is resumed with more.
 
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::Receiver;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -29,6 +30,7 @@ use super::params::LevelParams;
 use super::plr::Plr;
 use super::score::{CycleScorer, LevelScore};
 use super::sfl::Sfl;
+use super::submission::{BufferView, Submission};
 use super::thesis::ThesisCurriculum;
 use super::{BudgetCounts, Feedback, LevelGenerator, Method, Step};
 use crate::agent::checkpoint::{POLICY_FILES, RUN_FILES, read_config};
@@ -75,6 +77,8 @@ pub struct UedRun {
     generator: Box<dyn LevelGenerator>,
     state: RunState,
     metrics: CsvLog<UedRow>,
+    /// Levels sent in while the run goes ([`UedRun::accept_submissions`]).
+    inbox: Option<Receiver<Submission>>,
 }
 
 fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn LevelGenerator>> {
@@ -150,6 +154,7 @@ impl UedRun {
                 elapsed_s: 0.0,
                 training: None,
             },
+            inbox: None,
         };
         run.checkpoint()?;
         Ok(run)
@@ -182,7 +187,20 @@ impl UedRun {
             antagonist,
             generator,
             state,
+            inbox: None,
         })
+    }
+
+    /// Takes the levels sent on `inbox` into the curriculum, each at the start of the
+    /// next iteration ([`LevelGenerator::submit`]; the sender should check the method
+    /// keeps levels, [`Method::keeps_levels`]).
+    pub fn accept_submissions(&mut self, inbox: Receiver<Submission>) {
+        self.inbox = Some(inbox);
+    }
+
+    /// The curriculum's buffer, its `top` best levels listed; `None` without one.
+    pub fn buffer_view(&self, top: usize) -> Option<BufferView> {
+        self.generator.buffer_view(top)
     }
 
     pub fn config(&self) -> &UedConfig {
@@ -221,12 +239,12 @@ impl UedRun {
 
     /// Runs outer iterations until `budget` is spent (the env steps it counts, protagonist
     /// episodes, wall time), `observer` stops it or Ctrl-C asks to ([`crate::interrupt`]),
-    /// then checkpoints. The observer also sees the protagonist, to take a copy of its
-    /// policy.
+    /// then checkpoints. The observer also sees the run, to take a copy of the
+    /// protagonist's policy or a look at the buffer.
     pub fn run(
         &mut self,
         budget: Budget,
-        observer: &mut dyn FnMut(&UedRow, &Step, &Trainer) -> Control,
+        observer: &mut dyn FnMut(&UedRow, &Step, &UedRun) -> Control,
     ) -> Result<UedRow> {
         let _deferral = crate::interrupt::defer();
         let start = Instant::now();
@@ -245,9 +263,7 @@ impl UedRun {
             {
                 self.checkpoint()?;
             }
-            if observer(&last, &step, &self.protagonist) == Control::Stop
-                || crate::interrupt::requested()
-            {
+            if observer(&last, &step, self) == Control::Stop || crate::interrupt::requested() {
                 break;
             }
         }
@@ -265,6 +281,11 @@ impl UedRun {
         elapsed: impl Fn() -> f64,
     ) -> Result<Option<(UedRow, Step)>> {
         if self.state.training.is_none() {
+            if let Some(inbox) = &self.inbox {
+                for submission in inbox.try_iter() {
+                    self.generator.submit(submission)?;
+                }
+            }
             let step = self.generator.propose(&mut self.state.rng)?;
             let feedback = self.carry_out(&step)?;
             self.generator

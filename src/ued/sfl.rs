@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use super::config::MAX_LEVELS;
 use super::dr::random_level;
 use super::params::ParamRanges;
+use super::submission::{BufferView, BufferedLevel, Submission, Submissions};
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
 use crate::agent::config::MAX_ENVS;
 use crate::fsutil::{read_json, write_json};
@@ -89,6 +90,9 @@ struct State {
     kept: Vec<Scored>,
     /// This refresh's scored levels.
     candidates: Vec<Scored>,
+    /// Levels sent in from outside: scored, they join the kept set if they rank in it.
+    #[serde(default, skip_serializing_if = "Submissions::is_empty")]
+    submissions: Submissions,
 }
 
 const STATE_FILE: &str = "sfl.json";
@@ -112,6 +116,7 @@ impl Sfl {
                 phase: Phase::Scoring(0),
                 kept: Vec::new(),
                 candidates: Vec::new(),
+                submissions: Submissions::default(),
             },
         }
     }
@@ -125,6 +130,21 @@ impl Sfl {
         (0..count)
             .map(|_| random_level(&self.ranges, &self.base, rng))
             .collect()
+    }
+
+    /// Puts a scored level into the kept set, best first, if it ranks among the `keep`
+    /// best; says whether it did.
+    fn keep(&mut self, scored: Scored) -> bool {
+        let at = self
+            .state
+            .kept
+            .partition_point(|k| k.learnability >= scored.learnability);
+        if at >= self.params.keep {
+            return false;
+        }
+        self.state.kept.insert(at, scored);
+        self.state.kept.truncate(self.params.keep);
+        true
     }
 
     /// Ends a refresh: the best `keep` candidates replace the kept set.
@@ -142,6 +162,12 @@ impl LevelGenerator for Sfl {
     }
 
     fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
+        if let Some(levels) = self.state.submissions.take() {
+            return Ok(Step::Rollout {
+                levels,
+                learn: false,
+            });
+        }
         match self.state.phase {
             Phase::Scoring(done) => {
                 let per_step = levels_per_proposal(self.envs, self.params.envs_per_level);
@@ -171,6 +197,20 @@ impl LevelGenerator for Sfl {
     }
 
     fn observe(&mut self, step: &Step, feedback: &Feedback, _rng: &mut SimRng) -> Result<()> {
+        if self.state.submissions.scoring() {
+            // Scored outside the schedule, which goes on where it was.
+            let mut submissions = std::mem::take(&mut self.state.submissions);
+            submissions.judge(step.levels(), &feedback.protagonist, |_, level, flight| {
+                let learnability = flight.learnability().unwrap_or(0.0);
+                let admitted = self.keep(Scored {
+                    level: level.clone(),
+                    learnability,
+                });
+                (Some(learnability), admitted)
+            });
+            self.state.submissions = submissions;
+            return Ok(());
+        }
         self.state.phase = match self.state.phase {
             Phase::Scoring(done) => {
                 for (level, score) in step.levels().iter().zip(&feedback.protagonist) {
@@ -203,6 +243,46 @@ impl LevelGenerator for Sfl {
                 kept.iter().map(|s| s.learnability).sum::<f32>() / kept.len() as f32
             },
         }
+    }
+
+    fn submit(&mut self, submission: Submission) -> Result<()> {
+        self.state.submissions.push(submission);
+        Ok(())
+    }
+
+    fn buffer_view(&self, top: usize) -> Option<BufferView> {
+        let kept = &self.state.kept;
+        let submissions = &self.state.submissions;
+        let stats = self.stats();
+        let name_of = |level: &Level| {
+            submissions
+                .verdicts()
+                .iter()
+                .find(|v| &v.level == level)
+                .map(|v| v.name.clone())
+        };
+        Some(BufferView {
+            method: Method::Sfl,
+            size: stats.buffer_size,
+            capacity: self.params.keep,
+            mean_score: stats.buffer_mean_score,
+            score_name: "learnability",
+            top: kept
+                .iter()
+                .take(top)
+                .map(|s| BufferedLevel {
+                    level: s.level.clone(),
+                    score: Some(s.learnability),
+                    submitted_as: name_of(&s.level),
+                })
+                .collect(),
+            queued: submissions.queued_names(),
+            verdicts: submissions
+                .verdicts()
+                .iter()
+                .map(|v| (v.clone(), kept.iter().any(|s| s.level == v.level)))
+                .collect(),
+        })
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
@@ -274,5 +354,50 @@ mod tests {
         // After `refresh_every` training iterations it scores again.
         let step = sfl.propose(&mut rng).unwrap();
         assert!(matches!(step, Step::Rollout { learn: false, .. }));
+    }
+
+    #[test]
+    fn a_submitted_level_joins_the_kept_set_if_it_ranks_among_the_best() {
+        let params = SflParams {
+            scored_levels: 4,
+            envs_per_level: 2,
+            keep: 2,
+            refresh_every: 8,
+            sampled_fraction: 0.5,
+        };
+        let mut sfl = Sfl::new(params, ParamRanges::default(), SimConfig::default(), 8);
+        let mut rng = crate::sim::rng_from_seed(1);
+        // One scoring step of four levels, each at 3/16, keeps two; training starts.
+        let step = sfl.propose(&mut rng).unwrap();
+        let scored = Feedback {
+            protagonist: vec![outcomes(1, 3); 4],
+            ..Feedback::default()
+        };
+        sfl.observe(&step, &scored, &mut rng).unwrap();
+        assert_eq!(sfl.kept_scores(), [0.1875, 0.1875]);
+        let level = crate::sim::level::generate(&SimConfig::default(), 99).unwrap();
+        for (name, (successes, failures), kept) in [("easy", (4, 0), false), ("half", (2, 2), true)]
+        {
+            sfl.submit(Submission {
+                name: name.into(),
+                level: level.clone(),
+            })
+            .unwrap();
+            let step = sfl.propose(&mut rng).unwrap();
+            assert_eq!(step.levels(), std::slice::from_ref(&level));
+            let feedback = Feedback {
+                protagonist: vec![outcomes(successes, failures)],
+                ..Feedback::default()
+            };
+            sfl.observe(&step, &feedback, &mut rng).unwrap();
+            let view = sfl.buffer_view(4).unwrap();
+            let verdict = &view.verdicts.last().unwrap().0;
+            assert_eq!(verdict.admitted, kept, "{name}");
+        }
+        // The learnable one leads the kept set; the schedule went on where it was.
+        assert_eq!(sfl.kept_scores(), [0.25, 0.1875]);
+        assert_eq!(sfl.state.phase, Phase::Training(0));
+        let view = sfl.buffer_view(4).unwrap();
+        assert_eq!(view.size, 2);
     }
 }

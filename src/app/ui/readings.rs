@@ -2,11 +2,10 @@
 
 use egui::{RichText, Ui};
 
-use super::{SandboxApp, color32};
+use super::{SandboxApp, color32, outcome_text};
 use crate::agent::Policy;
 use crate::app::sandbox::Pilot;
 use crate::palette;
-use crate::sim::Outcome;
 
 impl SandboxApp {
     /// The observation, the last step's reward terms, the episode so far, how the last one
@@ -59,11 +58,7 @@ impl SandboxApp {
             env.drone().angle_deg
         ));
         if let Some(end) = self.sandbox.last_end {
-            let (text, color) = match end.outcome {
-                Outcome::ReachedTarget => ("reached the target", color32(palette::SUCCESS_TEXT)),
-                Outcome::Collided => ("collided", ui.visuals().error_fg_color),
-                _ => ("timed out", ui.visuals().warn_fg_color),
-            };
+            let (text, color) = outcome_text(end.outcome, ui.visuals());
             ui.label(
                 RichText::new(format!(
                     "last episode: {text} in {} steps, return {:+.1}",

@@ -21,6 +21,7 @@ impl SandboxApp {
                 t.metrics.clear();
                 t.ued_rows.clear();
                 t.live_level = None;
+                t.curriculum = None;
                 t.status = format!("running into {}", job.spec.dir.display());
                 t.job = Some(job);
             }
@@ -45,6 +46,7 @@ impl SandboxApp {
                     self.training.ued_rows.push(*row);
                     self.training.live_level = Some(*level);
                 }
+                Progress::Curriculum(view) => self.training.curriculum = Some(*view),
                 Progress::Policy(policy, run) => {
                     if self.training.watch_live {
                         self.fly_live(*policy, *run, dir.clone());

@@ -12,7 +12,7 @@ use super::job_form::{JobForm, RunKind, UED_ALGORITHMS};
 use crate::agent::{Algorithm, MetricsRow};
 use crate::app::runner::Job;
 use crate::sim::{EnvPreset, Level};
-use crate::ued::{Method, UedRow};
+use crate::ued::{BufferView, Method, UedRow};
 
 /// The training tab: its form, the run it started and what the run reported.
 pub struct TrainingPanel {
@@ -22,6 +22,8 @@ pub struct TrainingPanel {
     pub ued_rows: Vec<UedRow>,
     /// The level the curriculum proposed last.
     pub live_level: Option<Level>,
+    /// The curriculum's buffer as of its last iteration.
+    pub curriculum: Option<BufferView>,
     /// Fly each fresh copy of the policy in the sandbox.
     pub watch_live: bool,
     pub save_to: String,
@@ -36,6 +38,7 @@ impl Default for TrainingPanel {
             metrics: Vec::new(),
             ued_rows: Vec::new(),
             live_level: None,
+            curriculum: None,
             watch_live: true,
             save_to: String::new(),
             status: String::new(),
@@ -86,6 +89,14 @@ impl SandboxApp {
                 row.iteration, row.width, row.height, row.obstacles, row.protagonist_sf, row.regret
             ));
         }
+        if let Some(job) = &t.job
+            && let crate::app::runner::JobKind::Ued(config) = &job.spec.kind
+            && let Some(reason) = config.method.no_buffer_reason()
+        {
+            ui.label(RichText::new(reason).weak());
+        }
+        self.curriculum_view(ui);
+        let t = &mut self.training;
         if t.job.is_none() && (!t.metrics.is_empty() || !t.ued_rows.is_empty()) {
             ui.horizontal(|ui| {
                 ui.add(egui::TextEdit::singleline(&mut t.save_to).hint_text("copy policy to…"));

@@ -1,6 +1,7 @@
 //! The middle: the world drawn by our own wgpu pipeline as a paint callback
 //! ([`WorldCallback`]), zoomed and panned by the pointer, with a caption of the level and
-//! who flies it.
+//! who flies it. In edit mode the pointer edits the level instead (`edit_view.rs`); in a
+//! race the world shows both pilots.
 
 use std::sync::Arc;
 
@@ -11,8 +12,9 @@ use super::{SandboxApp, color32};
 use crate::agent::ActionMode;
 use crate::app::render::WorldCallback;
 use crate::app::sandbox::Pilot;
-use crate::app::scene::Scene;
+use crate::app::scene::{Layers, Scene};
 use crate::palette;
+use crate::sim::level::Verdict;
 
 impl SandboxApp {
     /// The world through the camera, with the pointer's zoom and pan, and a caption line.
@@ -21,6 +23,7 @@ impl SandboxApp {
         let response = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         let ppp = ui.ctx().pixels_per_point();
         let viewport = Vec2::new(rect.width(), rect.height()) * ppp;
+        (self.world_rect, self.pixels_per_point) = (rect, ppp);
         let level = self.sandbox.env().level();
         let world = Vec2::new(level.width, level.height);
         self.camera.keep_fitted(world, viewport);
@@ -40,24 +43,19 @@ impl SandboxApp {
                 self.camera.zoom_at(cursor, viewport, factor);
             }
         }
-        if response.dragged() {
+        let pans = if self.workshop.editing {
+            self.edit_pointer(ui, &response)
+        } else {
+            response.dragged()
+        };
+        if pans {
             let d = response.drag_delta();
             self.camera.pan(Vec2::new(d.x, d.y) * ppp);
         }
         if response.double_clicked() {
             self.camera.follow_fit = true;
         }
-        let path = if self.layers.path {
-            self.sandbox.path().map(<[Vec2]>::to_vec)
-        } else {
-            None
-        };
-        let scene = Scene::of_env(
-            self.sandbox.env(),
-            &self.sandbox.trail,
-            path.as_deref(),
-            self.layers,
-        );
+        let scene = self.scene();
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(
             rect,
             WorldCallback {
@@ -66,6 +64,48 @@ impl SandboxApp {
                 viewport_px: viewport,
             },
         ));
+        if self.workshop.editing {
+            self.edit_overlay(ui.painter());
+        }
+        self.caption(ui, rect);
+    }
+
+    /// What the world view draws: the sandbox's env, or the race's first pilot with the
+    /// second over it; the A* path where the layer is on, and always while editing.
+    fn scene(&mut self) -> Scene {
+        if let Some(race) = &self.workshop.race
+            && let [first, rest @ ..] = &race.lanes[..]
+        {
+            let mut scene = Scene::of_env(first.env(), &first.trail, None, self.layers);
+            for lane in rest {
+                scene.add_rival(lane.env(), &lane.trail);
+            }
+            return scene;
+        }
+        let path = if self.workshop.editing {
+            match self.workshop.verdict() {
+                Some((Verdict::Feasible(path), _)) => Some(path.clone()),
+                _ => None,
+            }
+        } else if self.layers.path {
+            self.sandbox.path().map(<[Vec2]>::to_vec)
+        } else {
+            None
+        };
+        let layers = Layers {
+            path: self.layers.path || self.workshop.editing,
+            ..self.layers
+        };
+        Scene::of_env(
+            self.sandbox.env(),
+            &self.sandbox.trail,
+            path.as_deref(),
+            layers,
+        )
+    }
+
+    /// The caption line: the level, who flies it and what the view is doing.
+    fn caption(&self, ui: &Ui, rect: egui::Rect) {
         let level = self.sandbox.env().level();
         let pilot = match &self.sandbox.pilot {
             Pilot::Keyboard => "keyboard".to_owned(),
@@ -89,7 +129,11 @@ impl SandboxApp {
                 level.obstacles.len(),
                 level.density() * 100.0,
                 self.sandbox.seed,
-                if self.playback.playing {
+                if self.workshop.editing {
+                    " · editing (Tab flies)"
+                } else if self.workshop.race.is_some() {
+                    " · racing"
+                } else if self.playback.playing {
                     " · playing"
                 } else {
                     ""

@@ -84,7 +84,7 @@ pub(super) fn train_method(
                 env_steps: Some(target),
                 ..Budget::default()
             };
-            run.run(chunk, &mut |row: &UedRow, _: &Step, _: &Trainer| {
+            run.run(chunk, &mut |row: &UedRow, _: &Step, _: &UedRun| {
                 progress(UedProgress::Iteration(row));
                 Control::Continue
             })?;

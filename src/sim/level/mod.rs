@@ -132,6 +132,25 @@ impl Level {
         }
     }
 
+    /// An empty `width`×`height` level for `object_size` objects: the drone at the left,
+    /// facing the target at the right, each a size and a half from its wall.
+    pub fn open(width: f32, height: f32, object_size: f32) -> Level {
+        let margin = object_size * 1.5;
+        Level::empty(
+            width,
+            height,
+            DroneStart {
+                x: margin,
+                y: height / 2.0,
+                angle_deg: 0.0,
+            },
+            TargetSpec {
+                x: width - margin,
+                y: height / 2.0,
+            },
+        )
+    }
+
     pub fn world(&self) -> Aabb {
         Aabb {
             min: Vec2::ZERO,
