@@ -12,7 +12,7 @@ use egui::{Pos2, Response, Stroke, Ui};
 use glam::Vec2;
 
 use super::{SandboxApp, color32};
-use crate::app::editor::Grip;
+use crate::app::editor::{Edge, Grip};
 use crate::palette;
 use crate::sim::geometry::Aabb;
 
@@ -69,6 +69,14 @@ impl SandboxApp {
         if response.drag_stopped() {
             editor.release();
         }
+        let hovered = response
+            .hover_pos()
+            .map(|p| self.screen_to_world(p))
+            .and_then(|p| self.workshop.editor.pick(p, reach));
+        if let Some(grip) = self.workshop.editor.dragging().or(hovered) {
+            ui.ctx().set_cursor_icon(cursor_for(grip));
+        }
+        let editor = &mut self.workshop.editor;
         if let Some(p) = pointer {
             if response.clicked() {
                 if editor.press(p, reach) {
@@ -141,5 +149,21 @@ impl SandboxApp {
                 color32(palette::EDIT_REFUSAL),
             );
         }
+    }
+}
+
+/// The pointer's shape over what a press would take hold of.
+fn cursor_for(grip: Grip) -> egui::CursorIcon {
+    use egui::CursorIcon as C;
+    match grip {
+        Grip::Obstacle { x, y, .. } => match (x, y) {
+            (Edge::Fixed, Edge::Fixed) => C::Grab,
+            (Edge::Fixed, _) => C::ResizeVertical,
+            (_, Edge::Fixed) => C::ResizeHorizontal,
+            (Edge::Min, Edge::Min) | (Edge::Max, Edge::Max) => C::ResizeNwSe,
+            _ => C::ResizeNeSw,
+        },
+        Grip::Heading => C::Crosshair,
+        Grip::Drone | Grip::Target => C::Grab,
     }
 }
