@@ -11,9 +11,10 @@ use image::ImageEncoder;
 use crate::agent::ActionMode;
 use crate::app::race::Entrant;
 use crate::app::scene::{Layers, Scene};
-use crate::app::ui::Tab;
+use crate::app::ui::{RunKind, Tab};
 use crate::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp};
 use crate::sim::{EnvPreset, Level, SimConfig};
+use crate::ued::Method;
 
 use super::sim_args::SimArgs;
 
@@ -245,6 +246,39 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
     }
     write("race.png", &render_app(&offscreen, &mut app, w, h)?)?;
 
+    // The same level sent to a PLR⊥ run training in the background: the Training tab's
+    // buffer view with what became of it.
+    app.workshop.race = None;
+    let plr_dir =
+        std::env::temp_dir().join(format!("quadseek-screenshots-plr-{}", std::process::id()));
+    app.tab = Tab::Training;
+    app.training.watch_live = false;
+    app.training.form.kind = RunKind::Ued(Method::Plr);
+    app.training.form.million_steps = args.training_steps as f64 / 1e6;
+    app.training.form.out_dir = plr_dir.display().to_string();
+    app.start_job();
+    if app.training.job.is_none() {
+        bail!("the PLR run did not start: {}", app.training.status);
+    }
+    app.send_to_curriculum();
+    // A context of its own: the renderer holds one font atlas, the last context's.
+    let ctx = egui::Context::default();
+    frames_while_running(&offscreen, &ctx, &mut app, |app| {
+        app.training
+            .curriculum
+            .as_ref()
+            .is_some_and(|view| !view.verdicts.is_empty() && view.size >= 40)
+    });
+    if app.training.curriculum.is_none() {
+        bail!("the PLR run showed no buffer: {}", app.training.status);
+    }
+    write(
+        "curriculum.png",
+        &offscreen.render_ui(&ctx, w, h, 1.0, 2, |ui| app.ui(ui))?,
+    )?;
+    app.training.job = None;
+    let _ = std::fs::remove_dir_all(&plr_dir);
+
     // Live training: a short PPO run on env 2.2 started from the training tab.
     let run_dir = std::env::temp_dir().join(format!("quadseek-screenshots-{}", std::process::id()));
     let mut app = SandboxApp::new(Sandbox::new(SimConfig::default(), 1)?);
@@ -256,20 +290,14 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
         bail!("the training run did not start: {}", app.training.status);
     }
     let ctx = egui::Context::default();
-    let deadline = Instant::now() + Duration::from_secs(600);
     // Taken while the run is still going, most of the way through.
     let almost = args.training_steps * 4 / 5;
-    while app.training.job.is_some()
-        && Instant::now() < deadline
-        && app
-            .training
+    frames_while_running(&offscreen, &ctx, &mut app, |app| {
+        app.training
             .metrics
             .last()
-            .is_none_or(|r| r.env_steps < almost)
-    {
-        offscreen.run_frames(&ctx, w, h, 1.0, 1, |ui| app.ui(ui));
-        std::thread::sleep(Duration::from_millis(30));
-    }
+            .is_some_and(|r| r.env_steps >= almost)
+    });
     if app.training.metrics.is_empty() {
         bail!("the training run reported nothing: {}", app.training.status);
     }
@@ -280,4 +308,20 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
     app.training.job = None; // stops and joins the run
     let _ = std::fs::remove_dir_all(&run_dir);
     Ok(())
+}
+
+/// Frames of `app`, 30 ms apart, while its background run goes, until `ready` says so
+/// (or ten minutes have passed).
+fn frames_while_running(
+    offscreen: &Offscreen,
+    ctx: &egui::Context,
+    app: &mut SandboxApp,
+    ready: impl Fn(&SandboxApp) -> bool,
+) {
+    let (w, h) = SCREEN;
+    let deadline = Instant::now() + Duration::from_secs(600);
+    while app.training.job.is_some() && Instant::now() < deadline && !ready(app) {
+        offscreen.run_frames(ctx, w, h, 1.0, 1, |ui| app.ui(ui));
+        std::thread::sleep(Duration::from_millis(30));
+    }
 }
