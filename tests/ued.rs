@@ -237,3 +237,46 @@ fn bad_configurations_are_clear_errors() {
     assert!(err.to_string().contains("ued.json"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn levels_sent_to_a_run_are_judged_by_the_buffer_methods_and_refused_by_the_others() {
+    use quadseek::ued::Submission;
+    let dir = scratch("submit");
+    let level = quadseek::sim::Level::open(320.0, 256.0, 32.0);
+    for method in [
+        Method::Dr,
+        Method::Paired,
+        Method::Plr,
+        Method::Accel,
+        Method::Sfl,
+    ] {
+        let mut config = small(method, 3);
+        // Episodes end within a cycle, so that the level gets a score.
+        config.sim.max_steps = Some(32);
+        let mut run = UedRun::new(config, &dir.join(method.name())).unwrap();
+        let (send, inbox) = std::sync::mpsc::channel();
+        let accepted = run.accept_submissions(inbox);
+        if !method.keeps_levels() {
+            let why = accepted.unwrap_err().to_string();
+            assert!(why.contains("no level buffer"), "{method}: {why}");
+            assert!(run.buffer_view(4).is_none());
+            continue;
+        }
+        accepted.unwrap();
+        send.send(Submission {
+            name: "open".into(),
+            level: level.clone(),
+        })
+        .unwrap();
+        run.run(budget(), &mut iterations(2)).unwrap();
+        let view = run.buffer_view(4).unwrap();
+        assert_eq!(view.method, method);
+        let (verdict, _) = &view.verdicts[0];
+        assert_eq!(
+            (verdict.name.as_str(), &verdict.level),
+            ("open", &level),
+            "{method}"
+        );
+        assert!(verdict.score.is_some(), "{method}: {verdict:?}");
+    }
+}

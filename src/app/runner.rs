@@ -259,8 +259,11 @@ impl Worker {
                 Ok(trainer.env_steps())
             }
             JobKind::Ued(config) => {
+                let keeps_levels = config.method.keeps_levels();
                 let mut run = UedRun::new(*config, &dir)?;
-                run.accept_submissions(inbox);
+                if keeps_levels {
+                    run.accept_submissions(inbox)?;
+                }
                 let mut log = telemetry.map(|telemetry| {
                     UedLog::new(
                         telemetry,

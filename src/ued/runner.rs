@@ -192,10 +192,14 @@ impl UedRun {
     }
 
     /// Takes the levels sent on `inbox` into the curriculum, each at the start of the
-    /// next iteration ([`LevelGenerator::submit`]; the sender should check the method
-    /// keeps levels, [`Method::keeps_levels`]).
-    pub fn accept_submissions(&mut self, inbox: Receiver<Submission>) {
+    /// next iteration ([`LevelGenerator::submit`]); refused, saying why, for a method that
+    /// keeps no levels ([`Method::keeps_levels`]).
+    pub fn accept_submissions(&mut self, inbox: Receiver<Submission>) -> Result<()> {
+        if let Some(reason) = self.config.method.no_buffer_reason() {
+            bail!("{reason}");
+        }
         self.inbox = Some(inbox);
+        Ok(())
     }
 
     /// The curriculum's buffer, its `top` best levels listed; `None` without one.

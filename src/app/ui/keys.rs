@@ -54,9 +54,7 @@ impl SandboxApp {
             .fly_keys(&mut self.sandbox, command, pressed_motion, dt);
         self.report(flown);
     }
-}
 
-impl SandboxApp {
     /// Edit mode's keys: `Delete` (or backspace) removes the selected obstacle,
     /// `Ctrl+Z` undoes, `Ctrl+Shift+Z` (or `Ctrl+Y`) redoes, `Escape` deselects.
     fn edit_keys(&mut self, ui: &Ui) {
