@@ -645,6 +645,37 @@ fn a_policy_races_the_oracle_on_the_edited_level() {
         let steps = format!("{} steps", lane.steps());
         assert!(h.query_by_label(&steps).is_some(), "{steps}");
     }
+    // Side by side: the policy's drone in the left view, the oracle's in the right.
+    h.state_mut().workshop.split = true;
+    h.run();
+    let image = h.render().unwrap();
+    let rect = h.state().world_view_rect();
+    let count = |colour: [f32; 4], left: bool| {
+        let want = palette::to_rgba8(colour);
+        let (x0, x1) = if left {
+            (rect.min.x, rect.center().x)
+        } else {
+            (rect.center().x, rect.max.x)
+        };
+        let mut n = 0;
+        for y in rect.min.y as u32..rect.max.y as u32 {
+            for x in x0 as u32..x1 as u32 {
+                let p = image.get_pixel(x, y).0;
+                n += usize::from(p.iter().zip(want).take(3).all(|(a, b)| a.abs_diff(b) <= 3));
+            }
+        }
+        n
+    };
+    assert!(
+        count(palette::DRONE, true) > 50,
+        "the policy's drone on the left"
+    );
+    assert_eq!(count(palette::DRONE, false), 0, "not on the right");
+    assert!(
+        count(palette::RIVAL, false) > 50,
+        "the oracle's drone on the right"
+    );
+    assert_eq!(count(palette::RIVAL, true), 0, "not on the left");
 }
 
 #[test]

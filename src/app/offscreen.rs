@@ -86,12 +86,13 @@ impl Offscreen {
             world.prepare(
                 &self.state.device,
                 &self.state.queue,
+                0,
                 scene,
                 &camera,
                 viewport,
             );
             let mut pass = clearing_pass(&mut encoder, &view, "world offscreen");
-            world.paint(&mut pass);
+            world.paint(&mut pass, 0);
         }
         self.state.queue.submit([encoder.finish()]);
         gpu::read_back(&self.state, &texture)

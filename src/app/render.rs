@@ -1,5 +1,6 @@
 //! The world view's wgpu pipeline: two instanced draws (quads, line segments) from one camera
-//! uniform, shared by the window (as an egui paint callback) and by offscreen rendering.
+//! uniform per view, shared by the window (as egui paint callbacks) and by offscreen
+//! rendering.
 //!
 //! Instanced quads rather than egui shapes because a 4000×3200 level of 1,000 obstacles and
 //! hundreds of rays is a few kilobytes of instances per frame, uploaded in one write each,
@@ -52,10 +53,8 @@ impl InstanceBuffer {
     }
 }
 
-/// Draws [`Scene`]s. Create once per device and target format.
-pub struct WorldRenderer {
-    quad_pipeline: wgpu::RenderPipeline,
-    line_pipeline: wgpu::RenderPipeline,
+/// One view's GPU state: its camera and the instances of its last prepared frame.
+struct ViewTarget {
     camera_buffer: wgpu::Buffer,
     camera_bind_group: wgpu::BindGroup,
     quads: InstanceBuffer,
@@ -64,12 +63,8 @@ pub struct WorldRenderer {
     counts: (u32, u32, u32),
 }
 
-impl WorldRenderer {
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> WorldRenderer {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("world.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
+impl ViewTarget {
+    fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> ViewTarget {
         let camera_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("world camera"),
             contents: bytemuck::bytes_of(&CameraUniform {
@@ -79,6 +74,39 @@ impl WorldRenderer {
                 pad: [0.0; 2],
             }),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let camera_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("world camera"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera_buffer.as_entire_binding(),
+            }],
+        });
+        ViewTarget {
+            camera_buffer,
+            camera_bind_group,
+            quads: InstanceBuffer::new(device, "world quads", 1024, size_of::<Quad>()),
+            lines: InstanceBuffer::new(device, "world lines", 1024, size_of::<Line>()),
+            counts: (0, 0, 0),
+        }
+    }
+}
+
+/// Draws [`Scene`]s. Create once per device and target format. Each view drawn in the same
+/// frame (a race's split lanes) has buffers of its own, made when first prepared.
+pub struct WorldRenderer {
+    quad_pipeline: wgpu::RenderPipeline,
+    line_pipeline: wgpu::RenderPipeline,
+    camera_layout: wgpu::BindGroupLayout,
+    views: Vec<ViewTarget>,
+}
+
+impl WorldRenderer {
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat) -> WorldRenderer {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("world.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("world camera layout"),
@@ -91,14 +119,6 @@ impl WorldRenderer {
                     min_binding_size: None,
                 },
                 count: None,
-            }],
-        });
-        let camera_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("world camera"),
-            layout: &layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: camera_buffer.as_entire_binding(),
             }],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -157,57 +177,65 @@ impl WorldRenderer {
             &wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x2, 2 => Float32, 3 => Float32x4],
             size_of::<Line>(),
         );
+        let first = ViewTarget::new(device, &layout);
         WorldRenderer {
             quad_pipeline,
             line_pipeline,
-            camera_buffer,
-            camera_bind_group,
-            quads: InstanceBuffer::new(device, "world quads", 1024, size_of::<Quad>()),
-            lines: InstanceBuffer::new(device, "world lines", 1024, size_of::<Line>()),
-            counts: (0, 0, 0),
+            camera_layout: layout,
+            views: vec![first],
         }
     }
 
-    /// Uploads a frame: the scene's instances and the camera for a `viewport` of physical
-    /// pixels.
+    /// Uploads a frame of view `view`: the scene's instances and the camera for a
+    /// `viewport` of physical pixels.
     pub fn prepare(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
+        view: usize,
         scene: &Scene,
         camera: &Camera,
         viewport: Vec2,
     ) {
+        while self.views.len() <= view {
+            self.views
+                .push(ViewTarget::new(device, &self.camera_layout));
+        }
+        let target = &mut self.views[view];
         queue.write_buffer(
-            &self.camera_buffer,
+            &target.camera_buffer,
             0,
             bytemuck::bytes_of(&camera.uniform(viewport)),
         );
         let quads: Vec<Quad> = scene.under.iter().chain(&scene.over).copied().collect();
-        self.quads.write(device, queue, &quads);
-        self.lines.write(device, queue, &scene.lines);
-        self.counts = (
+        target.quads.write(device, queue, &quads);
+        target.lines.write(device, queue, &scene.lines);
+        target.counts = (
             scene.under.len() as u32,
             scene.lines.len() as u32,
             scene.over.len() as u32,
         );
     }
 
-    /// Draws the prepared frame into `pass` (its viewport already set to the view).
-    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>) {
-        let (under, lines, over) = self.counts;
-        pass.set_bind_group(0, &self.camera_bind_group, &[]);
+    /// Draws view `view`'s prepared frame into `pass` (its viewport already set to the
+    /// view); nothing for a view never prepared.
+    pub fn paint(&self, pass: &mut wgpu::RenderPass<'_>, view: usize) {
+        let Some(target) = self.views.get(view) else {
+            return;
+        };
+        let (under, lines, over) = target.counts;
+        pass.set_bind_group(0, &target.camera_bind_group, &[]);
         pass.set_pipeline(&self.quad_pipeline);
-        pass.set_vertex_buffer(0, self.quads.buffer.slice(..));
+        pass.set_vertex_buffer(0, target.quads.buffer.slice(..));
         pass.draw(0..4, 0..under);
         if lines > 0 {
             pass.set_pipeline(&self.line_pipeline);
-            pass.set_vertex_buffer(0, self.lines.buffer.slice(..));
+            pass.set_vertex_buffer(0, target.lines.buffer.slice(..));
             pass.draw(0..4, 0..lines);
         }
         if over > 0 {
             pass.set_pipeline(&self.quad_pipeline);
-            pass.set_vertex_buffer(0, self.quads.buffer.slice(..));
+            pass.set_vertex_buffer(0, target.quads.buffer.slice(..));
             pass.draw(0..4, under..under + over);
         }
     }
@@ -221,6 +249,8 @@ pub struct WorldCallback {
     pub camera: Camera,
     /// The callback's rect in physical pixels (the camera's screen units).
     pub viewport_px: Vec2,
+    /// Which of the frame's world views this is (0, or a race's lane).
+    pub view: usize,
 }
 
 impl egui_wgpu::CallbackTrait for WorldCallback {
@@ -233,7 +263,14 @@ impl egui_wgpu::CallbackTrait for WorldCallback {
         resources: &mut egui_wgpu::CallbackResources,
     ) -> Vec<wgpu::CommandBuffer> {
         if let Some(renderer) = resources.get_mut::<WorldRenderer>() {
-            renderer.prepare(device, queue, &self.scene, &self.camera, self.viewport_px);
+            renderer.prepare(
+                device,
+                queue,
+                self.view,
+                &self.scene,
+                &self.camera,
+                self.viewport_px,
+            );
         }
         Vec::new()
     }
@@ -245,7 +282,7 @@ impl egui_wgpu::CallbackTrait for WorldCallback {
         resources: &egui_wgpu::CallbackResources,
     ) {
         if let Some(renderer) = resources.get::<WorldRenderer>() {
-            renderer.paint(pass);
+            renderer.paint(pass, self.view);
         }
     }
 }

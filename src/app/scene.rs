@@ -178,6 +178,25 @@ impl Scene {
         }
     }
 
+    /// A race lane drawn on its own in the rival's colours: the env's world and rays, its
+    /// drone and `trail` as [`Scene::add_rival`] draws them.
+    pub fn of_rival(env: &Env, trail: &[Vec2], layers: Layers) -> Scene {
+        let mut scene = Scene::of_env(
+            env,
+            &[],
+            None,
+            Layers {
+                trail: false,
+                path: false,
+                ..layers
+            },
+        );
+        // The drone is the last quad drawn; the rival's takes its place.
+        scene.over.pop();
+        scene.add_rival(env, trail);
+        scene
+    }
+
     /// Adds a race's second drone and its trail, in the rival's colour, over the rest.
     pub fn add_rival(&mut self, env: &Env, trail: &[Vec2]) {
         self.lines.extend(trail.windows(2).map(|w| Line {
@@ -247,6 +266,30 @@ mod tests {
         let forward = scene.lines[4];
         assert!((forward.end[0] - 84.0).abs() < 1e-3, "{forward:?}");
         assert!(scene.over.len() > 1, "hit marks");
+    }
+
+    #[test]
+    fn a_rival_lane_is_the_world_with_its_drone_and_trail_in_the_rivals_colours() {
+        let env = env();
+        let trail = [Vec2::new(40.0, 100.0), Vec2::new(44.0, 100.0)];
+        let scene = Scene::of_rival(&env, &trail, Layers::default());
+        let drones: Vec<&Quad> = scene
+            .over
+            .iter()
+            .filter(|q| q.shape == Shape::Drone as u32)
+            .collect();
+        assert_eq!(drones.len(), 1);
+        assert_eq!(drones[0].color, palette::RIVAL);
+        assert_eq!(
+            scene.under,
+            Scene::of_env(&env, &[], None, Layers::default()).under
+        );
+        let trails = scene
+            .lines
+            .iter()
+            .filter(|l| l.color == palette::RIVAL_TRAIL);
+        assert_eq!(trails.count(), 1);
+        assert!(scene.lines.iter().all(|l| l.color != palette::TRAIL));
     }
 
     #[test]

@@ -32,6 +32,9 @@ pub struct Workshop {
     pub replace: bool,
     pub entrants: [Entrant; 2],
     pub race: Option<Race>,
+    /// Draw the race's pilots side by side, each in a view of its own, rather than over
+    /// one world.
+    pub split: bool,
     /// Play, pause and speed of the race.
     pub race_playback: Playback,
 }
@@ -56,6 +59,7 @@ impl Workshop {
                 Entrant::Oracle,
             ],
             race: None,
+            split: false,
             race_playback: Playback::default(),
         }
     }

@@ -36,6 +36,11 @@ impl SandboxApp {
         Pos2::new(rect.min.x + s.x, rect.min.y + s.y)
     }
 
+    /// Where the world view was drawn last frame, in egui points.
+    pub fn world_view_rect(&self) -> egui::Rect {
+        self.world_rect
+    }
+
     /// [`REACH_POINTS`] in world pixels at the current zoom.
     fn reach(&self) -> f32 {
         REACH_POINTS * self.pixels_per_point / self.camera.pixels_per_unit

@@ -244,6 +244,8 @@ impl SandboxApp {
                 }
             }
         });
+        ui.checkbox(&mut self.workshop.split, "Side by side")
+            .on_hover_text("Each pilot in a view of its own, rather than both over one world");
         ui.add(
             egui::Slider::new(&mut self.workshop.race_playback.speed, 1.0..=50.0)
                 .logarithmic(true)

@@ -10,6 +10,7 @@ use glam::Vec2;
 
 use super::{SandboxApp, color32};
 use crate::agent::ActionMode;
+use crate::app::camera::Camera;
 use crate::app::render::WorldCallback;
 use crate::app::sandbox::Pilot;
 use crate::app::scene::{Layers, Scene};
@@ -55,6 +56,43 @@ impl SandboxApp {
         if response.double_clicked() {
             self.camera.follow_fit = true;
         }
+        if self.workshop.split
+            && let Some(race) = &self.workshop.race
+            && let [first, second] = &race.lanes[..]
+        {
+            // Side by side: each lane fitted into its half, with its own caption.
+            let halves = [
+                rect.with_max_x(rect.center().x - 2.0),
+                rect.with_min_x(rect.center().x + 2.0),
+            ];
+            let scenes = [
+                Scene::of_env(first.env(), &first.trail, None, self.layers),
+                Scene::of_rival(second.env(), &second.trail, self.layers),
+            ];
+            for (view, (half, scene)) in halves.into_iter().zip(scenes).enumerate() {
+                let viewport = Vec2::new(half.width(), half.height()) * ppp;
+                ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+                    half,
+                    WorldCallback {
+                        camera: Camera::fit(scene.world, viewport),
+                        scene: Arc::new(scene),
+                        viewport_px: viewport,
+                        view,
+                    },
+                ));
+            }
+            for (half, lane) in halves.iter().zip([first, second]) {
+                ui.painter().text(
+                    half.left_bottom() + egui::vec2(8.0, -8.0),
+                    egui::Align2::LEFT_BOTTOM,
+                    format!("{} · {} steps", lane.name, lane.steps()),
+                    egui::FontId::proportional(14.0),
+                    color32(palette::WORLD_CAPTION),
+                );
+            }
+            self.caption(ui, rect);
+            return;
+        }
         let scene = self.scene();
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(
             rect,
@@ -62,6 +100,7 @@ impl SandboxApp {
                 scene: Arc::new(scene),
                 camera: self.camera,
                 viewport_px: viewport,
+                view: 0,
             },
         ));
         if self.workshop.editing {
