@@ -334,8 +334,12 @@ pub fn curves(
         y_min = y_min.min(y);
         y_max = y_max.max(y);
     }
-    anyhow::ensure!(y_min <= y_max, "no points to draw");
-    if y_min == y_max {
+    if y_min > y_max {
+        // No points (a run too short for an iteration, such as a tiny `experiment ued`
+        // whose thesis-method budget its antagonist took): empty axes, not an error that
+        // would lose the report.
+        (y_min, y_max) = (0.0, 1.0);
+    } else if y_min == y_max {
         (y_min, y_max) = (y_min - 1.0, y_max + 1.0);
     }
     png(path, (1000, 520), |root| {
@@ -374,6 +378,15 @@ pub fn curves(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn curves_without_points_draw_empty_axes() {
+        let path = std::env::temp_dir().join(format!("quadseek-empty-{}.png", std::process::id()));
+        let series = [("dr".to_owned(), Vec::new())];
+        curves(&series, "nothing yet", "x", "y", &path).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+        std::fs::remove_file(&path).unwrap();
+    }
 
     #[test]
     fn box_stats_follow_the_quartiles_and_fences() {

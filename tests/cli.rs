@@ -922,6 +922,28 @@ fn experiment_ued_compares_every_method() {
         modified,
         "a finished run's evaluation is read back, not flown again"
     );
+    // Another reward: the protagonist and the thesis method's antagonist train with it,
+    // and the report says so.
+    let slack = dir.join("slack");
+    let o = tiny_in(
+        &slack,
+        &["--methods", "dr,thesis", "--reward", "geodesic_slack"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(slack.join("report.md")).unwrap();
+    assert!(report.contains("the `geodesic_slack` reward"), "{report}");
+    for config in ["thesis-s0/protagonist", "thesis-s0-antagonist"] {
+        let config = slack.join("runs").join(config).join("config.json");
+        let config = std::fs::read_to_string(config).unwrap();
+        assert!(config.contains("\"geodesic_slack\""), "{config}");
+    }
+    assert!(
+        !subset.contains("trains with the"),
+        "the default reward goes unsaid"
+    );
+    let o = quadseek(&["experiment", "ued", "--out", "x", "--reward", "euclid"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("euclid"), "{}", stderr(&o));
     let o = tiny(&["--resume", "--only", "dr-s7"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

@@ -83,6 +83,7 @@ fn every_method_runs_and_writes_its_files() {
             c.antagonist = Some(pretrained.clone());
         }
         let out = dir.join(method.name());
+        let max_density = c.ranges.max_density;
         let mut run = UedRun::new(c, &out).unwrap();
         let last = run.run(budget(), &mut iterations(6)).unwrap();
         assert_eq!(last.iteration, 6, "{method}");
@@ -98,7 +99,7 @@ fn every_method_runs_and_writes_its_files() {
                 "{method}: {row:?}"
             );
             assert!(
-                row.density >= 0.0 && row.density <= 0.08,
+                row.density >= 0.0 && row.density <= max_density + 0.005,
                 "{method}: {row:?}"
             );
         }

@@ -120,6 +120,10 @@ pub struct UedArgs {
     /// traps, maze); each is drawn equally often.
     #[arg(long, default_value = "squares")]
     pub families: Families,
+    /// The reward every protagonist trains with: thesis, progress, sparse, geodesic,
+    /// geodesic_progress or geodesic_slack (evaluation counts success only).
+    #[arg(long, default_value = "thesis", value_parser = parse_reward)]
+    pub reward: String,
     /// Evaluation threads (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -177,6 +181,7 @@ impl UedArgs {
             suite_sampled: self.suite_sampled,
             validation_levels: self.validation_levels as usize,
             families: self.families,
+            reward: self.reward.clone(),
             threads: self.threads,
             only: self.only.clone(),
         }
@@ -318,6 +323,13 @@ fn unique<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
         }
     }
     out
+}
+
+/// `--reward`'s value: a name in `sim::reward::REWARD_NAMES`.
+fn parse_reward(s: &str) -> Result<String, String> {
+    crate::sim::reward::check_name(s)
+        .map(|()| s.to_owned())
+        .map_err(|e| e.to_string())
 }
 
 /// `--agents`' values: `feedforward`, or a recurrent core such as `gru:64`.

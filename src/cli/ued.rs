@@ -75,7 +75,7 @@ pub struct UedArgs {
     #[arg(long, default_value_t = 256)]
     pub cycle_steps: usize,
     /// Maximum obstacle density of generated levels (all methods).
-    #[arg(long, default_value_t = 0.075)]
+    #[arg(long, default_value_t = 0.15)]
     pub density_max: f32,
     /// The level families generated (all methods), comma-separated: squares (Algorithm 9),
     /// walls, rooms, traps, maze; each drawn equally often.

@@ -62,11 +62,13 @@ pub struct RewardTerms {
     pub closer: f32,
     pub laser: f32,
     pub stuck: f32,
+    /// The charge per step of `geodesic_slack`.
+    pub slack: f32,
 }
 
 impl RewardTerms {
     pub fn total(&self) -> f32 {
-        self.finish + self.closer + self.laser + self.stuck
+        self.finish + self.closer + self.laser + self.stuck + self.slack
     }
 }
 
@@ -83,12 +85,13 @@ pub trait RewardFunction: Send + Sync + std::fmt::Debug {
 }
 
 /// Names accepted by [`for_config`] and the `reward` config field.
-pub const REWARD_NAMES: [&str; 5] = [
+pub const REWARD_NAMES: [&str; 6] = [
     "thesis",
     "progress",
     "sparse",
     "geodesic",
     "geodesic_progress",
+    "geodesic_slack",
 ];
 
 pub fn check_name(name: &str) -> Result<(), ConfigError> {
@@ -102,14 +105,20 @@ pub fn check_name(name: &str) -> Result<(), ConfigError> {
     }
 }
 
+/// Whether the reward `name` discounts a potential by [`SimConfig::shaping_discount`].
+pub fn uses_shaping_discount(name: &str) -> bool {
+    matches!(name, "geodesic" | "geodesic_progress")
+}
+
 /// The reward function `config.reward` names.
 pub fn for_config(config: &SimConfig) -> Result<Box<dyn RewardFunction>, ConfigError> {
     check_name(&config.reward)?;
     Ok(match config.reward.as_str() {
         "thesis" => Box::new(ThesisReward),
         "progress" => Box::new(ProgressReward),
-        "geodesic" => Box::new(GeodesicReward::new(config)),
-        "geodesic_progress" => Box::new(GeodesicReward::without_thesis_terms(config)),
+        "geodesic" => Box::new(GeodesicReward::new(GeodesicForm::Thesis, config)),
+        "geodesic_progress" => Box::new(GeodesicReward::new(GeodesicForm::Progress, config)),
+        "geodesic_slack" => Box::new(GeodesicReward::new(GeodesicForm::Slack, config)),
         _ => Box::new(SparseReward),
     })
 }
@@ -256,6 +265,7 @@ impl RewardFunction for ThesisReward {
             closer: closer(ctx.previous_distance, ctx.distance),
             laser: 6.0 * (min_laser - 1.0),
             stuck: if is_stuck(ctx.spread) { -10.0 } else { 0.0 },
+            slack: 0.0,
         }
     }
 }
@@ -299,13 +309,11 @@ impl RewardFunction for SparseReward {
 /// [`SimConfig::shaping_discount`], the agent's own discount. Where the field has no value
 /// (the drone cut off from the target), the step is not shaped.
 ///
-/// `geodesic_progress` is the same shaping on [`ProgressReward`] instead: without the
-/// thesis's lidar and stuck terms, which on levels made of walls charge every step near
-/// one, so that crashing at once pays best (BENCHMARKS.md, "Agents that remember").
+/// `geodesic_progress` and `geodesic_slack` build on [`ProgressReward`] instead (see
+/// [`GeodesicForm`]).
 #[derive(Debug)]
 pub struct GeodesicReward {
-    /// The thesis's lidar and stuck terms too (`geodesic`), or only finish and shaping.
-    thesis_terms: bool,
+    form: GeodesicForm,
     discount: f32,
     params: Feasibility,
     /// The level `field` was flooded for: a fixed level is flooded once, not per episode.
@@ -313,13 +321,38 @@ pub struct GeodesicReward {
     field: Option<DistanceField>,
 }
 
+/// What the geodesic distance is added to, and how.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GeodesicForm {
+    /// `geodesic`: the potential-based shaping on the thesis reward.
+    Thesis,
+    /// `geodesic_progress`: the potential-based shaping on [`ProgressReward`], without the
+    /// thesis's lidar and stuck terms, which on levels made of walls charge every step near
+    /// one, so that crashing at once pays best (BENCHMARKS.md, "Agents that remember").
+    Progress,
+    /// `geodesic_slack`: Habitat's `DistanceToGoalReward` on [`ProgressReward`]: the
+    /// geodesic distance gained at every step, undiscounted, the crash step's included, and
+    /// [`SLACK`] charged per step. It drops two traits of the potential form, at the price
+    /// of its guarantee: Φ = 0 at the end hands a crash back the distance still to fly, so
+    /// every crash returns the same, and each step of hovering earns (1 − γ)·|Φ|, so agents
+    /// learned to dawdle into the time limit (BENCHMARKS.md, "A reward that does not pay
+    /// for dawdling").
+    Slack,
+}
+
 /// Reward per px of geodesic progress: the thesis's for Euclidean progress (eq. 4.2).
 pub const GEODESIC_SCALE: f32 = 0.2;
 
+/// `geodesic_slack`'s charge per step, 1.25 px of progress at [`GEODESIC_SCALE`]. Chosen on
+/// the suite: with 0.1 agents flew its hard levels 2 % of the time with sampled actions,
+/// with 0.25 and 0.5 a third of the time (BENCHMARKS.md, "A reward that does not pay for
+/// dawdling").
+pub const SLACK: f32 = 0.25;
+
 impl GeodesicReward {
-    pub fn new(config: &SimConfig) -> GeodesicReward {
+    pub fn new(form: GeodesicForm, config: &SimConfig) -> GeodesicReward {
         GeodesicReward {
-            thesis_terms: true,
+            form,
             discount: config.shaping_discount,
             params: Feasibility::for_object_size(config.object_size),
             flooded: None,
@@ -327,27 +360,20 @@ impl GeodesicReward {
         }
     }
 
-    /// `geodesic_progress`: the finish term and the shaping only.
-    pub fn without_thesis_terms(config: &SimConfig) -> GeodesicReward {
-        GeodesicReward {
-            thesis_terms: false,
-            ..GeodesicReward::new(config)
-        }
-    }
-
-    /// `γ·Φ(after) − Φ(before)`, with Φ(after) = 0 when `terminated`.
+    /// `γ·Φ(after) − Φ(before)`, with Φ(after) = 0 when `terminated`; for
+    /// [`GeodesicForm::Slack`] `Φ(after) − Φ(before)` whatever the outcome.
     fn shaping(&self, before: Vec2, after: Vec2, terminated: bool) -> f32 {
         let Some(field) = &self.field else {
             return 0.0;
         };
         let potential = |p: Vec2| field.distance(p).map(|d| -GEODESIC_SCALE * d);
-        let after = if terminated {
-            Some(0.0)
-        } else {
-            potential(after)
+        let (discount, after) = match self.form {
+            GeodesicForm::Slack => (1.0, potential(after)),
+            _ if terminated => (self.discount, Some(0.0)),
+            _ => (self.discount, potential(after)),
         };
         match (potential(before), after) {
-            (Some(before), Some(after)) => self.discount * after - before,
+            (Some(before), Some(after)) => discount * after - before,
             _ => 0.0,
         }
     }
@@ -367,12 +393,21 @@ impl RewardFunction for GeodesicReward {
     fn reward(&mut self, ctx: &RewardContext<'_>) -> RewardTerms {
         let terminated = ctx.outcome.terminated();
         let closer = self.shaping(ctx.previous_position, ctx.position, terminated);
-        let rest = if self.thesis_terms {
+        let rest = if self.form == GeodesicForm::Thesis {
             ThesisReward.reward(ctx)
         } else {
             ProgressReward.reward(ctx)
         };
-        RewardTerms { closer, ..rest }
+        let slack = if self.form == GeodesicForm::Slack {
+            -SLACK
+        } else {
+            0.0
+        };
+        RewardTerms {
+            closer,
+            slack,
+            ..rest
+        }
     }
 }
 
@@ -464,7 +499,7 @@ mod tests {
             shaping_discount: 1.0,
             ..SimConfig::default()
         };
-        let mut r = GeodesicReward::new(&config);
+        let mut r = GeodesicReward::new(GeodesicForm::Thesis, &config);
         r.reset(&level);
         let lidar = [1.0];
         let step = |r: &mut GeodesicReward, from: Vec2, to: Vec2, outcome| {
@@ -505,7 +540,7 @@ mod tests {
     #[test]
     fn geodesic_keeps_the_thesis_terms_and_floods_a_fixed_level_once() {
         let level = walled();
-        let mut r = GeodesicReward::new(&SimConfig::default());
+        let mut r = GeodesicReward::new(GeodesicForm::Thesis, &SimConfig::default());
         r.reset(&level);
         let field = r.field.as_ref().map(|f| f as *const DistanceField);
         r.reset(&level);
@@ -543,5 +578,44 @@ mod tests {
         assert_eq!(near.closer, terms.closer);
         let crash = plain.reward(&ctx(Outcome::Collided, 0.0, 0.0, &lidar, p));
         assert_eq!(crash.finish, -50.0);
+    }
+
+    #[test]
+    fn geodesic_slack_charges_time_and_keeps_a_crash_s_distance() {
+        let level = walled();
+        let config = SimConfig {
+            reward: "geodesic_slack".into(),
+            ..SimConfig::default()
+        };
+        let mut r = for_config(&config).unwrap();
+        r.reset(&level);
+        let field = DistanceField::new(&level, &Feasibility::default());
+        let d = |p: Vec2| field.distance(p).unwrap();
+        let lidar = [0.5];
+        let mut step = |from: Vec2, to: Vec2, outcome| {
+            r.reward(&RewardContext {
+                previous_position: from,
+                position: to,
+                ..ctx(outcome, 0.0, 0.0, &lidar, to)
+            })
+        };
+        // Hovering earns nothing and costs the slack, whatever γ and the distance.
+        let p = Vec2::new(100.0, 160.0);
+        let hover = step(p, p, Outcome::Running);
+        assert_eq!((hover.closer, hover.slack, hover.laser), (0.0, -SLACK, 0.0));
+        // Going round the wall pays as `geodesic`'s shaping does.
+        let (a, b) = (Vec2::new(120.0, 160.0), Vec2::new(118.0, 152.0));
+        let round = step(a, b, Outcome::Running);
+        assert!((round.closer - GEODESIC_SCALE * (d(a) - d(b))).abs() < 1e-4);
+        assert!(round.closer > 0.0);
+        // A crash is paid only the ground it gained: crashing early, far from the target,
+        // returns less than crashing late, near it (`geodesic` returns both the same).
+        let start = level.drone_position();
+        let (far, near) = (Vec2::new(80.0, 100.0), Vec2::new(150.0, 80.0));
+        let early = step(start, far, Outcome::Collided);
+        let late = step(start, near, Outcome::Collided);
+        assert!((early.closer - GEODESIC_SCALE * (d(start) - d(far))).abs() < 1e-4);
+        assert!(late.total() > early.total(), "{late:?} {early:?}");
+        assert_eq!(early.finish, -50.0);
     }
 }

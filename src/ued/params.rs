@@ -217,14 +217,15 @@ pub struct ParamRanges {
 
 impl Default for ParamRanges {
     /// From env 1.x (250×200) to env 3.x (800×640), aspect 0.6–1.0 around the grid's
-    /// 0.8, up to the grid's densest 7.5 %.
+    /// 0.8, up to 15 %: twice the grid's densest 7.5 %, so that dense small worlds with
+    /// narrow slots (`dense_small` is 10 %) are in every method's reach.
     fn default() -> Self {
         ParamRanges {
             min_width: 250.0,
             max_width: 800.0,
             min_aspect: 0.6,
             max_aspect: 1.0,
-            max_density: 0.075,
+            max_density: 0.15,
             families: Families::SQUARES,
             structure: StructureRanges::default(),
         }

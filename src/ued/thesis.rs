@@ -318,7 +318,11 @@ mod tests {
     #[test]
     fn difficulty_follows_density_then_size() {
         let base = SimConfig::default();
-        let mut c = ThesisCurriculum::new(ThesisParams::default(), ParamRanges::default(), base, 4);
+        let ranges = ParamRanges {
+            max_density: 0.075,
+            ..ParamRanges::default()
+        };
+        let mut c = ThesisCurriculum::new(ThesisParams::default(), ranges, base, 4);
         let mut rng = crate::sim::rng_from_seed(1);
         let step = c.propose(&mut rng).unwrap();
         for level in all_levels(&step) {

@@ -1,4 +1,5 @@
-# The table of BENCHMARKS.md, "Agents that remember": summary.py OUT_DIR (the folder arm.sh wrote).
+# The tables of BENCHMARKS.md, "Agents that remember" and "A reward that does not pay for
+# dawdling": summary.py OUT_DIR (the folder arm.sh wrote).
 import json,os,glob,collections,math
 import sys
 R=sys.argv[1]

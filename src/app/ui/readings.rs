@@ -37,6 +37,7 @@ impl SandboxApp {
                 ("closer", terms.closer),
                 ("laser", terms.laser),
                 ("stuck", terms.stuck),
+                ("slack", terms.slack),
                 ("total", terms.total()),
             ] {
                 ui.monospace(name);

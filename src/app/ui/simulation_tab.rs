@@ -12,7 +12,7 @@ use crate::sim::bounds::{
 };
 use crate::sim::config::obstacles_for_density;
 use crate::sim::level::{Family, MAX_WALLS, Structure};
-use crate::sim::reward::REWARD_NAMES;
+use crate::sim::reward::{REWARD_NAMES, uses_shaping_discount};
 use crate::sim::{ActionSet, EnvPreset, LevelSource, LidarMode, Spawn, StateType};
 
 /// The family of generated levels and its knobs; true when one was changed.
@@ -296,7 +296,7 @@ impl SandboxApp {
                             }
                         });
                     ui.end_row();
-                    if c.reward.starts_with("geodesic") {
+                    if uses_shaping_discount(&c.reward) {
                         ui.label("Shaping γ")
                             .on_hover_text("The potential's discount; training uses the agent's γ");
                         changed |= ui

@@ -84,6 +84,8 @@ pub struct UedExperiment {
     pub validation_levels: usize,
     /// The level families every method trains on.
     pub families: Families,
+    /// The reward every protagonist trains with (a name in `sim::reward::REWARD_NAMES`).
+    pub reward: String,
     pub threads: usize,
     /// Only these runs (named as in `runs/`, `METHOD-sSEED` or `METHOD-gruH-sSEED`) are
     /// trained, evaluated and reported; empty, every run. Lets a scheduler (the Python

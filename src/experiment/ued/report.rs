@@ -12,6 +12,7 @@ use super::stats::mean_interval;
 use super::{ANTAGONIST_SHARE, Arm, UedExperiment, VALIDATION_POINTS};
 use crate::eval::report::{GridResults, SuiteResults};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
+use crate::sim::SimConfig;
 use crate::ued::params::Families;
 use crate::ued::{Method, UedConfig, UedRow};
 
@@ -160,6 +161,13 @@ pub(super) fn write_report(
             s,
             "Every method's levels are drawn from the families {}, each equally often.\n",
             names.join(", ")
+        );
+    }
+    if experiment.reward != SimConfig::default().reward {
+        let _ = writeln!(
+            s,
+            "Every protagonist trains with the `{}` reward.\n",
+            experiment.reward
         );
     }
     let sampled = experiment.suite_sampled > 0;

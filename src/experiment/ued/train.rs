@@ -51,6 +51,7 @@ pub(super) fn train_method(
     config.train = TrainConfig::defaults(experiment.algorithm);
     config.train.recurrent = arm.recurrent;
     config.ranges.families = experiment.families;
+    config.sim.reward.clone_from(&experiment.reward);
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
         config.antagonist = Some(pre.clone());
@@ -67,7 +68,7 @@ pub(super) fn train_method(
         curve.clear();
         selection = Selection::default();
         if method == Method::Thesis {
-            pretrain_antagonist(seed, &config.train, budget, &pre)?;
+            pretrain_antagonist(seed, &config, budget, &pre)?;
         }
         UedRun::new(config, dir)?
     };
@@ -116,13 +117,18 @@ pub(super) fn train_method(
 }
 
 /// The thesis method's antagonist: a normal agent trained at env 2.2 for
-/// [`ANTAGONIST_SHARE`] of the budget, resumed if an earlier invocation was interrupted.
-fn pretrain_antagonist(seed: u32, train: &TrainConfig, budget: u64, dir: &Path) -> Result<()> {
+/// [`ANTAGONIST_SHARE`] of the budget, on the protagonist's reward (regret compares their
+/// returns), resumed if an earlier invocation was interrupted.
+fn pretrain_antagonist(seed: u32, config: &UedConfig, budget: u64, dir: &Path) -> Result<()> {
     let steps = (budget as f64 * ANTAGONIST_SHARE).round() as u64;
     let mut trainer = if dir.join(CHECKPOINT_FILE).exists() {
         Trainer::resume(dir)?
     } else {
-        let sim = SimConfig::default().with_preset(EnvPreset {
+        let sim = SimConfig {
+            reward: config.sim.reward.clone(),
+            ..SimConfig::default()
+        }
+        .with_preset(EnvPreset {
             size: 2,
             density: 2,
         });
@@ -130,7 +136,7 @@ fn pretrain_antagonist(seed: u32, train: &TrainConfig, budget: u64, dir: &Path) 
             derive_seed(u64::from(seed), 0xA5),
             LevelSource::Generated,
             sim,
-            train.clone(),
+            config.train.clone(),
         );
         Trainer::new(run, dir)?
     };
@@ -167,6 +173,7 @@ mod tests {
             suite_sampled: 0,
             validation_levels: 4,
             families: Families::SQUARES,
+            reward: "thesis".into(),
             threads: 1,
             only: Vec::new(),
         };
