@@ -301,14 +301,13 @@ impl CustomOp3 for GruSequence {
         s3: &CpuStorage,
         l3: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let slice = |s: &'_ CpuStorage, l: &Layout| -> candle_core::Result<Vec<f32>> {
+        fn slice<'a>(s: &'a CpuStorage, l: &Layout) -> candle_core::Result<&'a [f32]> {
             let (start, end) = l.contiguous_offsets().ok_or_else(|| {
                 candle_core::Error::Msg("gru-sequence: a strided argument".into())
             })?;
-            Ok(s.as_slice::<f32>()?[start..end].to_vec())
-        };
-        let (p, w, b) = (slice(s1, l1)?, slice(s2, l2)?, slice(s3, l3)?);
-        let (states, tape) = self.forward(&p, &w, &b);
+            Ok(&s.as_slice::<f32>()?[start..end])
+        }
+        let (states, tape) = self.forward(slice(s1, l1)?, slice(s2, l2)?, slice(s3, l3)?);
         if self.record {
             *self.tape.lock().expect("the tape's lock") = Some(tape);
         }

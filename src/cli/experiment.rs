@@ -121,7 +121,7 @@ pub struct UedArgs {
     #[arg(long, default_value = "squares")]
     pub families: Families,
     /// The reward every protagonist trains with: thesis, progress, sparse, geodesic,
-    /// geodesic_progress or geodesic_slack (evaluation counts success only).
+    /// geodesic_progress, geodesic_slack or geodesic_clock (evaluation counts success only).
     #[arg(long, default_value = "thesis", value_parser = parse_reward)]
     pub reward: String,
     /// Evaluation threads (default: one per core).

@@ -7,7 +7,8 @@ use crate::sim::level::{Family, Structure};
 #[derive(Args, Debug, Clone)]
 pub struct StructureArgs {
     /// What the level is made of: `squares` (Algorithm 9), `walls`, `rooms` (walls across
-    /// the world with doors), `traps` (cups, open on one side) or `maze`.
+    /// the world with doors), `traps` (cups, open on one side, the first across the drone's
+    /// way) or `maze`.
     #[arg(long, default_value = "squares")]
     pub family: Family,
     /// Wall segments (walls), walls across (rooms) or cups (traps).

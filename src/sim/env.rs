@@ -461,6 +461,7 @@ impl Env {
             previous_position,
             position: self.drone.position,
             spread: self.spread,
+            steps_left: self.max_steps.saturating_sub(self.steps),
         });
         self.episode_return += terms.total();
         self.write_observation();

@@ -53,6 +53,8 @@ pub struct RewardContext<'a> {
     /// The spread of the drone's recent positions ([`PositionWindow::spread`]), which the
     /// environment keeps for every reward and observation.
     pub spread: Option<f32>,
+    /// Steps the episode had left after this one before its time limit.
+    pub steps_left: u32,
 }
 
 /// The reward of one step, split into the thesis's terms so the app can show each.
@@ -62,7 +64,7 @@ pub struct RewardTerms {
     pub closer: f32,
     pub laser: f32,
     pub stuck: f32,
-    /// The charge per step of `geodesic_slack`.
+    /// The charge per step of `geodesic_slack` and `geodesic_clock`.
     pub slack: f32,
 }
 
@@ -85,13 +87,14 @@ pub trait RewardFunction: Send + Sync + std::fmt::Debug {
 }
 
 /// Names accepted by [`for_config`] and the `reward` config field.
-pub const REWARD_NAMES: [&str; 6] = [
+pub const REWARD_NAMES: [&str; 7] = [
     "thesis",
     "progress",
     "sparse",
     "geodesic",
     "geodesic_progress",
     "geodesic_slack",
+    "geodesic_clock",
 ];
 
 pub fn check_name(name: &str) -> Result<(), ConfigError> {
@@ -119,6 +122,7 @@ pub fn for_config(config: &SimConfig) -> Result<Box<dyn RewardFunction>, ConfigE
         "geodesic" => Box::new(GeodesicReward::new(GeodesicForm::Thesis, config)),
         "geodesic_progress" => Box::new(GeodesicReward::new(GeodesicForm::Progress, config)),
         "geodesic_slack" => Box::new(GeodesicReward::new(GeodesicForm::Slack, config)),
+        "geodesic_clock" => Box::new(GeodesicReward::new(GeodesicForm::Clock, config)),
         _ => Box::new(SparseReward),
     })
 }
@@ -338,6 +342,13 @@ pub enum GeodesicForm {
     /// learned to dawdle into the time limit (BENCHMARKS.md, "A reward that does not pay
     /// for dawdling").
     Slack,
+    /// `geodesic_clock`: `geodesic_slack`, with a crash also charged the slack of every
+    /// step it cut off before the time limit. Under `geodesic_slack` a crash costs 50 and
+    /// flying out the clock 0.25 a step, so wherever success is rare (a dead end in the
+    /// way) crashing at once pays best: trained on cups alone, agents learned to crash
+    /// in 9 steps (BENCHMARKS.md, "A dead end in the way"). Here only reaching the
+    /// target stops the clock, and a crash always costs 50 more than hovering.
+    Clock,
 }
 
 /// Reward per px of geodesic progress: the thesis's for Euclidean progress (eq. 4.2).
@@ -368,7 +379,7 @@ impl GeodesicReward {
         };
         let potential = |p: Vec2| field.distance(p).map(|d| -GEODESIC_SCALE * d);
         let (discount, after) = match self.form {
-            GeodesicForm::Slack => (1.0, potential(after)),
+            GeodesicForm::Slack | GeodesicForm::Clock => (1.0, potential(after)),
             _ if terminated => (self.discount, Some(0.0)),
             _ => (self.discount, potential(after)),
         };
@@ -398,10 +409,10 @@ impl RewardFunction for GeodesicReward {
         } else {
             ProgressReward.reward(ctx)
         };
-        let slack = if self.form == GeodesicForm::Slack {
-            -SLACK
-        } else {
-            0.0
+        let slack = match (self.form, ctx.outcome) {
+            (GeodesicForm::Clock, Outcome::Collided) => -SLACK * (1 + ctx.steps_left) as f32,
+            (GeodesicForm::Slack | GeodesicForm::Clock, _) => -SLACK,
+            _ => 0.0,
         };
         RewardTerms {
             closer,
@@ -424,6 +435,7 @@ mod tests {
             previous_position: p,
             position: p,
             spread: None,
+            steps_left: 100,
         }
     }
 
@@ -617,5 +629,38 @@ mod tests {
         assert!((early.closer - GEODESIC_SCALE * (d(start) - d(far))).abs() < 1e-4);
         assert!(late.total() > early.total(), "{late:?} {early:?}");
         assert_eq!(early.finish, -50.0);
+        assert_eq!(
+            early.slack, -SLACK,
+            "one step's slack, however much time was left"
+        );
+    }
+
+    #[test]
+    fn geodesic_clock_charges_a_crash_the_time_it_cut_off() {
+        let config = SimConfig {
+            reward: "geodesic_clock".into(),
+            ..SimConfig::default()
+        };
+        let level = crate::sim::level::generate(&config, 0).unwrap();
+        let mut r = for_config(&config).unwrap();
+        r.reset(&level);
+        let lidar = [0.5];
+        let p = level.drone_position();
+        let mut step = |outcome, steps_left| {
+            r.reward(&RewardContext {
+                steps_left,
+                ..ctx(outcome, 0.0, 0.0, &lidar, p)
+            })
+        };
+        let hover = step(Outcome::Running, 99);
+        assert_eq!((hover.closer, hover.slack), (0.0, -SLACK));
+        // Crashing with 99 steps to go costs what hovering them out would, and 50 more.
+        let crash = step(Outcome::Collided, 99);
+        assert_eq!(crash.slack, -SLACK * 100.0);
+        assert_eq!(crash.total(), 100.0 * hover.total() - 50.0);
+        // Reaching the target stops the clock.
+        let win = step(Outcome::ReachedTarget, 99);
+        assert_eq!((win.slack, win.finish), (-SLACK, 50.0));
+        assert_eq!(step(Outcome::TimedOut, 0).slack, -SLACK);
     }
 }

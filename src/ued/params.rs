@@ -124,7 +124,7 @@ pub struct StructureRanges {
 }
 
 impl Default for StructureRanges {
-    /// Doors from a little over the drone (48 px for 32) to three and a half drones wide,
+    /// Doors from a little over the drone (48 px for 32) to five drones wide,
     /// cups from two to six drones deep.
     fn default() -> Self {
         StructureRanges {
@@ -132,7 +132,7 @@ impl Default for StructureRanges {
             min_wall_length: 0.3,
             max_wall_length: 0.8,
             min_door: 48.0,
-            max_door: 112.0,
+            max_door: 160.0,
             min_cup_depth: 64.0,
             max_cup_depth: 192.0,
         }

@@ -1,8 +1,8 @@
 //! Levels with structure: walls, rooms with doors, cups (U-traps) and mazes, built of
 //! rectangles (the level format's `w` and `h`), where Algorithm 9 scatters squares. The
-//! drone, any squares and the target are then placed around the walls by Algorithm 9, and
-//! a caller that needs a flyable level keeps only those the feasibility check solves
-//! (`ued::params`).
+//! drone, any squares and the target are then placed around the walls by Algorithm 9 (with
+//! cups, the drone and target then moved to either side of the first), and a caller that
+//! needs a flyable level keeps only those the feasibility check solves (`ued::params`).
 
 use std::fmt;
 use std::str::FromStr;
@@ -12,9 +12,11 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::generate::{LevelSize, generate_into, unplaced};
-use super::{Level, Obstacle};
+use super::{Level, Obstacle, TargetSpec};
 use crate::sim::bounds::{MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
+use crate::sim::config::Spawn;
 use crate::sim::error::{ConfigError, PlacementError};
+use crate::sim::geometry::Aabb;
 use crate::sim::world::World;
 use crate::sim::{SimConfig, SimRng};
 
@@ -29,7 +31,8 @@ pub enum Family {
     Walls,
     /// The world split by walls across it, each with a door.
     Rooms,
-    /// Cups: three walls round a dead end, open on one side.
+    /// Cups: three walls round a dead end, open on one side, the first across the drone's
+    /// way to the target.
     Traps,
     /// A perfect maze (one way between any two cells) of corridors a door wide.
     Maze,
@@ -150,8 +153,29 @@ pub fn build_walls(
     structure: &Structure,
     rng: &mut SimRng,
 ) -> Vec<Obstacle> {
+    build_walls_and_cups(width, height, structure, rng).0
+}
+
+/// Where a cup's dead end is: its mouth's centre, the outer face of its back wall, the
+/// way its mouth opens (a unit axis) and the mouth's width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Cup {
+    mouth: Vec2,
+    back: Vec2,
+    opens: Vec2,
+    width: f32,
+}
+
+/// [`build_walls`], and for `traps` the first cup's frame, to put it in the drone's way.
+fn build_walls_and_cups(
+    width: f32,
+    height: f32,
+    structure: &Structure,
+    rng: &mut SimRng,
+) -> (Vec<Obstacle>, Option<Cup>) {
     let t = WALL_THICKNESS;
     let mut out = Vec::new();
+    let mut first_cup = None;
     // A rectangle of `size`, centred uniformly where it fits.
     let place = |size: Vec2, rng: &mut SimRng| -> Vec2 {
         let size = size.min(Vec2::new(width, height));
@@ -210,14 +234,17 @@ pub fn build_walls(
                     (Vec2::new(arm.x, arm.y), Vec2::new(depth, t)),
                     (Vec2::new(arm.x, -arm.y), Vec2::new(depth, t)),
                 ];
+                let turned = |v: Vec2| if turn < 2 { v } else { v.yx() };
                 for (offset, size) in pieces {
-                    let (offset, size) = if turn < 2 {
-                        (offset, size)
-                    } else {
-                        (offset.yx(), size.yx())
-                    };
-                    out.push(rect(c + offset, size));
+                    out.push(rect(c + turned(offset), turned(size)));
                 }
+                let opens = turned(Vec2::new(sign, 0.0));
+                first_cup.get_or_insert(Cup {
+                    mouth: c + opens * (depth + t) / 2.0,
+                    back: c - opens * (depth + t) / 2.0,
+                    opens,
+                    width: mouth,
+                });
             }
         }
         Family::Maze => maze(width, height, structure.door, rng, &mut out),
@@ -226,7 +253,7 @@ pub fn build_walls(
         clamp_inside(o, width, height);
     }
     out.retain(|o| o.w > 0.0 && o.h > 0.0);
-    out
+    (out, first_cup)
 }
 
 /// A uniform draw from `[lo, hi)`, or `lo` when the range is empty.
@@ -345,7 +372,7 @@ pub fn generate_structured(
     seed: u64,
 ) -> Result<Level, PlacementError> {
     let mut rng = crate::sim::rng_from_seed(seed);
-    let walls = build_walls(config.width, config.height, structure, &mut rng);
+    let (walls, first_cup) = build_walls_and_cups(config.width, config.height, structure, &mut rng);
     let size = LevelSize {
         width: config.width,
         height: config.height,
@@ -361,7 +388,50 @@ pub fn generate_structured(
         true,
         &mut World::default(),
     )?;
+    if let Some(cup) = first_cup
+        && config.spawn == Spawn::Random
+        && !config.easy
+    {
+        put_in_the_way(&mut level, &cup, structure.cup_depth, config, &mut rng);
+    }
     Ok(level)
+}
+
+/// Moves the drone before `cup`'s mouth and the target behind its back wall, each up to
+/// `reach` px away, so that the straight way to the target ends in the dead end, as in
+/// `u_trap`: a cup dropped anywhere seldom lies across the way, and then teaches nothing
+/// about backing out. Keeps Algorithm 9's places when no draw fits the world clear of
+/// every obstacle.
+fn put_in_the_way(level: &mut Level, cup: &Cup, reach: f32, config: &SimConfig, rng: &mut SimRng) {
+    let side = config.object_size;
+    let mut world = World::default();
+    world.clear(level.width, level.height, side);
+    for o in &level.obstacles {
+        world.insert(o);
+    }
+    let fits = |p: Vec2| {
+        let half = side / 2.0;
+        p.cmpge(Vec2::splat(half)).all()
+            && p.cmple(Vec2::new(level.width, level.height) - half).all()
+            && !world.overlaps(&Aabb::square(p, side))
+    };
+    let across = cup.opens.perp();
+    let lateral = cup.width / 2.0;
+    for _ in 0..config.placement_tries {
+        let drone = cup.mouth
+            + cup.opens * (side / 2.0 + between(rng, 0.0, reach))
+            + across * between(rng, -lateral, lateral);
+        let target = cup.back - cup.opens * (side / 2.0 + between(rng, 0.0, reach))
+            + across * between(rng, -lateral, lateral);
+        if fits(drone) && fits(target) {
+            (level.drone.x, level.drone.y) = (drone.x, drone.y);
+            level.target = TargetSpec {
+                x: target.x,
+                y: target.y,
+            };
+            return;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -398,6 +468,43 @@ mod tests {
             }
             assert!(feasible >= 5, "{family}: {feasible} of 20 flyable");
         }
+    }
+
+    #[test]
+    fn the_first_cup_lies_across_the_drones_way() {
+        let config = SimConfig::default();
+        let structure = Structure {
+            family: Family::Traps,
+            walls: 1,
+            ..Structure::default()
+        };
+        let (mut across, mut drawn) = (0, 0);
+        for seed in 0..40 {
+            let Ok(level) = generate_structured(&config, &structure, seed) else {
+                continue;
+            };
+            drawn += 1;
+            let mut rng = crate::sim::rng_from_seed(seed);
+            let (_, cup) = build_walls_and_cups(config.width, config.height, &structure, &mut rng);
+            let cup = cup.unwrap();
+            let (drone, target) = (level.drone_position(), level.target_position());
+            let lateral = |p: Vec2| (p - cup.mouth).dot(cup.opens.perp()).abs();
+            if (drone - cup.mouth).dot(cup.opens) > 0.0
+                && (target - cup.back).dot(cup.opens) < 0.0
+                && lateral(drone) <= cup.width / 2.0
+                && lateral(target) <= cup.width / 2.0
+            {
+                across += 1;
+            }
+        }
+        assert!(across * 2 >= drawn, "{across} of {drawn} across the way");
+        // Easy mode puts the target beside the drone, so it keeps Algorithm 9's places.
+        let easy = SimConfig {
+            easy: true,
+            ..config
+        };
+        let level = generate_structured(&easy, &structure, 1).unwrap();
+        assert!(level.drone_position().distance(level.target_position()) <= easy.easy_radius);
     }
 
     #[test]
