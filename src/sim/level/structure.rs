@@ -158,7 +158,7 @@ pub fn build_walls(
 
 /// Where a cup's dead end is: its mouth's centre, the outer face of its back wall, the
 /// way its mouth opens (a unit axis) and the mouth's width.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 struct Cup {
     mouth: Vec2,
     back: Vec2,
@@ -380,19 +380,20 @@ pub fn generate_structured(
     };
     let mut level = unplaced(config);
     level.obstacles = walls;
-    generate_into(
-        &mut level,
-        size,
-        config,
-        &mut rng,
-        true,
-        &mut World::default(),
-    )?;
+    let mut world = World::default();
+    generate_into(&mut level, size, config, &mut rng, true, &mut world)?;
     if let Some(cup) = first_cup
         && config.spawn == Spawn::Random
         && !config.easy
     {
-        put_in_the_way(&mut level, &cup, structure.cup_depth, config, &mut rng);
+        put_in_the_way(
+            &mut level,
+            &cup,
+            structure.cup_depth,
+            &world,
+            config,
+            &mut rng,
+        );
     }
     Ok(level)
 }
@@ -400,15 +401,17 @@ pub fn generate_structured(
 /// Moves the drone before `cup`'s mouth and the target behind its back wall, each up to
 /// `reach` px away, so that the straight way to the target ends in the dead end, as in
 /// `u_trap`: a cup dropped anywhere seldom lies across the way, and then teaches nothing
-/// about backing out. Keeps Algorithm 9's places when no draw fits the world clear of
-/// every obstacle.
-fn put_in_the_way(level: &mut Level, cup: &Cup, reach: f32, config: &SimConfig, rng: &mut SimRng) {
+/// about backing out. `world` holds the level's obstacles (Algorithm 9 left them there).
+/// Keeps Algorithm 9's places when no draw fits the world clear of every obstacle.
+fn put_in_the_way(
+    level: &mut Level,
+    cup: &Cup,
+    reach: f32,
+    world: &World,
+    config: &SimConfig,
+    rng: &mut SimRng,
+) {
     let side = config.object_size;
-    let mut world = World::default();
-    world.clear(level.width, level.height, side);
-    for o in &level.obstacles {
-        world.insert(o);
-    }
     let fits = |p: Vec2| {
         let half = side / 2.0;
         p.cmpge(Vec2::splat(half)).all()
