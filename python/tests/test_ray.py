@@ -7,6 +7,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -50,15 +51,20 @@ def node_ids(address: str) -> dict[int, str]:
 @pytest.fixture(scope="module")
 def cluster():
     port, head_port, worker_port = free_port(), free_port(), free_port()
+    # Ray 2.61 refuses to start a cluster without a token; every node and every driver
+    # (the quadseek.ray commands below inherit this environment) presents the same one.
+    # Older Rays ignore both variables.
+    saved = {k: os.environ.get(k) for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN")}
+    os.environ.update(RAY_AUTH_MODE="token", RAY_AUTH_TOKEN=secrets.token_hex(32))
     # Lost nodes are noticed within seconds rather than half a minute.
     env = dict(os.environ, RAY_health_check_period_ms="500", RAY_health_check_failure_threshold="4",
                RAY_health_check_timeout_ms="500")
     common = ["--num-cpus=1", "--node-ip-address=127.0.0.1", "--disable-usage-stats"]
     subprocess.run([*RAY, "stop", "--force"], capture_output=True, check=False)
-    subprocess.run([*RAY, "start", "--head", f"--port={port}", f"--node-manager-port={head_port}",
-                    "--include-dashboard=false", *common], env=env, check=True, capture_output=True)
     address = f"127.0.0.1:{port}"
     try:
+        subprocess.run([*RAY, "start", "--head", f"--port={port}", f"--node-manager-port={head_port}",
+                        "--include-dashboard=false", *common], env=env, check=True, capture_output=True)
         subprocess.run([*RAY, "start", f"--address={address}", f"--node-manager-port={worker_port}",
                         *common], env=env, check=True, capture_output=True)
         ids = node_ids(address)
@@ -66,6 +72,11 @@ def cluster():
         yield Cluster(address, ids[head_port], ids[worker_port], worker_port)
     finally:
         subprocess.run([*RAY, "stop", "--force"], capture_output=True, check=False)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def kill_node(node_manager_port: int) -> None:
