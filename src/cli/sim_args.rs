@@ -87,7 +87,8 @@ pub struct SimArgs {
     /// thesis12, basic8, move6 or move4.
     #[arg(long)]
     pub action_set: Option<ActionSet>,
-    /// Reward function: thesis, progress, sparse, geodesic, geodesic_progress, geodesic_slack or geodesic_clock.
+    /// Reward function: thesis, progress, sparse, geodesic, geodesic_progress,
+    /// geodesic_slack or geodesic_clock.
     #[arg(long)]
     pub reward: Option<String>,
     /// Easy mode: the target spawns near the drone.

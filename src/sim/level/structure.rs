@@ -411,12 +411,10 @@ fn put_in_the_way(
     config: &SimConfig,
     rng: &mut SimRng,
 ) {
-    let side = config.object_size;
+    let (side, bounds) = (config.object_size, level.world());
     let fits = |p: Vec2| {
-        let half = side / 2.0;
-        p.cmpge(Vec2::splat(half)).all()
-            && p.cmple(Vec2::new(level.width, level.height) - half).all()
-            && !world.overlaps(&Aabb::square(p, side))
+        let b = Aabb::square(p, side);
+        b.inside(&bounds) && !world.overlaps(&b)
     };
     let across = cup.opens.perp();
     let lateral = cup.width / 2.0;
