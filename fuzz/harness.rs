@@ -4,11 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use quadseek::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, load_policy};
-use quadseek::agent::{ActionMode, Policy, Trainer};
-use quadseek::eval::Trajectory;
-use quadseek::sim::level::{Feasibility, check};
-use quadseek::sim::{Env, Level, LevelSource, SimConfig};
+use quadseek_learn::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, load_policy};
+use quadseek_learn::agent::{ActionMode, Policy, Trainer};
+use quadseek_learn::eval::Trajectory;
+use quadseek_sim::level::{Feasibility, check};
+use quadseek_sim::{Env, Level, LevelSource, SimConfig};
 
 /// Steps flown on every level or config that loads: enough to reach collision and
 /// success handling.
@@ -41,7 +41,8 @@ pub fn sim_config(bytes: &[u8]) {
         serde_json::from_str::<SimConfig>(text).ok(),
     ];
     for config in parsed.into_iter().flatten() {
-        if config.validate().is_err() || config.obstacles > 64 || config.placement_tries > 100 {
+        // Reading a config checked it.
+        if config.generator().obstacles > 64 || config.generator().placement_tries > 100 {
             continue;
         }
         if let Ok(mut env) = Env::new(config, LevelSource::Generated, 0) {
@@ -83,7 +84,7 @@ pub fn trajectory(bytes: &[u8]) {
 }
 
 fn fly(env: &mut Env) {
-    let actions = env.config().action_set.len() as u32;
+    let actions = env.config().rules().action_set.len() as u32;
     for step in 0..STEPS {
         if env.step(step as u32 % actions).is_err() {
             return;

@@ -1,22 +1,22 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use quadseek::cli;
+use quadseek_learn::interrupt;
 
 fn main() -> ExitCode {
     single_threaded_candle();
-    if let Err(e) = quadseek::interrupt::install_handler() {
+    if let Err(e) = interrupt::install_handler() {
         eprintln!("warning: Ctrl-C will stop without a checkpoint: {e:#}");
     }
-    match cli::run(cli::Cli::parse()) {
+    match quadseek::run(quadseek::Cli::parse()) {
         Ok(code) => code,
-        Err(error) if cli::was_interrupted(&error) => {
+        Err(error) if quadseek::was_interrupted(&error) => {
             // The command's own message says where the checkpoint is and how to go on.
             eprintln!("{error}");
-            ExitCode::from(quadseek::interrupt::EXIT_CODE)
+            ExitCode::from(interrupt::EXIT_CODE)
         }
         Err(error) => {
-            eprintln!("error: {}", cli::error_message(&error));
+            eprintln!("error: {}", quadseek::error_message(&error));
             ExitCode::from(2)
         }
     }

@@ -5,15 +5,15 @@ mod common;
 use std::path::Path;
 
 use common::scratch;
-use quadseek::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, load_tensors};
-use quadseek::agent::metrics::read_metrics;
-use quadseek::agent::{
+use quadseek_learn::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, load_tensors};
+use quadseek_learn::agent::metrics::read_metrics;
+use quadseek_learn::agent::{
     ActionMode, Algorithm, Budget, Control, Diverged, MetricsRow, Policy, Recurrent, RunConfig,
     TrainConfig, Trainer, load_policy,
 };
-use quadseek::eval::evaluate_env;
-use quadseek::sim::level::{DroneStart, TargetSpec};
-use quadseek::sim::{Env, Level, LevelSource, SimConfig};
+use quadseek_learn::eval::evaluate_env;
+use quadseek_sim::level::{DroneStart, TargetSpec};
+use quadseek_sim::{Env, Level, LevelSource, Reward, SimConfig};
 
 /// An empty 250×200 world: the target up and to the right of a drone facing +x.
 fn tiny_level() -> Level {
@@ -32,23 +32,24 @@ fn tiny_level() -> Level {
 fn tiny_run(algorithm: Algorithm, seed: u64) -> RunConfig {
     // The progress reward: the thesis's lidar and stuck terms make circling in place a
     // local optimum that a tiny fixed level cannot pull a fresh agent out of.
-    let sim = SimConfig {
-        width: 250.0,
-        height: 200.0,
-        max_steps: Some(150),
-        reward: "progress".into(),
-        // The walls in sight from anywhere in the small world (the default 40 px sees
-        // them only when close), which these short budgets were sized with.
-        lidar_range: 160.0,
-        ..SimConfig::default()
-    };
+    let sim = SimConfig::default()
+        .edited(|d| {
+            d.generator.width = 250.0;
+            d.generator.height = 200.0;
+            d.rules.max_steps = Some(150);
+            d.rules.reward = Reward::Progress;
+            // The walls in sight from anywhere in the small world (the default 40 px sees
+            // them only when close), which these short budgets were sized with.
+            d.sensors.lidar_range = 160.0;
+        })
+        .unwrap();
     let train = TrainConfig {
         envs: 8,
         rollout_steps: 32,
         checkpoint_every: 3,
         ..TrainConfig::defaults(algorithm)
     };
-    RunConfig::new(seed, LevelSource::Level(tiny_level()), sim, train)
+    RunConfig::new(seed, LevelSource::Level(tiny_level()), sim, train).unwrap()
 }
 
 fn never_stop(_: &MetricsRow) -> Control {
@@ -186,10 +187,7 @@ fn bad_checkpoints_are_clear_errors() {
         .unwrap();
 
     // Another sensor layout.
-    let other = SimConfig {
-        rays: 7,
-        ..run.sim.clone()
-    };
+    let other = run.sim.edited(|d| d.sensors.rays = 7).unwrap();
     let err = load_policy(&dir, Some(&other), 0)
         .err()
         .unwrap()

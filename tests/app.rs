@@ -15,15 +15,15 @@ use egui_kittest::{Harness, SnapshotOptions};
 use glam::Vec2;
 
 use common::{scratch, small_ppo};
-use quadseek::agent::{Algorithm, Budget, RunConfig, TrainConfig};
-use quadseek::app::camera::Camera;
-use quadseek::app::runner::{Job, JobKind, JobSpec, Progress};
-use quadseek::app::scene::{Layers, Scene};
-use quadseek::app::ui::Tab;
-use quadseek::app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
-use quadseek::palette;
-use quadseek::sim::level::{DroneStart, Obstacle, TargetSpec};
-use quadseek::sim::{Level, LevelSource, SimConfig, Spawn};
+use quadseek_app::camera::Camera;
+use quadseek_app::runner::{Job, JobKind, JobSpec, Progress};
+use quadseek_app::scene::{Layers, Scene};
+use quadseek_app::ui::Tab;
+use quadseek_app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
+use quadseek_learn::agent::{Algorithm, Budget, RunConfig, TrainConfig};
+use quadseek_sim::level::{DroneStart, Obstacle, TargetSpec};
+use quadseek_sim::{Level, LevelSource, SimConfig, Spawn};
+use quadseek_telemetry::palette;
 
 fn level() -> Level {
     Level {
@@ -45,10 +45,9 @@ fn level() -> Level {
 }
 
 fn sim() -> SimConfig {
-    SimConfig {
-        lidar_range: 160.0,
-        ..SimConfig::default()
-    }
+    SimConfig::default()
+        .edited(|d| d.sensors.lidar_range = 160.0)
+        .unwrap()
 }
 
 fn offscreen() -> Offscreen {
@@ -104,12 +103,13 @@ fn rendered_level_has_each_colour_where_the_level_puts_it() {
 #[test]
 fn a_large_world_renders() {
     let o = offscreen();
-    let config = SimConfig {
-        width: 4000.0,
-        height: 3200.0,
-        obstacles: 1000,
-        ..SimConfig::default()
-    };
+    let config = SimConfig::default()
+        .edited(|d| {
+            d.generator.width = 4000.0;
+            d.generator.height = 3200.0;
+            d.generator.obstacles = 1000;
+        })
+        .unwrap();
     let sandbox = Sandbox::new(config, 1).unwrap();
     let scene = Scene::of_env(sandbox.env(), &sandbox.trail, None, Layers::default());
     assert_eq!(scene.under.len(), 1000 + 6);
@@ -141,17 +141,18 @@ fn harness(app: SandboxApp, size: egui::Vec2) -> Harness<'static, SandboxApp> {
 }
 
 fn keyboard_app() -> SandboxApp {
-    let config = SimConfig {
-        spawn: Spawn::Fixed {
-            x: 60.0,
-            y: 100.0,
-            angle_deg: 0.0,
-        },
-        obstacles: 0,
-        width: 400.0,
-        height: 200.0,
-        ..sim()
-    };
+    let config = sim()
+        .edited(|d| {
+            d.generator.spawn = Spawn::Fixed {
+                x: 60.0,
+                y: 100.0,
+                angle_deg: 0.0,
+            };
+            d.generator.obstacles = 0;
+            d.generator.width = 400.0;
+            d.generator.height = 200.0;
+        })
+        .unwrap();
     let mut sandbox = Sandbox::new(config, 0).unwrap();
     let mut level = sandbox.env().level().clone();
     level.target = TargetSpec { x: 360.0, y: 170.0 };
@@ -256,14 +257,14 @@ fn a_bad_policy_file_is_a_message_in_the_panel() {
 
 #[test]
 fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
-    use quadseek::agent::{Control, MetricsRow, Policy, Recurrent, Trainer};
-    use quadseek::app::sandbox::Pilot;
+    use quadseek_app::sandbox::Pilot;
+    use quadseek_learn::agent::{Control, MetricsRow, Policy, Recurrent, Trainer};
     let dir = scratch("recurrent-playback");
     let train = TrainConfig {
         recurrent: Some(Recurrent::Gru { units: 8 }),
         ..small_ppo()
     };
-    let run = RunConfig::new(0, LevelSource::Level(level()), sim(), train);
+    let run = RunConfig::new(0, LevelSource::Level(level()), sim(), train).unwrap();
     let budget = Budget {
         env_steps: Some(512),
         ..Budget::default()
@@ -315,8 +316,10 @@ fn the_training_tab_keeps_a_feedforward_agent_until_asked() {
         !form.recurrent,
         "drawing the memory row must not switch it on"
     );
-    let spec = form.job_spec(&sim()).unwrap();
-    let quadseek::app::runner::JobKind::Train(run) = spec.kind else {
+    let spec = form
+        .job_spec(&sim().draft(), &std::collections::BTreeSet::new())
+        .unwrap();
+    let quadseek_app::runner::JobKind::Train(run) = spec.kind else {
         panic!("a training run");
     };
     assert_eq!(run.train.recurrent, None);
@@ -327,12 +330,9 @@ fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
     train.envs = 8;
     train.rollout_steps = 32;
     JobSpec {
-        kind: JobKind::Train(Box::new(RunConfig::new(
-            3,
-            LevelSource::Generated,
-            sim(),
-            train,
-        ))),
+        kind: JobKind::Train(Box::new(
+            RunConfig::new(3, LevelSource::Generated, sim(), train).unwrap(),
+        )),
         budget: Budget {
             env_steps: Some(steps),
             ..Budget::default()
@@ -347,7 +347,7 @@ fn a_background_run_reports_progress_and_writes_the_cli_files() {
     let dir = scratch("train");
     let mut spec = tiny_run(1024, dir.clone());
     // The Training tab's "Rerun log" switch.
-    spec.rerun = Some(quadseek::telemetry::Destination::File(dir.join("run.rrd")));
+    spec.rerun = Some(quadseek_telemetry::Destination::File(dir.join("run.rrd")));
     let job = Job::spawn(spec).unwrap();
     let (mut rows, mut policies) = (0, 0);
     loop {
@@ -378,7 +378,7 @@ fn a_background_run_reports_progress_and_writes_the_cli_files() {
     let rrd = std::fs::metadata(dir.join("run.rrd")).expect("the rerun recording");
     assert!(rrd.len() > 1000, "{} bytes", rrd.len());
     // The CLI's loader reads what the app wrote.
-    quadseek::agent::load_policy(&dir, Some(&sim()), 0).unwrap();
+    quadseek_learn::agent::load_policy(&dir, Some(&sim()), 0).unwrap();
 }
 
 #[test]
@@ -404,8 +404,8 @@ fn a_background_run_can_be_paused_and_stopped() {
 }
 
 /// A PLR⊥ run of a small PPO agent with a buffer of `capacity` levels.
-fn small_plr(capacity: usize) -> quadseek::ued::UedConfig {
-    let mut config = quadseek::ued::UedConfig::new(quadseek::ued::Method::Plr, 5);
+fn small_plr(capacity: usize) -> quadseek_learn::ued::UedConfig {
+    let mut config = quadseek_learn::ued::UedConfig::new(quadseek_learn::ued::Method::Plr, 5);
     config.train = small_ppo();
     config.cycle_steps = 64;
     config.plr.capacity = capacity;
@@ -609,9 +609,9 @@ fn a_wall_drawn_with_the_mouse_the_target_moved_and_undone_saves_a_level_that_ch
 
 #[test]
 fn a_policy_races_the_oracle_on_the_edited_level() {
-    use quadseek::app::race::Entrant;
+    use quadseek_app::race::Entrant;
     let mut app = workshop_app();
-    let policy = quadseek::app::bundled::bundled_policy_dir().unwrap();
+    let policy = quadseek_app::bundled::bundled_policy_dir().unwrap();
     app.workshop.entrants = [
         Entrant::Policy(policy.display().to_string()),
         Entrant::Oracle,
@@ -636,7 +636,7 @@ fn a_policy_races_the_oracle_on_the_edited_level() {
     assert_eq!(oracle.name, "oracle");
     assert_eq!(
         oracle.end.unwrap().outcome,
-        quadseek::sim::Outcome::ReachedTarget
+        quadseek_sim::Outcome::ReachedTarget
     );
     assert!(policy.trail.len() > 1 && oracle.trail.len() > 1);
     // Each lane's step count is shown.
@@ -680,11 +680,11 @@ fn a_policy_races_the_oracle_on_the_edited_level() {
 
 #[test]
 fn a_level_sent_to_a_running_plr_run_lands_in_its_buffer_file() {
-    use quadseek::ued::{Method, UedConfig};
+    use quadseek_learn::ued::{Method, UedConfig};
     let dir = scratch("send-plr");
     let mut config = small_plr(64);
     // Every env ends an episode within a cycle, so the level gets a score.
-    config.sim.max_steps = Some(32);
+    config.sim = config.sim.edited(|d| d.rules.max_steps = Some(32)).unwrap();
     let spec = |config: UedConfig, dir: PathBuf| JobSpec {
         kind: JobKind::Ued(Box::new(config)),
         budget: Budget {

@@ -6,8 +6,8 @@ use std::path::Path;
 use std::process::Command;
 
 use common::{png_size, quadseek, read_json, scratch, stderr, stdout};
-use quadseek::sim::Level;
-use quadseek::sim::level::feasible;
+use quadseek_sim::Level;
+use quadseek_sim::level::feasible;
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
     let path = dir.join(name);

@@ -6,12 +6,14 @@ mod common;
 use std::path::Path;
 
 use common::scratch;
-use quadseek::agent::{ActionMode, Policy};
-use quadseek::eval::levels::{NamedLevel, load_suite};
-use quadseek::eval::report::{self, GridHeader, GridResults, Results, SuiteResults};
-use quadseek::eval::{EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid};
-use quadseek::sim::level::{DroneStart, TargetSpec};
-use quadseek::sim::{ActionSet, Level, SimConfig, SimRng, rng_from_seed};
+use quadseek_learn::agent::{ActionMode, Policy};
+use quadseek_learn::eval::levels::{NamedLevel, load_suite};
+use quadseek_learn::eval::report::{self, GridHeader, GridResults, Results, SuiteResults};
+use quadseek_learn::eval::{
+    EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid,
+};
+use quadseek_sim::level::{DroneStart, TargetSpec};
+use quadseek_sim::{ActionSet, Level, SimConfig, SimRng, rng_from_seed};
 use rand::RngExt;
 
 fn action(name: &str) -> u32 {
@@ -143,7 +145,7 @@ fn the_grid_and_its_results_do_not_depend_on_threads() {
         assert_eq!(cell.levels.len(), 4);
         assert_eq!(cell.levels[0].width, cell.preset.width());
         assert_eq!(cell.levels[0].obstacles.len(), cell.obstacles);
-        assert!(cell.levels.iter().all(quadseek::sim::level::feasible));
+        assert!(cell.levels.iter().all(quadseek_sim::level::feasible));
     }
     assert_ne!(one, thesis_grid(4, 32.0, 1).unwrap(), "the seed matters");
 
@@ -181,12 +183,12 @@ fn trajectories_record_every_step() {
     assert_eq!(t.steps.len(), 64, "the start and 63 steps");
     assert_eq!(t.steps[0].action, None);
     assert_eq!((t.steps[0].x, t.steps[63].x), (60.0, 312.0));
-    assert_eq!(t.steps[1].lidar_hits.len(), config.rays);
+    assert_eq!(t.steps[1].lidar_hits.len(), config.sensors().rays);
     assert!(out[1].trajectories.is_empty());
     let dir = scratch("trajectory");
     let path = dir.join("t.json");
     t.save(&path).unwrap();
-    assert_eq!(&quadseek::eval::Trajectory::load(&path).unwrap(), t);
+    assert_eq!(&quadseek_learn::eval::Trajectory::load(&path).unwrap(), t);
 }
 
 fn is_png(path: &Path) -> (u32, u32) {

@@ -1,8 +1,8 @@
 //! Stepping a `VecEnv`, auto-resets and level regeneration included, allocates nothing once
 //! its buffers have grown to size. A counting global allocator checks it.
 
-use quadseek::alloc_count::{Counting, allocations};
-use quadseek::sim::{LevelSource, SimConfig, VecBuffers, VecEnv};
+use quadseek_sim::alloc_count::{Counting, allocations};
+use quadseek_sim::{LevelSource, SimConfig, VecBuffers, VecEnv};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -11,10 +11,9 @@ static GLOBAL: Counting = Counting;
 fn stepping_allocates_nothing() {
     for config in [
         SimConfig::default(),
-        SimConfig {
-            replace_obstacles: false,
-            ..SimConfig::default()
-        },
+        SimConfig::default()
+            .edited(|d| d.generator.replace_obstacles = false)
+            .unwrap(),
     ] {
         let mut env = VecEnv::for_source(&config, &LevelSource::Generated, 32, 9).unwrap();
         let mut buffers = VecBuffers::for_env(&env);

@@ -4,13 +4,11 @@ use std::collections::VecDeque;
 
 use glam::Vec2;
 use proptest::prelude::*;
-use quadseek::sim::geometry::Aabb;
-use quadseek::sim::level::{
-    DroneStart, Feasibility, Obstacle, TargetSpec, feasible_with, generate,
-};
-use quadseek::sim::lidar::reference_scan;
-use quadseek::sim::{
-    Env, Level, LevelSource, LidarMode, Outcome, SimConfig, SimError, VecBuffers, VecEnv,
+use quadseek_sim::geometry::Aabb;
+use quadseek_sim::level::{DroneStart, Feasibility, Obstacle, TargetSpec, feasible_with, generate};
+use quadseek_sim::lidar::reference_scan;
+use quadseek_sim::{
+    Choice, Env, Level, LevelSource, LidarMode, Outcome, SimConfig, SimError, VecBuffers, VecEnv,
 };
 
 const SIZE: f32 = 32.0;
@@ -85,10 +83,14 @@ proptest! {
         level in arb_level(),
         rays in 1usize..24,
         range in 20.0f32..400.0,
-        lidar_mode in prop::sample::select(LidarMode::ALL.to_vec()),
+        lidar_mode in prop::sample::select(<LidarMode as Choice>::ALL.to_vec()),
         actions in prop::collection::vec(0u32..12, 1..40),
     ) {
-        let config = SimConfig { rays, lidar_range: range, lidar_mode, ..SimConfig::default() };
+        let config = SimConfig::default().edited(|d| {
+            d.sensors.rays = rays;
+            d.sensors.lidar_range = range;
+            d.sensors.lidar_mode = lidar_mode;
+        }).unwrap();
         let margin = config.lidar_margin();
         let mut env = Env::from_level(config, level.clone()).unwrap();
         for a in actions {
@@ -117,14 +119,17 @@ proptest! {
         rays in 1usize..24,
         actions in prop::collection::vec(0u32..12, 1..40),
     ) {
-        let config = SimConfig { rays, lidar_mode: LidarMode::Swept, ..SimConfig::default() };
-        let (range, margin) = (config.lidar_range, config.lidar_margin());
+        let config = SimConfig::default().edited(|d| {
+            d.sensors.rays = rays;
+            d.sensors.lidar_mode = LidarMode::Swept;
+        }).unwrap();
+        let (range, margin) = (config.sensors().lidar_range, config.lidar_margin());
         let mut env = Env::from_level(config, level.clone()).unwrap();
         for a in actions {
             let d = *env.drone();
-            let offsets = quadseek::sim::lidar::ray_offsets_deg(rays);
+            let offsets = quadseek_sim::lidar::ray_offsets_deg(rays);
             for (&reading, offset) in env.lidar().readings().iter().zip(offsets) {
-                let dir = quadseek::sim::geometry::heading_vector(d.angle_deg + offset);
+                let dir = quadseek_sim::geometry::heading_vector(d.angle_deg + offset);
                 let free = reading * range - margin;
                 if free > 0.01 {
                     prop_assert!(
@@ -185,7 +190,12 @@ proptest! {
         seed in any::<u64>(),
     ) {
         let obstacles = ((density * w * h) / (SIZE * SIZE)) as usize;
-        let config = SimConfig { width: w, height: h, obstacles, easy, ..SimConfig::default() };
+        let config = SimConfig::default().edited(|d| {
+            d.generator.width = w;
+            d.generator.height = h;
+            d.generator.obstacles = obstacles;
+            d.generator.easy = easy;
+        }).unwrap();
         let level = generate(&config, seed).unwrap();
         prop_assert_eq!(level.obstacles.len(), obstacles);
         level.validate(SIZE).unwrap();
@@ -196,7 +206,7 @@ proptest! {
             }
         }
         if easy {
-            prop_assert!(level.drone_position().distance(level.target_position()) <= config.easy_radius);
+            prop_assert!(level.drone_position().distance(level.target_position()) <= config.generator().easy_radius);
         }
     }
 
@@ -315,12 +325,13 @@ fn vec_env_auto_resets_and_keeps_the_final_observation() {
 
 #[test]
 fn impossible_placement_is_a_bounded_error() {
-    let config = SimConfig {
-        width: 100.0,
-        height: 100.0,
-        obstacles: 50,
-        ..SimConfig::default()
-    };
+    let config = SimConfig::default()
+        .edited(|d| {
+            d.generator.width = 100.0;
+            d.generator.height = 100.0;
+            d.generator.obstacles = 50;
+        })
+        .unwrap();
     let err = Env::new(config, LevelSource::Generated, 0).unwrap_err();
     assert!(matches!(err, SimError::Placement(_)), "{err}");
     assert!(
@@ -331,10 +342,9 @@ fn impossible_placement_is_a_bounded_error() {
 
 #[test]
 fn kept_obstacles_stay_and_new_seeds_replace_them() {
-    let config = SimConfig {
-        replace_obstacles: false,
-        ..SimConfig::default()
-    };
+    let config = SimConfig::default()
+        .edited(|d| d.generator.replace_obstacles = false)
+        .unwrap();
     let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
     let first = env.level().obstacles.clone();
     let start = env.level().drone;
@@ -352,22 +362,22 @@ fn kept_obstacles_stay_and_new_seeds_replace_them() {
 
 #[test]
 fn spawn_modes_and_position_state() {
-    use quadseek::sim::{Spawn, StateType};
-    let corner = SimConfig {
-        spawn: Spawn::Corner,
-        ..SimConfig::default()
-    };
+    use quadseek_sim::{Spawn, StateType};
+    let corner = SimConfig::default()
+        .edited(|d| d.generator.spawn = Spawn::Corner)
+        .unwrap();
     let env = Env::new(corner, LevelSource::Generated, 0).unwrap();
     assert_eq!(env.drone().position, Vec2::splat(SIZE));
-    let fixed = SimConfig {
-        spawn: Spawn::Fixed {
-            x: 100.0,
-            y: 200.0,
-            angle_deg: 90.0,
-        },
-        state: StateType::Position,
-        ..SimConfig::default()
-    };
+    let fixed = SimConfig::default()
+        .edited(|d| {
+            d.generator.spawn = Spawn::Fixed {
+                x: 100.0,
+                y: 200.0,
+                angle_deg: 90.0,
+            };
+            d.sensors.state = StateType::Position;
+        })
+        .unwrap();
     let env = Env::new(fixed, LevelSource::Generated, 0).unwrap();
     let obs = env.observation();
     assert_eq!(obs.len(), 7);
@@ -380,14 +390,14 @@ fn spawn_modes_and_position_state() {
 
 #[test]
 fn every_generated_grid_cell_validates_and_most_are_feasible() {
-    use quadseek::sim::EnvPreset;
+    use quadseek_sim::EnvPreset;
     for preset in EnvPreset::grid() {
-        let config = SimConfig::default().with_preset(preset);
+        let config = SimConfig::for_preset(preset);
         let feasible = (0..20)
             .filter(|&seed| {
                 let level = generate(&config, seed).unwrap();
                 level.validate(SIZE).unwrap();
-                quadseek::sim::level::feasible(&level)
+                quadseek_sim::level::feasible(&level)
             })
             .count();
         assert!(feasible >= 14, "env {preset}: {feasible}/20 feasible");
@@ -419,7 +429,7 @@ fn a_snapshot_restores_the_same_trajectory() {
 
 #[test]
 fn preset_environments_draw_every_grid_cell() {
-    use quadseek::sim::EnvPreset;
+    use quadseek_sim::EnvPreset;
     let config = SimConfig::default();
     let mut env = Env::new(config.clone(), LevelSource::Grid, 5).unwrap();
     let mut sizes = std::collections::BTreeSet::new();
@@ -436,7 +446,12 @@ fn preset_environments_draw_every_grid_cell() {
     assert_eq!(sizes.len(), 9, "{sizes:?}");
     assert_eq!(env.config(), &config, "the config is not per-episode state");
     let cells: std::collections::BTreeSet<_> = EnvPreset::grid()
-        .map(|p| (p.width() as u32, p.obstacle_count(config.object_size)))
+        .map(|p| {
+            (
+                p.width() as u32,
+                p.level_size(config.object_size()).obstacles,
+            )
+        })
         .collect();
     assert_eq!(sizes, cells);
 }

@@ -10,10 +10,12 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::scratch;
-use quadseek::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
-use quadseek::sim::{LevelSource, SimConfig};
-use quadseek::telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
-use quadseek::ued::{Method, UedConfig, UedRow, UedRun};
+use quadseek_learn::agent::{
+    Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer,
+};
+use quadseek_learn::ued::{Method, UedConfig, UedRow, UedRun};
+use quadseek_sim::{LevelSource, SimConfig};
+use quadseek_telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
 use rerun::log::{Chunk, LogMsg};
 
 /// What a recording holds: rows per entity path and the timelines seen.
@@ -77,7 +79,8 @@ fn a_training_recording_holds_metrics_levels_and_episodes() {
         LevelSource::Generated,
         SimConfig::default(),
         small_train(),
-    );
+    )
+    .unwrap();
     let mut trainer = Trainer::new(run, &dir.join("run")).unwrap();
     let mut log = TrainLog::new(telemetry, trainer.run_config(), 5, 0);
     let mut observer = Logged {
@@ -103,8 +106,8 @@ fn a_training_recording_holds_metrics_levels_and_episodes() {
         );
     }
     // One row per update for every metrics.csv column.
-    let row = quadseek::agent::MetricsRow::default();
-    for (column, _) in quadseek::csvlog::columns(&row).unwrap() {
+    let row = quadseek_learn::agent::MetricsRow::default();
+    for (column, _) in quadseek_learn::csvlog::columns(&row).unwrap() {
         assert_eq!(
             c.rows.get(&format!("metrics/{column}")),
             Some(&6),
@@ -147,7 +150,7 @@ fn a_curriculum_recording_holds_its_iterations() {
     config.cycle_steps = 64;
     let mut run = UedRun::new(config, &dir.join("run")).unwrap();
     let mut log = UedLog::new(telemetry, run.config(), run.protagonist(), 1);
-    let mut observer = |row: &UedRow, step: &quadseek::ued::Step, run: &UedRun| {
+    let mut observer = |row: &UedRow, step: &quadseek_learn::ued::Step, run: &UedRun| {
         log.iteration(row, step, run.protagonist());
         if row.iteration >= 4 {
             Control::Stop
@@ -214,7 +217,7 @@ fn an_unwritable_recording_fails_before_the_run() {
     assert!(
         written
             .iter()
-            .all(|name| name == quadseek::run_dir::LOCK_FILE),
+            .all(|name| name == quadseek_learn::run_dir::LOCK_FILE),
         "the run never started: {written:?}"
     );
 }

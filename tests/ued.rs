@@ -5,11 +5,11 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{scratch, small_ppo};
-use quadseek::agent::Algorithm;
-use quadseek::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
-use quadseek::sim::LevelSource;
-use quadseek::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
-use quadseek::ued::{Method, UedConfig, UedRow, UedRun, read_ued_metrics};
+use quadseek_learn::agent::Algorithm;
+use quadseek_learn::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
+use quadseek_learn::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
+use quadseek_learn::ued::{Method, UedConfig, UedRow, UedRun, read_ued_metrics};
+use quadseek_sim::LevelSource;
 
 /// Small agents and short cycles so that a test iteration takes milliseconds.
 fn small(method: Method, seed: u64) -> UedConfig {
@@ -27,7 +27,7 @@ fn small(method: Method, seed: u64) -> UedConfig {
     c
 }
 
-fn iterations(n: u64) -> impl FnMut(&UedRow, &quadseek::ued::Step, &UedRun) -> Control {
+fn iterations(n: u64) -> impl FnMut(&UedRow, &quadseek_learn::ued::Step, &UedRun) -> Control {
     move |row, _, _| {
         if row.iteration >= n {
             Control::Stop
@@ -60,14 +60,14 @@ fn budget() -> Budget {
 fn antagonist(dir: &Path) -> PathBuf {
     let out = dir.join("pretrained");
     let c = small(Method::Dr, 0);
-    let run = RunConfig::new(7, LevelSource::Generated, c.sim.clone(), c.train.clone());
+    let run = RunConfig::new(7, LevelSource::Generated, c.sim.clone(), c.train.clone()).unwrap();
     let mut t = Trainer::new(run, &out).unwrap();
     t.train(
         Budget {
             env_steps: Some(5_000),
             ..Budget::default()
         },
-        &mut |_: &quadseek::agent::MetricsRow| Control::Continue,
+        &mut |_: &quadseek_learn::agent::MetricsRow| Control::Continue,
     )
     .unwrap();
     out
@@ -110,7 +110,7 @@ fn every_method_runs_and_writes_its_files() {
             assert!(rows.last().unwrap().buffer_size > 0, "{method}");
         }
         // The protagonist loads like any trained policy.
-        let (config, _) = load_policy(&out, Some(&quadseek::sim::SimConfig::default()), 0).unwrap();
+        let (config, _) = load_policy(&out, Some(&quadseek_sim::SimConfig::default()), 0).unwrap();
         assert_eq!(config.train.hidden, vec![16]);
         let samples = std::fs::read_dir(out.join(LEVELS_DIR)).unwrap().count();
         assert_eq!(samples, 3, "{method}: iterations 1, 3 and 5 are sampled");
@@ -231,7 +231,7 @@ fn bad_configurations_are_clear_errors() {
     let pretrained = antagonist(&dir);
     let mut c = small(Method::Thesis, 0);
     c.antagonist = Some(pretrained);
-    c.sim.rays = 5;
+    c.sim = c.sim.edited(|d| d.sensors.rays = 5).unwrap();
     let err = UedRun::new(c, &dir.join("run")).err().unwrap();
     assert!(err.to_string().contains("observes"), "{err}");
     let err = UedRun::resume(&dir.join("nothing")).err().unwrap();
@@ -241,9 +241,9 @@ fn bad_configurations_are_clear_errors() {
 
 #[test]
 fn levels_sent_to_a_run_are_judged_by_the_buffer_methods_and_refused_by_the_others() {
-    use quadseek::ued::Submission;
+    use quadseek_learn::ued::Submission;
     let dir = scratch("submit");
-    let level = quadseek::sim::Level::open(320.0, 256.0, 32.0);
+    let level = quadseek_sim::Level::open(320.0, 256.0, 32.0);
     for method in [
         Method::Dr,
         Method::Paired,
@@ -253,7 +253,7 @@ fn levels_sent_to_a_run_are_judged_by_the_buffer_methods_and_refused_by_the_othe
     ] {
         let mut config = small(method, 3);
         // Episodes end within a cycle, so that the level gets a score.
-        config.sim.max_steps = Some(32);
+        config.sim = config.sim.edited(|d| d.rules.max_steps = Some(32)).unwrap();
         let mut run = UedRun::new(config, &dir.join(method.name())).unwrap();
         let (send, inbox) = std::sync::mpsc::channel();
         let accepted = run.accept_submissions(inbox);

@@ -3,7 +3,7 @@
 //! (numpy's, the interpreter's) do not come through here.
 
 use pyo3::prelude::*;
-use quadseek::alloc_count::Counting;
+use quadseek_sim::alloc_count::Counting;
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -11,5 +11,5 @@ static GLOBAL: Counting = Counting;
 /// Heap allocations the native module has made so far.
 #[pyfunction]
 pub fn allocations() -> u64 {
-    quadseek::alloc_count::allocations()
+    quadseek_sim::alloc_count::allocations()
 }

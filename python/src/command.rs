@@ -5,8 +5,8 @@
 use clap::Parser;
 use clap::error::ErrorKind;
 use pyo3::prelude::*;
-use quadseek::agent::{Control, MetricsRow};
-use quadseek::cli::Cli;
+use quadseek::Cli;
+use quadseek_learn::agent::{Control, MetricsRow};
 
 use crate::{clap_err, to_py};
 
@@ -43,7 +43,7 @@ pub fn run(py: Python<'_>, args: Vec<String>, on_update: Option<Py<PyAny>>) -> P
             }
         })
     };
-    let result = py.detach(|| quadseek::cli::run_observed(cli, &mut observe));
+    let result = py.detach(|| quadseek::run_observed(cli, &mut observe));
     if let Some(e) = raised {
         return Err(e);
     }
@@ -64,7 +64,7 @@ fn exit_code(code: std::process::ExitCode) -> i32 {
 /// The runs `quadseek experiment ued ARGS…` would train, named as in its `runs/` folder.
 #[pyfunction]
 pub fn ued_run_names(args: Vec<String>) -> PyResult<Vec<String>> {
-    quadseek::cli::ued_run_names(&args).map_err(clap_err)
+    quadseek::ued_run_names(&args).map_err(clap_err)
 }
 
 /// Parses `quadseek ARGS…` without running it: an error names a bad flag or value.

@@ -7,8 +7,8 @@ use clap::Parser;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadseek::cli::sim_args::SimArgs;
-use quadseek::sim::{Level, LevelSource, Outcome, SimConfig, StepInfo};
+use quadseek::sim_args::SimArgs;
+use quadseek_sim::{Level, LevelSource, Outcome, SimConfig, StepInfo};
 
 use crate::{clap_err, py_err, to_py};
 
@@ -50,7 +50,7 @@ pub fn sim_setup(
     };
     let config = flags.sim.config_over(base).map_err(to_py)?;
     let source = match level {
-        Some(path) => LevelSource::Level(Level::load(&path, config.object_size).map_err(py_err)?),
+        Some(path) => LevelSource::Level(Level::load(&path, config.object_size()).map_err(py_err)?),
         None => flags.sim.env.source(),
     };
     source.validate(&config).map_err(py_err)?;
@@ -73,7 +73,7 @@ pub fn checked_action(action: i64, count: usize, name: impl Fn() -> String) -> P
 fn info_dict<'py>(
     py: Python<'py>,
     info: &StepInfo,
-    env: &quadseek::sim::Env,
+    env: &quadseek_sim::Env,
 ) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
     dict.set_item("outcome", OUTCOMES[outcome_code(info.outcome) as usize])?;
@@ -94,7 +94,7 @@ fn info_dict<'py>(
 
 #[pyclass(module = "quadseek._native")]
 pub struct Env {
-    env: quadseek::sim::Env,
+    env: quadseek_sim::Env,
 }
 
 #[pymethods]
@@ -108,7 +108,7 @@ impl Env {
         seed: u64,
     ) -> PyResult<Self> {
         let (config, source) = sim_setup(flags, config, level)?;
-        let env = quadseek::sim::Env::new(config, source, seed).map_err(py_err)?;
+        let env = quadseek_sim::Env::new(config, source, seed).map_err(py_err)?;
         Ok(Env { env })
     }
 
@@ -163,12 +163,12 @@ impl Env {
     /// Each observation entry's least and greatest value.
     #[getter]
     fn observation_bounds(&self) -> Vec<(f32, f32)> {
-        self.env.config().observation_bounds()
+        self.env.config().sensors().observation_bounds()
     }
 
     #[getter]
     fn observation_names(&self) -> Vec<String> {
-        self.env.config().observation_names()
+        self.env.config().sensors().observation_names()
     }
 
     #[getter]

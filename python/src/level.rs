@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use pyo3::prelude::*;
-use quadseek::sim::Level as SimLevel;
-use quadseek::sim::config::DEFAULT_OBJECT_SIZE;
-use quadseek::sim::level::{Feasibility, Verdict, check, shortest_path};
+use quadseek_sim::Level as SimLevel;
+use quadseek_sim::config::DEFAULT_OBJECT_SIZE;
+use quadseek_sim::level::{Feasibility, Verdict, check, shortest_path};
 
 use crate::py_err;
 

@@ -26,7 +26,7 @@ pyo3::create_exception!(
 
 /// The Python exception carrying `error` and its causes, as the command line says them.
 pub(crate) fn to_py(error: anyhow::Error) -> PyErr {
-    QuadseekError::new_err(quadseek::cli::error_message(&error))
+    QuadseekError::new_err(quadseek::error_message(&error))
 }
 
 /// A command-line parse error, as clap words it (without its leading `error: `).
@@ -62,5 +62,5 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// trainer derive them).
 #[pyfunction]
 fn derive_seed(seed: u64, index: u64) -> u64 {
-    quadseek::sim::derive_seed(seed, index)
+    quadseek_sim::derive_seed(seed, index)
 }

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use quadseek::agent::{ActionMode, NetworkPolicy, Policy as _, RunConfig, load_policy};
+use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy as _, RunConfig, load_policy};
 
 use crate::{py_err, to_py};
 

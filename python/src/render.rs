@@ -4,13 +4,13 @@
 use std::sync::{Mutex, OnceLock};
 
 use anyhow::{Result, anyhow};
-use quadseek::app::scene::{Layers, Scene};
-use quadseek::app::{AdapterChoice, Offscreen};
+use quadseek_app::scene::{Layers, Scene};
+use quadseek_app::{AdapterChoice, Offscreen};
 
 static RENDERER: OnceLock<Result<Mutex<Offscreen>, String>> = OnceLock::new();
 
 /// `env`'s world drawn at `width × height` pixels, as the app draws it.
-pub fn frame(env: &quadseek::sim::Env, width: u32, height: u32) -> Result<image::RgbaImage> {
+pub fn frame(env: &quadseek_sim::Env, width: u32, height: u32) -> Result<image::RgbaImage> {
     let renderer = RENDERER.get_or_init(|| {
         Offscreen::new(AdapterChoice::Auto)
             .map(Mutex::new)

@@ -7,14 +7,14 @@ use std::path::PathBuf;
 
 use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, npyffi};
 use pyo3::prelude::*;
-use quadseek::sim::{StepBuffers, StepInfo};
+use quadseek_sim::{StepBuffers, StepInfo};
 
 use crate::env::{checked_action, outcome_code, sim_setup};
 use crate::py_err;
 
 #[pyclass(module = "quadseek._native")]
 pub struct VecEnv {
-    envs: quadseek::sim::VecEnv,
+    envs: quadseek_sim::VecEnv,
     actions: Vec<u32>,
     infos: Vec<StepInfo>,
     /// The caller's output arrays, checked once by [`VecEnv::bind`].
@@ -128,7 +128,7 @@ impl VecEnv {
         }
         let (config, source) = sim_setup(flags, config, level)?;
         let envs =
-            quadseek::sim::VecEnv::for_source(&config, &source, num_envs, seed).map_err(py_err)?;
+            quadseek_sim::VecEnv::for_source(&config, &source, num_envs, seed).map_err(py_err)?;
         Ok(VecEnv {
             envs,
             actions: vec![0; num_envs],
@@ -155,12 +155,12 @@ impl VecEnv {
     /// Each observation entry's least and greatest value.
     #[getter]
     fn observation_bounds(&self) -> Vec<(f32, f32)> {
-        self.envs.envs()[0].config().observation_bounds()
+        self.envs.envs()[0].config().sensors().observation_bounds()
     }
 
     #[getter]
     fn observation_names(&self) -> Vec<String> {
-        self.envs.envs()[0].config().observation_names()
+        self.envs.envs()[0].config().sensors().observation_names()
     }
 
     /// Resets every environment into `obs` (`num_envs × observation_size`); with `seed`,

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use quadseek::agent::{Algorithm, TrainConfig};
+use quadseek_learn::agent::{Algorithm, TrainConfig};
 
 /// A fresh, empty directory for one test, unique to this test binary and process.
 pub fn scratch(name: &str) -> PathBuf {

@@ -1,0 +1,323 @@
+//! What the world view draws, as plain instance lists built from an [`Env`].
+//!
+//! Keeping this free of wgpu means the layout of a frame (where each obstacle, ray and mark
+//! goes, in which colour) is tested without a GPU, and the renderer only uploads and draws.
+
+use glam::Vec2;
+
+use quadseek_sim::Env;
+use quadseek_telemetry::palette;
+
+/// Shapes of [`Quad::shape`], matching the `SHAPE_*` constants of the shader.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Shape {
+    Rect = 0,
+    Disc = 1,
+    Drone = 2,
+    Target = 3,
+}
+
+/// One instanced quad (vertex layout of `vs_quad`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Quad {
+    pub center: [f32; 2],
+    pub half_size: [f32; 2],
+    /// Radians, counter-clockwise on screen like the drone's heading.
+    pub angle: f32,
+    /// Smallest half size in screen pixels.
+    pub min_half_px: f32,
+    pub shape: u32,
+    pub color: [f32; 4],
+}
+
+/// One instanced line segment (vertex layout of `vs_line`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Line {
+    pub start: [f32; 2],
+    pub end: [f32; 2],
+    pub width_px: f32,
+    pub color: [f32; 4],
+}
+
+impl Quad {
+    fn rect(center: Vec2, size: Vec2, color: [f32; 4]) -> Quad {
+        Quad {
+            center: center.to_array(),
+            half_size: (size / 2.0).to_array(),
+            angle: 0.0,
+            min_half_px: 0.0,
+            shape: Shape::Rect as u32,
+            color,
+        }
+    }
+}
+
+/// Which optional layers a frame shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layers {
+    pub rays: bool,
+    pub trail: bool,
+    pub path: bool,
+}
+
+impl Default for Layers {
+    fn default() -> Self {
+        Layers {
+            rays: true,
+            trail: true,
+            path: false,
+        }
+    }
+}
+
+/// A frame of the world: quads under the lines (floor, walls, obstacles, target), the lines
+/// (A* path, trail, rays) and quads over them (hit marks, the drone).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    pub world: Vec2,
+    pub under: Vec<Quad>,
+    pub lines: Vec<Line>,
+    pub over: Vec<Quad>,
+}
+
+impl Scene {
+    /// The env as it is now, with the flown `trail` and an optional A* `path`.
+    pub fn of_env(env: &Env, trail: &[Vec2], path: Option<&[Vec2]>, layers: Layers) -> Scene {
+        let level = env.level();
+        let side = env.config().object_size();
+        let world = Vec2::new(level.width, level.height);
+        let mut under = Vec::with_capacity(level.obstacles.len() + 6);
+        under.push(Quad::rect(world / 2.0, world, palette::FLOOR));
+        let wall = (side / 4.0).max(4.0);
+        for (center, size) in [
+            (
+                Vec2::new(world.x / 2.0, -wall / 2.0),
+                Vec2::new(world.x + 2.0 * wall, wall),
+            ),
+            (
+                Vec2::new(world.x / 2.0, world.y + wall / 2.0),
+                Vec2::new(world.x + 2.0 * wall, wall),
+            ),
+            (
+                Vec2::new(-wall / 2.0, world.y / 2.0),
+                Vec2::new(wall, world.y),
+            ),
+            (
+                Vec2::new(world.x + wall / 2.0, world.y / 2.0),
+                Vec2::new(wall, world.y),
+            ),
+        ] {
+            under.push(Quad::rect(center, size, palette::WALL));
+        }
+        under.extend(
+            level
+                .obstacles
+                .iter()
+                .map(|o| Quad::rect(Vec2::new(o.x, o.y), Vec2::new(o.w, o.h), palette::OBSTACLE)),
+        );
+        under.push(Quad {
+            shape: Shape::Target as u32,
+            min_half_px: 3.0,
+            ..Quad::rect(level.target_position(), Vec2::splat(side), palette::TARGET)
+        });
+
+        let drone = env.drone();
+        let mut lines = Vec::new();
+        let mut over = Vec::new();
+        if layers.path
+            && let Some(path) = path
+        {
+            lines.extend(path.windows(2).map(|w| Line {
+                start: w[0].to_array(),
+                end: w[1].to_array(),
+                width_px: 3.0,
+                color: palette::PATH,
+            }));
+        }
+        if layers.trail {
+            lines.extend(trail.windows(2).map(|w| Line {
+                start: w[0].to_array(),
+                end: w[1].to_array(),
+                width_px: 2.0,
+                color: palette::TRAIL,
+            }));
+        }
+        if layers.rays {
+            let lidar = env.lidar();
+            for (hit, reading) in lidar.hits().iter().zip(lidar.readings()) {
+                lines.push(Line {
+                    start: drone.position.to_array(),
+                    end: hit.to_array(),
+                    width_px: 1.5,
+                    color: palette::RAY,
+                });
+                // A reading below 1 means the ray stopped on an obstacle or a wall.
+                if *reading < 1.0 {
+                    over.push(Quad {
+                        shape: Shape::Disc as u32,
+                        min_half_px: 3.0,
+                        ..Quad::rect(*hit, Vec2::splat(side / 8.0), palette::RAY_HIT)
+                    });
+                }
+            }
+        }
+        over.push(Quad {
+            angle: drone.angle_deg.to_radians(),
+            shape: Shape::Drone as u32,
+            min_half_px: 5.0,
+            ..Quad::rect(drone.position, Vec2::splat(side), palette::DRONE)
+        });
+        Scene {
+            world,
+            under,
+            lines,
+            over,
+        }
+    }
+
+    /// A race lane drawn on its own in the rival's colours: the env's world and rays, its
+    /// drone and `trail` as [`Scene::add_rival`] draws them.
+    pub fn of_rival(env: &Env, trail: &[Vec2], layers: Layers) -> Scene {
+        let mut scene = Scene::of_env(
+            env,
+            &[],
+            None,
+            Layers {
+                trail: false,
+                path: false,
+                ..layers
+            },
+        );
+        // The drone is the last quad drawn; the rival's takes its place.
+        scene.over.pop();
+        scene.add_rival(env, trail);
+        scene
+    }
+
+    /// Adds a race's second drone and its trail, in the rival's colour, over the rest.
+    pub fn add_rival(&mut self, env: &Env, trail: &[Vec2]) {
+        self.lines.extend(trail.windows(2).map(|w| Line {
+            start: w[0].to_array(),
+            end: w[1].to_array(),
+            width_px: 2.0,
+            color: palette::RIVAL_TRAIL,
+        }));
+        let drone = env.drone();
+        self.over.push(Quad {
+            angle: drone.angle_deg.to_radians(),
+            shape: Shape::Drone as u32,
+            min_half_px: 5.0,
+            ..Quad::rect(
+                drone.position,
+                Vec2::splat(env.config().object_size()),
+                palette::RIVAL,
+            )
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadseek_sim::{SimConfig, level::*};
+
+    fn env() -> Env {
+        let level = Level {
+            width: 250.0,
+            height: 200.0,
+            drone: DroneStart {
+                x: 40.0,
+                y: 100.0,
+                angle_deg: 0.0,
+            },
+            target: TargetSpec { x: 210.0, y: 40.0 },
+            obstacles: vec![Obstacle {
+                x: 100.0,
+                y: 100.0,
+                w: 32.0,
+                h: 32.0,
+            }],
+        };
+        let config = SimConfig::default()
+            .edited(|d| {
+                d.sensors.rays = 9;
+                d.sensors.lidar_range = 160.0;
+            })
+            .unwrap();
+        Env::from_level(config, level).unwrap()
+    }
+
+    #[test]
+    fn scene_has_every_object_of_the_level() {
+        let env = env();
+        let scene = Scene::of_env(&env, &[], None, Layers::default());
+        // Floor, 4 walls, 1 obstacle, target.
+        assert_eq!(scene.under.len(), 7);
+        assert_eq!(scene.under[5].center, [100.0, 100.0]);
+        assert_eq!(scene.under[5].color, palette::OBSTACLE);
+        assert_eq!(scene.under[6].shape, Shape::Target as u32);
+        assert_eq!(scene.lines.len(), 9, "one line per ray");
+        let drone = scene.over.last().unwrap();
+        assert_eq!(drone.shape, Shape::Drone as u32);
+        assert_eq!(drone.center, [40.0, 100.0]);
+        // The forward ray hits the obstacle's left face at x = 84.
+        let forward = scene.lines[4];
+        assert!((forward.end[0] - 84.0).abs() < 1e-3, "{forward:?}");
+        assert!(scene.over.len() > 1, "hit marks");
+    }
+
+    #[test]
+    fn a_rival_lane_is_the_world_with_its_drone_and_trail_in_the_rivals_colours() {
+        let env = env();
+        let trail = [Vec2::new(40.0, 100.0), Vec2::new(44.0, 100.0)];
+        let scene = Scene::of_rival(&env, &trail, Layers::default());
+        let drones: Vec<&Quad> = scene
+            .over
+            .iter()
+            .filter(|q| q.shape == Shape::Drone as u32)
+            .collect();
+        assert_eq!(drones.len(), 1);
+        assert_eq!(drones[0].color, palette::RIVAL);
+        assert_eq!(
+            scene.under,
+            Scene::of_env(&env, &[], None, Layers::default()).under
+        );
+        let trails = scene
+            .lines
+            .iter()
+            .filter(|l| l.color == palette::RIVAL_TRAIL);
+        assert_eq!(trails.count(), 1);
+        assert!(scene.lines.iter().all(|l| l.color != palette::TRAIL));
+    }
+
+    #[test]
+    fn layers_switch_rays_trail_and_path() {
+        let env = env();
+        let trail = [
+            Vec2::new(10.0, 10.0),
+            Vec2::new(20.0, 10.0),
+            Vec2::new(30.0, 12.0),
+        ];
+        let path = [Vec2::new(40.0, 100.0), Vec2::new(210.0, 40.0)];
+        let none = Layers {
+            rays: false,
+            trail: false,
+            path: false,
+        };
+        let bare = Scene::of_env(&env, &trail, Some(&path), none);
+        assert!(bare.lines.is_empty());
+        assert_eq!(bare.over.len(), 1, "only the drone");
+        let all = Layers {
+            rays: true,
+            trail: true,
+            path: true,
+        };
+        let full = Scene::of_env(&env, &trail, Some(&path), all);
+        assert_eq!(full.lines.len(), 1 + 2 + 9);
+        assert_eq!(full.lines[0].color, palette::PATH);
+        assert_eq!(full.lines[1].color, palette::TRAIL);
+    }
+}

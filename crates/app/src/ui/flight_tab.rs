@@ -1,0 +1,88 @@
+//! The Flight tab: the key map, loading a policy, its playback (play, pause, single step,
+//! speed, greedy or sampled actions) and which layers the world view draws.
+
+use std::path::PathBuf;
+
+use egui::{RichText, Ui};
+
+use super::SandboxApp;
+use crate::controls::KEY_HELP;
+use crate::sandbox::Pilot;
+use quadseek_learn::agent::ActionMode;
+
+impl SandboxApp {
+    /// The key map, the policy and its playback, and what the world view shows.
+    pub(super) fn flight_tab(&mut self, ui: &mut Ui) {
+        ui.label(RichText::new("Keyboard").strong());
+        egui::Grid::new("keys")
+            .num_columns(2)
+            .striped(true)
+            .show(ui, |ui| {
+                for (keys, what) in KEY_HELP {
+                    ui.monospace(keys);
+                    ui.label(what);
+                    ui.end_row();
+                }
+            });
+        ui.separator();
+        ui.label(RichText::new("Policy").strong());
+        ui.horizontal(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut self.policy_path).hint_text("run directory"));
+            if ui.button("Load").clicked() {
+                let path = PathBuf::from(&self.policy_path);
+                match self.sandbox.load_policy(&path) {
+                    Ok(note) => self.tell(note),
+                    Err(e) => self.complain(format!("{e:#}")),
+                }
+            }
+        });
+        let loaded = matches!(self.sandbox.pilot, Pilot::Policy(_));
+        ui.add_enabled_ui(loaded, |ui| {
+            ui.horizontal(|ui| {
+                let label = if self.playback.playing {
+                    "Pause"
+                } else {
+                    "Play"
+                };
+                if ui.button(label).clicked() {
+                    self.playback.playing = !self.playback.playing;
+                }
+                if ui.button("Step (N)").clicked() {
+                    self.playback.playing = false;
+                    let stepped = self.playback.policy_steps(&mut self.sandbox, 1);
+                    self.report(stepped);
+                }
+                if ui.button("Keyboard").clicked() {
+                    self.playback.playing = false;
+                    self.sandbox.pilot = Pilot::Keyboard;
+                }
+            });
+            ui.horizontal(|ui| {
+                ui.label("Speed");
+                ui.add_enabled(
+                    !self.playback.max_speed,
+                    egui::Slider::new(&mut self.playback.speed, 1.0..=50.0)
+                        .logarithmic(true)
+                        .suffix("×"),
+                );
+                ui.checkbox(&mut self.playback.max_speed, "max");
+            });
+            if let Pilot::Policy(p) = &mut self.sandbox.pilot {
+                ui.horizontal(|ui| {
+                    ui.radio_value(&mut p.mode, ActionMode::Greedy, "greedy");
+                    ui.radio_value(&mut p.mode, ActionMode::Sample, "sampled");
+                });
+                ui.label(RichText::new(p.source.display().to_string()).weak());
+            }
+            ui.checkbox(&mut self.sandbox.auto_reset, "Next episode when one ends");
+        });
+        ui.separator();
+        ui.label(RichText::new("Show").strong());
+        ui.checkbox(&mut self.layers.rays, "Lidar rays");
+        ui.checkbox(&mut self.layers.trail, "Trail");
+        ui.checkbox(&mut self.layers.path, "A* path");
+        if ui.button("Fit view").clicked() {
+            self.camera.follow_fit = true;
+        }
+    }
+}

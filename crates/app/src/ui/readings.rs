@@ -1,0 +1,110 @@
+//! The right panel: the live readings of the env on screen.
+
+use egui::{RichText, Ui};
+
+use super::{SandboxApp, color32, outcome_text};
+use crate::sandbox::Pilot;
+use quadseek_learn::agent::Policy;
+use quadseek_telemetry::palette;
+
+impl SandboxApp {
+    /// The observation, the last step's reward terms, the episode so far, how the last one
+    /// ended, the policy's action probabilities and a recurrent policy's memory.
+    pub(super) fn readings(&mut self, ui: &mut Ui) {
+        let env = self.sandbox.env();
+        let config = env.config();
+        ui.label(RichText::new("Observation").strong());
+        let obs = env.observation();
+        let names = config.sensors().observation_names();
+        egui::Grid::new("obs").num_columns(3).show(ui, |ui| {
+            for (name, value) in names.iter().zip(obs) {
+                ui.monospace(name);
+                ui.monospace(format!("{value:+.3}"));
+                signed_bar(ui, *value);
+                ui.end_row();
+            }
+        });
+        ui.separator();
+        ui.label(RichText::new("Reward").strong());
+        let terms = self
+            .sandbox
+            .last
+            .map(|i| i.reward_terms)
+            .unwrap_or_default();
+        egui::Grid::new("reward").num_columns(3).show(ui, |ui| {
+            for (name, value) in [
+                ("finish", terms.finish),
+                ("closer", terms.closer),
+                ("laser", terms.laser),
+                ("stuck", terms.stuck),
+                ("slack", terms.slack),
+                ("total", terms.total()),
+            ] {
+                ui.monospace(name);
+                ui.monospace(format!("{value:+.3}"));
+                signed_bar(ui, value / 10.0);
+                ui.end_row();
+            }
+        });
+        let info = self.sandbox.last.unwrap_or_default();
+        ui.label(format!(
+            "step {} / {} · return {:+.2}",
+            info.episode_steps,
+            env.max_steps(),
+            info.episode_return
+        ));
+        ui.label(format!(
+            "speed {:.1} px/step · heading {:.0}°",
+            env.drone().speed,
+            env.drone().angle_deg
+        ));
+        if let Some(end) = self.sandbox.last_end {
+            let (text, color) = outcome_text(end.outcome, ui.visuals());
+            ui.label(
+                RichText::new(format!(
+                    "last episode: {text} in {} steps, return {:+.1}",
+                    end.steps, end.episode_return
+                ))
+                .color(color),
+            );
+        }
+        ui.label(format!("episodes flown: {}", self.sandbox.episodes));
+        if let Pilot::Policy(p) = &self.sandbox.pilot {
+            ui.separator();
+            ui.label(RichText::new("Action probabilities").strong());
+            let set = config.rules().action_set;
+            for (i, prob) in p.probabilities.iter().enumerate() {
+                let name = set.action_name(i).unwrap_or("?");
+                ui.add(
+                    egui::ProgressBar::new(*prob)
+                        .desired_height(14.0)
+                        .text(format!("{name} {:.0}%", prob * 100.0)),
+                );
+            }
+            if let Some(norm) = p.policy.memory_norm() {
+                ui.label(format!("memory |h|: {norm:.2} (resets each episode)"))
+                    .on_hover_text(
+                        "The Euclidean norm of the recurrent policy's hidden state: zero at an \
+                         episode's start, then what it carries from step to step",
+                    );
+            }
+        }
+    }
+}
+
+/// A bar for a value in [-1, 1], growing right (positive) or left (negative) from the middle.
+fn signed_bar(ui: &mut Ui, value: f32) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(70.0, 10.0), egui::Sense::hover());
+    let painter = ui.painter();
+    painter.rect_filled(rect, 2.0, ui.visuals().extreme_bg_color);
+    let v = value.clamp(-1.0, 1.0);
+    let mid = rect.center().x;
+    let end = mid + v * rect.width() / 2.0;
+    let bar = egui::Rect::from_x_y_ranges(mid.min(end)..=mid.max(end), rect.y_range());
+    let color = if v >= 0.0 {
+        color32(palette::BAR_POSITIVE)
+    } else {
+        color32(palette::BAR_NEGATIVE)
+    };
+    painter.rect_filled(bar, 0.0, color);
+}

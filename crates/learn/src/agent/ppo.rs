@@ -1,0 +1,323 @@
+//! PPO (Schulman et al. 2017) as in CleanRL's `ppo.py`: each update collects a rollout from
+//! every env and computes its GAE advantages ([`super::on_policy`]), then takes `epochs`
+//! passes over it in shuffled minibatches, each a gradient step on the clipped surrogate
+//! with per-minibatch advantage normalisation, a value loss and an entropy bonus.
+
+use anyhow::Result;
+use candle_core::{Device, Tensor};
+use rand::RngExt;
+
+use super::config::TrainConfig;
+use super::learner::Losses;
+use super::on_policy::{ActorCritic, Batch, RolloutUpdate};
+use super::rollout::Rollout;
+use quadseek_sim::SimRng;
+
+pub struct Ppo;
+
+impl RolloutUpdate for Ppo {
+    /// `epochs` passes of shuffled minibatches over the rollout; the mean losses.
+    fn learn(
+        &self,
+        net: &mut ActorCritic,
+        rollout: &Rollout,
+        train: &TrainConfig,
+        rng: &mut SimRng,
+    ) -> Result<Losses> {
+        // A feedforward agent's minibatches are rollout rows; a recurrent agent's are whole
+        // env sequences, so that its hidden state can be replayed through them.
+        let recurrent = rollout.hidden_size > 0;
+        let n = if recurrent {
+            rollout.envs
+        } else {
+            rollout.steps * rollout.envs
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        let size = n / train.minibatches;
+        let mut total = Losses::default();
+        let mut count = 0.0;
+        for _ in 0..train.epochs {
+            if train.minibatches > 1 {
+                shuffle(&mut order, rng);
+            }
+            for chunk in order.chunks_exact(size) {
+                let mut batch = if recurrent {
+                    Batch::envs(rollout, chunk)?
+                } else {
+                    Batch::gather(rollout, chunk)?
+                };
+                if batch.advantages.len() > 1 {
+                    normalise(&mut batch.advantages);
+                }
+                let (loss, losses) = Ppo::loss(net, &batch, train)?;
+                if losses.non_finite {
+                    return Ok(losses);
+                }
+                let losses = net.step(&loss, losses, train.max_grad_norm)?;
+                if losses.non_finite {
+                    return Ok(losses);
+                }
+                total.policy += losses.policy;
+                total.value += losses.value;
+                total.entropy += losses.entropy;
+                count += 1.0;
+            }
+        }
+        Ok(Losses {
+            policy: total.policy / count,
+            value: total.value / count,
+            entropy: total.entropy / count,
+            non_finite: false,
+        })
+    }
+}
+
+impl Ppo {
+    /// −mean(min(ρ·A, clip(ρ, 1 ± ε)·A)) + c_v/2 · value loss − c_e · entropy on `batch`,
+    /// ρ the probability ratio of the new policy to the one that collected the rollout.
+    fn loss(net: &ActorCritic, batch: &Batch, train: &TrainConfig) -> Result<(Tensor, Losses)> {
+        let eval = net.evaluate(batch)?;
+        let m = batch.advantages.len();
+        let dev = &Device::Cpu;
+        let advantages = Tensor::from_slice(&batch.advantages, m, dev)?;
+        let old = Tensor::from_slice(&batch.old_log_probs, m, dev)?;
+        let ratio = (&eval.log_probs - old)?.exp()?;
+        let clipped = ratio.clamp(1.0 - train.clip, 1.0 + train.clip)?;
+        let surrogate = (&ratio * &advantages)?.minimum(&(clipped * &advantages)?)?;
+        let policy_loss = surrogate.mean_all()?.neg()?;
+        Ok(ActorCritic::total_loss(&policy_loss, &eval, train)?)
+    }
+}
+
+/// Fisher-Yates with the run's generator, so minibatches are reproducible.
+pub fn shuffle<T>(v: &mut [T], rng: &mut SimRng) {
+    for i in (1..v.len()).rev() {
+        let j = rng.random_range(0..=i);
+        v.swap(i, j);
+    }
+}
+
+/// Zero mean, unit variance (PPO's per-minibatch advantage normalisation).
+fn normalise(v: &mut [f32]) {
+    let n = v.len() as f32;
+    let mean = v.iter().sum::<f32>() / n;
+    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / n;
+    let std = var.sqrt() + 1e-8;
+    for x in v {
+        *x = (*x - mean) / std;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::config::Algorithm;
+
+    #[test]
+    fn shuffle_is_a_seeded_permutation() {
+        let mut a: Vec<u32> = (0..50).collect();
+        let mut b = a.clone();
+        shuffle(&mut a, &mut quadseek_sim::rng_from_seed(1));
+        shuffle(&mut b, &mut quadseek_sim::rng_from_seed(1));
+        assert_eq!(a, b);
+        let mut sorted = a.clone();
+        sorted.sort();
+        assert_eq!(sorted, (0..50).collect::<Vec<_>>());
+        assert_ne!(a, sorted);
+    }
+
+    #[test]
+    fn the_candle_gradient_matches_finite_differences() {
+        let config = TrainConfig {
+            minibatches: 1,
+            epochs: 1,
+            ..TrainConfig::defaults(Algorithm::Ppo)
+        };
+        let mut rng = quadseek_sim::rng_from_seed(5);
+        let net = ActorCritic::new(&config, 4, 3, &mut rng).unwrap();
+        let mut rollout = Rollout::new(6, 2, 4);
+        for (i, v) in rollout.obs.iter_mut().enumerate() {
+            *v = ((i * 37 % 11) as f32 / 11.0) - 0.4;
+        }
+        for (i, a) in rollout.actions.iter_mut().enumerate() {
+            *a = (i % 3) as u32;
+        }
+        for (i, r) in rollout.rewards.iter_mut().enumerate() {
+            *r = (i as f32 * 0.7).sin();
+        }
+        rollout.log_probs.fill(-1.1);
+        rollout.compute_advantages(0.9, 0.95);
+        let rows: Vec<usize> = (0..12).collect();
+        let batch = Batch::gather(&rollout, &rows).unwrap();
+
+        let (loss, _) = Ppo::loss(&net, &batch, &config).unwrap();
+        let grads = loss.backward().unwrap();
+        let loss_at = |net: &ActorCritic| -> f64 {
+            f64::from(
+                Ppo::loss(net, &batch, &config)
+                    .unwrap()
+                    .0
+                    .to_scalar::<f32>()
+                    .unwrap(),
+            )
+        };
+        let mut checked = 0;
+        for var in net.actor.vars().iter().chain(net.critic.vars().iter()) {
+            let grad = grads
+                .get(var)
+                .unwrap()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap();
+            let base = var
+                .as_tensor()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap();
+            for k in [0, base.len() / 2, base.len() - 1] {
+                let eps = 1e-2f32;
+                let perturb = |delta: f32| {
+                    let mut w = base.clone();
+                    w[k] += delta;
+                    var.set(&candle_core::Tensor::from_vec(w, var.shape(), var.device()).unwrap())
+                        .unwrap();
+                    let l = loss_at(&net);
+                    var.set(
+                        &candle_core::Tensor::from_vec(base.clone(), var.shape(), var.device())
+                            .unwrap(),
+                    )
+                    .unwrap();
+                    l
+                };
+                let numeric = (perturb(eps) - perturb(-eps)) / (2.0 * f64::from(eps));
+                let analytic = f64::from(grad[k]);
+                assert!(
+                    (numeric - analytic).abs() <= 2e-3 + 0.05 * analytic.abs(),
+                    "d loss / d w[{k}]: finite differences {numeric}, candle {analytic}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 24);
+    }
+
+    /// The memory test: a cue shown only on an episode's first step says which of two
+    /// actions pays on its last, and the steps between show nothing. A feedforward policy
+    /// sees the same observation at the decision whatever the cue was, so no more than
+    /// half its greedy episodes can succeed; a GRU agent learns to carry the cue.
+    fn cue_task_success(recurrent: Option<crate::agent::Recurrent>) -> f64 {
+        use crate::agent::Policy;
+        use crate::agent::policy::{OutputKind, sample_log_probs};
+        use candle_core::D;
+        use candle_nn::ops::log_softmax;
+        const LENGTH: usize = 4;
+        let observe = |cue: usize, t: usize| -> [f32; 3] {
+            match t {
+                0 => [(cue == 0) as u8 as f32, (cue == 1) as u8 as f32, 0.0],
+                t if t == LENGTH - 1 => [0.0, 0.0, 1.0],
+                _ => [0.0; 3],
+            }
+        };
+        let config = TrainConfig {
+            envs: 16,
+            rollout_steps: 16,
+            hidden: vec![16],
+            recurrent,
+            learning_rate: 3e-3,
+            gamma: 0.99,
+            reward_scale: 1.0,
+            ..TrainConfig::defaults(Algorithm::Ppo)
+        };
+        let mut rng = quadseek_sim::rng_from_seed(21);
+        let mut net = ActorCritic::new(&config, 3, 2, &mut rng).unwrap();
+        let (envs, steps) = (config.envs, config.rollout_steps);
+        let units = recurrent.map_or(0, |r| r.units());
+        let mut rollout = Rollout::new(steps, envs, 3).with_memory(units);
+        let mut hidden = vec![0.0; envs * units];
+        let mut cues: Vec<usize> = (0..envs).map(|_| rng.random_range(0..2)).collect();
+        for _ in 0..300 {
+            rollout.initial_hidden.copy_from_slice(&hidden);
+            for t in 0..=steps {
+                let phase = t % LENGTH;
+                for (i, &cue) in cues.iter().enumerate() {
+                    let row = (t * envs + i) * 3;
+                    rollout.obs[row..row + 3].copy_from_slice(&observe(cue, phase));
+                }
+                let x = Tensor::from_slice(rollout.obs_at(t), (envs, 3), &Device::Cpu).unwrap();
+                let features = net.features(x, &hidden).unwrap();
+                let values = net
+                    .critic
+                    .forward(&features)
+                    .unwrap()
+                    .flatten_all()
+                    .unwrap();
+                let values = values.to_vec1::<f32>().unwrap();
+                rollout.values[t * envs..(t + 1) * envs].copy_from_slice(&values);
+                if t == steps {
+                    break;
+                }
+                if units > 0 {
+                    hidden = features.flatten_all().unwrap().to_vec1().unwrap();
+                }
+                let logits = net.actor.forward(&features).unwrap();
+                let log_probs = log_softmax(&logits, D::Minus1)
+                    .unwrap()
+                    .to_vec2::<f32>()
+                    .unwrap();
+                for (i, row) in log_probs.iter().enumerate() {
+                    let k = t * envs + i;
+                    let action = sample_log_probs(row, &mut rng);
+                    let done = phase == LENGTH - 1;
+                    rollout.actions[k] = action;
+                    rollout.log_probs[k] = row[action as usize];
+                    rollout.dones[k] = done;
+                    rollout.rewards[k] = if done && action as usize == cues[i] {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    if done {
+                        cues[i] = rng.random_range(0..2);
+                        hidden[i * units..(i + 1) * units].fill(0.0);
+                    }
+                }
+            }
+            rollout.compute_advantages(config.gamma, config.gae_lambda);
+            let losses = Ppo.learn(&mut net, &rollout, &config, &mut rng).unwrap();
+            assert!(!losses.non_finite);
+        }
+        // Greedy episodes of the plain policy, as evaluation flies them.
+        let mut policy = net.acting_net().policy(OutputKind::Logits, 0).unwrap();
+        let env = quadseek_sim::Env::new(
+            quadseek_sim::SimConfig::default(),
+            quadseek_sim::LevelSource::Generated,
+            0,
+        )
+        .unwrap();
+        let mut successes = 0;
+        for episode in 0..200 {
+            let cue = episode % 2;
+            policy.begin_episode(0, &env);
+            let mut action = [0];
+            for t in 0..LENGTH {
+                policy.act(
+                    &observe(cue, t),
+                    crate::agent::ActionMode::Greedy,
+                    &mut action,
+                );
+            }
+            successes += usize::from(action[0] as usize == cue);
+        }
+        successes as f64 / 200.0
+    }
+
+    #[test]
+    fn only_a_recurrent_agent_remembers_a_cue() {
+        let feedforward = cue_task_success(None);
+        assert!(feedforward <= 0.5, "feedforward: {feedforward}");
+        let gru = cue_task_success(Some(crate::agent::Recurrent::Gru { units: 16 }));
+        assert!(gru >= 0.95, "GRU: {gru}");
+    }
+}

@@ -1,0 +1,218 @@
+//! Flying levels in parallel, deterministically.
+//!
+//! Every episode is a job with its own environment and its own policy instance, seeded from
+//! the evaluation seed and the job's index; rayon collects the results in job order. So the
+//! numbers depend on the seed alone, never on the thread count or on scheduling.
+
+use rayon::prelude::*;
+
+use super::EvalError;
+use super::stats::EpisodeSummary;
+use super::trajectory::{Trajectory, TrajectoryStep};
+use crate::agent::{ActionMode, Policy};
+use quadseek_sim::{ConfigError, Env, Level, SimConfig, SimError, derive_seed};
+
+/// How to fly a set of levels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvalOptions {
+    pub mode: ActionMode,
+    /// Episodes per level, each from the level's own start.
+    pub episodes_per_level: u32,
+    /// Seeds sampled actions (greedy episodes do not use it).
+    pub seed: u64,
+    /// Worker threads; 0 means one per core.
+    pub threads: usize,
+    /// Record the first this many episodes (in job order) as trajectories.
+    pub save_trajectories: usize,
+    /// Discount of the reported discounted returns.
+    pub gamma: f32,
+}
+
+/// Bounds on an evaluation's loops (README, "Limits"): episodes per level, recorded
+/// trajectories, worker threads.
+pub const MAX_EPISODES_PER_LEVEL: u64 = 100_000;
+pub const MAX_TRAJECTORIES: usize = 100_000;
+pub const MAX_THREADS: usize = 1024;
+
+impl EvalOptions {
+    /// Checks the counts; the error names the option.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::count(
+            "episodes_per_level",
+            u64::from(self.episodes_per_level),
+            MAX_EPISODES_PER_LEVEL,
+        )?;
+        ConfigError::check(
+            self.save_trajectories <= MAX_TRAJECTORIES,
+            "save_trajectories",
+            || {
+                format!(
+                    "must be at most {MAX_TRAJECTORIES}, got {}",
+                    self.save_trajectories
+                )
+            },
+        )?;
+        ConfigError::check(self.threads <= MAX_THREADS, "threads", || {
+            format!("must be at most {MAX_THREADS}, got {}", self.threads)
+        })
+    }
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            mode: ActionMode::Greedy,
+            episodes_per_level: 1,
+            seed: 0,
+            threads: 0,
+            save_trajectories: 0,
+            gamma: 0.99,
+        }
+    }
+}
+
+/// The results of one level: one summary per episode, and the recorded trajectories.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LevelRun {
+    pub episodes: Vec<EpisodeSummary>,
+    pub trajectories: Vec<Trajectory>,
+}
+
+/// Flies every level of `levels` `options.episodes_per_level` times under `config` (its
+/// sensors, actions and reward; the world size comes from each level). `make_policy(seed)`
+/// builds the policy of one episode.
+pub fn fly_levels<P, F>(
+    config: &SimConfig,
+    levels: &[(String, &Level)],
+    options: &EvalOptions,
+    make_policy: F,
+) -> Result<Vec<LevelRun>, EvalError>
+where
+    P: Policy,
+    F: Fn(u64) -> P + Sync,
+{
+    let per_level = options.episodes_per_level.max(1) as usize;
+    let jobs = levels.len() * per_level;
+    let pool = thread_pool(options.threads)?;
+    let results: Vec<Result<(EpisodeSummary, Option<Trajectory>), EvalError>> =
+        pool.install(|| {
+            (0..jobs)
+                .into_par_iter()
+                .map(|job| {
+                    let (name, level) = &levels[job / per_level];
+                    let episode = job % per_level;
+                    let mut policy = make_policy(derive_seed(options.seed, job as u64));
+                    let record = (job < options.save_trajectories)
+                        .then(|| format!("{name} episode {episode}"));
+                    fly(config, level, &mut policy, options, record)
+                })
+                .collect()
+        });
+    let mut runs = vec![LevelRun::default(); levels.len()];
+    for (job, result) in results.into_iter().enumerate() {
+        let (summary, trajectory) = result?;
+        let run = &mut runs[job / per_level];
+        run.episodes.push(summary);
+        run.trajectories.extend(trajectory);
+    }
+    Ok(runs)
+}
+
+/// A pool of `threads` workers (one per core for 0). A local pool, because the binary
+/// keeps the global one at a single thread for candle.
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, EvalError> {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, usize::from)
+    } else {
+        threads
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| EvalError::Threads(e.to_string()))
+}
+
+/// One episode of `policy` on `level` from its start, recorded step by step.
+pub fn record_episode(
+    config: &SimConfig,
+    level: &Level,
+    policy: &mut dyn Policy,
+    mode: ActionMode,
+    name: String,
+) -> Result<Trajectory, EvalError> {
+    let options = EvalOptions {
+        mode,
+        ..EvalOptions::default()
+    };
+    let (_, trajectory) = fly(config, level, policy, &options, Some(name))?;
+    Ok(trajectory.expect("a named episode is recorded"))
+}
+
+/// One episode on `level` from its start; with `record`, its trajectory under that name.
+fn fly(
+    config: &SimConfig,
+    level: &Level,
+    policy: &mut dyn Policy,
+    options: &EvalOptions,
+    record: Option<String>,
+) -> Result<(EpisodeSummary, Option<Trajectory>), EvalError> {
+    let mut env = Env::from_level(config.clone(), level.clone())?;
+    if policy.observation_size() != env.observation_size() {
+        return Err(EvalError::Policy(format!(
+            "the policy takes {} observations, the environment gives {}",
+            policy.observation_size(),
+            env.observation_size()
+        )));
+    }
+    let mut steps = record.as_ref().map(|_| Vec::new());
+    let summary = fly_episode(
+        &mut env,
+        policy,
+        options.mode,
+        options.gamma,
+        steps.as_mut(),
+    )?;
+    let trajectory = record.zip(steps).map(|(name, steps)| Trajectory {
+        name,
+        level: level.clone(),
+        outcome: summary.outcome,
+        steps,
+    });
+    Ok((summary, trajectory))
+}
+
+/// The episode loop of every evaluation: flies `env` from where it stands until the episode
+/// ends, its discounted return by `gamma`. With `steps`, the pose now and after every step
+/// go there.
+pub(crate) fn fly_episode(
+    env: &mut Env,
+    policy: &mut dyn Policy,
+    mode: ActionMode,
+    gamma: f32,
+    mut steps: Option<&mut Vec<TrajectoryStep>>,
+) -> Result<EpisodeSummary, SimError> {
+    if let Some(steps) = steps.as_deref_mut() {
+        steps.push(TrajectoryStep::of(env, None, 0.0));
+    }
+    policy.begin_episode(0, env);
+    let mut action = [0u32];
+    let (mut discounted, mut discount) = (0.0f32, 1.0f32);
+    loop {
+        policy.act(env.observation(), mode, &mut action);
+        let step = env.step(action[0])?;
+        let (reward, info) = (step.reward, step.info);
+        discounted += discount * reward;
+        discount *= gamma;
+        if let Some(steps) = steps.as_deref_mut() {
+            steps.push(TrajectoryStep::of(env, Some(action[0]), reward));
+        }
+        if info.outcome.done() {
+            return Ok(EpisodeSummary {
+                outcome: info.outcome,
+                steps: info.episode_steps,
+                episode_return: info.episode_return,
+                discounted_return: discounted,
+            });
+        }
+    }
+}

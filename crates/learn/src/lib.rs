@@ -1,0 +1,23 @@
+//! Learning on the simulation: agents, curricula, evaluation and whole experiments.
+//!
+//! - [`agent`]: A2C, PPO and DQN on candle, the GRU core, checkpoints, metrics, the oracle.
+//! - [`eval`] and [`ued`], side by side on `agent`: success factors of a policy on the
+//!   seeded test grid and on level files, with their reports; curricula (the thesis's UED
+//!   method, DR, PAIRED, PLR⊥, ACCEL, SFL), which fly their levels with `eval`'s runner.
+//!   [`plot`] draws the figures (learning curves, heatmaps, box plots) for both.
+//! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
+//!
+//! Shared by these: [`fsutil`] (JSON files, copying a run's files), [`run_dir`] (claiming
+//! the folder a run writes: one writer, nothing overwritten unless asked), [`interrupt`]
+//! (Ctrl-C as a request to checkpoint and stop) and [`csvlog`] (per-step CSV logs, written
+//! and read back by column name).
+
+pub mod agent;
+pub mod csvlog;
+pub mod eval;
+pub mod experiment;
+pub mod fsutil;
+pub mod interrupt;
+pub mod plot;
+pub mod run_dir;
+pub mod ued;

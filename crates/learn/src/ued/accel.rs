@@ -1,0 +1,400 @@
+//! ACCEL (Parker-Holder et al. 2022, "Evolving Curricula with Regret-Based Environment
+//! Design"): PLR⊥ whose replayed levels are then edited, and the edits scored (without
+//! learning) and offered to the buffer, so difficulty grows from levels at the frontier.
+//!
+//! An edit is one of: move, add or remove an obstacle, move the target, move the start,
+//! resize the world; and where the ranges hold structured families, add, remove, move,
+//! lengthen (or shorten) or turn by 90° a wall segment. `num_edits` = 5 follows JaxUED's
+//! maze example. An edited level must still be a valid level; an edit that breaks it is
+//! redrawn.
+
+use std::path::Path;
+
+use anyhow::Result;
+use rand::RngExt;
+
+use super::params::{ParamRanges, uniform};
+use super::plr::{ExploratoryUpdates, Plr, PlrParams};
+use super::submission::{BufferView, Submission};
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step};
+use crate::fsutil::{read_json, write_json};
+use quadseek_sim::level::{Family, Obstacle, Structure, build_walls};
+use quadseek_sim::{Level, SimConfig, SimRng};
+
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AccelParams {
+    pub num_edits: u32,
+}
+
+impl Default for AccelParams {
+    fn default() -> Self {
+        AccelParams { num_edits: 5 }
+    }
+}
+
+/// Tries per edit before it is skipped.
+const EDIT_TRIES: u32 = 20;
+
+pub struct Accel {
+    plr: Plr,
+    params: AccelParams,
+    ranges: ParamRanges,
+    object_size: f32,
+    /// Levels replayed last iteration, to edit in this one.
+    to_edit: Vec<Level>,
+}
+
+const STATE_FILE: &str = "accel.json";
+
+impl Accel {
+    pub fn new(
+        plr: PlrParams,
+        params: AccelParams,
+        ranges: ParamRanges,
+        base: SimConfig,
+        envs: usize,
+    ) -> Accel {
+        Accel {
+            object_size: base.object_size(),
+            plr: Plr::new(plr, ranges, base, envs),
+            params,
+            ranges,
+            to_edit: Vec::new(),
+        }
+    }
+}
+
+/// `level` with `edits` random edits, each kept only if the level stays valid.
+pub fn edit_level(
+    level: &Level,
+    edits: u32,
+    ranges: &ParamRanges,
+    object_size: f32,
+    rng: &mut SimRng,
+) -> Level {
+    let mut out = level.clone();
+    for _ in 0..edits {
+        for _ in 0..EDIT_TRIES {
+            let mut candidate = out.clone();
+            apply_edit(&mut candidate, ranges, object_size, rng);
+            if candidate.validate(object_size).is_ok() {
+                out = candidate;
+                break;
+            }
+        }
+    }
+    out
+}
+
+fn random_point(level: &Level, object_size: f32, rng: &mut SimRng) -> (f32, f32) {
+    let h = object_size / 2.0;
+    (
+        uniform(rng, h, level.width - h),
+        uniform(rng, h, level.height - h),
+    )
+}
+
+/// A random wall segment of `level`, if it has one.
+fn pick_wall(level: &Level, rng: &mut SimRng) -> Option<usize> {
+    let walls: Vec<usize> = (0..level.obstacles.len())
+        .filter(|&i| level.obstacles[i].is_wall())
+        .collect();
+    (!walls.is_empty()).then(|| walls[rng.random_range(0..walls.len())])
+}
+
+fn apply_edit(level: &mut Level, ranges: &ParamRanges, object_size: f32, rng: &mut SimRng) {
+    // The wall edits only where walls are asked for, so that squares-only runs draw as
+    // they always did.
+    let structured = ranges.families.list() != [Family::Squares];
+    let kinds: u8 = if structured { 11 } else { 6 };
+    match rng.random_range(0..kinds) {
+        0 if !level.obstacles.is_empty() => {
+            let i = rng.random_range(0..level.obstacles.len());
+            let (x, y) = random_point(level, object_size, rng);
+            (level.obstacles[i].x, level.obstacles[i].y) = (x, y);
+        }
+        1 if level.obstacles.len()
+            < ranges.max_obstacles(level.width, level.height, object_size) =>
+        {
+            let (x, y) = random_point(level, object_size, rng);
+            level.obstacles.push(Obstacle {
+                x,
+                y,
+                w: object_size,
+                h: object_size,
+            });
+        }
+        2 if !level.obstacles.is_empty() => {
+            let i = rng.random_range(0..level.obstacles.len());
+            level.obstacles.swap_remove(i);
+        }
+        3 => (level.target.x, level.target.y) = random_point(level, object_size, rng),
+        4 => {
+            (level.drone.x, level.drone.y) = random_point(level, object_size, rng);
+            level.drone.angle_deg = uniform(rng, 0.0, 360.0);
+        }
+        5 => {
+            // Resize by up to ±10 % within the ranges; what falls outside is dropped by
+            // validation and the edit redrawn.
+            let f = uniform(rng, 0.9, 1.1);
+            level.width = (level.width * f).clamp(ranges.min_width, ranges.max_width);
+            level.height = (level.height * f).clamp(
+                ranges.min_width * ranges.min_aspect,
+                ranges.max_width * ranges.max_aspect,
+            );
+        }
+        6 => {
+            let r = &ranges.structure;
+            let segment = Structure {
+                family: Family::Walls,
+                walls: 1,
+                wall_length: uniform(rng, r.min_wall_length, r.max_wall_length),
+                ..Structure::default()
+            };
+            let walls = build_walls(level.width, level.height, &segment, rng);
+            level.obstacles.extend(walls);
+        }
+        7 => {
+            if let Some(i) = pick_wall(level, rng) {
+                level.obstacles.swap_remove(i);
+            }
+        }
+        8 => {
+            if let Some(i) = pick_wall(level, rng) {
+                let (x, y) = random_point(level, object_size, rng);
+                (level.obstacles[i].x, level.obstacles[i].y) = (x, y);
+            }
+        }
+        9 => {
+            if let Some(i) = pick_wall(level, rng) {
+                let o = &mut level.obstacles[i];
+                let f = uniform(rng, 0.7, 1.4);
+                if o.w > o.h {
+                    o.w *= f;
+                } else {
+                    o.h *= f;
+                }
+            }
+        }
+        10 => {
+            if let Some(i) = pick_wall(level, rng) {
+                let o = &mut level.obstacles[i];
+                (o.w, o.h) = (o.h, o.w);
+            }
+        }
+        _ => {}
+    }
+}
+
+impl LevelGenerator for Accel {
+    fn method(&self) -> Method {
+        Method::Accel
+    }
+
+    fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
+        if self.to_edit.is_empty() {
+            return self.plr.propose_plr(rng);
+        }
+        let levels = std::mem::take(&mut self.to_edit)
+            .iter()
+            .map(|l| {
+                edit_level(
+                    l,
+                    self.params.num_edits,
+                    &self.ranges,
+                    self.object_size,
+                    rng,
+                )
+            })
+            .collect();
+        Ok(Step::Rollout {
+            levels,
+            learn: self.plr.params().exploratory_updates == ExploratoryUpdates::All,
+        })
+    }
+
+    fn observe(&mut self, step: &Step, feedback: &Feedback, _rng: &mut SimRng) -> Result<()> {
+        if self.plr.has_pending() {
+            let replayed = self.plr.observe_plr(step, feedback);
+            if !replayed.is_empty() {
+                self.to_edit = step.levels().to_vec();
+            }
+        } else {
+            // Edits were proposed here, not by PLR: score them into the buffer.
+            self.plr.admit(step.levels(), &feedback.protagonist);
+        }
+        Ok(())
+    }
+
+    fn stats(&self) -> GeneratorStats {
+        self.plr.stats()
+    }
+
+    fn submit(&mut self, submission: Submission) -> Result<()> {
+        self.plr.submit(submission)
+    }
+
+    fn buffer_view(&self, top: usize) -> Option<BufferView> {
+        Some(self.plr.view(Method::Accel, top))
+    }
+
+    fn save(&self, dir: &Path) -> Result<()> {
+        self.plr.save_state(dir)?;
+        write_json(&dir.join(STATE_FILE), &self.to_edit)
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<()> {
+        self.plr.load_state(dir)?;
+        self.to_edit = read_json(&dir.join(STATE_FILE))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ued::LevelScore;
+
+    #[test]
+    fn a_submitted_level_goes_into_the_replay_buffer_and_is_not_edited() {
+        let base = SimConfig::default();
+        let mut accel = Accel::new(
+            PlrParams::default(),
+            AccelParams::default(),
+            ParamRanges::default(),
+            base.clone(),
+            8,
+        );
+        let mut rng = quadseek_sim::rng_from_seed(3);
+        let level = quadseek_sim::level::generate(&base, 5).unwrap();
+        accel
+            .submit(Submission {
+                name: "mine".into(),
+                level: level.clone(),
+            })
+            .unwrap();
+        let step = accel.propose(&mut rng).unwrap();
+        assert_eq!(step.levels(), std::slice::from_ref(&level));
+        let feedback = Feedback {
+            protagonist: vec![crate::ued::score::outcomes(1, 1)],
+            ..Feedback::default()
+        };
+        accel.observe(&step, &feedback, &mut rng).unwrap();
+        let view = accel.buffer_view(8).unwrap();
+        assert_eq!(view.method, Method::Accel);
+        assert_eq!(view.top[0].level, level);
+        assert!(view.verdicts[0].1, "held");
+        assert!(
+            accel.to_edit.is_empty(),
+            "scored, not replayed: nothing to edit"
+        );
+    }
+
+    #[test]
+    fn edits_keep_levels_valid_and_change_them() {
+        let base = SimConfig::default();
+        let ranges = ParamRanges::default();
+        let mut rng = quadseek_sim::rng_from_seed(3);
+        let level = quadseek_sim::level::generate(&base, 5).unwrap();
+        let mut changed = 0;
+        for _ in 0..50 {
+            let edited = edit_level(&level, 5, &ranges, base.object_size(), &mut rng);
+            assert!(edited.validate(base.object_size()).is_ok());
+            assert!(edited.width >= ranges.min_width && edited.width <= ranges.max_width);
+            changed += usize::from(edited != level);
+        }
+        assert!(
+            changed >= 45,
+            "only {changed} of 50 edits changed the level"
+        );
+    }
+
+    #[test]
+    fn structured_ranges_edit_walls_too() {
+        let base = SimConfig::default();
+        let ranges = ParamRanges {
+            families: "walls".parse().unwrap(),
+            ..ParamRanges::default()
+        };
+        let mut rng = quadseek_sim::rng_from_seed(3);
+        let walls = |l: &Level| -> Vec<Obstacle> {
+            l.obstacles
+                .iter()
+                .copied()
+                .filter(Obstacle::is_wall)
+                .collect()
+        };
+        let structure = Structure {
+            family: Family::Walls,
+            ..Structure::default()
+        };
+        let level =
+            quadseek_sim::level::generate_structured(base.generator(), &structure, 5).unwrap();
+        let (mut grown, mut shrunk, mut reshaped) = (0, 0, 0);
+        for _ in 0..100 {
+            let edited = edit_level(&level, 1, &ranges, base.object_size(), &mut rng);
+            assert!(edited.validate(base.object_size()).is_ok());
+            let (before, after) = (walls(&level), walls(&edited));
+            grown += usize::from(after.len() > before.len());
+            shrunk += usize::from(after.len() < before.len());
+            reshaped += usize::from(
+                after.len() == before.len()
+                    && after
+                        .iter()
+                        .zip(&before)
+                        .any(|(a, b)| (a.w, a.h) != (b.w, b.h)),
+            );
+        }
+        assert!(
+            grown > 0 && shrunk > 0 && reshaped > 0,
+            "{grown} {shrunk} {reshaped}"
+        );
+    }
+
+    /// ACCEL's cycle is fresh → replay → edit → replay → edit; PLR⊥ learns from the
+    /// replays only, `fresh` also from the first step, `all` from every step.
+    #[test]
+    fn which_steps_learn() {
+        for exploratory in [
+            ExploratoryUpdates::None,
+            ExploratoryUpdates::Fresh,
+            ExploratoryUpdates::All,
+        ] {
+            let plr = PlrParams {
+                replay_prob: 1.0,
+                min_fill: 0.0,
+                envs_per_level: 2,
+                exploratory_updates: exploratory,
+                ..PlrParams::default()
+            };
+            let base = SimConfig::default();
+            let ranges = ParamRanges::default();
+            let mut accel = Accel::new(plr, AccelParams::default(), ranges, base, 4);
+            let mut rng = quadseek_sim::rng_from_seed(4);
+            let mut half = LevelScore::default();
+            half.add_episode(true, 10.0);
+            half.add_episode(false, -5.0);
+            let mut learned = Vec::new();
+            for _ in 0..5 {
+                let step = accel.propose(&mut rng).unwrap();
+                let Step::Rollout { levels, learn } = &step else {
+                    panic!("ACCEL proposes rollouts")
+                };
+                learned.push(*learn);
+                let feedback = Feedback {
+                    protagonist: vec![half; levels.len()],
+                    antagonist: Vec::new(),
+                    regret: Vec::new(),
+                };
+                accel.observe(&step, &feedback, &mut rng).unwrap();
+            }
+            let fresh = exploratory != ExploratoryUpdates::None;
+            let edits = exploratory == ExploratoryUpdates::All;
+            assert_eq!(
+                learned,
+                [fresh, true, edits, true, edits],
+                "{exploratory:?}"
+            );
+        }
+    }
+}

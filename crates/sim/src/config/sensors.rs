@@ -1,0 +1,380 @@
+//! What the drone senses (thesis 3.2.3): the lidar, the target sensor, and the observation
+//! the agent reads, with its layout written down once.
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use super::choice::{Choice, named_choice};
+
+/// Positions the stuck test and the spread reading look back over. At the 2 px/step
+/// minimum speed, 32 steps of straight flight in any direction spread more than
+/// [`STUCK_RADIUS`], so only hovering, circling and dithering are penalised. A multiple of
+/// 8 so the sums over it vectorise.
+pub const STUCK_WINDOW: usize = 32;
+/// Mean absolute deviation (px) under which the drone counts as stuck (eq. 4.3).
+pub const STUCK_RADIUS: f32 = 7.0;
+/// What the `lidar_stuck` observation divides the spread by, so that stuck reads under 0.5.
+pub const SPREAD_SCALE: f32 = 2.0 * STUCK_RADIUS;
+
+/// What a lidar reading measures along its ray.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LidarMode {
+    /// The thesis's lidar: the distance from the drone's centre to the first obstacle or
+    /// wall.
+    Ray,
+    /// How far the drone can fly along the ray before its box touches an obstacle or a
+    /// wall, plus half its side, so that an obstacle dead ahead of an axis-aligned drone
+    /// reads the same as [`LidarMode::Ray`] (and the reward's laser term keeps its scale).
+    ///
+    /// Why: collisions are axis-aligned boxes (thesis 3.2.1), so the drone's box does not
+    /// turn with its heading, but its rays do. Flying diagonally, a corner of the box
+    /// reaches up to 6.6 px further out than a centre ray suggests, and almost every crash
+    /// of trained `Ray` agents was such a corner clipping an obstacle beside or just
+    /// behind the drone while the ray towards it still read 20–30 px. The swept reading is
+    /// the free flight distance itself. Agents trained with it crash about half as often
+    /// (BENCHMARKS.md, "The swept lidar").
+    #[default]
+    Swept,
+}
+
+impl Choice for LidarMode {
+    const ALL: &'static [Self] = &[LidarMode::Swept, LidarMode::Ray];
+    const WHAT: &'static str = "lidar mode";
+
+    fn name(self) -> &'static str {
+        match self {
+            LidarMode::Ray => "ray",
+            LidarMode::Swept => "swept",
+        }
+    }
+}
+named_choice!(LidarMode);
+
+/// What the agent observes (thesis 3.2.3, "agent state type").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StateType {
+    /// The thesis's state: `rays` normalised lidar readings, normalised speed, forward and
+    /// lateral target distance (12 floats with 9 rays).
+    Lidar,
+    /// The thesis's state plus one float: how far the drone has wandered over the stuck
+    /// test's window (the larger mean absolute deviation of its last [`STUCK_WINDOW`]
+    /// positions ÷ [`SPREAD_SCALE`], at most 1; 1 until the window fills; under 0.5 the
+    /// stuck penalty fires).
+    ///
+    /// Why: the thesis's reward depends on the position history (eq. 4.3), which its 12
+    /// floats do not carry. A memoryless policy cannot tell it is dithering, and greedy
+    /// action selection (eq. 4.5) then loops forever: rotate left, rotate right, or
+    /// "accelerate" at full speed, which changes nothing. Those loops were 48 of the 54
+    /// greedy failures of a careful agent (γ 0.998); with this float they vanish
+    /// (BENCHMARKS.md).
+    LidarStuck,
+    /// [`StateType::LidarStuck`] with the unit direction to the target in the drone's
+    /// frame (forward and lateral ÷ distance) before the spread: 15 floats with 9 rays.
+    ///
+    /// Why: the target sensor's readings shrink with the distance (÷ `target_range`), so
+    /// 50 px beside the target a policy reads about 0.1 and may orbit it greedily without
+    /// closing in; the outlier seeds of UED runs time out that way (BENCHMARKS.md). The
+    /// direction does not shrink.
+    LidarBearing,
+    /// Absolute pose: x/width, y/height, cos and sin of the heading, normalised speed,
+    /// target x/width, target y/height.
+    Position,
+}
+
+impl Choice for StateType {
+    const ALL: &'static [Self] = &[
+        StateType::LidarStuck,
+        StateType::LidarBearing,
+        StateType::Lidar,
+        StateType::Position,
+    ];
+    const WHAT: &'static str = "state";
+
+    fn name(self) -> &'static str {
+        match self {
+            StateType::Lidar => "lidar",
+            StateType::LidarStuck => "lidar_stuck",
+            StateType::LidarBearing => "lidar_bearing",
+            StateType::Position => "position",
+        }
+    }
+}
+named_choice!(StateType);
+
+/// A run of consecutive observation entries; an observation is the blocks of its state
+/// type in order ([`StateType::blocks`]), and the env writes them in that order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObservationBlock {
+    /// One reading per lidar ray, a fraction of the range.
+    Rays,
+    /// The speed, a fraction of the maximum.
+    Speed,
+    /// Forward and lateral distance to the target ÷ the target sensor's range.
+    Target,
+    /// The unit direction to the target, forward and lateral.
+    Bearing,
+    /// The spread of the recent positions ÷ [`SPREAD_SCALE`].
+    Spread,
+    /// x/width, y/height, cos and sin of the heading, speed, target x/width and y/height.
+    Pose,
+}
+
+impl ObservationBlock {
+    /// Each entry's name and least and greatest value.
+    fn entries(self, rays: usize) -> Vec<(String, (f32, f32))> {
+        const UNIT: (f32, f32) = (0.0, 1.0);
+        const SIGNED: (f32, f32) = (-1.0, 1.0);
+        let named = |entries: &[(&str, (f32, f32))]| {
+            entries
+                .iter()
+                .map(|&(name, bounds)| (name.to_owned(), bounds))
+                .collect()
+        };
+        match self {
+            ObservationBlock::Rays => (0..rays).map(|i| (format!("ray {i}"), UNIT)).collect(),
+            ObservationBlock::Speed => named(&[("speed", UNIT)]),
+            ObservationBlock::Target => named(&[("target fwd", SIGNED), ("target lat", SIGNED)]),
+            ObservationBlock::Bearing => named(&[("bearing fwd", SIGNED), ("bearing lat", SIGNED)]),
+            ObservationBlock::Spread => named(&[("spread", UNIT)]),
+            ObservationBlock::Pose => named(&[
+                ("x", UNIT),
+                ("y", UNIT),
+                ("cos", SIGNED),
+                ("sin", SIGNED),
+                ("speed", UNIT),
+                ("target x", UNIT),
+                ("target y", UNIT),
+            ]),
+        }
+    }
+}
+
+impl StateType {
+    /// The observation's blocks, in the order the env writes them.
+    pub fn blocks(self) -> &'static [ObservationBlock] {
+        use ObservationBlock::*;
+        match self {
+            StateType::Lidar => &[Rays, Speed, Target],
+            StateType::LidarStuck => &[Rays, Speed, Target, Spread],
+            StateType::LidarBearing => &[Rays, Speed, Target, Bearing, Spread],
+            StateType::Position => &[Pose],
+        }
+    }
+
+    /// Whether the observation starts with the lidar's readings.
+    pub fn reads_lidar(self) -> bool {
+        self.blocks().contains(&ObservationBlock::Rays)
+    }
+}
+
+/// The sensors (thesis 3.2.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Lidar rays: odd spreads them over 180° in front, even over 360°.
+    pub rays: usize,
+    /// The thesis gives no value. 40 px (a little over one object) because the thesis
+    /// reward's laser term, 6 × (min reading − 1), reaches as far as the lidar does: at
+    /// 160 px it penalises nearly every step of env 2.2 and crashing early becomes the
+    /// cheaper way out. Trained agents: 0.73 / 0.79 / 0.90 success at 160 / 80 / 40 px
+    /// (BENCHMARKS.md).
+    pub lidar_range: f32,
+    /// What a reading measures: the free flight distance of the drone's box (default) or
+    /// the thesis's centre ray.
+    pub lidar_mode: LidarMode,
+    /// Beyond this distance the target sensor gives only the direction.
+    pub target_range: f32,
+    pub state: StateType,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        SensorConfig {
+            rays: 9,
+            lidar_range: 40.0,
+            lidar_mode: LidarMode::Swept,
+            target_range: 400.0,
+            state: StateType::LidarStuck,
+        }
+    }
+}
+
+impl SensorConfig {
+    /// Floats in one observation.
+    pub fn observation_size(&self) -> usize {
+        self.entries().len()
+    }
+
+    /// Names of the observation's entries, in the order the env writes them.
+    pub fn observation_names(&self) -> Vec<String> {
+        self.entries().into_iter().map(|(name, _)| name).collect()
+    }
+
+    /// The least and greatest value of each observation entry, in the order of
+    /// [`SensorConfig::observation_names`]: lidar readings, speed and spread are fractions
+    /// of their range; target readings and directions lie in [-1, 1] (the target sensor's
+    /// readings become a unit direction beyond its range).
+    pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        self.entries()
+            .into_iter()
+            .map(|(_, bounds)| bounds)
+            .collect()
+    }
+
+    fn entries(&self) -> Vec<(String, (f32, f32))> {
+        self.state
+            .blocks()
+            .iter()
+            .flat_map(|b| b.entries(self.rays))
+            .collect()
+    }
+
+    /// How far out of the drone's centre the lidar's readings start for a drone of side
+    /// `object_size`: half its side for swept readings (see [`LidarMode::Swept`]), 0 for
+    /// centre rays.
+    pub fn lidar_margin(&self, object_size: f32) -> f32 {
+        match self.lidar_mode {
+            LidarMode::Ray => 0.0,
+            LidarMode::Swept => object_size / 2.0,
+        }
+    }
+
+    /// What each observation float means, for a drone whose speed is normalised by
+    /// `max_speed`.
+    pub fn observation_layout(&self, max_speed: f32) -> ObservationLayout {
+        if self.state == StateType::Position {
+            return ObservationLayout::Position { max_speed };
+        }
+        ObservationLayout::Lidar {
+            lidar_mode: self.lidar_mode,
+            rays: self.rays,
+            lidar_range: self.lidar_range,
+            max_speed,
+            target_range: self.target_range,
+            bearing: self.state == StateType::LidarBearing,
+            spread: (self.state != StateType::Lidar).then_some((STUCK_WINDOW, SPREAD_SCALE)),
+        }
+    }
+}
+
+/// What each observation float means. Checkpoints store it so that a policy is never fed
+/// observations of another layout; it is written as a short stable name
+/// (`swept9x40:speed/5:target/400:spread32/14`), the one run folders have always held.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub enum ObservationLayout {
+    Lidar {
+        lidar_mode: LidarMode,
+        rays: usize,
+        lidar_range: f32,
+        max_speed: f32,
+        target_range: f32,
+        /// Whether the unit direction to the target follows the target readings.
+        bearing: bool,
+        /// The spread reading's window and scale, where the state has one.
+        spread: Option<(usize, f32)>,
+    },
+    Position {
+        max_speed: f32,
+    },
+}
+
+impl fmt::Display for ObservationLayout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ObservationLayout::Lidar {
+                lidar_mode,
+                rays,
+                lidar_range,
+                max_speed,
+                target_range,
+                bearing,
+                spread,
+            } => {
+                let kind = match lidar_mode {
+                    LidarMode::Ray => "lidar",
+                    LidarMode::Swept => "swept",
+                };
+                write!(
+                    f,
+                    "{kind}{rays}x{lidar_range}:speed/{max_speed}:target/{target_range}"
+                )?;
+                if bearing {
+                    f.write_str(":bearing")?;
+                }
+                if let Some((window, scale)) = spread {
+                    write!(f, ":spread{window}/{scale}")?;
+                }
+                Ok(())
+            }
+            ObservationLayout::Position { max_speed } => write!(f, "position:speed/{max_speed}"),
+        }
+    }
+}
+
+impl FromStr for ObservationLayout {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || format!("observation layout: `{s}` is not one this quadseek writes");
+        let number = |text: &str| text.parse::<f32>().map_err(|_| bad());
+        let mut parts = s.split(':');
+        let head = parts.next().ok_or_else(bad)?;
+        let speed = parts.next().and_then(|p| p.strip_prefix("speed/"));
+        let max_speed = number(speed.ok_or_else(bad)?)?;
+        if head == "position" {
+            return match parts.next() {
+                None => Ok(ObservationLayout::Position { max_speed }),
+                Some(_) => Err(bad()),
+            };
+        }
+        let (lidar_mode, lidar) = if let Some(rest) = head.strip_prefix("swept") {
+            (LidarMode::Swept, rest)
+        } else if let Some(rest) = head.strip_prefix("lidar") {
+            (LidarMode::Ray, rest)
+        } else {
+            return Err(bad());
+        };
+        let (rays, lidar_range) = lidar.split_once('x').ok_or_else(bad)?;
+        let target = parts.next().and_then(|p| p.strip_prefix("target/"));
+        let mut layout = (false, None);
+        for part in parts {
+            if part == "bearing" && !layout.0 && layout.1.is_none() {
+                layout.0 = true;
+            } else if let Some(spread) = part.strip_prefix("spread")
+                && layout.1.is_none()
+            {
+                let (window, scale) = spread.split_once('/').ok_or_else(bad)?;
+                layout.1 = Some((window.parse().map_err(|_| bad())?, number(scale)?));
+            } else {
+                return Err(bad());
+            }
+        }
+        Ok(ObservationLayout::Lidar {
+            lidar_mode,
+            rays: rays.parse().map_err(|_| bad())?,
+            lidar_range: number(lidar_range)?,
+            max_speed,
+            target_range: number(target.ok_or_else(bad)?)?,
+            bearing: layout.0,
+            spread: layout.1,
+        })
+    }
+}
+
+impl TryFrom<String> for ObservationLayout {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
+impl From<ObservationLayout> for String {
+    fn from(layout: ObservationLayout) -> String {
+        layout.to_string()
+    }
+}

@@ -1,0 +1,199 @@
+//! How far the drone must fly to reach the target, going round obstacles: the geodesic
+//! distance, flooded once per level from the target over the occupancy [`Lattice`]. The
+//! `geodesic` reward's potential and the oracle's plan read it.
+//!
+//! The flood is Dijkstra's over the eight neighbours of each node (a diagonal only where
+//! both nodes beside it are free, so it reaches exactly the nodes the feasibility check
+//! does), from every goal node at once, a diagonal costing 7/5 of a straight move.
+//! Between nodes the field is the shortest continuation through a nearby node,
+//! `D(n) + |p − n|`, so it is continuous and falls along every path to the target.
+
+use glam::Vec2;
+
+use super::Level;
+use super::feasible::{Feasibility, PITCH};
+use super::lattice::Lattice;
+
+/// The largest lattice flooded: a 4,000 px square world at [`PITCH`]. Larger worlds are
+/// flooded at a coarser pitch (a gap narrower than it may then read as closed).
+const MAX_FIELD_NODES: f64 = 1_000_000.0;
+/// The eight moves of the flood.
+const NEIGHBOURS: [(i32, i32); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+/// Nodes either side of a point's cell that [`DistanceField::distance`] looks through: a
+/// drone flying clear of every obstacle has a free node within two pitches.
+const LOOKUP_RADIUS: i32 = 2;
+
+pub struct DistanceField {
+    lattice: Lattice,
+    /// Px to the nearest goal node along the lattice; infinite where none is reachable.
+    distance: Vec<f32>,
+}
+
+impl std::fmt::Debug for DistanceField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DistanceField")
+            .field("pitch", &self.lattice.pitch)
+            .field("nodes", &self.distance.len())
+            .finish()
+    }
+}
+
+impl DistanceField {
+    /// Floods `level` for a drone and target of `params`' sizes.
+    pub fn new(level: &Level, params: &Feasibility) -> DistanceField {
+        let mut pitch = params.resolution.unwrap_or(PITCH);
+        let nodes = Lattice::node_count(level, params.drone_size, pitch);
+        if nodes > MAX_FIELD_NODES {
+            pitch *= (nodes / MAX_FIELD_NODES).sqrt().ceil() as f32;
+        }
+        let lattice = Lattice::new(level, params.drone_size, pitch);
+        let target = level.target_position();
+        // Dial's algorithm: with integer costs (a straight move 5, a diagonal 7, √2 to
+        // 1 %) the open set is a ring of 8 buckets, one per cost mod 8, and the flood is
+        // linear. A binary heap of float costs took 1.1 ms to flood env 2.2 (400×320,
+        // 6,600 nodes), 91 % of a geodesic `bench sim --envs 64` in release, where the
+        // simulator steps 1.5 M times a second otherwise.
+        const STRAIGHT: u32 = 5;
+        const DIAGONAL: u32 = 7;
+        const BUCKETS: usize = DIAGONAL as usize + 1;
+        let mut cost = vec![u32::MAX; lattice.len()];
+        let mut buckets: [Vec<u32>; BUCKETS] = Default::default();
+        for (index, c) in cost.iter_mut().enumerate() {
+            let node = lattice.node(index);
+            if lattice.free(node.0, node.1)
+                && lattice.is_goal(node, target, params.drone_size, params.target_size)
+            {
+                *c = 0;
+                buckets[0].push(index as u32);
+            }
+        }
+        let mut pending: usize = buckets[0].len();
+        let mut at = 0u32;
+        while pending > 0 {
+            let bucket = std::mem::take(&mut buckets[at as usize % BUCKETS]);
+            pending -= bucket.len();
+            for &index in &bucket {
+                // A node queued again at a lower cost left its stale entry behind.
+                if cost[index as usize] != at {
+                    continue;
+                }
+                let (i, j) = lattice.node(index as usize);
+                for (di, dj) in NEIGHBOURS {
+                    let (a, b) = (i + di, j + dj);
+                    let straight = di == 0 || dj == 0;
+                    if !lattice.free(a, b)
+                        || !(straight || (lattice.free(i + di, j) && lattice.free(i, j + dj)))
+                    {
+                        continue;
+                    }
+                    let next = lattice.index(a, b);
+                    let through = at + if straight { STRAIGHT } else { DIAGONAL };
+                    if through < cost[next] {
+                        cost[next] = through;
+                        buckets[through as usize % BUCKETS].push(next as u32);
+                        pending += 1;
+                    }
+                }
+            }
+            // Keep the bucket's allocation for the next round of costs.
+            let slot = &mut buckets[at as usize % BUCKETS];
+            if slot.is_empty() {
+                *slot = bucket;
+                slot.clear();
+            }
+            at += 1;
+        }
+        let unit = pitch / STRAIGHT as f32;
+        let distance = cost
+            .into_iter()
+            .map(|c| {
+                if c == u32::MAX {
+                    f32::INFINITY
+                } else {
+                    c as f32 * unit
+                }
+            })
+            .collect();
+        DistanceField { lattice, distance }
+    }
+
+    /// The lattice pitch the field was flooded at, in px.
+    pub fn pitch(&self) -> f32 {
+        self.lattice.pitch
+    }
+
+    /// Px the drone's centre at `p` must still fly to touch the target, or `None` where no
+    /// reachable node is near (inside an obstacle, or cut off from the target).
+    pub fn distance(&self, p: Vec2) -> Option<f32> {
+        let (ci, cj) = self.lattice.cell_of(p);
+        let mut best = f32::INFINITY;
+        for j in cj - LOOKUP_RADIUS + 1..=cj + LOOKUP_RADIUS {
+            for i in ci - LOOKUP_RADIUS + 1..=ci + LOOKUP_RADIUS {
+                if self.lattice.free(i, j) {
+                    let d = self.distance[self.lattice.index(i, j)];
+                    best = best.min(d + self.lattice.position((i, j)).distance(p));
+                }
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::level::walled_test_level;
+
+    fn level(obstacles: bool) -> Level {
+        let mut level = walled_test_level(60.0);
+        if !obstacles {
+            level.obstacles.clear();
+        }
+        level
+    }
+
+    #[test]
+    fn in_the_open_it_is_the_straight_distance_less_the_reach() {
+        let open = level(false);
+        let field = DistanceField::new(&open, &Feasibility::default());
+        let d = field.distance(open.drone_position()).unwrap();
+        // 300 px apart, success 32 px short of the centre; the lattice may add a pitch.
+        assert!((268.0..=272.0 + PITCH).contains(&d), "{d}");
+        assert_eq!(field.distance(open.target_position()), Some(0.0));
+    }
+
+    #[test]
+    fn a_wall_is_flown_round_and_a_closed_one_is_not_flown_at_all() {
+        let walled = level(true);
+        let field = DistanceField::new(&walled, &Feasibility::default());
+        let start = walled.drone_position();
+        let d = field.distance(start).unwrap();
+        // Over the wall's top (centres above y = 44) and down again: far longer than
+        // the 268 px of open flight.
+        assert!(d > 340.0, "{d}");
+        // Falls along the path the feasibility check finds.
+        let path = super::super::shortest_path(&walled, &Feasibility::default()).unwrap();
+        let along: Vec<f32> = path.iter().map(|&p| field.distance(p).unwrap()).collect();
+        assert!(along.windows(2).all(|w| w[1] <= w[0] + 1e-3), "{along:?}");
+        let closed = walled_test_level(0.0);
+        let field = DistanceField::new(&closed, &Feasibility::default());
+        assert_eq!(field.distance(closed.drone_position()), None);
+        assert!(field.distance(closed.target_position()).is_some());
+    }
+
+    #[test]
+    fn inside_an_obstacle_there_is_no_distance() {
+        let walled = level(true);
+        let field = DistanceField::new(&walled, &Feasibility::default());
+        assert_eq!(field.distance(Vec2::new(200.0, 250.0)), None);
+    }
+}

@@ -1,0 +1,422 @@
+//! A level is data: the world's size, the drone's start, the target and the obstacles.
+//!
+//! All coordinates are object centres in pixels, y pointing down; `angle_deg` 0 = +x and
+//! 90 = up on screen. The JSON form is exactly the struct's shape; `w`/`h` of an obstacle
+//! may be left out and default to the object size (32), so a hand-written level can hold
+//! walls and corridors. Generated levels ([`generate`]) and file levels reach the
+//! environment through the same [`Level::validate`] and install path.
+
+mod distance_field;
+mod feasible;
+mod generate;
+mod lattice;
+mod source;
+mod structure;
+
+use std::path::Path;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+pub use distance_field::DistanceField;
+pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, shortest_path};
+pub use generate::generate;
+pub(crate) use generate::generate_into;
+pub use source::LevelSource;
+pub use structure::{
+    Family, MAX_WALLS, Structure, WALL_THICKNESS, build_walls, generate_structured,
+};
+
+use super::bounds::{MAX_OBSTACLES, MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
+use super::config::DEFAULT_OBJECT_SIZE;
+use super::error::LevelError;
+use super::geometry::Aabb;
+
+/// The drone's starting pose.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DroneStart {
+    pub x: f32,
+    pub y: f32,
+    pub angle_deg: f32,
+}
+
+/// The target's centre.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    pub x: f32,
+    pub y: f32,
+}
+
+fn default_side() -> f32 {
+    DEFAULT_OBJECT_SIZE
+}
+
+/// An obstacle: centre and size.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    pub x: f32,
+    pub y: f32,
+    #[serde(default = "default_side")]
+    pub w: f32,
+    #[serde(default = "default_side")]
+    pub h: f32,
+}
+
+impl Obstacle {
+    /// Longer than wide: a wall segment ([`structure`]) rather than a square.
+    pub fn is_wall(&self) -> bool {
+        self.w != self.h
+    }
+
+    pub fn aabb(&self) -> Aabb {
+        Aabb::from_center(Vec2::new(self.x, self.y), Vec2::new(self.w, self.h))
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Level {
+    pub width: f32,
+    pub height: f32,
+    pub drone: DroneStart,
+    pub target: TargetSpec,
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+}
+
+/// Whether an obstacle has a positive finite size and lies inside `world`. NaN fails every
+/// comparison, so this also rejects non-finite numbers. Shared by [`Level::validate`] and
+/// the environment's world so the two can never disagree.
+pub(crate) fn obstacle_fits(o: &Obstacle, world: &Aabb) -> bool {
+    (o.w > 0.0) & (o.h > 0.0) & o.w.is_finite() & o.h.is_finite() & o.aabb().inside(world)
+}
+
+/// Why obstacle `i` failed validation.
+fn obstacle_error(i: usize, o: &Obstacle, world: &Aabb, drone: &Aabb) -> LevelError {
+    let field = |name: &str| format!("obstacles[{i}].{name}");
+    for (name, v) in [("x", o.x), ("y", o.y), ("w", o.w), ("h", o.h)] {
+        if !v.is_finite() {
+            return LevelError::new(field(name), format!("must be a finite number, got {v}"));
+        }
+    }
+    for (name, v) in [("w", o.w), ("h", o.h)] {
+        if v <= 0.0 {
+            return LevelError::new(field(name), format!("must be positive, got {v}"));
+        }
+    }
+    let at = format!("obstacles[{i}]");
+    if !o.aabb().inside(world) {
+        LevelError::new(
+            at,
+            format!("the obstacle at ({}, {}) sticks out of the world", o.x, o.y),
+        )
+    } else if o.aabb().overlaps(drone) {
+        LevelError::new(at, "overlaps the drone at spawn")
+    } else {
+        LevelError::new(at, "overlaps the target")
+    }
+}
+
+impl Level {
+    /// An empty `width`×`height` level with the drone and target at the given points.
+    pub fn empty(width: f32, height: f32, drone: DroneStart, target: TargetSpec) -> Level {
+        Level {
+            width,
+            height,
+            drone,
+            target,
+            obstacles: Vec::new(),
+        }
+    }
+
+    /// An empty `width`×`height` level for `object_size` objects: the drone at the left,
+    /// facing the target at the right, each a size and a half from its wall.
+    pub fn open(width: f32, height: f32, object_size: f32) -> Level {
+        let margin = object_size * 1.5;
+        Level::empty(
+            width,
+            height,
+            DroneStart {
+                x: margin,
+                y: height / 2.0,
+                angle_deg: 0.0,
+            },
+            TargetSpec {
+                x: width - margin,
+                y: height / 2.0,
+            },
+        )
+    }
+
+    pub fn world(&self) -> Aabb {
+        Aabb {
+            min: Vec2::ZERO,
+            max: Vec2::new(self.width, self.height),
+        }
+    }
+
+    pub fn drone_position(&self) -> Vec2 {
+        Vec2::new(self.drone.x, self.drone.y)
+    }
+
+    pub fn target_position(&self) -> Vec2 {
+        Vec2::new(self.target.x, self.target.y)
+    }
+
+    /// Fraction of the world's area covered by obstacles (overlaps counted twice).
+    pub fn density(&self) -> f32 {
+        let covered: f32 = self.obstacles.iter().map(|o| o.w * o.h).sum();
+        covered / (self.width * self.height)
+    }
+
+    /// Rejects what cannot be flown. `object_size` is the side of the drone and the target.
+    /// The error names the field: `width`, `drone.x`, `obstacles[3].w`, ...
+    pub fn validate(&self, object_size: f32) -> Result<(), LevelError> {
+        let [drone, target] = self.validate_frame(object_size)?;
+        let world = self.world();
+        match self.obstacles.iter().position(|o| {
+            !obstacle_fits(o, &world) || o.aabb().overlaps(&drone) || o.aabb().overlaps(&target)
+        }) {
+            None => Ok(()),
+            Some(i) => Err(obstacle_error(i, &self.obstacles[i], &world, &drone)),
+        }
+    }
+
+    /// The checks of [`Level::validate`] that do not look at obstacles; returns the drone's
+    /// and the target's boxes.
+    pub(crate) fn validate_frame(&self, object_size: f32) -> Result<[Aabb; 2], LevelError> {
+        // Field names are built only on error: validation runs at every reset.
+        let finite = |field: &dyn Fn() -> String, v: f32| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(LevelError::new(
+                    field(),
+                    format!("must be a finite number, got {v}"),
+                ))
+            }
+        };
+        if !(object_size >= MIN_OBJECT_SIZE && object_size.is_finite()) {
+            return Err(LevelError::new(
+                "object_size",
+                format!("must be a number of at least {MIN_OBJECT_SIZE} px, got {object_size}"),
+            ));
+        }
+        for (field, v) in [("width", self.width), ("height", self.height)] {
+            finite(&|| field.into(), v)?;
+            if v < object_size {
+                return Err(LevelError::new(
+                    field,
+                    format!("{v} is smaller than the object size {object_size}"),
+                ));
+            }
+            if v > MAX_WORLD_SIDE {
+                return Err(LevelError::new(
+                    field,
+                    format!("must be at most {MAX_WORLD_SIDE} px, got {v}"),
+                ));
+            }
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(LevelError::new(
+                "obstacles",
+                format!(
+                    "holds {} obstacles, at most {MAX_OBSTACLES} are allowed",
+                    self.obstacles.len()
+                ),
+            ));
+        }
+        let world = self.world();
+        finite(&|| "drone.x".into(), self.drone.x)?;
+        finite(&|| "drone.y".into(), self.drone.y)?;
+        finite(&|| "drone.angle_deg".into(), self.drone.angle_deg)?;
+        let drone = Aabb::square(self.drone_position(), object_size);
+        if !drone.inside(&world) {
+            return Err(LevelError::new(
+                "drone",
+                format!(
+                    "the drone at ({}, {}) does not fit inside the {}×{} world",
+                    self.drone.x, self.drone.y, self.width, self.height
+                ),
+            ));
+        }
+        finite(&|| "target.x".into(), self.target.x)?;
+        finite(&|| "target.y".into(), self.target.y)?;
+        let target = Aabb::square(self.target_position(), object_size);
+        if !target.inside(&world) {
+            return Err(LevelError::new(
+                "target",
+                format!(
+                    "the target at ({}, {}) does not fit inside the {}×{} world",
+                    self.target.x, self.target.y, self.width, self.height
+                ),
+            ));
+        }
+        if drone.overlaps(&target) {
+            return Err(LevelError::new("target", "overlaps the drone at spawn"));
+        }
+        Ok([drone, target])
+    }
+
+    /// Parses and validates a level from JSON text.
+    pub fn from_json(text: &str, object_size: f32) -> Result<Level, LevelError> {
+        let mut json = serde_json::Deserializer::from_str(text);
+        let level: Level = serde_path_to_error::deserialize(&mut json).map_err(|e| {
+            // The path names the field (`obstacles[2].x`); `.` means the document itself.
+            let field = e.path().to_string();
+            LevelError::new(
+                if field == "." { "json".into() } else { field },
+                e.into_inner().to_string(),
+            )
+        })?;
+        level.validate(object_size)?;
+        Ok(level)
+    }
+
+    /// Loads and validates a level file.
+    pub fn load(path: &Path, object_size: f32) -> Result<Level, LevelError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LevelError::new("file", format!("cannot read {}: {e}", path.display())))?;
+        Level::from_json(&text, object_size).map_err(|e| LevelError {
+            message: format!("{} (in {})", e.message, path.display()),
+            ..e
+        })
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a level always serialises")
+    }
+
+    /// Writes the level as JSON, atomically (a temp file renamed into place).
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        crate::atomic_write::write_atomic(path, format!("{}\n", self.to_json()).as_bytes())
+    }
+}
+
+/// An empty 250×200 level, the drone on the left facing the target on the right (a
+/// fixture of the workspace's tests).
+pub fn open_test_level() -> Level {
+    Level::empty(
+        250.0,
+        200.0,
+        DroneStart {
+            x: 40.0,
+            y: 100.0,
+            angle_deg: 0.0,
+        },
+        TargetSpec { x: 200.0, y: 100.0 },
+    )
+}
+
+/// A 400×320 level, the drone at the left and the target at the right, with a 16 px wall
+/// at x = 200 from the floor up to `top` (0 closes it; a fixture of the workspace's tests).
+pub fn walled_test_level(top: f32) -> Level {
+    Level {
+        width: 400.0,
+        height: 320.0,
+        drone: DroneStart {
+            x: 50.0,
+            y: 160.0,
+            angle_deg: 0.0,
+        },
+        target: TargetSpec { x: 350.0, y: 160.0 },
+        obstacles: vec![Obstacle {
+            x: 200.0,
+            y: (top + 320.0) / 2.0,
+            w: 16.0,
+            h: 320.0 - top,
+        }],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn level() -> Level {
+        Level {
+            width: 400.0,
+            height: 320.0,
+            drone: DroneStart {
+                x: 50.0,
+                y: 50.0,
+                angle_deg: 0.0,
+            },
+            target: TargetSpec { x: 350.0, y: 270.0 },
+            obstacles: vec![Obstacle {
+                x: 200.0,
+                y: 160.0,
+                w: 32.0,
+                h: 100.0,
+            }],
+        }
+    }
+
+    #[test]
+    fn obstacle_size_defaults_to_the_object_size() {
+        let text = r#"{"width": 250, "height": 200, "drone": {"x": 30, "y": 30, "angle_deg": 0},
+            "target": {"x": 200, "y": 150}, "obstacles": [{"x": 120, "y": 100}]}"#;
+        let level = Level::from_json(text, 32.0).unwrap();
+        assert_eq!((level.obstacles[0].w, level.obstacles[0].h), (32.0, 32.0));
+    }
+
+    #[test]
+    fn json_round_trips() {
+        let l = level();
+        assert_eq!(Level::from_json(&l.to_json(), 32.0).unwrap(), l);
+    }
+
+    #[test]
+    fn every_bad_case_names_its_field() {
+        type Case = (&'static str, Box<dyn Fn(&mut Level)>);
+        let cases: Vec<Case> = vec![
+            ("width", Box::new(|l| l.width = f32::NAN)),
+            ("height", Box::new(|l| l.height = 10.0)),
+            ("drone.x", Box::new(|l| l.drone.x = f32::INFINITY)),
+            ("drone", Box::new(|l| l.drone.x = 5.0)),
+            ("target", Box::new(|l| l.target.y = 1000.0)),
+            (
+                "target",
+                Box::new(|l| l.target = TargetSpec { x: 60.0, y: 60.0 }),
+            ),
+            ("obstacles[0].w", Box::new(|l| l.obstacles[0].w = -2.0)),
+            ("obstacles[0].h", Box::new(|l| l.obstacles[0].h = f32::NAN)),
+            ("obstacles[0]", Box::new(|l| l.obstacles[0].x = 399.0)),
+            (
+                "obstacles[0]",
+                Box::new(|l| {
+                    l.obstacles[0].x = 60.0;
+                    l.obstacles[0].y = 60.0;
+                }),
+            ),
+            (
+                "obstacles[1]",
+                Box::new(|l| {
+                    l.obstacles.push(Obstacle {
+                        x: 350.0,
+                        y: 250.0,
+                        w: 32.0,
+                        h: 32.0,
+                    })
+                }),
+            ),
+        ];
+        for (field, mutate) in cases {
+            let mut l = level();
+            mutate(&mut l);
+            let err = l.validate(32.0).unwrap_err();
+            assert_eq!(err.field, field, "{err}");
+        }
+    }
+
+    #[test]
+    fn malformed_json_is_an_error_naming_the_problem() {
+        let err = Level::from_json(r#"{"width": 10}"#, 32.0).unwrap_err();
+        assert!(err.message.contains("missing field"), "{err}");
+        let err = Level::from_json(r#"{"widht": 10}"#, 32.0).unwrap_err();
+        assert!(err.message.contains("unknown field"), "{err}");
+    }
+}

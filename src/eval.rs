@@ -1,0 +1,231 @@
+//! `quadseek eval`: a policy on the thesis grid or on level files, or a comparison of
+//! earlier evaluations.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
+
+use quadseek_learn::agent::ActionMode;
+use quadseek_learn::agent::checkpoint::read_config;
+use quadseek_learn::eval::report::{self, Results, Training};
+use quadseek_learn::eval::{
+    EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
+    evaluate_run,
+    levels::{family_grid, load_suite},
+    oracle_run,
+};
+use quadseek_learn::run_dir::Sharing;
+use quadseek_sim::level::Family;
+use quadseek_telemetry::Telemetry;
+
+use super::rerun_args::RerunArgs;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GridName {
+    /// The thesis's 3 sizes × 3 densities (section 5.1).
+    Thesis,
+}
+
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// A training run directory (its config.json and policy.safetensors), or `oracle`: the
+    /// privileged planner that sees the whole level, the ceiling of every learned policy
+    /// (a run folder named `oracle` is `./oracle`).
+    #[arg(long, value_name = "DIR", required_unless_present = "compare")]
+    pub policy: Option<PathBuf>,
+    /// The test grid to fly (the default when no --levels is given).
+    #[arg(long, value_enum, conflicts_with = "levels")]
+    pub grid: Option<GridName>,
+    /// A level JSON file, or a folder of them.
+    #[arg(long, value_name = "PATH")]
+    pub levels: Option<PathBuf>,
+    /// Feasible levels per grid cell.
+    #[arg(long, default_value_t = THESIS_LEVELS_PER_CELL)]
+    pub levels_per_cell: u32,
+    /// Episodes per level, each from the level's start.
+    #[arg(long, default_value_t = 1)]
+    pub episodes: u32,
+    /// greedy (the thesis's eq. 4.5) or sample.
+    #[arg(long, default_value = "greedy")]
+    pub mode: ActionMode,
+    /// Seed of sampled actions.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// What the grid's levels are made of: the thesis's squares, or a held-out family of
+    /// structured levels (walls, rooms, traps, maze) at the grid's nine sizes.
+    #[arg(long, default_value = "squares", conflicts_with = "levels")]
+    pub family: Family,
+    /// Seed of the grid's levels (the fixed thesis grid by default).
+    #[arg(long, default_value_t = THESIS_GRID_SEED)]
+    pub grid_seed: u64,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Record the first N episodes as trajectories in OUT/trajectories/.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub save_trajectories: usize,
+    /// Output folder (for --compare: default `compare`): missing or empty, unless --force.
+    #[arg(long, value_name = "OUT")]
+    pub out: Option<PathBuf>,
+    /// Replace what --out holds: the old contents are moved aside, and deleted once this
+    /// evaluation is written.
+    #[arg(long)]
+    pub force: bool,
+    /// Compare earlier evaluation folders instead.
+    #[arg(long, num_args = 2.., value_name = "OUT", conflicts_with_all = ["policy", "levels", "grid"])]
+    pub compare: Option<Vec<PathBuf>>,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
+}
+
+pub fn run(args: EvalArgs) -> Result<()> {
+    if let Some(inputs) = &args.compare {
+        let out = args.out.clone().unwrap_or_else(|| PathBuf::from("compare"));
+        let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
+        report::compare(inputs, &out)?;
+        claim.commit()?;
+        println!("wrote {}", out.join(report::SUMMARY_FILE).display());
+        return Ok(());
+    }
+    let dir = args
+        .policy
+        .clone()
+        .expect("clap requires --policy without --compare");
+    let Some(out) = args.out.clone() else {
+        bail!("--out is required: the folder for results.json, summary.md and the figures");
+    };
+    let options = EvalOptions {
+        mode: args.mode,
+        episodes_per_level: args.episodes,
+        seed: args.seed,
+        threads: args.threads,
+        save_trajectories: args.save_trajectories,
+        ..EvalOptions::default()
+    };
+    options.validate()?;
+    let policy = if dir.as_os_str() == PolicySource::ORACLE {
+        PolicySource::Oracle
+    } else {
+        PolicySource::Run(&dir)
+    };
+    // The levels are drawn for the policy's own object size.
+    let object_size = match policy {
+        PolicySource::Run(dir) => read_config(dir)?.sim.object_size(),
+        PolicySource::Oracle => oracle_run()?.sim.object_size(),
+    };
+    let grid;
+    let suite;
+    let levels = match &args.levels {
+        Some(path) => {
+            suite = load_suite(path, object_size)
+                .with_context(|| format!("cannot load the levels at {}", path.display()))?;
+            EvalLevels::Suite(&suite)
+        }
+        None => {
+            grid = family_grid(
+                args.family,
+                args.levels_per_cell,
+                object_size,
+                args.grid_seed,
+            )?;
+            EvalLevels::Grid {
+                cells: &grid,
+                grid_seed: args.grid_seed,
+                levels_per_cell: args.levels_per_cell,
+                family: args.family,
+            }
+        }
+    };
+    let eval = RunEval {
+        policy,
+        name: dir.display().to_string(),
+        levels,
+        options,
+        out: &out,
+    };
+    let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
+    let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;
+    let evaluated = evaluate_run(&eval, |run| Training::of_run(&dir, run))?;
+    let (scalars, mean) = success_factors(&evaluated.results);
+    if let Some(t) = &mut telemetry {
+        t.config(&serde_json::to_string_pretty(&evaluated.run)?)?;
+        for (path, value) in &scalars {
+            t.scalar(path, *value)?;
+        }
+        t.scalar("eval/mean_success_factor", mean)?;
+        let object_size = evaluated.run.sim.object_size();
+        log_figures(t, &out, &evaluated.trajectories, object_size)?;
+    }
+    match &evaluated.results {
+        Results::Suite(results) => {
+            for l in &results.levels {
+                println!(
+                    "{}: {}/{} ({:.0} steps)",
+                    l.file, l.successes, l.episodes, l.steps
+                );
+            }
+        }
+        Results::Grid(results) => {
+            for c in &results.cells {
+                println!(
+                    "env {}: {:.3} [{:.2}, {:.2}]",
+                    c.env, c.success_factor, c.ci95[0], c.ci95[1]
+                );
+            }
+        }
+    }
+    println!("mean_success_factor: {mean:.3}");
+    println!("wrote {}", out.join(report::RESULTS_FILE).display());
+    claim.commit()?;
+    Ok(())
+}
+
+/// Each level's or cell's success factor under its rerun path, and the mean.
+fn success_factors(results: &Results) -> (Vec<(String, f64)>, f64) {
+    match results {
+        Results::Suite(r) => (
+            r.levels
+                .iter()
+                .map(|l| (format!("eval/{}/success_factor", l.file), l.success_factor))
+                .collect(),
+            r.mean_success_factor,
+        ),
+        Results::Grid(r) => (
+            r.cells
+                .iter()
+                .map(|c| {
+                    (
+                        format!("eval/env_{}/success_factor", c.env),
+                        c.success_factor,
+                    )
+                })
+                .collect(),
+            r.mean_success_factor,
+        ),
+    }
+}
+
+/// The report's figures as images and each kept trajectory as an episode, the k-th at
+/// `eval_episode` = k.
+fn log_figures(
+    t: &mut Telemetry,
+    out: &Path,
+    trajectories: &[quadseek_learn::eval::Trajectory],
+    object_size: f32,
+) -> Result<()> {
+    for (name, file) in [
+        ("heatmap", report::HEATMAP_FILE),
+        ("boxplot", report::BOXPLOT_FILE),
+    ] {
+        let png = out.join(file);
+        if png.exists() {
+            t.image(name, &png)?;
+        }
+    }
+    for (k, trajectory) in trajectories.iter().enumerate() {
+        t.set_time("eval_episode", k as u64);
+        t.episode(trajectory, object_size)?;
+    }
+    t.finish()
+}
