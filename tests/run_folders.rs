@@ -418,3 +418,76 @@ fn ctrl_c_stops_a_curriculum_and_an_experiment_resumably() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(experiment.join("report.md").exists());
 }
+
+/// A CSV's rows as numbers by column, the wall-clock columns left out.
+fn metrics_rows(path: &Path) -> Vec<Vec<(String, String)>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines
+        .map(|line| {
+            header
+                .iter()
+                .zip(line.split(','))
+                .filter(|(name, _)| !["steps_per_s", "elapsed_s"].contains(name))
+                .map(|(name, value)| (name.to_string(), value.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+/// Copies the folder `from` (and its subfolders) to `to`.
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_tree(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), &target).unwrap();
+        }
+    }
+}
+
+#[test]
+fn run_folders_written_before_the_config_split_resume_as_they_did() {
+    let fixtures =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/written_before_the_split");
+    let dir = scratch("before-split");
+    // A grid run: its config is the flat form, its env snapshots hold each episode's cell.
+    copy_tree(&fixtures.join("a2c-grid"), &dir.join("a2c-grid"));
+    let out = dir.join("a2c-grid-resumed");
+    let o = quadseek(&[
+        "train",
+        "--resume",
+        dir.join("a2c-grid").to_str().unwrap(),
+        "--env-steps",
+        "90000",
+        "--eval-episodes",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        metrics_rows(&out.join("metrics.csv")),
+        metrics_rows(&fixtures.join("a2c-grid-resumed-to-90000.csv")),
+        "the same training as the binary that wrote the folder"
+    );
+    // A curriculum: ued.json and its protagonist's config in the flat form.
+    copy_tree(&fixtures.join("ued-dr"), &dir.join("ued-dr"));
+    let o = quadseek(&[
+        "ued",
+        "--resume",
+        dir.join("ued-dr").to_str().unwrap(),
+        "--env-steps",
+        "160000",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        metrics_rows(&dir.join("ued-dr/metrics.csv")),
+        metrics_rows(&fixtures.join("ued-dr-resumed-to-160000.csv")),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

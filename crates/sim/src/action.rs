@@ -6,8 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::Choice;
-use crate::config::choice::named_choice;
+use crate::config::choice::{Choice, named_choice};
 
 /// Signs of the four basic motions; each is -1, 0 or +1.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

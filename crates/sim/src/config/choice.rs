@@ -32,14 +32,14 @@ macro_rules! named_choice {
     ($ty:ty) => {
         impl std::fmt::Display for $ty {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str($crate::config::Choice::name(*self))
+                f.write_str($crate::config::choice::Choice::name(*self))
             }
         }
 
         impl std::str::FromStr for $ty {
             type Err = String;
             fn from_str(s: &str) -> Result<Self, Self::Err> {
-                <$ty as $crate::config::Choice>::parse_name(s)
+                <$ty as $crate::config::choice::Choice>::parse_name(s)
             }
         }
     };

@@ -5,9 +5,10 @@
 use serde::Deserialize;
 
 use super::{
-    ActionSet, GeneratorConfig, Kinematics, LidarMode, MotionConfig, Reward, RulesConfig,
-    SensorConfig, SimConfigDraft, Spawn, StateType,
+    GeneratorConfig, Kinematics, LidarMode, MotionConfig, Reward, RulesConfig, SensorConfig,
+    SimConfigDraft, Spawn, StateType,
 };
+use crate::action::ActionSet;
 
 /// The flat config; a field left out keeps its default, as it did.
 #[derive(Deserialize)]

@@ -12,6 +12,8 @@ pub(crate) mod choice;
 mod generator;
 mod legacy;
 mod motion;
+mod overrides;
+mod param_list;
 mod params;
 mod preset;
 mod rules;
@@ -20,7 +22,6 @@ mod sensors;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-pub use crate::action::ActionSet;
 use crate::bounds::MAX_STEPS;
 use crate::error::ConfigError;
 pub use choice::Choice;
@@ -28,7 +29,9 @@ pub use generator::{
     DEFAULT_OBJECT_SIZE, GeneratorConfig, LevelSize, Spawn, obstacle_count, obstacle_count_within,
 };
 pub use motion::{Dynamics, Kinematics, MotionConfig};
-pub use params::{Base, CountField, Kind, Lower, Overrides, PARAMS, Param, Section, Value, param};
+pub use overrides::{Base, Overrides};
+pub use param_list::{PARAMS, param};
+pub use params::{CountField, Kind, Lower, Param, Section, Value};
 pub use preset::EnvPreset;
 pub use rules::{Reward, RulesConfig};
 pub use sensors::{
@@ -452,6 +455,32 @@ mod tests {
         let split = serde_json::to_string(&c).unwrap();
         assert_eq!(SimConfig::from_json(&split).unwrap(), c);
         assert!(SimConfig::from_json(r#"{"widht": 3.0}"#).is_err());
+    }
+
+    #[test]
+    fn the_readmes_config_file_reads() {
+        let text = r#"
+[generator]
+width = 400.0
+height = 320.0
+obstacles = 8
+object_size = 32.0
+spawn = { fixed = { x = 40.0, y = 40.0, angle_deg = 0.0 } }
+[sensors]
+rays = 9
+lidar_range = 40.0
+state = "lidar_stuck"
+[rules]
+reward = "geodesic_slack"
+max_steps = 600
+[motion]
+dynamics = "kinematic"
+kinematics = { initial_speed = 4.0, min_speed = 2.0, max_speed = 5.0, speed_step = 1.0, turn_rate_deg = 15.0 }
+"#;
+        let c: SimConfig = toml::from_str(text).unwrap();
+        assert_eq!(c.rules().reward, Reward::GeodesicSlack);
+        assert_eq!(c.rules().max_steps, Some(600));
+        assert_eq!(c.generator().size(), EnvPreset::ENV_2_2.level_size(32.0));
     }
 
     #[test]

@@ -1,0 +1,102 @@
+//! Checkpoints of an environment: everything that evolves while it runs, and restoring it.
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+use super::{Draw, Drone, Env};
+use crate::SimRng;
+use crate::config::SimConfig;
+use crate::error::{ConfigError, SimError};
+use crate::level::{DroneStart, Level};
+
+/// The format [`Env::snapshot`] writes.
+const SNAPSHOT_FORMAT: u32 = 2;
+
+fn first_snapshot_format() -> u32 {
+    1
+}
+
+/// Everything that evolves while an environment runs, for checkpoints: restoring it into an
+/// environment built from the same config continues the same trajectory bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvSnapshot {
+    /// [`SNAPSHOT_FORMAT`] for snapshots since the config was split; 1 (when absent) for
+    /// earlier ones, whose config may hold the episode's level size rather than the env's,
+    /// so restore does not compare it (a run's own `config.json` is checked when it is
+    /// resumed).
+    #[serde(default = "first_snapshot_format")]
+    format: u32,
+    /// The config the env was built with, checked on restore.
+    config: SimConfig,
+    level: Level,
+    rng: SimRng,
+    position: Vec2,
+    angle_deg: f32,
+    speed: f32,
+    steps: u32,
+    episode_return: f32,
+    reward_state: Vec<f32>,
+    /// The position window; older snapshots kept it in `reward_state`.
+    #[serde(default)]
+    recent: Vec<f32>,
+    /// Whether every reset returns to `level` ([`Env::load_level`]), as a curriculum's
+    /// envs do, rather than drawing from the config.
+    #[serde(default)]
+    fixed: bool,
+}
+
+impl Env {
+    /// The state to restore with [`Env::restore`].
+    pub fn snapshot(&self) -> EnvSnapshot {
+        EnvSnapshot {
+            format: SNAPSHOT_FORMAT,
+            config: self.config.clone(),
+            level: self.level.clone(),
+            rng: self.rng.clone(),
+            position: self.drone.position,
+            angle_deg: self.drone.angle_deg,
+            speed: self.drone.speed,
+            steps: self.steps,
+            episode_return: self.episode_return,
+            reward_state: self.reward_fn.state(),
+            recent: self.recent.state(),
+            fixed: matches!(self.draw, Draw::Fixed),
+        }
+    }
+
+    /// Continues from `snapshot`, taken from an environment built the same way. The level is
+    /// validated and re-indexed, the sensors re-read; a bad snapshot is an error and leaves
+    /// the environment as it was.
+    pub fn restore(&mut self, snapshot: &EnvSnapshot) -> Result<(), SimError> {
+        if snapshot.format >= SNAPSHOT_FORMAT && snapshot.config != self.config {
+            return Err(ConfigError::new(
+                "snapshot",
+                "was taken from an environment with other simulation parameters",
+            )
+            .into());
+        }
+        snapshot.level.validate(self.config.object_size())?;
+        self.level = snapshot.level.clone();
+        self.install();
+        if snapshot.fixed {
+            self.draw = Draw::Fixed;
+        }
+        self.rng = snapshot.rng.clone();
+        let drone = Drone::new(
+            DroneStart {
+                x: snapshot.position.x,
+                y: snapshot.position.y,
+                angle_deg: snapshot.angle_deg,
+            },
+            snapshot.speed,
+        );
+        self.begin_episode(drone, snapshot.steps, snapshot.episode_return);
+        self.reward_fn.restore(&snapshot.reward_state);
+        // Snapshots from before the window moved here kept it as the thesis reward's state.
+        if !self.recent.restore(&snapshot.recent) && !self.recent.restore(&snapshot.reward_state) {
+            self.recent.reset(self.drone.position);
+        }
+        self.read_sensors();
+        Ok(())
+    }
+}
