@@ -3,7 +3,7 @@
 //
 // World coordinates are pixels of the simulation with y pointing down, like the screen.
 // Colours are written as given: egui-wgpu renders into a non-sRGB (gamma) target, so the
-// palette in `src/app/scene.rs` is what lands in the framebuffer.
+// palette in `crates/app/src/scene.rs` is what lands in the framebuffer.
 
 struct Camera {
     // clip = world * scale + offset

@@ -8,7 +8,8 @@ use clap::{Args, ValueEnum};
 
 use quadseek_learn::agent::ActionMode;
 use quadseek_learn::agent::checkpoint::read_config;
-use quadseek_learn::eval::report::{self, Results, Training};
+use quadseek_learn::eval::report::{self, Results};
+use quadseek_learn::eval::training::Training;
 use quadseek_learn::eval::{
     EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
     evaluate_run,

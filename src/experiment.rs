@@ -1,10 +1,11 @@
 //! `quadseek experiment thesis|ued`: a whole protocol in one command, the thesis's or the
 //! comparison of the UED methods.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
+use indicatif::ProgressBar;
 use quadseek_sim::Reward;
 
 use quadseek_learn::agent::{Algorithm, Recurrent};
@@ -15,6 +16,7 @@ use quadseek_learn::experiment::{ThesisExperiment, UedExperiment, run_thesis, ru
 use quadseek_learn::run_dir::{Existing, RunDir, Sharing};
 use quadseek_learn::ued::Method;
 use quadseek_learn::ued::params::Families;
+use quadseek_telemetry::Telemetry;
 
 use super::rerun_args::RerunArgs;
 
@@ -234,11 +236,23 @@ fn ued(args: UedArgs) -> Result<()> {
                 "{method} seed {seed}: mean success factor {mean_success_factor:.3} over the grid"
             ));
         }
-    })
-    .map_err(or_stopped)?;
+    });
+    finish(report, &bar, &mut telemetry, &experiment.out, &mut claim)
+}
+
+/// What both experiments do once their protocol returned: the figures to the recording,
+/// the report's path printed, the output folder committed.
+fn finish(
+    report: Result<PathBuf>,
+    bar: &ProgressBar,
+    telemetry: &mut Option<Telemetry>,
+    out: &Path,
+    claim: &mut RunDir,
+) -> Result<()> {
+    let report = report.map_err(or_stopped)?;
     bar.finish_and_clear();
-    if let Some(t) = &mut telemetry {
-        t.experiment(&experiment.out)?;
+    if let Some(t) = telemetry {
+        t.experiment(out)?;
     }
     println!("wrote {}", report.display());
     claim.commit()?;
@@ -303,15 +317,8 @@ fn thesis(args: ThesisArgs) -> Result<()> {
                 mean_success_factor
             ));
         }
-    })
-    .map_err(or_stopped)?;
-    bar.finish_and_clear();
-    if let Some(t) = &mut telemetry {
-        t.experiment(&experiment.out)?;
-    }
-    println!("wrote {}", report.display());
-    claim.commit()?;
-    Ok(())
+    });
+    finish(report, &bar, &mut telemetry, &experiment.out, &mut claim)
 }
 
 /// `methods` in their order, each once (`--methods dr,dr` compares DR once).

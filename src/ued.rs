@@ -7,8 +7,9 @@ use clap::Args;
 
 use quadseek_learn::agent::{Algorithm, Control, TrainConfig};
 use quadseek_learn::run_dir::Sharing;
+use quadseek_learn::ued::level_buffer::ScoreFunction;
 use quadseek_learn::ued::params::Families;
-use quadseek_learn::ued::plr::{ExploratoryUpdates, ScoreFunction};
+use quadseek_learn::ued::plr::ExploratoryUpdates;
 use quadseek_learn::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
 use quadseek_telemetry::UedLog;
 

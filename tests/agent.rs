@@ -5,8 +5,9 @@ mod common;
 use std::path::Path;
 
 use common::scratch;
-use quadseek_learn::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, load_tensors};
+use quadseek_learn::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE};
 use quadseek_learn::agent::metrics::read_metrics;
+use quadseek_learn::agent::tensors::load_tensors;
 use quadseek_learn::agent::{
     ActionMode, Algorithm, Budget, Control, Diverged, MetricsRow, Policy, Recurrent, RunConfig,
     TrainConfig, Trainer, load_policy,

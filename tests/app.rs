@@ -752,3 +752,144 @@ fn a_level_sent_to_a_running_plr_run_lands_in_its_buffer_file() {
     assert!(ours[0]["score"].is_number());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_curves_draw_only_what_each_run_records() {
+    use quadseek_app::ui::curves::{CurvesOf, Series, curve_columns};
+    use quadseek_learn::ued::Method;
+    let series = |of| -> Vec<Series> {
+        curve_columns(of)
+            .into_iter()
+            .flatten()
+            .flat_map(|plot| plot.series)
+            .collect()
+    };
+    let training = series(CurvesOf::Training);
+    assert!(training.contains(&Series::SuccessFactor));
+    assert!(!training.contains(&Series::ProtagonistSf));
+    for method in Method::ALL {
+        let drawn = series(CurvesOf::Ued(method));
+        // Only PAIRED and the thesis method train an antagonist, and their regret comes
+        // from it; the buffer methods' rows carry the buffer's mean score instead.
+        let antagonist = matches!(method, Method::Paired | Method::Thesis);
+        let buffer = matches!(method, Method::Plr | Method::Accel | Method::Sfl);
+        assert!(drawn.contains(&Series::ProtagonistSf), "{method}");
+        assert_eq!(
+            drawn.contains(&Series::AntagonistSf),
+            antagonist,
+            "{method}"
+        );
+        assert_eq!(drawn.contains(&Series::Regret), antagonist, "{method}");
+        assert_eq!(drawn.contains(&Series::BufferScore), buffer, "{method}");
+        assert!(!drawn.contains(&Series::SuccessFactor), "{method}");
+        // Obstacle counts, density and size each on an axis of their own.
+        let levels = [Series::Obstacles, Series::Density, Series::Width];
+        for plot in curve_columns(CurvesOf::Ued(method)).into_iter().flatten() {
+            let mixed = levels.iter().filter(|s| plot.series.contains(s)).count();
+            assert!(mixed <= 1, "{method}: {plot:?}");
+        }
+        for s in levels {
+            assert!(drawn.contains(&s), "{method}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn a_narrow_plot_labels_its_axes_with_short_values() {
+    use quadseek_app::ui::curves::{tick_label, tick_marks};
+    let labelled = |bounds: (f64, f64), px: f64, label_px: f64| -> Vec<f64> {
+        let per_px = (bounds.1 - bounds.0) / px;
+        tick_marks(bounds, per_px, label_px)
+            .into_iter()
+            .filter(|m| m.step_size / per_px >= label_px)
+            .map(|m| m.value)
+            .collect()
+    };
+    // A curriculum's first iterations, 60 k env steps across a 170-point plot: powers of
+    // ten would label 0 alone.
+    assert_eq!(labelled((0.0, 60_000.0), 170.0, 80.0), [0.0, 50_000.0]);
+    assert_eq!(labelled((0.0, 1.0), 60.0, 30.0), [0.0, 0.5, 1.0]);
+    let range = 0.0..=60_000.0;
+    assert_eq!(tick_label(50_000.0, 50_000.0, &range), "50k");
+    assert_eq!(tick_label(0.0, 50_000.0, &range), "0");
+    assert_eq!(tick_label(1_500_000.0, 500_000.0, &(0.0..=2e6)), "1.5M");
+    assert_eq!(tick_label(0.5, 0.5, &(0.0..=1.0)), "0.5");
+    assert_eq!(tick_label(250.0, 50.0, &(0.0..=800.0)), "250");
+}
+
+/// The app as a finished UED run of `method` left it: a few rows, no job.
+fn ued_curves_app(method: quadseek_learn::ued::Method) -> SandboxApp {
+    use quadseek_app::ui::curves::CurvesOf;
+    let mut app = SandboxApp::new(Sandbox::new(sim(), 1).unwrap());
+    app.tab = Tab::Training;
+    app.training.curves_of = CurvesOf::Ued(method);
+    let antagonist = method.has_antagonist();
+    app.training.ued_rows = (1..=5u32)
+        .map(|i| quadseek_learn::ued::UedRow {
+            iteration: u64::from(i),
+            env_steps: u64::from(i) * 12_000,
+            width: 250.0 + 20.0 * i as f32,
+            height: 200.0 + 10.0 * i as f32,
+            obstacles: i as f32,
+            density: 0.02 * i as f32,
+            regret: if antagonist { 0.5 * i as f32 } else { 0.0 },
+            protagonist_sf: 0.1 * i as f32,
+            antagonist_sf: if antagonist {
+                0.15 * i as f32
+            } else {
+                f32::NAN
+            },
+            ..Default::default()
+        })
+        .collect();
+    app
+}
+
+#[test]
+fn a_dr_run_draws_no_antagonist_and_a_paired_run_does() {
+    use quadseek_learn::ued::Method;
+    for (method, antagonist) in [(Method::Dr, false), (Method::Paired, true)] {
+        let mut h = harness(ued_curves_app(method), egui::vec2(1280.0, 800.0));
+        h.run();
+        // Legends name the curves of the plots that hold several.
+        assert!(h.query_by_label("width").is_some(), "{method}");
+        assert!(h.query_by_label("height").is_some(), "{method}");
+        assert_eq!(
+            h.query_by_label("antagonist SF").is_some(),
+            antagonist,
+            "{method}"
+        );
+        let status = if antagonist { "regret 2.50" } else { "regret" };
+        assert_eq!(
+            h.query_by_label_contains(status).is_some(),
+            antagonist,
+            "{method}: the status line's regret"
+        );
+    }
+}
+
+#[test]
+fn the_left_panel_keeps_its_width_under_a_long_notice_and_status() {
+    let mut app = ued_curves_app(quadseek_learn::ued::Method::Dr);
+    let rows = std::mem::take(&mut app.training.ued_rows);
+    let mut h = harness(app, egui::vec2(1280.0, 800.0));
+    h.run();
+    let edge = |h: &Harness<'_, SandboxApp>| h.state().world_view_rect().min.x;
+    let before = edge(&h);
+    // The run ends: its rows, a status naming its folder and the "Save policy" row appear.
+    let long = format!(
+        "finished: 3000 env steps; files in {}",
+        "/a/very/long/path/without/breaks".repeat(12)
+    );
+    h.state_mut().training.ued_rows = rows;
+    h.state_mut().training.save_to = long.clone();
+    h.state_mut().training.status = long.clone();
+    h.state_mut().notice = Some(quadseek_app::ui::Notice {
+        text: long,
+        error: true,
+    });
+    for _ in 0..3 {
+        h.run();
+    }
+    assert_eq!(edge(&h), before, "the world view's left edge moved");
+}

@@ -193,7 +193,7 @@ fn sim_overrides_apply_and_bad_values_are_named() {
         (vec!["--env", "4.1"], "env"),
         (vec!["--rays", "0"], "rays"),
         (vec!["--lidar-range=-3"], "lidar_range"),
-        (vec!["--lidar-mode", "box"], "expected `swept` or `ray`"),
+        (vec!["--lidar-mode", "box"], "[possible values: swept, ray]"),
         (vec!["--lidar-range", "10"], "a swept lidar must reach past"),
         (vec!["--reward", "nope"], "reward"),
         (vec!["--width", "20000"], "`width`: must be at most 10000"),

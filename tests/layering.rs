@@ -49,11 +49,17 @@ fn before_tests(text: &str) -> &str {
     text.find("#[cfg(test)]").map_or(text, |i| &text[..i])
 }
 
-/// The module paths a file names: `crate::a::b…`, `super::…` and `self::…` paths, in `use`
-/// trees (braces expanded one level deep, as rustfmt writes them) and inline.
+/// The module paths a file's code names: `crate::a::b…`, `super::…` and `self::…` paths,
+/// in `use` trees (braces expanded one level deep, as rustfmt writes them) and inline.
 fn named_paths(module: &[String], text: &str) -> Vec<Vec<String>> {
     let mut paths = Vec::new();
-    let code = before_tests(text);
+    // Comments name modules in doc links without depending on them.
+    let code: String = before_tests(text)
+        .lines()
+        .map(|line| line.find("//").map_or(line, |i| &line[..i]))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let code = code.as_str();
     let bytes = code.as_bytes();
     for start in ["crate::", "super::", "self::"] {
         let mut from = 0;
@@ -198,6 +204,7 @@ fn the_circle_finder_finds_a_circle() {
     assert!(names.contains(&"agent::learner".to_owned()), "{names:?}");
     assert!(names.contains(&"agent::rollout".to_owned()), "{names:?}");
     assert!(names.contains(&"sim::Env".to_owned()), "{names:?}");
+    assert!(!names.contains(&"agent::trainer".to_owned()), "{names:?}");
 }
 
 #[test]

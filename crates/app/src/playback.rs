@@ -274,7 +274,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR"),
             "/../../assets/policies/ppo_grid"
         ));
-        sandbox.load_policy(&policy).unwrap();
+        sandbox.load_policy(policy).unwrap();
         let mut playback = Playback {
             max_speed: true,
             ..playing()

@@ -4,8 +4,9 @@
 use thiserror::Error;
 
 /// An impossible or malformed parameter of a simulation, training or curriculum config.
-/// `field` is its path in the config file: `width`, `kinematics.max_speed`, `train.envs`,
-/// `plr.capacity`.
+/// `field` names it as the user gave it: a simulation parameter's key (`width`,
+/// `max_speed`: the flag and the Python keyword), or a path in the config file
+/// (`train.envs`, `plr.capacity`).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("config field `{field}`: {message}")]
 pub struct ConfigError {

@@ -147,7 +147,8 @@ impl World {
         self.generation += 1;
     }
 
-    pub fn len(&self) -> usize {
+    /// Obstacles indexed.
+    fn len(&self) -> usize {
         self.min_x.len()
     }
 

@@ -26,8 +26,8 @@ impl SandboxApp {
             });
         ui.separator();
         ui.label(RichText::new("Policy").strong());
+        // The button first: the field then takes the width left, never more.
         ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.policy_path).hint_text("run directory"));
             if ui.button("Load").clicked() {
                 let path = PathBuf::from(&self.policy_path);
                 match self.sandbox.load_policy(&path) {
@@ -35,6 +35,7 @@ impl SandboxApp {
                     Err(e) => self.complain(format!("{e:#}")),
                 }
             }
+            ui.add(egui::TextEdit::singleline(&mut self.policy_path).hint_text("run directory"));
         });
         let loaded = matches!(self.sandbox.pilot, Pilot::Policy(_));
         ui.add_enabled_ui(loaded, |ui| {

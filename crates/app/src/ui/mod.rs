@@ -28,7 +28,7 @@ use super::workshop::Workshop;
 use quadseek_sim::Outcome;
 
 mod curriculum_view;
-mod curves;
+pub mod curves;
 mod edit_view;
 mod flight_tab;
 pub mod job_form;
@@ -145,6 +145,7 @@ impl SandboxApp {
             .last_frame
             .map_or(0.0, |t| (now - t).as_secs_f32().min(0.1));
         self.last_frame = Some(now);
+        self.training.note_run();
         self.poll_job();
         self.keyboard(ui, dt);
         let played = self.playback.play(&mut self.sandbox, dt);

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use egui::{RichText, Ui};
 
 use super::SandboxApp;
+use super::curves::CurvesOf;
 use super::job_form::{JobForm, RunKind, UED_ALGORITHMS};
 use crate::runner::Job;
 use quadseek_learn::agent::{Algorithm, MetricsRow};
@@ -20,6 +21,8 @@ pub struct TrainingPanel {
     pub job: Option<Job>,
     pub metrics: Vec<MetricsRow>,
     pub ued_rows: Vec<UedRow>,
+    /// The kind of run the rows are of, kept after it ends.
+    pub curves_of: CurvesOf,
     /// The level the curriculum proposed last.
     pub live_level: Option<Level>,
     /// The curriculum's buffer as of its last iteration.
@@ -37,11 +40,22 @@ impl Default for TrainingPanel {
             job: None,
             metrics: Vec::new(),
             ued_rows: Vec::new(),
+            curves_of: CurvesOf::default(),
             live_level: None,
             curriculum: None,
             watch_live: true,
             save_to: String::new(),
             status: String::new(),
+        }
+    }
+}
+
+impl TrainingPanel {
+    /// Notes the kind of the running job's rows; called before polling it, since the poll
+    /// that brings its last rows also drops it.
+    pub(super) fn note_run(&mut self) {
+        if let Some(job) = &self.job {
+            self.curves_of = CurvesOf::of(&job.spec.kind);
         }
     }
 }
@@ -84,9 +98,19 @@ impl SandboxApp {
             ));
         }
         if let Some(row) = t.ued_rows.last() {
+            let regret = if t.curves_of.estimates_regret() {
+                format!(" · regret {:.2}", row.regret)
+            } else {
+                String::new()
+            };
             ui.label(format!(
-                "iteration {} · {:.0}×{:.0}, {:.1} obstacles · SF {:.2} · regret {:.2}",
-                row.iteration, row.width, row.height, row.obstacles, row.protagonist_sf, row.regret
+                "iteration {} · {:.0}×{:.0} px, {:.1} obstacles ({:.1} %) · SF {:.2}{regret}",
+                row.iteration,
+                row.width,
+                row.height,
+                row.obstacles,
+                100.0 * row.density,
+                row.protagonist_sf
             ));
         }
         if let Some(job) = &t.job
@@ -98,8 +122,8 @@ impl SandboxApp {
         self.curriculum_view(ui);
         let t = &mut self.training;
         if t.job.is_none() && (!t.metrics.is_empty() || !t.ued_rows.is_empty()) {
+            // The button first: the field then takes the width left, never more.
             ui.horizontal(|ui| {
-                ui.add(egui::TextEdit::singleline(&mut t.save_to).hint_text("copy policy to…"));
                 if ui.button("Save policy").clicked() {
                     let result =
                         copy_policy(&PathBuf::from(&t.form.out_dir), &PathBuf::from(&t.save_to));
@@ -108,6 +132,7 @@ impl SandboxApp {
                         Err(e) => t.status = format!("{e:#}"),
                     }
                 }
+                ui.add(egui::TextEdit::singleline(&mut t.save_to).hint_text("copy policy to…"));
             });
         }
     }

@@ -10,8 +10,8 @@ use candle_core::{D, Device, Tensor};
 use candle_nn::ops::log_softmax;
 
 use super::adam::Adam;
-use super::checkpoint::{load_tensors, save_tensors};
 use super::mlp::Mlp;
+use super::tensors::{load_tensors, save_tensors};
 use quadseek_sim::SimRng;
 
 pub struct CategoricalHeads {

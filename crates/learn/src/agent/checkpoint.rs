@@ -2,21 +2,20 @@
 //! - `config.json`: the [`RunConfig`];
 //! - `policy.safetensors`: the acting network (`actor.*` or `q.*`), all eval and the app need;
 //! - `checkpoint.safetensors`: every network, the optimiser moments, the replay buffer and,
-//!   as a `u8` tensor named `state.json`, the counters, generator states and environment
+//!   as a `u8` tensor named `state.json` ([`super::tensors::json_tensor`]), the counters, generator states and environment
 //!   snapshots, so one rename makes the whole checkpoint current at once;
 //! - `metrics.csv`, appended by [`super::metrics::MetricsWriter`].
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use candle_core::{DType, Device, Tensor};
 
 use super::config::{Algorithm, RunConfig};
 use super::learner::ActingNet;
 use super::mlp::Mlp;
 use super::policy::{NetworkPolicy, OutputKind};
 use super::recurrent_core::RecurrentCore;
+use super::tensors::load_tensors;
 use quadseek_sim::SimConfig;
 
 pub const CONFIG_FILE: &str = "config.json";
@@ -27,78 +26,6 @@ pub const METRICS_FILE: &str = "metrics.csv";
 pub const POLICY_FILES: [&str; 2] = [CONFIG_FILE, POLICY_FILE];
 /// Everything of a training run, to resume it from another directory.
 pub const RUN_FILES: [&str; 4] = [CONFIG_FILE, POLICY_FILE, CHECKPOINT_FILE, METRICS_FILE];
-/// Name of the tensor holding the JSON training state inside the checkpoint.
-pub const STATE_TENSOR: &str = "state.json";
-
-/// Writes tensors to `path` atomically.
-pub fn save_tensors(path: &Path, tensors: Vec<(String, Tensor)>) -> Result<()> {
-    let map: HashMap<String, Tensor> = tensors.into_iter().collect();
-    let tmp = temp_path(path);
-    candle_core::safetensors::save(&map, &tmp)
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
-}
-
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
-}
-
-/// Reads a safetensors file; a missing, truncated or corrupt file is an error naming it.
-pub fn load_tensors(path: &Path) -> Result<HashMap<String, Tensor>> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| {
-        anyhow::anyhow!(
-            "{} is not a valid safetensors file (truncated or corrupt?): {e}",
-            path.display()
-        )
-    })
-}
-
-/// The tensor `name` of a loaded file; missing, an error naming it.
-pub fn named<'a>(tensors: &'a HashMap<String, Tensor>, name: &str) -> Result<&'a Tensor> {
-    tensors
-        .get(name)
-        .ok_or_else(|| anyhow::anyhow!("tensor `{name}` is missing"))
-}
-
-/// Checks that tensor `name` is f32 of shape `dims`.
-pub fn check_shape(name: &str, t: &Tensor, dims: &[usize]) -> Result<()> {
-    if t.dims() != dims || t.dtype() != DType::F32 {
-        bail!(
-            "tensor `{name}` has shape {:?} ({:?}), expected {dims:?} (f32)",
-            t.dims(),
-            t.dtype(),
-        );
-    }
-    Ok(())
-}
-
-/// A JSON string as a `u8` tensor, to travel inside a safetensors file.
-pub fn json_tensor(json: &str) -> Result<(String, Tensor)> {
-    let bytes = json.as_bytes().to_vec();
-    let n = bytes.len();
-    Ok((
-        STATE_TENSOR.to_owned(),
-        Tensor::from_vec(bytes, n, &Device::Cpu)?,
-    ))
-}
-
-/// The JSON string stored by [`json_tensor`].
-pub fn tensor_json(tensors: &HashMap<String, Tensor>) -> Result<String> {
-    let t = tensors
-        .get(STATE_TENSOR)
-        .ok_or_else(|| anyhow::anyhow!("the checkpoint has no `{STATE_TENSOR}`"))?;
-    if t.dtype() != DType::U8 {
-        bail!("`{STATE_TENSOR}` in the checkpoint is not a byte string");
-    }
-    String::from_utf8(t.to_vec1::<u8>()?).context("the checkpoint's state is not UTF-8")
-}
-
 pub fn write_config(dir: &Path, run: &RunConfig) -> Result<()> {
     crate::fsutil::write_json(&dir.join(CONFIG_FILE), run)
 }

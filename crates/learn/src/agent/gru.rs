@@ -19,7 +19,7 @@ use std::sync::Mutex;
 use candle_core::{CpuStorage, CustomOp3, DType, Device, Layout, Shape, Tensor, Var};
 use rand::RngExt;
 
-use super::checkpoint::{check_shape, named};
+use super::tensors::{check_shape, named};
 use quadseek_sim::SimRng;
 
 /// The candle GRU: input and hidden weights and biases of the three gates.

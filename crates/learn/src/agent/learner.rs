@@ -8,17 +8,12 @@ use anyhow::Result;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 
-use super::a2c::A2c;
-use super::config::{Algorithm, TrainConfig};
-use super::dqn::Dqn;
+use super::config::TrainConfig;
 use super::experience::Experience;
 use super::mlp::Mlp;
-use super::on_policy::OnPolicy;
 use super::policy::{NetworkPolicy, OutputKind};
-use super::ppo::Ppo;
 use super::recurrent_core::RecurrentCore;
 use super::rollout::Rollout;
-use quadseek_sim::SimRng;
 
 /// Mean losses of one update.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -84,20 +79,4 @@ impl ActingNet<'_> {
         let core = self.core.map(RecurrentCore::weights).transpose()?;
         Ok(NetworkPolicy::new(self.head.weights()?, core, kind, seed))
     }
-}
-
-/// A fresh learner of `train.algorithm`, its weights drawn from `rng`.
-pub fn new_learner(
-    train: &TrainConfig,
-    observation_size: usize,
-    action_count: usize,
-    envs: usize,
-    rng: &mut SimRng,
-) -> Result<Box<dyn Learner>> {
-    let (o, a) = (observation_size, action_count);
-    Ok(match train.algorithm {
-        Algorithm::A2c => Box::new(OnPolicy::new(A2c, train, o, a, envs, rng)?),
-        Algorithm::Ppo => Box::new(OnPolicy::new(Ppo, train, o, a, envs, rng)?),
-        Algorithm::Dqn => Box::new(Dqn::new(train, o, a, rng)?),
-    })
 }

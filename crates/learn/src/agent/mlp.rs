@@ -9,7 +9,7 @@
 use candle_core::{DType, Device, Tensor, Var};
 use rand::RngExt;
 
-use super::checkpoint::{check_shape, named};
+use super::tensors::{check_shape, named};
 use quadseek_sim::SimRng;
 
 /// Layer widths from input to output, e.g. `[12, 32, 12]`.

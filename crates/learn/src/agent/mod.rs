@@ -13,6 +13,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod dqn;
 pub mod experience;
+pub mod factory;
 pub mod gru;
 pub mod learner;
 pub mod metrics;
@@ -23,6 +24,7 @@ pub mod policy;
 pub mod ppo;
 pub mod recurrent_core;
 pub mod rollout;
+pub mod tensors;
 pub mod trainer;
 
 pub use checkpoint::load_policy;

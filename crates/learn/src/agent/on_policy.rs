@@ -11,7 +11,6 @@ use candle_core::{D, Device, Tensor};
 use candle_nn::ops::log_softmax;
 
 use super::adam::Adam;
-use super::checkpoint::{check_shape, named};
 use super::config::TrainConfig;
 use super::experience::Experience;
 use super::learner::{ActingNet, Learner, LearnerState, Losses};
@@ -19,6 +18,7 @@ use super::mlp::Mlp;
 use super::policy::sample_log_probs;
 use super::recurrent_core::{RecurrentCore, Sequence};
 use super::rollout::Rollout;
+use super::tensors::{check_shape, named};
 use quadseek_sim::{SimRng, StepBuffers};
 
 /// Name of the checkpoint tensor holding a recurrent agent's in-flight hidden states.

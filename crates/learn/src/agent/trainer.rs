@@ -9,16 +9,15 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use super::checkpoint::{
-    CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, json_tensor, load_tensors, policy_prefix,
-    save_tensors, tensor_json, write_config,
-};
+use super::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, policy_prefix, write_config};
 use super::config::RunConfig;
 use super::experience::{EpisodeStats, Experience};
-use super::learner::{Learner, LearnerState, Losses, new_learner};
+use super::factory::new_learner;
+use super::learner::{Learner, LearnerState, Losses};
 use super::metrics::{EpisodeRecord, EpisodeTracker, EpisodeWindow, MetricsRow, MetricsWriter};
 use super::policy::{NetworkPolicy, OutputKind};
 use super::rollout::Rollout;
+use super::tensors::{json_tensor, load_tensors, save_tensors, tensor_json};
 use quadseek_sim::{
     Env, EnvSnapshot, Level, SimRng, VecBuffers, VecEnv, derive_seed, rng_from_seed,
 };

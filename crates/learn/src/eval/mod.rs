@@ -9,6 +9,7 @@
 //! - [`report`]: `results.json`, `summary.md`, heatmaps, boxplots and comparisons.
 //! - [`run`]: a trained run's policy loaded, evaluated and reported in one call
 //!   ([`evaluate_run`]).
+//! - [`training`]: what a trained run's folder says of its training, as results record it.
 //! - [`trajectory`]: recorded episodes for the app and rerun.
 
 pub mod levels;
@@ -16,6 +17,7 @@ pub mod report;
 pub mod run;
 pub mod runner;
 pub mod stats;
+pub mod training;
 pub mod trajectory;
 
 use std::path::PathBuf;

@@ -1,7 +1,7 @@
 //! What an evaluation writes: `results.json`, `summary.md`, `heatmap.png`, `boxplot.png`
-//! and recorded trajectories; the side-by-side comparison of several evaluations; and what
-//! a training run's folder says of its training (the results' [`Training`], its learning
-//! curve).
+//! and recorded trajectories; the side-by-side comparison of several evaluations; and a
+//! training run's learning curve (what its folder says of its training is
+//! [`super::training`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
+use super::training::{Training, TrainingEnv};
 use super::trajectory::Trajectory;
 use super::{CellOutcome, LevelOutcome, Tally, wilson_interval};
 use crate::agent::checkpoint::METRICS_FILE;
@@ -16,37 +17,13 @@ use crate::agent::metrics::read_metrics;
 use crate::agent::{ActionMode, RunConfig};
 use crate::fsutil::{read_json, write_json};
 use crate::plot::{Heatmap, boxplot, heatmaps};
-use quadseek_sim::{EnvPreset, LevelSource};
+use quadseek_sim::EnvPreset;
 
 pub const RESULTS_FILE: &str = "results.json";
 pub const SUMMARY_FILE: &str = "summary.md";
 pub const HEATMAP_FILE: &str = "heatmap.png";
 pub const BOXPLOT_FILE: &str = "boxplot.png";
 pub const TRAJECTORY_DIR: &str = "trajectories";
-
-/// How the evaluated policy was trained, when its run says so.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Training {
-    pub algorithm: String,
-    /// A grid cell (`2.2`), `grid` or `level`.
-    pub env: String,
-    pub env_steps: u64,
-    pub episodes: u64,
-}
-
-impl Training {
-    /// What a run directory says of its training: its config and the last metrics row.
-    pub fn of_run(dir: &Path, run: &RunConfig) -> Option<Training> {
-        let rows = read_metrics(&dir.join(METRICS_FILE)).ok()?;
-        let last = rows.last()?;
-        Some(Training {
-            algorithm: run.train.algorithm.to_string(),
-            env: env_name(run),
-            env_steps: last.env_steps,
-            episodes: last.episodes,
-        })
-    }
-}
 
 /// A run's learning curve in its folder: `quadseek train` and the app's training draw it
 /// there when they finish, and `quadseek curve` redraws it ([`draw_learning_curve`]).
@@ -58,39 +35,17 @@ pub fn draw_learning_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()
     let title = format!(
         "{} on env {}, seed {}",
         run.train.algorithm,
-        env_name(run),
+        TrainingEnv::of_run(run),
         run.seed
     );
     crate::plot::learning_curve(&rows, &title, out)
         .with_context(|| format!("cannot draw {}", out.display()))
 }
 
-/// A run's training env: `grid`, `level`, or for a single config its grid cell's name when
-/// it matches one (`2.2`), else `WIDTH×HEIGHT/OBSTACLES`.
-pub fn env_name(run: &RunConfig) -> String {
-    match &run.env {
-        LevelSource::Grid => "grid".into(),
-        LevelSource::Level(_) => "level".into(),
-        LevelSource::Generated => EnvPreset::grid()
-            .find(|&p| run.sim.is_preset(p))
-            .map_or_else(
-                || {
-                    format!(
-                        "{}×{}/{}",
-                        run.sim.generator().width,
-                        run.sim.generator().height,
-                        run.sim.generator().obstacles
-                    )
-                },
-                |p| p.to_string(),
-            ),
-    }
-}
-
 /// One cell of the test grid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CellResult {
-    pub env: String,
+    pub env: EnvPreset,
     pub width: f32,
     pub height: f32,
     pub obstacles: usize,
@@ -150,6 +105,11 @@ pub struct SuiteResults {
     pub mean_success_factor: f64,
 }
 
+/// The box plot's title over a grid's cells.
+const GRID_BOXPLOT_TITLE: &str = "success factor over the nine cells";
+/// The box plot's title over a suite's levels.
+const SUITE_BOXPLOT_TITLE: &str = "success factor over the levels";
+
 /// Either kind of `results.json`, as `--compare` reads them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
@@ -172,6 +132,21 @@ impl Results {
         match self {
             Results::Suite(s) => Some(s),
             Results::Grid(_) => None,
+        }
+    }
+
+    /// The success factor of each cell or level, as its box plot shows them.
+    fn success_factors(&self) -> Vec<f64> {
+        match self {
+            Results::Grid(g) => g.success_factors(),
+            Results::Suite(s) => s.success_factors(),
+        }
+    }
+
+    fn boxplot_title(&self) -> &'static str {
+        match self {
+            Results::Grid(_) => GRID_BOXPLOT_TITLE,
+            Results::Suite(_) => SUITE_BOXPLOT_TITLE,
         }
     }
 }
@@ -210,13 +185,17 @@ impl GridResults {
         }
     }
 
+    /// The success factor of each cell.
+    pub fn success_factors(&self) -> Vec<f64> {
+        self.cells.iter().map(|c| c.success_factor).collect()
+    }
+
     /// Success factors as `[size - 1][density - 1]`.
     pub fn matrix(&self) -> [[f64; 3]; 3] {
         let mut m = [[0.0; 3]; 3];
         for cell in &self.cells {
-            if let Ok(p) = cell.env.parse::<EnvPreset>() {
-                m[usize::from(p.size() - 1)][usize::from(p.density() - 1)] = cell.success_factor;
-            }
+            let p = cell.env;
+            m[usize::from(p.size() - 1)][usize::from(p.density() - 1)] = cell.success_factor;
         }
         m
     }
@@ -225,7 +204,7 @@ impl GridResults {
 fn cell_result(cell: &CellOutcome) -> CellResult {
     let t = &cell.tally;
     CellResult {
-        env: cell.preset.to_string(),
+        env: cell.preset,
         width: cell.preset.width(),
         height: cell.preset.height(),
         obstacles: cell.obstacles,
@@ -261,6 +240,11 @@ impl SuiteResults {
             levels,
             mean_success_factor: mean,
         }
+    }
+
+    /// The success factor of each level.
+    pub fn success_factors(&self) -> Vec<f64> {
+        self.levels.iter().map(|l| l.success_factor).collect()
     }
 }
 
@@ -302,7 +286,7 @@ fn episodes_label(training: Option<&Training>) -> (String, String) {
                 t.episodes as f64 / 1e3,
                 t.env_steps as f64 / 1e6
             ),
-            t.env.clone(),
+            t.env.to_string(),
         ),
         None => ("?".into(), "?".into()),
     }
@@ -322,8 +306,7 @@ fn grid_table(out: &mut String, cells: &[CellResult], value: impl Fn(&CellResult
             row[0].height()
         );
         for preset in row {
-            let name = preset.to_string();
-            let cell = cells.iter().find(|c| c.env == name);
+            let cell = cells.iter().find(|c| c.env == *preset);
             let _ = write!(out, "| {} ", cell.map_or_else(|| "–".into(), &value));
         }
         out.push_str("|\n");
@@ -438,11 +421,8 @@ pub fn write_grid(out: &Path, results: &GridResults, trajectories: &[Trajectory]
         &out.join(HEATMAP_FILE),
     )?;
     boxplot(
-        &[(
-            short_name(&results.policy),
-            results.cells.iter().map(|c| c.success_factor).collect(),
-        )],
-        "success factor over the nine cells",
+        &[(short_name(&results.policy), results.success_factors())],
+        GRID_BOXPLOT_TITLE,
         &out.join(BOXPLOT_FILE),
     )?;
     write_trajectories(out, trajectories)
@@ -454,11 +434,8 @@ pub fn write_suite(out: &Path, results: &SuiteResults, trajectories: &[Trajector
     write_json(&out.join(RESULTS_FILE), results)?;
     crate::fsutil::write_file(&out.join(SUMMARY_FILE), suite_summary(results).as_bytes())?;
     boxplot(
-        &[(
-            short_name(&results.policy),
-            results.levels.iter().map(|l| l.success_factor).collect(),
-        )],
-        "success factor over the levels",
+        &[(short_name(&results.policy), results.success_factors())],
+        SUITE_BOXPLOT_TITLE,
         &out.join(BOXPLOT_FILE),
     )?;
     write_trajectories(out, trajectories)
@@ -496,15 +473,18 @@ pub fn compare(inputs: &[PathBuf], out: &Path) -> Result<()> {
         .map(|p| Ok((label(p), read_results(p)?)))
         .collect::<Result<_>>()?;
     create_dir(out)?;
-    let grids: Vec<(&String, &GridResults)> = named
-        .iter()
-        .filter_map(|(n, r)| match r {
-            Results::Grid(g) => Some((n, g)),
-            Results::Suite(_) => None,
-        })
-        .collect();
+    let (mut grids, mut suites) = (Vec::new(), Vec::new());
+    for (n, r) in &named {
+        match r {
+            Results::Grid(g) => grids.push((n, g)),
+            Results::Suite(x) => suites.push((n, x)),
+        }
+    }
+    if !grids.is_empty() && !suites.is_empty() {
+        bail!("cannot compare grid evaluations with level-suite evaluations");
+    }
     let mut s = String::from("# Comparison\n\n");
-    if grids.len() == named.len() {
+    if !grids.is_empty() {
         let maps: Vec<Heatmap> = grids
             .iter()
             .map(|(n, g)| Heatmap {
@@ -513,86 +493,64 @@ pub fn compare(inputs: &[PathBuf], out: &Path) -> Result<()> {
             })
             .collect();
         heatmaps(&maps, &out.join(COMPARE_HEATMAPS))?;
-        let groups: Vec<(String, Vec<f64>)> = grids
-            .iter()
-            .map(|(n, g)| {
-                (
-                    (*n).clone(),
-                    g.cells.iter().map(|c| c.success_factor).collect(),
-                )
-            })
-            .collect();
-        boxplot(
-            &groups,
-            "success factor over the nine cells",
-            &out.join(BOXPLOT_FILE),
-        )?;
-        let _ = writeln!(
-            s,
-            "![heatmaps]({COMPARE_HEATMAPS})\n\n![box plots]({BOXPLOT_FILE})\n"
-        );
-        s.push_str("| evaluation | episodes trained | env trained | mean(SF) | 95 % interval |\n| --- | --- | --- | ---: | --- |\n");
-        for (n, g) in &grids {
-            let (episodes, env) = episodes_label(g.training.as_ref());
-            let _ = writeln!(
-                s,
-                "| {n} | {episodes} | {env} | {} | {} |",
-                percent(g.mean_success_factor),
-                interval(g.mean_ci95)
-            );
-        }
-    } else if grids.is_empty() {
-        let suites: Vec<(&String, &SuiteResults)> = named
-            .iter()
-            .filter_map(|(n, r)| match r {
-                Results::Suite(x) => Some((n, x)),
-                Results::Grid(_) => None,
-            })
-            .collect();
-        let groups: Vec<(String, Vec<f64>)> = suites
-            .iter()
-            .map(|(n, r)| {
-                (
-                    (*n).clone(),
-                    r.levels.iter().map(|l| l.success_factor).collect(),
-                )
-            })
-            .collect();
-        boxplot(
-            &groups,
-            "success factor over the levels",
-            &out.join(BOXPLOT_FILE),
-        )?;
-        let _ = writeln!(s, "![box plots]({BOXPLOT_FILE})\n");
-        s.push_str("| level |");
-        for (n, _) in &suites {
-            let _ = write!(s, " {n} |");
-        }
-        s.push_str("\n| --- |");
-        s.push_str(&" ---: |".repeat(suites.len()));
-        s.push('\n');
-        let files: Vec<&String> = suites[0].1.levels.iter().map(|l| &l.file).collect();
-        for file in files {
-            let _ = write!(s, "| {file} |");
-            for (_, r) in &suites {
-                let cell = r.levels.iter().find(|l| &l.file == file);
-                let _ = write!(
-                    s,
-                    " {} |",
-                    cell.map_or_else(|| "–".into(), |l| percent(l.success_factor))
-                );
-            }
-            s.push('\n');
-        }
-        s.push_str("| **mean** |");
-        for (_, r) in &suites {
-            let _ = write!(s, " **{}** |", percent(r.mean_success_factor));
-        }
-        s.push('\n');
+        let _ = write!(s, "![heatmaps]({COMPARE_HEATMAPS})\n\n");
+    }
+    let groups: Vec<(String, Vec<f64>)> = named
+        .iter()
+        .map(|(n, r)| (n.clone(), r.success_factors()))
+        .collect();
+    boxplot(&groups, named[0].1.boxplot_title(), &out.join(BOXPLOT_FILE))?;
+    let _ = writeln!(s, "![box plots]({BOXPLOT_FILE})\n");
+    if grids.is_empty() {
+        suite_comparison(&mut s, &suites);
     } else {
-        bail!("cannot compare grid evaluations with level-suite evaluations");
+        grid_comparison(&mut s, &grids);
     }
     crate::fsutil::write_file(&out.join(SUMMARY_FILE), s.as_bytes())
+}
+
+/// The comparison's table of grid evaluations: training and mean success factor of each.
+fn grid_comparison(s: &mut String, grids: &[(&String, &GridResults)]) {
+    s.push_str("| evaluation | episodes trained | env trained | mean(SF) | 95 % interval |\n| --- | --- | --- | ---: | --- |\n");
+    for (n, g) in grids {
+        let (episodes, env) = episodes_label(g.training.as_ref());
+        let _ = writeln!(
+            s,
+            "| {n} | {episodes} | {env} | {} | {} |",
+            percent(g.mean_success_factor),
+            interval(g.mean_ci95)
+        );
+    }
+}
+
+/// The comparison's table of suite evaluations: each level's success factor per
+/// evaluation (the first one's levels), then the means.
+fn suite_comparison(s: &mut String, suites: &[(&String, &SuiteResults)]) {
+    s.push_str("| level |");
+    for (n, _) in suites {
+        let _ = write!(s, " {n} |");
+    }
+    s.push_str("\n| --- |");
+    s.push_str(&" ---: |".repeat(suites.len()));
+    s.push('\n');
+    let files: Vec<&String> = suites[0].1.levels.iter().map(|l| &l.file).collect();
+    for file in files {
+        let _ = write!(s, "| {file} |");
+        for (_, r) in suites {
+            let cell = r.levels.iter().find(|l| &l.file == file);
+            let _ = write!(
+                s,
+                " {} |",
+                cell.map_or_else(|| "–".into(), |l| percent(l.success_factor))
+            );
+        }
+        s.push('\n');
+    }
+    s.push_str("| **mean** |");
+    for (_, r) in suites {
+        let _ = write!(s, " **{}** |", percent(r.mean_success_factor));
+    }
+    s.push('\n');
 }
 
 /// A folder's name as a comparison label (`runs/ppo-s0/eval` gives `ppo-s0/eval`).

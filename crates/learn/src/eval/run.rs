@@ -7,8 +7,9 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::levels::{GridCell, NamedLevel, THESIS_GRID_SEED};
-use super::report::{self, GridHeader, GridResults, Results, SuiteResults, Training};
+use super::report::{self, GridHeader, GridResults, Results, SuiteResults};
 use super::runner::EvalOptions;
+use super::training::Training;
 use super::trajectory::Trajectory;
 use super::{evaluate_grid, evaluate_suite};
 use crate::agent::{Algorithm, Oracle, Policy, RunConfig, TrainConfig, load_policy};

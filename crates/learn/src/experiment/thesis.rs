@@ -20,7 +20,8 @@ use anyhow::{Context, Result};
 use crate::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE};
 use crate::agent::metrics::read_metrics;
 use crate::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
-use crate::eval::report::{GridResults, Training};
+use crate::eval::report::GridResults;
+use crate::eval::training::{Training, TrainingEnv};
 use crate::eval::{
     EvalLevels, EvalOptions, GridCell, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run,
     thesis_grid,
@@ -170,11 +171,7 @@ pub fn run_thesis(
     experiment: &ThesisExperiment,
     progress: &mut dyn FnMut(Progress<'_>),
 ) -> Result<PathBuf> {
-    anyhow::ensure!(
-        experiment.scale > 0.0 && experiment.scale.is_finite(),
-        "--scale must be a positive number, got {}",
-        experiment.scale
-    );
+    super::check_scale(experiment.scale)?;
     let specs = agents(experiment.scale);
     let grid = thesis_grid(
         experiment.levels_per_cell,
@@ -211,7 +208,7 @@ pub fn run_thesis(
             &spec.name(),
             |run| {
                 Training::of_run(&training_dir, run).map(|t| Training {
-                    env: spec.cell.to_string(),
+                    env: TrainingEnv::Cell(spec.cell),
                     ..t
                 })
             },

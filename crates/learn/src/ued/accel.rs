@@ -14,10 +14,9 @@ use anyhow::Result;
 use rand::RngExt;
 
 use super::params::{ParamRanges, uniform};
-use super::plr::{ExploratoryUpdates, Plr, PlrParams};
+use super::plr::{Plr, PlrParams};
 use super::submission::{BufferView, Submission};
-use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step};
-use crate::fsutil::{read_json, write_json};
+use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_state, save_state};
 use quadseek_sim::level::{Family, Obstacle, Structure, build_walls};
 use quadseek_sim::{Level, SimConfig, SimRng};
 
@@ -37,6 +36,8 @@ const EDIT_TRIES: u32 = 20;
 
 pub struct Accel {
     plr: Plr,
+    /// Whether the edits are learned from, not only scored.
+    learn_from_edits: bool,
     params: AccelParams,
     ranges: ParamRanges,
     object_size: f32,
@@ -56,6 +57,7 @@ impl Accel {
     ) -> Accel {
         Accel {
             object_size: base.object_size(),
+            learn_from_edits: plr.learns_from_edits(),
             plr: Plr::new(plr, ranges, base, envs),
             params,
             ranges,
@@ -193,7 +195,7 @@ impl LevelGenerator for Accel {
 
     fn propose(&mut self, rng: &mut SimRng) -> Result<Step> {
         if self.to_edit.is_empty() {
-            return self.plr.propose_plr(rng);
+            return self.plr.propose(rng);
         }
         let levels = std::mem::take(&mut self.to_edit)
             .iter()
@@ -209,19 +211,15 @@ impl LevelGenerator for Accel {
             .collect();
         Ok(Step::Rollout {
             levels,
-            learn: self.plr.params().exploratory_updates == ExploratoryUpdates::All,
+            learn: self.learn_from_edits,
         })
     }
 
     fn observe(&mut self, step: &Step, feedback: &Feedback, _rng: &mut SimRng) -> Result<()> {
-        if self.plr.has_pending() {
-            let replayed = self.plr.observe_plr(step, feedback);
-            if !replayed.is_empty() {
-                self.to_edit = step.levels().to_vec();
-            }
-        } else {
-            // Edits were proposed here, not by PLR: score them into the buffer.
-            self.plr.admit(step.levels(), &feedback.protagonist);
+        // Replayed levels are edited next; the edits, proposed here and not by PLR, are
+        // offered to the buffer as its fresh levels are.
+        if self.plr.observe_replay(step, feedback) {
+            self.to_edit = step.levels().to_vec();
         }
         Ok(())
     }
@@ -235,18 +233,21 @@ impl LevelGenerator for Accel {
     }
 
     fn buffer_view(&self, top: usize) -> Option<BufferView> {
-        Some(self.plr.view(Method::Accel, top))
+        let view = self.plr.buffer_view(top)?;
+        Some(BufferView {
+            method: Method::Accel,
+            ..view
+        })
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
-        self.plr.save_state(dir)?;
-        write_json(&dir.join(STATE_FILE), &self.to_edit)
+        self.plr.save(dir)?;
+        save_state(dir, STATE_FILE, &self.to_edit)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
-        self.plr.load_state(dir)?;
-        self.to_edit = read_json(&dir.join(STATE_FILE))?;
-        Ok(())
+        self.plr.load(dir)?;
+        load_state(dir, STATE_FILE, &mut self.to_edit)
     }
 }
 
@@ -254,6 +255,7 @@ impl LevelGenerator for Accel {
 mod tests {
     use super::*;
     use crate::ued::LevelScore;
+    use crate::ued::plr::ExploratoryUpdates;
 
     #[test]
     fn a_submitted_level_goes_into_the_replay_buffer_and_is_not_edited() {

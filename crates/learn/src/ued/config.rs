@@ -15,13 +15,6 @@ use crate::agent::config::MAX_ROLLOUT_SAMPLES;
 use crate::agent::{Algorithm, TrainConfig};
 use quadseek_sim::{ConfigError, SimConfig};
 
-/// Bounds on what sizes a curriculum's allocations and loops (README, "Limits"): levels
-/// held or scored at once (PLR⊥'s buffer, SFL's scored batch), PAIRED's output bins, the
-/// thesis method's episodes per phase. Networks and envs share the agent's bounds.
-pub const MAX_LEVELS: u64 = 1_000_000;
-pub const MAX_BINS: u64 = 1024;
-pub const MAX_EPISODES: u64 = 10_000_000;
-
 /// Which agents' env steps a run's budget counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

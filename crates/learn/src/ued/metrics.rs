@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use super::BudgetCounts;
+use super::{BudgetCounts, StepKind};
 use crate::csvlog::{CsvRow, read_rows};
 
 /// One row of a UED run's `metrics.csv`.
@@ -16,8 +16,7 @@ pub struct UedRow {
     pub env_steps: u64,
     pub protagonist_env_steps: u64,
     pub protagonist_episodes: u64,
-    /// `train`, `score`, `adversarial` or `evaluate_train`.
-    pub step: String,
+    pub step: StepKind,
     pub levels: usize,
     /// Means over the iteration's levels.
     pub width: f32,

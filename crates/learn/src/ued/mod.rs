@@ -18,6 +18,8 @@
 pub mod accel;
 pub mod config;
 pub mod dr;
+pub mod level_buffer;
+pub mod limits;
 pub mod metrics;
 pub mod paired;
 pub mod params;
@@ -33,8 +35,10 @@ use std::path::Path;
 use std::str::FromStr;
 
 use anyhow::{Result, bail};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::fsutil::{read_json, write_json};
 use quadseek_sim::{Level, SimRng};
 
 pub use config::{BudgetCounts, UedConfig};
@@ -69,15 +73,29 @@ impl Step {
         }
     }
 
-    /// A name for `metrics.csv`.
-    pub fn kind(&self) -> &'static str {
+    /// What `metrics.csv` names it.
+    pub fn kind(&self) -> StepKind {
         match self {
-            Step::Rollout { learn: true, .. } => "train",
-            Step::Rollout { learn: false, .. } => "score",
-            Step::Adversarial { .. } => "adversarial",
-            Step::EvaluateThenTrain { .. } => "evaluate_train",
+            Step::Rollout { learn: true, .. } => StepKind::Train,
+            Step::Rollout { learn: false, .. } => StepKind::Score,
+            Step::Adversarial { .. } => StepKind::Adversarial,
+            Step::EvaluateThenTrain { .. } => StepKind::EvaluateTrain,
         }
     }
+}
+
+/// A [`Step`]'s kind, the `step` column of `metrics.csv`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepKind {
+    /// A rollout cycle that learns (the default only so that rows can be built field by
+    /// field).
+    #[default]
+    Train,
+    /// A rollout cycle that only scores its levels.
+    Score,
+    Adversarial,
+    EvaluateTrain,
 }
 
 /// What happened on the levels of a [`Step`] ([`Step::levels`]), one entry per level.
@@ -185,6 +203,18 @@ impl FromStr for Method {
                 format!("method: expected thesis, dr, paired, plr, accel or sfl, got `{s}`")
             })
     }
+}
+
+/// Writes a generator's state as the JSON file `file` of the run directory (atomically):
+/// how every method with a state implements [`LevelGenerator::save`].
+fn save_state<T: Serialize>(dir: &Path, file: &str, state: &T) -> Result<()> {
+    write_json(&dir.join(file), state)
+}
+
+/// Reads a state written by [`save_state`] back into `state`.
+fn load_state<T: DeserializeOwned>(dir: &Path, file: &str, state: &mut T) -> Result<()> {
+    *state = read_json(&dir.join(file))?;
+    Ok(())
 }
 
 /// Levels in one proposal when `envs_per_level` envs fly each: at least one.

@@ -23,13 +23,12 @@ use anyhow::{Context, Result};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::config::MAX_BINS;
+use super::limits::MAX_BINS;
 use super::params::{LevelParams, ParamRanges, place};
-use super::{Feedback, LevelGenerator, LevelScore, Method, Step};
+use super::{Feedback, LevelGenerator, LevelScore, Method, Step, load_state, save_state};
 use crate::agent::categorical::CategoricalHeads;
 use crate::agent::config::MAX_WIDTH;
 use crate::agent::policy::sample_log_probs;
-use crate::fsutil::{read_json, write_json};
 use quadseek_sim::level::{Family, Structure};
 use quadseek_sim::{ConfigError, Level, SimConfig, SimRng};
 
@@ -312,14 +311,13 @@ impl LevelGenerator for Paired {
     fn save(&self, dir: &Path) -> Result<()> {
         self.adversary
             .save(&dir.join(WEIGHTS_FILE), WEIGHTS_PREFIX)?;
-        write_json(&dir.join(STATE_FILE), &self.state)
+        save_state(dir, STATE_FILE, &self.state)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
         self.adversary
             .load(&dir.join(WEIGHTS_FILE), WEIGHTS_PREFIX)?;
-        self.state = read_json(&dir.join(STATE_FILE))?;
-        Ok(())
+        load_state(dir, STATE_FILE, &mut self.state)
     }
 }
 

@@ -481,7 +481,7 @@ impl UedRun {
             env_steps: self.env_steps(),
             protagonist_env_steps: self.protagonist.env_steps(),
             protagonist_episodes: self.protagonist.episodes(),
-            step: step.kind().to_owned(),
+            step: step.kind(),
             levels: levels.len(),
             width: mean(&|p| p.width),
             height: mean(&|p| p.height),

@@ -23,13 +23,15 @@ use anyhow::Result;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
-use super::config::MAX_LEVELS;
 use super::dr::random_level;
+use super::limits::MAX_LEVELS;
 use super::params::ParamRanges;
 use super::submission::{BufferView, BufferedLevel, Submission, Submissions};
-use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal};
+use super::{
+    Feedback, GeneratorStats, LevelGenerator, Method, Step, levels_per_proposal, load_state,
+    save_state,
+};
 use crate::agent::config::MAX_ENVS;
-use crate::fsutil::{read_json, write_json};
 use quadseek_sim::{ConfigError, Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -286,12 +288,11 @@ impl LevelGenerator for Sfl {
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
-        write_json(&dir.join(STATE_FILE), &self.state)
+        save_state(dir, STATE_FILE, &self.state)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
-        self.state = read_json(&dir.join(STATE_FILE))?;
-        Ok(())
+        load_state(dir, STATE_FILE, &mut self.state)
     }
 }
 

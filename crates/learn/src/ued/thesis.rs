@@ -19,10 +19,9 @@ use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
 use super::LevelScore;
-use super::config::MAX_EPISODES;
+use super::limits::MAX_EPISODES;
 use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
-use super::{Feedback, LevelGenerator, Method, Step, median};
-use crate::fsutil::{read_json, write_json};
+use super::{Feedback, LevelGenerator, Method, Step, load_state, median, save_state};
 use quadseek_sim::bounds::{MAX_PLACEMENT_TRIES, MAX_WORLD_SIDE};
 use quadseek_sim::level::Structure;
 use quadseek_sim::{ConfigError, Level, SimConfig, SimRng};
@@ -247,12 +246,11 @@ impl LevelGenerator for ThesisCurriculum {
     }
 
     fn save(&self, dir: &Path) -> Result<()> {
-        write_json(&dir.join(STATE_FILE), &self.state)
+        save_state(dir, STATE_FILE, &self.state)
     }
 
     fn load(&mut self, dir: &Path) -> Result<()> {
-        self.state = read_json(&dir.join(STATE_FILE))?;
-        Ok(())
+        load_state(dir, STATE_FILE, &mut self.state)
     }
 }
 

@@ -372,6 +372,11 @@ mod tests {
                 config.observation_size(),
                 "{state:?}"
             );
+            assert_eq!(
+                config.sensors().observation_bounds().len(),
+                config.observation_size(),
+                "{state:?}"
+            );
         }
         let bearing = with(|d| d.sensors.state = StateType::LidarBearing);
         assert_eq!(

@@ -216,34 +216,48 @@ impl Param {
                 field,
             } => {
                 let v = *field(&mut copy);
-                let (above_min, lowest) = match min {
-                    Lower::AtLeast(m) => (v >= m, format!("from {m}")),
-                    Lower::Above(m) => (v > m, format!("above {m}")),
+                let (low_ok, low) = match min {
+                    Lower::AtLeast(m) => (v >= m, format!("at least {m}{unit}")),
+                    Lower::Above(m) => (v > m, format!("above {m}{unit}")),
                 };
-                ConfigError::check(v.is_finite() && above_min && v <= max, self.key, || {
-                    format!("must be a number {lowest} to {max}{unit}, got {v}")
-                })
+                let problem = if !v.is_finite() {
+                    Some("must be a finite number".to_owned())
+                } else if !low_ok {
+                    Some(format!("must be {low}"))
+                } else if v > max {
+                    Some(format!("must be at most {max}{unit}"))
+                } else {
+                    None
+                };
+                match problem {
+                    Some(p) => Err(ConfigError::new(self.key, format!("{p}, got {v}"))),
+                    None => Ok(()),
+                }
             }
             Kind::Count { min, max, field } => {
                 let v = match field(&mut copy) {
                     CountField::Usize(v) => *v as u64,
                     CountField::U32(v) => u64::from(*v),
                 };
-                ConfigError::check((min..=max).contains(&v), self.key, || {
-                    format!("must be between {min} and {max}, got {v}")
-                })
+                count_within(self.key, v, min, max)
             }
             Kind::OptionalCount {
                 min, max, field, ..
             } => match *field(&mut copy) {
-                Some(v) => ConfigError::check((min..=max).contains(&v), self.key, || {
-                    format!("must be between {min} and {max}, got {v}")
-                }),
+                Some(v) => count_within(self.key, u64::from(v), u64::from(min), u64::from(max)),
                 None => Ok(()),
             },
             Kind::Switch { .. } | Kind::Text { .. } => Ok(()),
         }
     }
+}
+
+/// `Ok` for a count in `min..=max`, else the error naming `key` and the bounds.
+fn count_within(key: &'static str, v: u64, min: u64, max: u64) -> Result<(), ConfigError> {
+    ConfigError::check((min..=max).contains(&v), key, || match min {
+        0 => format!("must be at most {max}, got {v}"),
+        _ => format!("must be between {min} and {max}, got {v}"),
+    })
 }
 
 fn set_count(field: CountField<'_>, v: u64, key: &'static str) -> Result<(), ConfigError> {

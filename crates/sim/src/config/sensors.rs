@@ -124,6 +124,16 @@ pub enum ObservationBlock {
 }
 
 impl ObservationBlock {
+    /// Floats in the block.
+    pub fn len(self, rays: usize) -> usize {
+        match self {
+            ObservationBlock::Rays => rays,
+            ObservationBlock::Speed | ObservationBlock::Spread => 1,
+            ObservationBlock::Target | ObservationBlock::Bearing => 2,
+            ObservationBlock::Pose => 7,
+        }
+    }
+
     /// Each entry's name and least and greatest value.
     fn entries(self, rays: usize) -> Vec<(String, (f32, f32))> {
         const UNIT: (f32, f32) = (0.0, 1.0);
@@ -204,9 +214,9 @@ impl Default for SensorConfig {
 }
 
 impl SensorConfig {
-    /// Floats in one observation.
+    /// Floats in one observation (counted, not listed: every step checks it).
     pub fn observation_size(&self) -> usize {
-        self.entries().len()
+        self.state.blocks().iter().map(|b| b.len(self.rays)).sum()
     }
 
     /// Names of the observation's entries, in the order the env writes them.

@@ -10,7 +10,8 @@ use super::{Arm, SELECTED_DIR, SELECTION_FILE, UedExperiment};
 use crate::agent::checkpoint::POLICY_FILE;
 use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
-use crate::eval::report::{GridResults, Results, SuiteResults, Training, read_results};
+use crate::eval::report::{GridResults, Results, SuiteResults, read_results};
+use crate::eval::training::{Training, TrainingEnv};
 use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, evaluate_run};
 use crate::fsutil::read_json;
 use crate::ued::runner::UED_METRICS_FILE;
@@ -110,7 +111,7 @@ fn evaluate_protagonist(
     // The protagonist's own metrics, under the method's (and agent's) name.
     let training = |run: &RunConfig| {
         Training::of_run(&run_dir.join("protagonist"), run).map(|t| Training {
-            env: arm.to_string(),
+            env: TrainingEnv::Curriculum(arm.to_string()),
             ..t
         })
     };

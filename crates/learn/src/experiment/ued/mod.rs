@@ -205,11 +205,7 @@ pub fn run_ued_comparison(
     experiment: &UedExperiment,
     progress: &mut dyn FnMut(UedProgress<'_>),
 ) -> Result<PathBuf> {
-    anyhow::ensure!(
-        experiment.scale > 0.0 && experiment.scale.is_finite(),
-        "--scale must be a positive number, got {}",
-        experiment.scale
-    );
+    super::check_scale(experiment.scale)?;
     anyhow::ensure!(experiment.seeds > 0, "--seeds must be at least 1");
     anyhow::ensure!(!experiment.methods.is_empty(), "--methods names no method");
     anyhow::ensure!(!experiment.agents.is_empty(), "--agents names no agent");

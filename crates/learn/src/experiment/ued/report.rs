@@ -117,13 +117,34 @@ pub(super) fn write_report(
     experiment: &UedExperiment,
     budget: u64,
     results: &[RunResult],
-    (oracle_grid, oracle_suite): &(GridResults, SuiteResults),
+    oracle: &(GridResults, SuiteResults),
 ) -> Result<PathBuf> {
     let out = &experiment.out;
-    let of = |a: Arm| results.iter().filter(move |o| o.arm == a);
-    let mut maps = Vec::new();
-    let mut groups = Vec::new();
     let mut s = String::from("# UED methods compared at equal budgets\n\n");
+    s.push_str(&protocol(experiment, budget, results));
+    let table = results_table(experiment, results, oracle);
+    s.push_str(&table.markdown);
+    s.push_str(&selected_table(experiment, results));
+    s.push_str(&level_tables(experiment, results, &oracle.1));
+    heatmaps(&table.heatmaps, &out.join("heatmaps.png"))?;
+    boxplot(
+        &table.boxplot,
+        "success factor per cell (all seeds)",
+        &out.join("boxplot.png"),
+    )?;
+    draw_curves(experiment, results)?;
+    s.push_str("\n## Heatmaps (seed mean; size down, density across)\n\n![heatmaps](heatmaps.png)\n\n![box plots](boxplot.png)\n\n");
+    s.push_str("## Curricula and test success over training\n\n![density](difficulty_density.png)\n\n![width](difficulty_width.png)\n\n![test success](test_success.png)\n\n");
+    s.push_str("Per run: `runs/METHOD-sSEED/` (`METHOD-gruH-sSEED/` for a recurrent protagonist; the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
+    let path = out.join("report.md");
+    crate::fsutil::write_file(&path, s.as_bytes())?;
+    Ok(path)
+}
+
+/// What the methods were given: budget, seeds, evaluation, and where the agents, level
+/// families or reward differ from the defaults.
+fn protocol(experiment: &UedExperiment, budget: u64, results: &[RunResult]) -> String {
+    let mut s = String::new();
     let _ = writeln!(
         s,
         "Each method trains a {} protagonist for {budget} env steps, its own as dcd counts them, \
@@ -170,6 +191,28 @@ pub(super) fn write_report(
             experiment.reward
         );
     }
+    s
+}
+
+/// The methods' grid and suite results across seeds, the oracle's last, with the figures
+/// drawn from the same numbers.
+struct ResultsTable {
+    markdown: String,
+    /// Each method's seed-mean grid.
+    heatmaps: Vec<Heatmap>,
+    /// Each method's cell success factors, all seeds.
+    boxplot: Vec<(String, Vec<f64>)>,
+}
+
+fn results_table(
+    experiment: &UedExperiment,
+    results: &[RunResult],
+    (oracle_grid, oracle_suite): &(GridResults, SuiteResults),
+) -> ResultsTable {
+    let of = |a: Arm| results.iter().filter(move |o| o.arm == a);
+    let mut maps = Vec::new();
+    let mut groups = Vec::new();
+    let mut s = String::new();
     let sampled = experiment.suite_sampled > 0;
     s.push_str(
         "| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |",
@@ -231,7 +274,21 @@ pub(super) fn write_report(
          lattice with the drone's own actions (`quadseek eval --policy oracle`); it does not \
          sample, so its sampled rate is its greedy one.\n",
     );
-    s.push_str(&selected_table(experiment, results));
+    ResultsTable {
+        markdown: s,
+        heatmaps: maps,
+        boxplot: groups,
+    }
+}
+
+/// The level suite level by level: greedy, with sampled actions and at the selected
+/// checkpoints.
+fn level_tables(
+    experiment: &UedExperiment,
+    results: &[RunResult],
+    oracle_suite: &SuiteResults,
+) -> String {
+    let mut s = String::new();
     s.push_str(&suite_table(
         experiment,
         results,
@@ -253,12 +310,13 @@ pub(super) fn write_report(
         |o| o.selected.as_ref().map(|x| &x.suite),
         None,
     ));
-    heatmaps(&maps, &out.join("heatmaps.png"))?;
-    boxplot(
-        &groups,
-        "success factor per cell (all seeds)",
-        &out.join("boxplot.png"),
-    )?;
+    s
+}
+
+/// The curricula (density and width of the proposed levels) and the test-success curves
+/// of each method's first seed.
+fn draw_curves(experiment: &UedExperiment, results: &[RunResult]) -> Result<()> {
+    let out = &experiment.out;
     let seed0 = |a: Arm| results.iter().find(|o| o.arm == a);
     let series = |f: &dyn Fn(&UedRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
         experiment
@@ -293,12 +351,7 @@ pub(super) fn write_report(
         "mean success factor",
         &out.join("test_success.png"),
     )?;
-    s.push_str("\n## Heatmaps (seed mean; size down, density across)\n\n![heatmaps](heatmaps.png)\n\n![box plots](boxplot.png)\n\n");
-    s.push_str("## Curricula and test success over training\n\n![density](difficulty_density.png)\n\n![width](difficulty_width.png)\n\n![test success](test_success.png)\n\n");
-    s.push_str("Per run: `runs/METHOD-sSEED/` (`METHOD-gruH-sSEED/` for a recurrent protagonist; the UED run: `metrics.csv`, `levels/`, agents), `eval/…/summary.md` (grid with intervals), `suite/…/summary.md` (each level).\n");
-    let path = out.join("report.md");
-    crate::fsutil::write_file(&path, s.as_bytes())?;
-    Ok(path)
+    Ok(())
 }
 
 /// `feedforward` or the recurrent core (`gru:64`), as `--agents` names them.
