@@ -38,7 +38,7 @@ impl EnvChoice {
 
     /// The cell whose size and density fill the config (env 2.2 stands for the grid's
     /// per-episode cells).
-    fn preset(self) -> EnvPreset {
+    pub fn preset(self) -> EnvPreset {
         match self {
             EnvChoice::Cell(p) => p,
             EnvChoice::Grid => EnvPreset::ENV_2_2,
@@ -119,7 +119,10 @@ impl ParamFlags {
                     }
                     _ => format!("{} [default: {default}]", p.help),
                 };
-                let arg = arg.action(ArgAction::Set).help(help);
+                let arg = arg
+                    .action(ArgAction::Set)
+                    .value_name(p.key.to_uppercase())
+                    .help(help);
                 match p.kind {
                     Kind::Text { names, .. } if !names().is_empty() => {
                         arg.value_parser(PossibleValuesParser::new(names()))

@@ -19,7 +19,7 @@ for _var in ("RAYON_NUM_THREADS", "CANDLE_NUM_THREADS"):
 
 import gymnasium as _gymnasium
 
-from quadseek._native import HAS_RENDERER, QuadseekError, derive_seed
+from quadseek._native import HAS_RENDERER, QuadseekError, derive_seed, sim_params
 from quadseek.commands import cli, evaluate, experiment_ued, flags_to_args, train
 from quadseek.env import Env
 from quadseek.levels import Level, load_level
@@ -50,5 +50,6 @@ __all__ = [
     "flags_to_args",
     "load_level",
     "load_policy",
+    "sim_params",
     "train",
 ]

@@ -1,7 +1,11 @@
 """Type stubs of quadseek's native module (python/src). Use the package's own classes
 (quadseek.Env, quadseek.VectorEnv, quadseek.load_policy, …) rather than these."""
 
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Sequence
+from typing import Literal, TypedDict
+
+from typing_extensions import NotRequired
 
 import numpy as np
 import numpy.typing as npt
@@ -11,20 +15,37 @@ class QuadseekError(Exception): ...
 HAS_RENDERER: bool
 OUTCOMES: list[str]
 
+# A keyword parameter's value; a sequence is read as comma-separated text (`spawn=(x, y, a)`).
+ParamValue = bool | int | float | str | Sequence[float] | None
+
+class SimParam(TypedDict):
+    """One simulation parameter, from the simulation's list of them (PARAMS)."""
+
+    section: str
+    label: str
+    help: str
+    kind: Literal["float", "int", "bool", "str"]
+    default: float | int | bool | str | None
+    min: NotRequired[float | int]
+    # Floats only: whether `min` itself is excluded.
+    min_exclusive: NotRequired[bool]
+    max: NotRequired[float | int]
+    unit: NotRequired[str]
+    # Text with a fixed set of names.
+    choices: NotRequired[list[str]]
+    # Counts that may be None: what None stands for.
+    none_means: NotRequired[str]
+
+def sim_params(env: str = "2.2") -> dict[str, SimParam]: ...
 def derive_seed(seed: int, index: int) -> int: ...
 def allocations() -> int: ...
 def run(args: list[str], on_update: Callable[[str], object] | None = None) -> int: ...
 def check_args(args: list[str]) -> None: ...
 def ued_run_names(args: list[str]) -> list[str]: ...
 
-class Env:
-    def __init__(
-        self, flags: list[str], config: str | None = None, level: str | None = None, seed: int = 0
-    ) -> None: ...
-    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
-    def step(
-        self, action: int
-    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, object]]: ...
+class Setup:
+    """What one environment of a setup observes and does (shared by Env and VecEnv)."""
+
     @property
     def observation_size(self) -> int: ...
     @property
@@ -34,30 +55,42 @@ class Env:
     @property
     def observation_names(self) -> list[str]: ...
     @property
-    def max_steps(self) -> int: ...
     def config_json(self) -> str: ...
+
+class Env:
+    def __init__(
+        self,
+        env: str = "2.2",
+        config: str | None = None,
+        params: dict[str, ParamValue] | None = None,
+        level: str | os.PathLike[str] | None = None,
+        seed: int = 0,
+    ) -> None: ...
+    @property
+    def setup(self) -> Setup: ...
+    def reset(self, seed: int | None = None) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, action: int
+    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, object]]: ...
+    @property
+    def max_steps(self) -> int: ...
     def level_json(self) -> str: ...
     def render(self, width: int, height: int) -> npt.NDArray[np.uint8]: ...
 
 class VecEnv:
     def __init__(
         self,
-        flags: list[str],
         num_envs: int,
+        env: str = "2.2",
         config: str | None = None,
-        level: str | None = None,
+        params: dict[str, ParamValue] | None = None,
+        level: str | os.PathLike[str] | None = None,
         seed: int = 0,
     ) -> None: ...
     @property
+    def setup(self) -> Setup: ...
+    @property
     def num_envs(self) -> int: ...
-    @property
-    def observation_size(self) -> int: ...
-    @property
-    def action_count(self) -> int: ...
-    @property
-    def observation_bounds(self) -> list[tuple[float, float]]: ...
-    @property
-    def observation_names(self) -> list[str]: ...
     def reset_into(self, obs: npt.NDArray[np.float32], seed: int | None = None) -> None: ...
     def bind(
         self,
@@ -72,7 +105,6 @@ class VecEnv:
         ended: npt.NDArray[np.bool_],
     ) -> None: ...
     def step(self, actions: npt.NDArray[np.int64]) -> int: ...
-    def config_json(self) -> str: ...
 
 class Level:
     @staticmethod

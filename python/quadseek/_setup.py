@@ -1,28 +1,54 @@
-"""What both env classes take: the command line's simulation flags, a config dict, a level."""
+"""What both env classes share: their native constructors' config argument, their spaces and
+attributes read from the native ``Setup``, and the keyword parameters' help."""
 
 from __future__ import annotations
 
 import json
-import os
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from quadseek.commands import flags_to_args
+from quadseek import _native
 
 
-def native_arguments(
-    env: str, config: dict[str, Any] | None, level: str | os.PathLike[str] | None, flags: dict[str, Any]
-) -> tuple[list[str], str | None, str | None]:
-    """The native constructors' (flags, config JSON, level path)."""
-    args = [f"--env={env}", *flags_to_args(flags)]
-    config_json = None if config is None else json.dumps(config)
-    return args, config_json, None if level is None else os.fspath(level)
+def config_json(config: dict[str, Any] | None) -> str | None:
+    """The native constructors' ``config``: the dict as JSON (the fields of a config file)."""
+    return None if config is None else json.dumps(config)
 
 
-def observation_space(bounds: list[tuple[float, float]]) -> spaces.Box:
+def observation_space(setup: _native.Setup) -> spaces.Box:
     """The observation's Box, from each entry's least and greatest value."""
-    low = np.array([b[0] for b in bounds], dtype=np.float32)
-    high = np.array([b[1] for b in bounds], dtype=np.float32)
+    low = np.array([b[0] for b in setup.observation_bounds], dtype=np.float32)
+    high = np.array([b[1] for b in setup.observation_bounds], dtype=np.float32)
     return spaces.Box(low=low, high=high, dtype=np.float32)
+
+
+class SetupAttributes:
+    """The attributes of ``Env`` and ``VectorEnv`` that their setup fixes."""
+
+    _setup: _native.Setup
+
+    @property
+    def observation_names(self) -> list[str]:
+        """What each observation entry is (lidar readings, speed, target readings, …)."""
+        return self._setup.observation_names
+
+    @property
+    def config_json(self) -> str:
+        """The simulation config, as JSON."""
+        return self._setup.config_json
+
+
+def params_doc() -> str:
+    """The keyword parameters' section of the env classes' docstrings, from
+    :func:`quadseek.sim_params` (defaults in env ``2.2``)."""
+    lines = ["", "    Keyword parameters (default in env 2.2; :func:`quadseek.sim_params`):", ""]
+    for key, p in _native.sim_params().items():
+        default = p["default"]
+        if p["kind"] == "float" and p["unit"]:
+            default = f"{default:g} {p['unit']}"
+        elif default is None:
+            default = f"None: {p['none_means']}"
+        lines.append(f"    - ``{key}`` ({p['kind']}, {default!s}): {p['help']}")
+    return "\n".join(lines) + "\n"

@@ -10,23 +10,30 @@ import numpy as np
 from gymnasium import spaces
 
 from quadseek import _native
-from quadseek._setup import native_arguments, observation_space
+from quadseek._setup import SetupAttributes, config_json, observation_space, params_doc
 
 
-class Env(gymnasium.Env):
+class Env(SetupAttributes, gymnasium.Env):
     """The drone seeking its target on a level: random levels of a test-grid cell
-    (``env="2.2"``), of a simulation ``config`` dict (the fields of a ``--config`` file),
-    or one ``level`` file. Any simulation flag of ``quadseek train`` may follow as a keyword
-    (``reward="progress"``, ``rays=16``, ``keep_obstacles=True``).
+    (``env="2.2"``, or ``"grid"`` for a cell drawn every episode), of a simulation
+    ``config`` dict (the fields of a ``--config`` file), or one ``level`` file. Any
+    simulation parameter may follow as a keyword (``reward="progress"``, ``rays=16``,
+    ``keep_obstacles=True``; listed below), winning over the cell's or the config's value.
 
     Observations are the simulation's (lidar readings, speed, target readings; see
     ``observation_names``), actions the 12 of the thesis's action set (``Discrete(12)``).
     ``info`` holds the step's ``outcome`` (``running``, ``reached_target``, ``collided``,
     ``timed_out``), ``episode_steps``, ``episode_return`` and the ``drone``'s
     ``(x, y, angle_deg, speed)``.
+
+    ``render_mode="rgb_array"`` draws frames with the app's offscreen renderer (a GPU, or
+    Mesa's software rasterisers lavapipe or llvmpipe); a build without the ``render``
+    feature advertises no render mode.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    # Gymnasium's checker and Stable-Baselines3's make_vec_env make envs in every mode
+    # advertised here, so a build without the renderer advertises none.
+    metadata = {"render_modes": ["rgb_array"] if _native.HAS_RENDERER else [], "render_fps": 30}
 
     def __init__(
         self,
@@ -36,25 +43,24 @@ class Env(gymnasium.Env):
         seed: int = 0,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (640, 512),
-        **flags: Any,
+        **params: Any,
     ) -> None:
-        if render_mode not in (None, *self.metadata["render_modes"]):
+        if render_mode not in (None, "rgb_array"):
             raise _native.QuadseekError(
                 f"render_mode={render_mode!r}: quadseek renders only 'rgb_array' frames"
             )
         if render_mode == "rgb_array" and not _native.HAS_RENDERER:
             raise _native.QuadseekError(
                 "render_mode='rgb_array' needs the offscreen renderer, which this build of "
-                "quadseek leaves out: reinstall with "
-                "`MATURIN_PEP517_ARGS='--features render' pip install .`"
+                "quadseek leaves out (built without the `render` feature): reinstall with "
+                "the default features, `pip install .`, or pass render_mode=None"
             )
-        args, config_json, level_path = native_arguments(env, config, level, flags)
-        self._env = _native.Env(args, config_json, level_path, seed)
-        self.observation_space = observation_space(self._env.observation_bounds)
-        self.action_space = spaces.Discrete(self._env.action_count)
+        self._env = _native.Env(env, config_json(config), params, level, seed)
+        self._setup = self._env.setup
+        self.observation_space = observation_space(self._setup)
+        self.action_space = spaces.Discrete(self._setup.action_count)
         self.render_mode = render_mode
         self.render_size = render_size
-        self.observation_names: list[str] = self._env.observation_names
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -78,7 +84,5 @@ class Env(gymnasium.Env):
         """The current episode's level, as a level file's JSON."""
         return self._env.level_json()
 
-    @property
-    def config_json(self) -> str:
-        """The simulation config, as JSON."""
-        return self._env.config_json()
+
+Env.__doc__ = (Env.__doc__ or "") + params_doc()

@@ -23,12 +23,14 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from quadseek import _native
-from quadseek._setup import native_arguments, observation_space
+from quadseek._setup import SetupAttributes, config_json, observation_space, params_doc
 
-class VectorEnv(gymnasium.vector.VectorEnv):
-    """``num_envs`` environments of one setup (the arguments of :class:`quadseek.Env`);
-    environment ``i`` is seeded with ``quadseek.derive_seed(seed, i)``, as the trainer
-    seeds its own, so runs with neighbouring seeds share no levels."""
+
+class VectorEnv(SetupAttributes, gymnasium.vector.VectorEnv):
+    """``num_envs`` environments of one setup (the arguments of :class:`quadseek.Env`, and
+    the same keyword parameters); environment ``i`` is seeded with
+    ``quadseek.derive_seed(seed, i)``, as the trainer seeds its own, so runs with
+    neighbouring seeds share no levels."""
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
@@ -39,17 +41,16 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         config: dict[str, Any] | None = None,
         level: str | os.PathLike[str] | None = None,
         seed: int = 0,
-        **flags: Any,
+        **params: Any,
     ) -> None:
-        args, config_json, level_path = native_arguments(env, config, level, flags)
-        self._env = _native.VecEnv(args, num_envs, config_json, level_path, seed)
+        self._env = _native.VecEnv(num_envs, env, config_json(config), params, level, seed)
+        self._setup = self._env.setup
         self.num_envs = num_envs
-        self.single_observation_space = observation_space(self._env.observation_bounds)
-        self.single_action_space = spaces.Discrete(self._env.action_count)
+        self.single_observation_space = observation_space(self._setup)
+        self.single_action_space = spaces.Discrete(self._setup.action_count)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self.observation_names: list[str] = self._env.observation_names
-        size = self._env.observation_size
+        size = self._setup.observation_size
         self._obs = np.zeros((num_envs, size), dtype=np.float32)
         self._final_obs = np.zeros((num_envs, size), dtype=np.float32)
         self._rewards = np.zeros(num_envs, dtype=np.float32)
@@ -112,7 +113,5 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             infos = self._final_infos
         return self._obs, self._rewards, self._terminations, self._truncations, infos
 
-    @property
-    def config_json(self) -> str:
-        """The simulation config, as JSON."""
-        return self._env.config_json()
+
+VectorEnv.__doc__ = (VectorEnv.__doc__ or "") + params_doc()

@@ -1,16 +1,14 @@
-//! One environment (`quadseek.Env`'s engine), and the simulation setup that both kinds of
-//! env read from the command line's flags.
+//! One environment (`quadseek.Env`'s engine).
 
 use std::path::PathBuf;
 
-use clap::Parser;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadseek::sim_args::SimArgs;
-use quadseek_sim::{Level, LevelSource, Outcome, SimConfig, StepInfo};
+use quadseek_sim::{Outcome, StepInfo};
 
-use crate::{clap_err, py_err, to_py};
+use crate::py_err;
+use crate::setup::{Setup, sim_setup};
 
 /// The outcome names, indexed as the vector env's outcome codes ([`outcome_code`]).
 pub const OUTCOMES: [&str; 4] = ["running", "reached_target", "collided", "timed_out"];
@@ -22,39 +20,6 @@ pub fn outcome_code(outcome: Outcome) -> u8 {
         Outcome::Collided => 2,
         Outcome::TimedOut => 3,
     }
-}
-
-/// The simulation flags of `quadseek train` (`--env`, `--width`, `--reward`, …) without
-/// the rest of its command line.
-#[derive(Parser, Debug)]
-#[command(name = "quadseek.Env", no_binary_name = true, disable_help_flag = true)]
-struct SimFlags {
-    #[command(flatten)]
-    sim: SimArgs,
-}
-
-/// The config and level source described by the command line's simulation `flags`, over a
-/// `config` given as JSON (the Python `config` dict), flying the `level` file if given.
-pub fn sim_setup(
-    flags: Vec<String>,
-    config: Option<&str>,
-    level: Option<PathBuf>,
-) -> PyResult<(SimConfig, LevelSource)> {
-    let flags = SimFlags::try_parse_from(flags).map_err(clap_err)?;
-    let base = match config {
-        Some(json) => Some(
-            SimConfig::from_json(json)
-                .map_err(|e| to_py(anyhow::Error::new(e).context("invalid config dict")))?,
-        ),
-        None => None,
-    };
-    let config = flags.sim.config_over(base).map_err(to_py)?;
-    let source = match level {
-        Some(path) => LevelSource::Level(Level::load(&path, config.object_size()).map_err(py_err)?),
-        None => flags.sim.env.source(),
-    };
-    source.validate(&config).map_err(py_err)?;
-    Ok((config, source))
 }
 
 /// `action` as the simulation's, or an error naming it (`name`) and the valid range.
@@ -95,21 +60,30 @@ fn info_dict<'py>(
 #[pyclass(module = "quadseek._native")]
 pub struct Env {
     env: quadseek_sim::Env,
+    setup: Py<Setup>,
 }
 
 #[pymethods]
 impl Env {
     #[new]
-    #[pyo3(signature = (flags, config=None, level=None, seed=0))]
+    #[pyo3(signature = (env="2.2", config=None, params=None, level=None, seed=0))]
     fn new(
-        flags: Vec<String>,
+        py: Python<'_>,
+        env: &str,
         config: Option<&str>,
+        params: Option<&Bound<'_, PyDict>>,
         level: Option<PathBuf>,
         seed: u64,
     ) -> PyResult<Self> {
-        let (config, source) = sim_setup(flags, config, level)?;
+        let (config, source) = sim_setup(env, config, params, level)?;
         let env = quadseek_sim::Env::new(config, source, seed).map_err(py_err)?;
-        Ok(Env { env })
+        let setup = Setup::of(py, &env)?;
+        Ok(Env { env, setup })
+    }
+
+    #[getter]
+    fn setup(&self, py: Python<'_>) -> Py<Setup> {
+        self.setup.clone_ref(py)
     }
 
     /// Starts an episode (reseeded with `seed` if given); its first observation.
@@ -150,35 +124,10 @@ impl Env {
         ))
     }
 
-    #[getter]
-    fn observation_size(&self) -> usize {
-        self.env.observation_size()
-    }
-
-    #[getter]
-    fn action_count(&self) -> usize {
-        self.env.action_count()
-    }
-
-    /// Each observation entry's least and greatest value.
-    #[getter]
-    fn observation_bounds(&self) -> Vec<(f32, f32)> {
-        self.env.config().sensors().observation_bounds()
-    }
-
-    #[getter]
-    fn observation_names(&self) -> Vec<String> {
-        self.env.config().sensors().observation_names()
-    }
-
+    /// The current episode's step limit (it depends on the level's size).
     #[getter]
     fn max_steps(&self) -> u32 {
         self.env.max_steps()
-    }
-
-    /// The simulation config, as JSON.
-    fn config_json(&self) -> String {
-        serde_json::to_string(self.env.config()).expect("a config serialises")
     }
 
     /// The level of the current episode, as a level file's JSON.
@@ -194,7 +143,7 @@ impl Env {
         width: u32,
         height: u32,
     ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
-        let image = crate::render::frame(&self.env, width, height).map_err(to_py)?;
+        let image = crate::render::frame(&self.env, width, height).map_err(crate::to_py)?;
         let rgb: Vec<u8> = image.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
         let array = PyArray1::from_vec(py, rgb);
         numpy::PyArrayMethods::reshape(&array, [height as usize, width as usize, 3])

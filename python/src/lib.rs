@@ -13,6 +13,7 @@ mod level;
 mod policy;
 #[cfg(feature = "render")]
 mod render;
+mod setup;
 mod vector;
 
 use pyo3::prelude::*;
@@ -48,6 +49,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OUTCOMES", env::OUTCOMES.to_vec())?;
     m.add_class::<env::Env>()?;
     m.add_class::<vector::VecEnv>()?;
+    m.add_class::<setup::Setup>()?;
     m.add_class::<level::Level>()?;
     m.add_class::<policy::Policy>()?;
     m.add_function(wrap_pyfunction!(command::run, m)?)?;
@@ -55,6 +57,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(command::check_args, m)?)?;
     m.add_function(wrap_pyfunction!(allocations::allocations, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(setup::sim_params, m)?)?;
     Ok(())
 }
 

@@ -7,14 +7,17 @@ use std::path::PathBuf;
 
 use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, npyffi};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use quadseek_sim::{StepBuffers, StepInfo};
 
-use crate::env::{checked_action, outcome_code, sim_setup};
+use crate::env::{checked_action, outcome_code};
 use crate::py_err;
+use crate::setup::{Setup, sim_setup};
 
 #[pyclass(module = "quadseek._native")]
 pub struct VecEnv {
     envs: quadseek_sim::VecEnv,
+    setup: Py<Setup>,
     actions: Vec<u32>,
     infos: Vec<StepInfo>,
     /// The caller's output arrays, checked once by [`VecEnv::bind`].
@@ -115,22 +118,26 @@ unsafe fn elements<'a, T: Element, D>(array: &'a Bound<'_, numpy::PyArray<T, D>>
 #[pymethods]
 impl VecEnv {
     #[new]
-    #[pyo3(signature = (flags, num_envs, config=None, level=None, seed=0))]
+    #[pyo3(signature = (num_envs, env="2.2", config=None, params=None, level=None, seed=0))]
     fn new(
-        flags: Vec<String>,
+        py: Python<'_>,
         num_envs: usize,
+        env: &str,
         config: Option<&str>,
+        params: Option<&Bound<'_, PyDict>>,
         level: Option<PathBuf>,
         seed: u64,
     ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(py_err(anyhow::anyhow!("num_envs must be at least 1")));
         }
-        let (config, source) = sim_setup(flags, config, level)?;
+        let (config, source) = sim_setup(env, config, params, level)?;
         let envs =
             quadseek_sim::VecEnv::for_source(&config, &source, num_envs, seed).map_err(py_err)?;
+        let setup = Setup::of(py, &envs.envs()[0])?;
         Ok(VecEnv {
             envs,
+            setup,
             actions: vec![0; num_envs],
             infos: vec![StepInfo::default(); num_envs],
             outputs: None,
@@ -143,24 +150,8 @@ impl VecEnv {
     }
 
     #[getter]
-    fn observation_size(&self) -> usize {
-        self.envs.observation_size()
-    }
-
-    #[getter]
-    fn action_count(&self) -> usize {
-        self.envs.envs()[0].action_count()
-    }
-
-    /// Each observation entry's least and greatest value.
-    #[getter]
-    fn observation_bounds(&self) -> Vec<(f32, f32)> {
-        self.envs.envs()[0].config().sensors().observation_bounds()
-    }
-
-    #[getter]
-    fn observation_names(&self) -> Vec<String> {
-        self.envs.envs()[0].config().sensors().observation_names()
+    fn setup(&self, py: Python<'_>) -> Py<Setup> {
+        self.setup.clone_ref(py)
     }
 
     /// Resets every environment into `obs` (`num_envs × observation_size`); with `seed`,
@@ -269,7 +260,7 @@ impl VecEnv {
         // `actions` passed `lent.check` against them (contiguous, of its length, sharing
         // none of their memory), so each slice is the only one over its memory.
         let given = unsafe { elements(&actions) };
-        let count = self.action_count();
+        let count = self.envs.envs()[0].action_count();
         for (i, (&a, slot)) in given.iter().zip(&mut self.actions).enumerate() {
             *slot = checked_action(a, count, || format!("actions[{i}]"))?;
         }
@@ -304,10 +295,5 @@ impl VecEnv {
             finished += usize::from(ended[i]);
         }
         Ok(finished)
-    }
-
-    /// The simulation config, as JSON.
-    fn config_json(&self) -> String {
-        serde_json::to_string(self.envs.envs()[0].config()).expect("a config serialises")
     }
 }

@@ -15,11 +15,58 @@ from conftest import LEVELS
 
 
 def test_passes_gymnasiums_env_checker_without_a_warning() -> None:
-    for env in (quadseek.Env(env="2.2"), quadseek.Env(level=LEVELS / "u_trap.json"),
-                quadseek.Env(env="1.3", state="position")):
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            check_env(env, skip_render_check=True)
+    # As users run it: the checker also makes the env again (from its spec) in every render
+    # mode that its metadata advertises.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gymnasium.make("quadseek/Seek-v0").unwrapped)
+        check_env(gymnasium.make("quadseek/Seek-v0", level=LEVELS / "u_trap.json").unwrapped)
+        check_env(gymnasium.make("quadseek/Seek-v0", env="1.3", state="position").unwrapped)
+
+
+def test_advertises_exactly_the_render_modes_it_has() -> None:
+    modes = quadseek.Env.metadata["render_modes"]
+    assert modes == (["rgb_array"] if quadseek.HAS_RENDERER else [])
+
+
+@pytest.mark.skipif(not quadseek.HAS_RENDERER, reason="built without the `render` feature")
+def test_envs_made_as_stable_baselines3s_make_vec_env_makes_them() -> None:
+    # SB3's make_vec_env("quadseek/Seek-v0", n_envs=16) makes each env this way.
+    envs = [gymnasium.make("quadseek/Seek-v0", render_mode="rgb_array") for _ in range(16)]
+    for i, env in enumerate(envs):
+        obs, _ = env.reset(seed=i)
+        assert env.observation_space.contains(obs)
+        env.step(env.action_space.sample())
+    frame = envs[0].render()
+    assert frame.shape == (512, 640, 3) and frame.dtype == np.uint8
+
+
+def test_keyword_parameters_win_over_the_cell_and_the_config() -> None:
+    env = quadseek.Env(env="1.1", keep_obstacles=True, reward="progress", rays=16, max_steps=None,
+                       lidar_range=np.float32(150.0), obstacles=np.int64(4))
+    config = json.loads(env.config_json)
+    assert config["generator"]["replace_obstacles"] is False
+    assert config["rules"]["reward"] == "progress"
+    assert config["sensors"]["rays"] == 16 and config["sensors"]["lidar_range"] == 150.0
+    assert config["generator"]["obstacles"] == 4 and config["generator"]["width"] == 250.0
+    over_config = quadseek.Env(config={"rays": 5, "width": 300.0}, rays=7)
+    assert json.loads(over_config.config_json)["sensors"]["rays"] == 7
+    grid = quadseek.Env(env="grid", spawn=(100, 80, 90))
+    assert json.loads(grid.config_json)["generator"]["width"] == 400.0
+
+
+def test_sim_params_lists_every_keyword_with_its_default() -> None:
+    params = quadseek.sim_params()
+    assert {"width", "rays", "reward", "keep_obstacles", "max_steps"} <= params.keys()
+    assert params["rays"]["kind"] == "int" and params["rays"]["min"] == 1
+    assert params["keep_obstacles"] == {**params["keep_obstacles"], "kind": "bool",
+                                        "default": False}
+    assert "progress" in params["reward"]["choices"]
+    assert params["max_steps"]["default"] is None and params["max_steps"]["none_means"]
+    assert quadseek.sim_params("3.3")["width"]["default"] == 800.0
+    assert params["width"]["default"] == 400.0
+    for key in params:
+        assert f"``{key}``" in quadseek.Env.__doc__
 
 
 def test_spaces_and_the_registered_id() -> None:
@@ -39,7 +86,8 @@ def test_spaces_and_the_registered_id() -> None:
 def test_a_config_dict_sets_the_simulation() -> None:
     env = quadseek.Env(config={"width": 300.0, "height": 300.0, "obstacles": 3, "rays": 5})
     config = json.loads(env.config_json)
-    assert (config["width"], config["rays"], config["obstacles"]) == (300.0, 5, 3)
+    generator = config["generator"]
+    assert (generator["width"], config["sensors"]["rays"], generator["obstacles"]) == (300.0, 5, 3)
     assert env.observation_space.shape == (9,)
     level = json.loads(env.level_json)
     assert len(level["obstacles"]) == 3
@@ -59,9 +107,16 @@ def test_seeded_resets_repeat() -> None:
     [
         (lambda: quadseek.Env(reward="bogus"), "bogus"),
         (lambda: quadseek.Env(width=-5), "width"),
+        (lambda: quadseek.Env(widht=300), "widht"),
+        (lambda: quadseek.Env(env_steps=1000), "env_steps"),
+        (lambda: quadseek.Env(rays=True), "rays"),
+        (lambda: quadseek.Env(rays=2.5), "rays"),
+        (lambda: quadseek.Env(width={}), "width"),
+        (lambda: quadseek.VectorEnv(2, widht=300), "widht"),
         (lambda: quadseek.Env(config={"rays": "many"}), "rays"),
         (lambda: quadseek.Env(config={"lidar_range": -1.0}), "lidar_range"),
         (lambda: quadseek.Env(env="9.9"), "9.9"),
+        (lambda: quadseek.Env(env="9.9"), "grid"),
         (lambda: quadseek.Env(level="/nonexistent.json"), "/nonexistent.json"),
         (lambda: quadseek.Env(render_mode="human"), "rgb_array"),
     ],
@@ -91,7 +146,7 @@ def test_an_action_out_of_range_is_refused() -> None:
 
 def test_rgb_array_frames_or_a_clear_error() -> None:
     if not quadseek.HAS_RENDERER:
-        with pytest.raises(quadseek.QuadseekError, match="--features render"):
+        with pytest.raises(quadseek.QuadseekError, match="`render` feature"):
             quadseek.Env(render_mode="rgb_array")
         return
     env = quadseek.Env(render_mode="rgb_array", render_size=(200, 160))

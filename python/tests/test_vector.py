@@ -26,6 +26,14 @@ def test_spaces_and_make_vec() -> None:
     assert obs.shape == (3, 13) and vec.observation_space.contains(obs)
 
 
+def test_shares_the_single_envs_setup() -> None:
+    vec = quadseek.VectorEnv(2, env="3.1", rays=7, reward="sparse")
+    single = quadseek.Env(env="3.1", rays=7, reward="sparse")
+    assert vec.config_json == single.config_json
+    assert vec.observation_names == single.observation_names
+    assert vec.single_observation_space == single.observation_space
+
+
 def test_same_trajectories_as_single_envs_with_derived_seeds() -> None:
     n, seed = 4, 21
     vec = quadseek.VectorEnv(n, env="1.3", seed=seed)
@@ -112,7 +120,7 @@ def test_the_native_step_refuses_aliased_or_read_only_buffers() -> None:
     vec._rewards.setflags(write=False)
     with pytest.raises(quadseek.QuadseekError, match="rewards must be writeable"):
         vec.step([0, 0, 0, 0])
-    fresh = _native.VecEnv(["--env=2.2"], 4)
+    fresh = _native.VecEnv(4, "2.2")
     with pytest.raises(quadseek.QuadseekError, match="bind"):
         fresh.step(np.zeros(4, dtype=np.int64))
     with pytest.raises(quadseek.QuadseekError, match="obs has"):

@@ -108,6 +108,19 @@ pub enum Value {
     None,
 }
 
+impl std::fmt::Display for Value {
+    /// As a user typed it: `true`, `3`, `0.5`, `"text"`, `none`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Bool(on) => write!(f, "{on}"),
+            Value::Int(v) => write!(f, "{v}"),
+            Value::Float(v) => write!(f, "{v}"),
+            Value::Text(text) => write!(f, "`{text}`"),
+            Value::None => f.write_str("none"),
+        }
+    }
+}
+
 impl std::fmt::Debug for Param {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "Param({})", self.key)
@@ -147,7 +160,7 @@ impl Param {
     /// Sets this parameter in `draft` to `value`; the error names the key.
     pub fn set(&self, draft: &mut SimConfigDraft, value: &Value) -> Result<(), ConfigError> {
         let bad = |expected: &str| {
-            ConfigError::new(self.key, format!("expected {expected}, got {value:?}"))
+            ConfigError::new(self.key, format!("expected {expected}, got {value}"))
         };
         match (self.kind, value) {
             (_, Value::Text(text)) => return self.set_text(draft, text),
