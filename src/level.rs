@@ -7,13 +7,10 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use quadseek_sim::config::DEFAULT_OBJECT_SIZE;
-use quadseek_sim::level::{
-    Family, Feasibility, Verdict, check, feasible_with, generate_structured,
-};
+use quadseek_sim::level::{Feasibility, Verdict, check, feasible_with, generate_structured};
 use quadseek_sim::{Level, derive_seed};
 
 use super::sim_args::SimArgs;
-use super::structure_args::StructureArgs;
 
 #[derive(Subcommand, Debug)]
 pub enum LevelCommand {
@@ -29,8 +26,6 @@ pub enum LevelCommand {
 pub struct GenArgs {
     #[command(flatten)]
     pub sim: SimArgs,
-    #[command(flatten)]
-    pub structure: StructureArgs,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output file (stdout if absent).
@@ -54,15 +49,9 @@ const FEASIBLE_TRIES: u64 = 100;
 pub fn run(command: LevelCommand) -> Result<ExitCode> {
     match command {
         LevelCommand::Gen(args) => {
-            let mut config = args.sim.single_config()?;
-            let structure = args.structure.structure();
-            structure.validate()?;
-            // A structured level holds only the squares asked for with --obstacles.
-            if structure.family != Family::Squares && !args.sim.params.has("obstacles") {
-                config = config.edited(|d| d.generator.obstacles = 0)?;
-            }
+            let config = args.sim.single_config()?;
             let params = Feasibility::for_object_size(config.object_size());
-            let generate = |seed| generate_structured(config.generator(), &structure, seed);
+            let generate = |seed| generate_structured(config.generator(), seed);
             let mut level = generate(args.seed)?;
             if args.feasible {
                 let mut draw = 0;

@@ -23,7 +23,6 @@ mod level;
 mod render;
 mod rerun_args;
 pub mod sim_args;
-mod structure_args;
 mod train;
 mod ued;
 

@@ -667,6 +667,41 @@ fn structured_levels_are_generated_feasible_and_bad_knobs_are_named() {
     let o = quadseek(&["ued", "--families", "squares,caves", "--out", "x"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("caves"), "{}", stderr(&o));
+    // The family is the generator's: training flies it, a curriculum designs its own.
+    let run = dir.join("rooms-run");
+    let o = quadseek(&[
+        "train",
+        "--family",
+        "rooms",
+        "--env",
+        "1.1",
+        "--envs",
+        "4",
+        "--rollout-steps",
+        "32",
+        "--env-steps",
+        "256",
+        "--eval-episodes",
+        "0",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config = read_json(&run.join("config.json"));
+    let generator = &config["sim"]["generator"];
+    assert_eq!(generator["structure"]["family"], "rooms", "{config}");
+    assert_eq!(generator["obstacles"], 0, "the rooms' walls and no squares");
+    let o = quadseek(&[
+        "ued",
+        "--method",
+        "dr",
+        "--family",
+        "maze",
+        "--out",
+        dir.join("u").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--families"), "{}", stderr(&o));
 }
 
 #[test]

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use glam::Vec2;
 
 use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy, RunConfig, checkpoint};
-use quadseek_sim::level::{Family, Feasibility, Structure, generate_structured, shortest_path};
+use quadseek_sim::level::{Feasibility, shortest_path};
 use quadseek_sim::{
     Env, GeneratorConfig, Level, LevelSource, Outcome, SimConfig, SimConfigDraft, StepInfo,
 };
@@ -47,9 +47,6 @@ pub struct Sandbox {
     pub explicit: BTreeSet<&'static str>,
     /// What is flown: levels generated from `draft`, or a loaded level.
     pub source: LevelSource,
-    /// The walls of generated levels: a structured family's are drawn once per seed and
-    /// flown as a fixed level.
-    pub structure: Structure,
     pub seed: u64,
     env: Env,
     pub pilot: Pilot,
@@ -74,7 +71,6 @@ impl Sandbox {
             draft: config.draft(),
             explicit: BTreeSet::new(),
             source,
-            structure: Structure::default(),
             seed,
             env,
             pilot: Pilot::Keyboard,
@@ -108,14 +104,8 @@ impl Sandbox {
         self.generate()
     }
 
-    /// Flies levels generated from the config (and the structure) from now on.
+    /// Flies levels generated from the config (its family's walls included) from now on.
     pub fn generate(&mut self) -> Result<()> {
-        if self.structure.family != Family::Squares {
-            self.structure.validate()?;
-            let config = self.draft.build()?;
-            let level = generate_structured(config.generator(), &self.structure, self.seed)?;
-            return self.load_level(level);
-        }
         let loaded = std::mem::replace(&mut self.source, LevelSource::Generated);
         self.rebuild().inspect_err(|_| self.source = loaded)
     }
@@ -296,6 +286,7 @@ impl Sandbox {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use quadseek_sim::level::Family;
     use quadseek_sim::level::open_test_level as open_level;
 
     #[test]
@@ -344,13 +335,13 @@ mod tests {
     #[test]
     fn a_family_draws_walls_and_a_new_seed_a_new_layout() {
         let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
-        sandbox.structure.family = Family::Maze;
+        sandbox.draft.generator.structure.family = Family::Maze;
         sandbox.generate().unwrap();
         let maze = sandbox.env().level().clone();
         assert!(maze.obstacles.iter().any(|o| o.w != o.h), "walls");
         sandbox.regenerate().unwrap();
         assert_ne!(sandbox.env().level(), &maze);
-        sandbox.structure.door = 0.0;
+        sandbox.draft.generator.structure.door = 0.0;
         assert!(sandbox.generate().unwrap_err().to_string().contains("door"));
         assert_ne!(sandbox.env().level(), &maze, "the last level stays");
     }

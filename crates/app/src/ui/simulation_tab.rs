@@ -9,54 +9,12 @@ use egui::Ui;
 
 use super::SandboxApp;
 use crate::sandbox::Sandbox;
-use quadseek_sim::bounds::{MAX_OBSTACLES, MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
+use quadseek_sim::bounds::MAX_OBSTACLES;
 use quadseek_sim::config::{
     CountField, Kind, LevelSize, Lower, PARAMS, Param, Section, obstacle_count,
 };
-use quadseek_sim::level::{Family, MAX_WALLS, Structure};
+use quadseek_sim::level::Family;
 use quadseek_sim::{EnvPreset, LevelSource, SimConfigDraft, Spawn};
-
-/// The family of generated levels and its knobs; true when one was changed.
-fn structure_rows(ui: &mut Ui, s: &mut Structure) -> bool {
-    let mut changed = false;
-    ui.label("Family")
-        .on_hover_text("What generated levels are made of besides the squares above");
-    egui::ComboBox::from_id_salt("family")
-        .selected_text(s.family.name())
-        .show_ui(ui, |ui| {
-            for family in Family::ALL {
-                changed |= ui
-                    .selectable_value(&mut s.family, family, family.name())
-                    .changed();
-            }
-        });
-    ui.end_row();
-    let rows: &[&str] = match s.family {
-        Family::Squares => &[],
-        Family::Walls => &["Walls", "Wall length"],
-        Family::Rooms => &["Walls", "Door"],
-        Family::Traps => &["Cups", "Mouth", "Cup depth"],
-        Family::Maze => &["Corridor"],
-    };
-    for &label in rows {
-        ui.label(format!("  {label}"));
-        let drag = match label {
-            "Walls" | "Cups" => egui::DragValue::new(&mut s.walls).range(1..=MAX_WALLS),
-            "Wall length" => egui::DragValue::new(&mut s.wall_length)
-                .range(0.05..=1.0)
-                .speed(0.01),
-            "Cup depth" => egui::DragValue::new(&mut s.cup_depth)
-                .range(MIN_OBJECT_SIZE..=MAX_WORLD_SIDE)
-                .suffix(" px"),
-            _ => egui::DragValue::new(&mut s.door)
-                .range(MIN_OBJECT_SIZE..=MAX_WORLD_SIDE)
-                .suffix(" px"),
-        };
-        changed |= ui.add(drag).changed();
-        ui.end_row();
-    }
-    changed
-}
 
 /// The row of parameter `p` of `draft`; true when it was changed. `auto_steps` is what an
 /// automatic step limit comes to on the level flown.
@@ -166,11 +124,17 @@ fn spawn_row(ui: &mut Ui, spawn: &mut Spawn, object_size: f32) -> bool {
 }
 
 /// Whether parameter `key` means anything under `draft` (the easy radius outside easy
-/// mode, the shaping discount of a reward without a potential do not).
+/// mode, the shaping discount of a reward without a potential, a knob its family does not
+/// read do not).
 fn applies(key: &str, draft: &SimConfigDraft) -> bool {
+    let family = draft.generator.structure.family;
     match key {
         "easy_radius" => draft.generator.easy,
         "shaping_discount" => draft.rules.reward.uses_shaping_discount(),
+        "walls" => matches!(family, Family::Walls | Family::Rooms | Family::Traps),
+        "wall_length" => family == Family::Walls,
+        "door" => matches!(family, Family::Rooms | Family::Traps | Family::Maze),
+        "cup_depth" => family == Family::Traps,
         _ => true,
     }
 }
@@ -207,9 +171,6 @@ impl SandboxApp {
                                         changed = true;
                                     }
                                 }
-                            }
-                            if section == Section::Generator {
-                                world_changed |= structure_rows(ui, &mut self.sandbox.structure);
                             }
                         });
                 });

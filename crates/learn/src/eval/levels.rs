@@ -9,7 +9,9 @@ use super::EvalError;
 /// The most levels per grid cell an evaluation draws (README, "Limits").
 pub const MAX_LEVELS_PER_CELL: u32 = 100_000;
 use quadseek_sim::level::{Family, Feasibility, Structure, feasible_with, generate_structured};
-use quadseek_sim::{ConfigError, EnvPreset, Level, SimConfig, SimConfigDraft, derive_seed};
+use quadseek_sim::{
+    ConfigError, EnvPreset, GeneratorConfig, Level, SimConfig, SimConfigDraft, derive_seed,
+};
 
 /// The seed of the thesis grid. Fixed, so that every policy meets the same 450 levels.
 pub const THESIS_GRID_SEED: u64 = 0x005E_ED0F_7E57;
@@ -115,8 +117,11 @@ fn draw_feasible(
                 levels.len()
             ));
         }
-        let level = generate_structured(config.generator(), structure, seed_of(draw))
-            .map_err(|e| e.to_string())?;
+        let generator = GeneratorConfig {
+            structure: *structure,
+            ..*config.generator()
+        };
+        let level = generate_structured(&generator, seed_of(draw)).map_err(|e| e.to_string())?;
         draw += 1;
         if feasible_with(&level, &feasibility) {
             levels.push(level);

@@ -330,8 +330,11 @@ mod tests {
             family: Family::Walls,
             ..Structure::default()
         };
-        let level =
-            quadseek_sim::level::generate_structured(base.generator(), &structure, 5).unwrap();
+        let generator = quadseek_sim::GeneratorConfig {
+            structure,
+            ..*base.generator()
+        };
+        let level = quadseek_sim::level::generate_structured(&generator, 5).unwrap();
         let (mut grown, mut shrunk, mut reshaped) = (0, 0, 0);
         for _ in 0..100 {
             let edited = edit_level(&level, 1, &ranges, base.object_size(), &mut rng);

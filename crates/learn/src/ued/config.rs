@@ -13,6 +13,7 @@ use super::sfl::SflParams;
 use super::thesis::ThesisParams;
 use crate::agent::config::MAX_ROLLOUT_SAMPLES;
 use crate::agent::{Algorithm, TrainConfig};
+use quadseek_sim::level::Family;
 use quadseek_sim::{ConfigError, SimConfig};
 
 /// Which agents' env steps a run's budget counts.
@@ -111,6 +112,14 @@ impl UedConfig {
             || "curricula train A2C or PPO agents; DQN is not supported".to_owned(),
         )?;
         self.ranges.validate()?;
+        ConfigError::check(
+            self.sim.generator().structure.family == Family::Squares,
+            "family",
+            || {
+                "a curriculum designs its levels' families itself: name them with --families"
+                    .to_owned()
+            },
+        )?;
         let smallest = self.ranges.min_width * self.ranges.min_aspect;
         ConfigError::check(
             smallest >= 3.0 * self.sim.object_size(),

@@ -5,7 +5,7 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use quadseek_sim::bounds::MAX_WORLD_SIDE;
-use quadseek_sim::config::{obstacle_count, obstacle_count_within};
+use quadseek_sim::config::{Choice, obstacle_count, obstacle_count_within};
 use quadseek_sim::level::MAX_WALLS;
 use quadseek_sim::level::{Family, Feasibility, Structure, feasible_with, generate_structured};
 use quadseek_sim::{
@@ -35,13 +35,17 @@ impl LevelParams {
         .density(object_size)
     }
 
-    /// The generator: `base`'s object size and spawn rules at this size and count.
+    /// The generator: `base`'s object size and spawn rules at this size, count and
+    /// structure.
     pub fn generator(&self, base: &SimConfig) -> GeneratorConfig {
-        base.generator().with_size(LevelSize {
-            width: self.width,
-            height: self.height,
-            obstacles: self.obstacles,
-        })
+        GeneratorConfig {
+            structure: self.structure,
+            ..base.generator().with_size(LevelSize {
+                width: self.width,
+                height: self.height,
+                obstacles: self.obstacles,
+            })
+        }
     }
 
     pub fn of_level(level: &Level) -> LevelParams {
@@ -55,7 +59,7 @@ impl LevelParams {
 
     /// The level of these parameters drawn from `seed`.
     pub fn generate(&self, base: &SimConfig, seed: u64) -> Result<Level, PlacementError> {
-        generate_structured(&self.generator(base), &self.structure, seed)
+        generate_structured(&self.generator(base), seed)
     }
 }
 
@@ -72,15 +76,16 @@ impl Families {
     }
 
     fn bit(family: Family) -> u8 {
-        1 << Family::ALL
+        1 << <Family as Choice>::ALL
             .iter()
             .position(|&f| f == family)
             .expect("a family of ALL")
     }
 
     pub fn list(self) -> Vec<Family> {
-        Family::ALL
-            .into_iter()
+        <Family as Choice>::ALL
+            .iter()
+            .copied()
             .filter(|&f| self.0 & Families::bit(f) != 0)
             .collect()
     }

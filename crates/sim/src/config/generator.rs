@@ -5,6 +5,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use super::Structure;
 use crate::error::ConfigError;
 
 /// Side of the drone, the target and a default obstacle, in pixels (thesis 3.2.3).
@@ -118,6 +119,8 @@ pub struct GeneratorConfig {
     pub spawn: Spawn,
     /// Attempts per object before placement gives up with an error (Algorithm 9, bounded).
     pub placement_tries: u32,
+    /// What the levels are made of besides the squares: the family and its knobs.
+    pub structure: Structure,
 }
 
 impl Default for GeneratorConfig {
@@ -133,6 +136,7 @@ impl Default for GeneratorConfig {
             replace_obstacles: true,
             spawn: Spawn::Random,
             placement_tries: 1000,
+            structure: Structure::default(),
         }
         .with_size(super::EnvPreset::ENV_2_2.level_size(DEFAULT_OBJECT_SIZE))
     }

@@ -81,6 +81,8 @@ impl From<FlatConfig> for SimConfigDraft {
                 replace_obstacles: f.replace_obstacles,
                 spawn: f.spawn,
                 placement_tries: f.placement_tries,
+                // Flat files come from before the family was the generator's.
+                structure: Default::default(),
             },
             sensors: SensorConfig {
                 rays: f.rays,

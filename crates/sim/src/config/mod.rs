@@ -18,6 +18,7 @@ mod params;
 mod preset;
 mod rules;
 mod sensors;
+mod structure;
 
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -38,6 +39,7 @@ pub use sensors::{
     LidarMode, ObservationBlock, ObservationLayout, SPREAD_SCALE, STUCK_RADIUS, STUCK_WINDOW,
     SensorConfig, StateType,
 };
+pub use structure::{Family, MAX_WALLS, STRUCTURE_KEYS, Structure};
 
 /// Every parameter of a simulation, as plain data to edit; [`SimConfigDraft::build`] checks
 /// it into a [`SimConfig`]. Defaults are the thesis's (section 4.2) where it gives one, and

@@ -3,7 +3,7 @@
 
 use super::param_list::{PARAMS, param};
 use super::params::{Param, Value};
-use super::{EnvPreset, SimConfig, SimConfigDraft};
+use super::{EnvPreset, Family, SimConfig, SimConfigDraft};
 use crate::error::ConfigError;
 
 /// What explicit parameter values are given over.
@@ -25,8 +25,9 @@ impl Base {
 }
 
 /// Explicit values for parameters, by key. An explicit value always wins over its base's,
-/// whoever gives it (a flag, a Python keyword, the app's job form); a world resized
-/// without an explicit obstacle count keeps its base's density.
+/// whoever gives it (a flag, a Python keyword, the app's job form); without an explicit
+/// obstacle count, a world resized keeps its base's density, and a family given brings its
+/// walls and no squares.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
     values: Vec<(&'static Param, Value)>,
@@ -71,7 +72,11 @@ impl Overrides {
         let resized = ["width", "height", "object_size"]
             .iter()
             .any(|k| self.has(k));
-        if resized && !self.has("obstacles") {
+        let structured = draft.generator.structure.family != Family::Squares;
+        if structured && self.has("family") && !self.has("obstacles") {
+            // A family given here brings its walls, and only the squares asked for.
+            draft.generator.obstacles = 0;
+        } else if resized && !self.has("obstacles") {
             let g = &mut draft.generator;
             *g = g.with_size(super::LevelSize::at_density(
                 g.width,
@@ -111,6 +116,17 @@ mod tests {
             o.over(Base::preset(EnvPreset::ENV_2_2)).unwrap_err().field,
             "rays"
         );
+        let mut o = Overrides::default();
+        o.set("family", Value::Text("maze".into())).unwrap();
+        let maze = o.over(Base::preset(EnvPreset::ENV_2_2)).unwrap();
+        assert_eq!(
+            maze.generator().obstacles,
+            0,
+            "the maze's walls, no squares"
+        );
+        o.set("obstacles", Value::Int(3)).unwrap();
+        let maze = o.over(Base::preset(EnvPreset::ENV_2_2)).unwrap();
+        assert_eq!(maze.generator().obstacles, 3);
         let mut o = Overrides::default();
         o.set("lidar_range", Value::Float(f64::NAN)).unwrap();
         assert_eq!(

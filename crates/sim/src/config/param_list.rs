@@ -2,7 +2,7 @@
 
 use super::choice::Choice;
 use super::params::{CountField, Kind, Lower, Param, Section};
-use super::{Dynamics, LidarMode, Reward, Spawn, StateType};
+use super::{Dynamics, Family, LidarMode, MAX_WALLS, Reward, Spawn, StateType};
 use crate::action::ActionSet;
 use crate::bounds::{
     MAX_OBSTACLES, MAX_PLACEMENT_TRIES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE,
@@ -143,6 +143,55 @@ pub const PARAMS: &[Param] = &[
             field: |d| CountField::U32(&mut d.generator.placement_tries),
         },
     },
+    choice!(
+        "family",
+        Generator,
+        "Family",
+        Family,
+        "What levels are made of besides the squares: squares (Algorithm 9 alone), walls, rooms (walls across the world with doors), traps (cups open on one side, the first across the drone's way) or maze",
+        |d| d.generator.structure.family
+    ),
+    Param {
+        key: "walls",
+        section: Section::Generator,
+        label: "Walls",
+        help: "Wall segments (walls), walls across the world (rooms) or cups (traps)",
+        kind: Kind::Count {
+            min: 0,
+            max: MAX_WALLS as u64,
+            field: |d| CountField::U32(&mut d.generator.structure.walls),
+        },
+    },
+    float!(
+        "wall_length",
+        Generator,
+        "Wall length",
+        "",
+        Lower::Above(0.0),
+        1.0,
+        "A wall segment's length ÷ the world's shorter side (walls)",
+        |d| d.generator.structure.wall_length
+    ),
+    float!(
+        "door",
+        Generator,
+        "Door",
+        " px",
+        Lower::AtLeast(MIN_OBJECT_SIZE),
+        MAX_WORLD_SIDE,
+        "Width of doors, cup mouths and maze corridors, in pixels",
+        |d| d.generator.structure.door
+    ),
+    float!(
+        "cup_depth",
+        Generator,
+        "Cup depth",
+        " px",
+        Lower::AtLeast(MIN_OBJECT_SIZE),
+        MAX_WORLD_SIDE,
+        "How far a cup's arms reach from its back wall, in pixels (traps)",
+        |d| d.generator.structure.cup_depth
+    ),
     choice!(
         "state",
         Sensors,

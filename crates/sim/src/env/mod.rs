@@ -15,7 +15,9 @@ pub use snapshot::EnvSnapshot;
 use super::action::Command;
 use super::config::{EnvPreset, Kinematics, SPREAD_SCALE, SimConfig, StateType};
 use super::error::SimError;
-use super::level::{DroneStart, Level, LevelSource, TargetSpec, generate_into};
+use super::level::{
+    DroneStart, Family, Level, LevelSource, TargetSpec, generate_into, generate_structured_into,
+};
 use super::lidar::Lidar;
 use super::reward::{self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms};
 use super::world::{Nearby, World};
@@ -268,13 +270,12 @@ impl Env {
         match drawn {
             Some(generator) => {
                 let keep = !generator.replace_obstacles && !self.fresh && seed.is_none();
-                generate_into(
-                    &mut self.level,
-                    &generator,
-                    &mut self.rng,
-                    keep,
-                    &mut self.world,
-                )?;
+                let (level, rng, world) = (&mut self.level, &mut self.rng, &mut self.world);
+                if generator.structure.family == Family::Squares {
+                    generate_into(level, &generator, rng, keep, world)?;
+                } else {
+                    generate_structured_into(level, &generator, rng, keep, world)?;
+                }
                 self.check_level()?;
             }
             None if self.fresh => self.install(),
@@ -543,6 +544,31 @@ mod tests {
     }
 
     const FORWARD: u32 = 2;
+
+    #[test]
+    fn an_env_of_a_family_draws_its_walls_at_every_reset_or_keeps_them() {
+        let maze = SimConfig::default()
+            .edited(|d| d.generator.structure.family = crate::level::Family::Maze)
+            .unwrap();
+        let mut env = Env::new(maze.clone(), LevelSource::Generated, 3).unwrap();
+        let first = env.level().clone();
+        let walls = |level: &Level| level.obstacles.iter().filter(|o| o.w != o.h).count();
+        assert!(walls(&first) > 0, "a maze has walls");
+        assert_eq!(
+            first,
+            crate::level::generate_structured(maze.generator(), 3).unwrap(),
+            "the level generate_structured draws from the same seed"
+        );
+        env.reset(None).unwrap();
+        assert_ne!(env.level().obstacles, first.obstacles, "a new layout");
+        let kept = maze
+            .edited(|d| d.generator.replace_obstacles = false)
+            .unwrap();
+        let mut env = Env::new(kept, LevelSource::Generated, 3).unwrap();
+        let layout = env.level().obstacles.clone();
+        env.reset(None).unwrap();
+        assert_eq!(env.level().obstacles, layout, "the kept layout");
+    }
 
     #[test]
     fn every_observation_lies_within_its_bounds() {

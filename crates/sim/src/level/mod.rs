@@ -23,9 +23,9 @@ pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, 
 pub use generate::generate;
 pub(crate) use generate::generate_into;
 pub use source::LevelSource;
-pub use structure::{
-    Family, MAX_WALLS, Structure, WALL_THICKNESS, build_walls, generate_structured,
-};
+// The family and its knobs are the generator's parameters; the level module builds them.
+pub use super::config::{Family, MAX_WALLS, Structure};
+pub use structure::{WALL_THICKNESS, build_walls, generate_structured, generate_structured_into};
 
 use super::bounds::{MAX_OBSTACLES, MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
 use super::config::DEFAULT_OBJECT_SIZE;

@@ -4,144 +4,16 @@
 //! cups, the drone and target then moved to either side of the first), and a caller that
 //! needs a flyable level keeps only those the feasibility check solves (`ued::params`).
 
-use std::fmt;
-use std::str::FromStr;
-
 use glam::{Vec2, Vec2Swizzles};
 use rand::RngExt;
-use serde::{Deserialize, Serialize};
 
 use super::generate::{generate_into, unplaced};
 use super::{Level, Obstacle, TargetSpec};
 use crate::SimRng;
-use crate::bounds::{MAX_WORLD_SIDE, MIN_OBJECT_SIZE};
-use crate::config::{GeneratorConfig, Spawn};
-use crate::error::{ConfigError, PlacementError};
+use crate::config::{Family, GeneratorConfig, Spawn, Structure};
+use crate::error::PlacementError;
 use crate::geometry::Aabb;
 use crate::world::World;
-
-/// What a generated level is made of.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Family {
-    /// Algorithm 9's squares, and nothing else.
-    #[default]
-    Squares,
-    /// Free-standing wall segments.
-    Walls,
-    /// The world split by walls across it, each with a door.
-    Rooms,
-    /// Cups: three walls round a dead end, open on one side, the first across the drone's
-    /// way to the target.
-    Traps,
-    /// A perfect maze (one way between any two cells) of corridors a door wide.
-    Maze,
-}
-
-impl Family {
-    pub const ALL: [Family; 5] = [
-        Family::Squares,
-        Family::Walls,
-        Family::Rooms,
-        Family::Traps,
-        Family::Maze,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Family::Squares => "squares",
-            Family::Walls => "walls",
-            Family::Rooms => "rooms",
-            Family::Traps => "traps",
-            Family::Maze => "maze",
-        }
-    }
-}
-
-impl fmt::Display for Family {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Family {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Family::ALL
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Family::ALL.iter().map(|f| f.name()).collect();
-                format!(
-                    "level family: expected one of {}, got `{s}`",
-                    names.join(", ")
-                )
-            })
-    }
-}
-
-/// The knobs of a structured level; each family reads those it names.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Structure {
-    pub family: Family,
-    /// Wall segments (`walls`), walls across the world (`rooms`) or cups (`traps`).
-    pub walls: u32,
-    /// A wall segment's length as a fraction of the world's shorter side (`walls`).
-    pub wall_length: f32,
-    /// Width of doors, cup mouths and maze corridors, in px.
-    pub door: f32,
-    /// How far a cup's arms reach from its back wall, in px (`traps`).
-    pub cup_depth: f32,
-}
-
-impl Default for Structure {
-    fn default() -> Self {
-        Structure {
-            family: Family::Squares,
-            walls: 3,
-            wall_length: 0.5,
-            door: 72.0,
-            cup_depth: 120.0,
-        }
-    }
-}
-
-impl Structure {
-    /// The structure a cell of the thesis grid gets in a held-out family grid: the
-    /// cell's density (1–3) sets the walls (2, 3, 4) and narrows the doors (96, 80, 64 px).
-    pub fn for_cell(family: Family, density: u8) -> Structure {
-        let d = f32::from(density.clamp(1, 3));
-        Structure {
-            family,
-            walls: u32::from(density.clamp(1, 3)) + 1,
-            door: 112.0 - 16.0 * d,
-            ..Structure::default()
-        }
-    }
-
-    /// Rejects knobs no level can be built from; the error names the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        ConfigError::check(self.walls <= MAX_WALLS, "walls", || {
-            format!("must be at most {MAX_WALLS}, got {}", self.walls)
-        })?;
-        ConfigError::check(
-            self.wall_length > 0.0 && self.wall_length <= 1.0,
-            "wall_length",
-            || format!("must be in (0, 1], got {}", self.wall_length),
-        )?;
-        for (field, v) in [("door", self.door), ("cup_depth", self.cup_depth)] {
-            ConfigError::check(
-                (MIN_OBJECT_SIZE..=MAX_WORLD_SIDE).contains(&v),
-                field,
-                || format!("must be between {MIN_OBJECT_SIZE} and {MAX_WORLD_SIDE} px, got {v}"),
-            )?;
-        }
-        Ok(())
-    }
-}
-
-/// The most walls, partitions or cups a structure asks for (README, "Limits").
-pub const MAX_WALLS: u32 = 1000;
 
 /// Thickness of every wall, the hand-made levels' (`assets/levels`).
 pub const WALL_THICKNESS: f32 = 16.0;
@@ -363,38 +235,62 @@ fn maze(width: f32, height: f32, door: f32, rng: &mut SimRng, out: &mut Vec<Obst
     }
 }
 
-/// A level of `config`'s size whose walls follow `structure`, with `config.obstacles`
-/// squares, the drone and the target placed round them by Algorithm 9. For
-/// [`Family::Squares`] it is [`super::generate`]'s level of the same seed.
+/// A level of `generator`'s size whose walls follow its structure, with
+/// `generator.obstacles` squares, the drone and the target placed round them by
+/// Algorithm 9. For [`Family::Squares`] it is [`super::generate`]'s level of the same seed.
 pub fn generate_structured(
-    config: &GeneratorConfig,
-    structure: &Structure,
+    generator: &GeneratorConfig,
     seed: u64,
 ) -> Result<Level, PlacementError> {
     let mut rng = crate::rng_from_seed(seed);
-    let (walls, first_cup) = build_walls_and_cups(config.width, config.height, structure, &mut rng);
-    let generator = GeneratorConfig {
-        obstacles: walls.len() + config.obstacles,
-        ..*config
+    let mut level = unplaced(generator);
+    generate_structured_into(
+        &mut level,
+        generator,
+        &mut rng,
+        false,
+        &mut World::default(),
+    )?;
+    Ok(level)
+}
+
+/// Draws a new level of `generator` (its walls, then Algorithm 9's squares, drone and
+/// target round them) into `level`, reusing its allocations; with `keep_layout` the walls
+/// and squares already in `level` stay and only the drone and the target are placed again.
+pub fn generate_structured_into(
+    level: &mut Level,
+    generator: &GeneratorConfig,
+    rng: &mut SimRng,
+    keep_layout: bool,
+    world: &mut World,
+) -> Result<(), PlacementError> {
+    let (requested, first_cup) = if keep_layout {
+        (level.obstacles.len(), None)
+    } else {
+        let (walls, first_cup) =
+            build_walls_and_cups(generator.width, generator.height, &generator.structure, rng);
+        level.obstacles = walls;
+        (level.obstacles.len() + generator.obstacles, first_cup)
     };
-    let mut level = unplaced(config);
-    level.obstacles = walls;
-    let mut world = World::default();
-    generate_into(&mut level, &generator, &mut rng, true, &mut world)?;
+    let with_walls = GeneratorConfig {
+        obstacles: requested,
+        ..*generator
+    };
+    generate_into(level, &with_walls, rng, true, world)?;
     if let Some(cup) = first_cup
-        && config.spawn == Spawn::Random
-        && !config.easy
+        && generator.spawn == Spawn::Random
+        && !generator.easy
     {
         put_in_the_way(
-            &mut level,
+            level,
             &cup,
-            structure.cup_depth,
-            &world,
-            config,
-            &mut rng,
+            generator.structure.cup_depth,
+            world,
+            generator,
+            rng,
         );
     }
-    Ok(level)
+    Ok(())
 }
 
 /// Moves the drone before `cup`'s mouth and the target behind its back wall, each up to
@@ -438,6 +334,7 @@ fn put_in_the_way(
 mod tests {
     use super::*;
     use crate::SimConfig;
+    use crate::config::Choice;
     use crate::level::{Feasibility, check};
 
     #[test]
@@ -445,14 +342,20 @@ mod tests {
         let config = SimConfig::default()
             .edited(|d| d.generator.obstacles = 2)
             .unwrap();
-        for family in Family::ALL {
+        for &family in Family::ALL {
             let structure = Structure {
                 family,
                 ..Structure::default()
             };
             let mut feasible = 0;
             for seed in 0..20 {
-                let Ok(level) = generate_structured(config.generator(), &structure, seed) else {
+                let Ok(level) = generate_structured(
+                    &GeneratorConfig {
+                        structure,
+                        ..*config.generator()
+                    },
+                    seed,
+                ) else {
                     continue;
                 };
                 level.validate(config.object_size()).unwrap();
@@ -480,7 +383,13 @@ mod tests {
         };
         let (mut across, mut drawn) = (0, 0);
         for seed in 0..40 {
-            let Ok(level) = generate_structured(config.generator(), &structure, seed) else {
+            let Ok(level) = generate_structured(
+                &GeneratorConfig {
+                    structure,
+                    ..*config.generator()
+                },
+                seed,
+            ) else {
                 continue;
             };
             drawn += 1;
@@ -505,7 +414,14 @@ mod tests {
         assert!(across * 2 >= drawn, "{across} of {drawn} across the way");
         // Easy mode puts the target beside the drone, so it keeps Algorithm 9's places.
         let easy = config.edited(|d| d.generator.easy = true).unwrap();
-        let level = generate_structured(easy.generator(), &structure, 1).unwrap();
+        let level = generate_structured(
+            &GeneratorConfig {
+                structure,
+                ..*easy.generator()
+            },
+            1,
+        )
+        .unwrap();
         assert!(
             level.drone_position().distance(level.target_position())
                 <= easy.generator().easy_radius
@@ -532,7 +448,7 @@ mod tests {
         let config = SimConfig::default();
         for seed in 0..5 {
             assert_eq!(
-                generate_structured(config.generator(), &Structure::default(), seed),
+                generate_structured(config.generator(), seed),
                 crate::level::generate(&config, seed)
             );
         }
@@ -550,7 +466,7 @@ mod tests {
 
     #[test]
     fn families_parse_by_name() {
-        for family in Family::ALL {
+        for &family in Family::ALL {
             assert_eq!(family.name().parse::<Family>(), Ok(family));
         }
         assert!("nope".parse::<Family>().unwrap_err().contains("maze"));
