@@ -347,15 +347,13 @@ mod tests {
                 family,
                 ..Structure::default()
             };
+            let generator = GeneratorConfig {
+                structure,
+                ..*config.generator()
+            };
             let mut feasible = 0;
             for seed in 0..20 {
-                let Ok(level) = generate_structured(
-                    &GeneratorConfig {
-                        structure,
-                        ..*config.generator()
-                    },
-                    seed,
-                ) else {
+                let Ok(level) = generate_structured(&generator, seed) else {
                     continue;
                 };
                 level.validate(config.object_size()).unwrap();
@@ -381,15 +379,13 @@ mod tests {
             walls: 1,
             ..Structure::default()
         };
+        let generator = GeneratorConfig {
+            structure,
+            ..*config.generator()
+        };
         let (mut across, mut drawn) = (0, 0);
         for seed in 0..40 {
-            let Ok(level) = generate_structured(
-                &GeneratorConfig {
-                    structure,
-                    ..*config.generator()
-                },
-                seed,
-            ) else {
+            let Ok(level) = generate_structured(&generator, seed) else {
                 continue;
             };
             drawn += 1;
