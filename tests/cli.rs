@@ -782,33 +782,9 @@ fn experiment_thesis_trains_evaluates_and_reports() {
     assert!(stderr(&o).contains("--scale"), "{}", stderr(&o));
 }
 
-#[test]
-fn experiment_ued_compares_every_method() {
-    let dir = scratch("experiment-ued");
-    let out = dir.join("ued");
-    let tiny_in = |out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "experiment",
-            "ued",
-            "--out",
-            out.to_str().unwrap(),
-            "--scale",
-            "0.0005",
-            "--seeds",
-            "1",
-            "--levels-per-cell",
-            "2",
-            "--validation-levels",
-            "3",
-            "--levels",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
-        ];
-        args.extend_from_slice(extra);
-        quadseek(&args)
-    };
-    let tiny = |extra: &[&str]| tiny_in(&out, extra);
-    let o = tiny(&[]);
-    assert!(o.status.success(), "{}", stderr(&o));
+/// What `experiment ued` on every method leaves in `out`: each method in the report, its
+/// run, evaluations and selected checkpoint, the oracle beside them, the figures.
+fn assert_every_method_reported(out: &Path) {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("| u_trap |"),
@@ -859,6 +835,66 @@ fn experiment_ued_compares_every_method() {
             "{png}"
         );
     }
+}
+
+/// The feedforward DR run of `out` and the recurrent one of `apart` copied into `gathered`,
+/// as a Ray driver gathers runs trained apart.
+fn gather_dr_runs(out: &Path, apart: &Path, gathered: &Path) {
+    for folder in ["runs", "eval", "suite"] {
+        for run in [
+            "dr-s0",
+            "dr-gru8-s0",
+            "dr-s0-selected",
+            "dr-gru8-s0-selected",
+        ] {
+            let from = if run.starts_with("dr-gru8") {
+                apart
+            } else {
+                out
+            };
+            let source = from.join(folder).join(run);
+            if source.exists() {
+                std::fs::create_dir_all(gathered.join(folder)).unwrap();
+                let copied = std::process::Command::new("cp")
+                    .arg("-a")
+                    .arg(&source)
+                    .arg(gathered.join(folder))
+                    .status()
+                    .unwrap();
+                assert!(copied.success());
+            }
+        }
+    }
+}
+
+#[test]
+fn experiment_ued_compares_every_method() {
+    let dir = scratch("experiment-ued");
+    let out = dir.join("ued");
+    let tiny_in = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "experiment",
+            "ued",
+            "--out",
+            out.to_str().unwrap(),
+            "--scale",
+            "0.0005",
+            "--seeds",
+            "1",
+            "--levels-per-cell",
+            "2",
+            "--validation-levels",
+            "3",
+            "--levels",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+        ];
+        args.extend_from_slice(extra);
+        quadseek(&args)
+    };
+    let tiny = |extra: &[&str]| tiny_in(&out, extra);
+    let o = tiny(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_every_method_reported(&out);
     // A subset resumed reuses the finished runs and reports only its own methods.
     let o = tiny(&[
         "--resume",
@@ -918,31 +954,7 @@ fn experiment_ued_compares_every_method() {
     );
     assert!(!apart.join("runs/dr-s0").exists(), "--only trains one run");
     let gathered = dir.join("gathered");
-    for folder in ["runs", "eval", "suite"] {
-        for run in [
-            "dr-s0",
-            "dr-gru8-s0",
-            "dr-s0-selected",
-            "dr-gru8-s0-selected",
-        ] {
-            let from = if run.starts_with("dr-gru8") {
-                &apart
-            } else {
-                &out
-            };
-            let source = from.join(folder).join(run);
-            if source.exists() {
-                std::fs::create_dir_all(gathered.join(folder)).unwrap();
-                let copied = std::process::Command::new("cp")
-                    .arg("-a")
-                    .arg(&source)
-                    .arg(gathered.join(folder))
-                    .status()
-                    .unwrap();
-                assert!(copied.success());
-            }
-        }
-    }
+    gather_dr_runs(&out, &apart, &gathered);
     let evaluated = gathered.join("eval/dr-gru8-s0/results.json");
     let modified = std::fs::metadata(&evaluated).unwrap().modified().unwrap();
     let o = tiny_in(&gathered, &both_agents);

@@ -1,6 +1,6 @@
 //! The workspace's shape, checked: no import circle between the modules of a crate, no
-//! source file over 600 lines before its tests, and no function over 150 lines. (The
-//! compiler already refuses a circle between crates.)
+//! source file over 600 lines before its tests, and no function over 150 lines, the
+//! integration tests' included. (The compiler already refuses a circle between crates.)
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -209,50 +209,55 @@ fn the_circle_finder_finds_a_circle() {
 
 #[test]
 fn no_file_or_function_is_too_long() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for krate in CRATES {
+        sources(&root.join(krate).join("src"), &mut files);
+    }
+    // The integration tests are tests through and through: only their functions are bounded.
+    sources(&root.join("tests"), &mut files);
     let mut long = Vec::new();
-    for root in CRATES {
-        let mut files = Vec::new();
-        sources(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join(root).join("src"),
-            &mut files,
-        );
-        for file in files {
-            let text = std::fs::read_to_string(&file).unwrap();
-            let code = before_tests(&text);
-            if code.lines().count() > MAX_FILE_LINES {
-                long.push(format!(
-                    "{}: {} lines",
-                    file.display(),
-                    code.lines().count()
-                ));
+    for file in files {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let is_test_file = file.starts_with(root.join("tests"));
+        let code = if is_test_file {
+            text.as_str()
+        } else {
+            before_tests(&text)
+        };
+        if !is_test_file && code.lines().count() > MAX_FILE_LINES {
+            long.push(format!(
+                "{}: {} lines",
+                file.display(),
+                code.lines().count()
+            ));
+        }
+        let lines: Vec<&str> = code.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let trimmed = line.trim_start();
+            let indent = &line[..line.len() - trimmed.len()];
+            let is_fn = [
+                "fn ",
+                "pub fn ",
+                "pub(crate) fn ",
+                "pub(super) fn ",
+                "const fn ",
+            ]
+            .iter()
+            .any(|p| trimmed.starts_with(p));
+            if !is_fn || trimmed.ends_with(';') {
+                continue;
             }
-            let lines: Vec<&str> = code.lines().collect();
-            for (i, line) in lines.iter().enumerate() {
-                let trimmed = line.trim_start();
-                let indent = &line[..line.len() - trimmed.len()];
-                let is_fn = [
-                    "fn ",
-                    "pub fn ",
-                    "pub(crate) fn ",
-                    "pub(super) fn ",
-                    "const fn ",
-                ]
-                .iter()
-                .any(|p| trimmed.starts_with(p));
-                if !is_fn || trimmed.ends_with(';') {
-                    continue;
-                }
-                let close = format!("{indent}}}");
-                if let Some(end) = lines[i..].iter().position(|l| *l == close)
-                    && end + 1 > MAX_FUNCTION_LINES
-                {
-                    long.push(format!(
-                        "{}:{}: a function of {} lines",
-                        file.display(),
-                        i + 1,
-                        end + 1
-                    ));
-                }
+            let close = format!("{indent}}}");
+            if let Some(end) = lines[i..].iter().position(|l| *l == close)
+                && end + 1 > MAX_FUNCTION_LINES
+            {
+                long.push(format!(
+                    "{}:{}: a function of {} lines",
+                    file.display(),
+                    i + 1,
+                    end + 1
+                ));
             }
         }
     }

@@ -244,7 +244,7 @@ pub const PARAMS: &[Param] = &[
         Rules,
         "Actions",
         ActionSet,
-        "The action set: thesis12, basic8, move6 or move4",
+        "The action set (thesis12 is the thesis's 12 actions; the others are its smaller sets of section 3.2.3)",
         |d| d.rules.action_set
     ),
     choice!(
@@ -252,7 +252,7 @@ pub const PARAMS: &[Param] = &[
         Rules,
         "Reward",
         Reward,
-        "Reward function: thesis, progress, sparse, geodesic, geodesic_progress, geodesic_slack or geodesic_clock",
+        "The reward function (README, \"The simulation\", says what each pays)",
         |d| d.rules.reward
     ),
     float!(
@@ -269,7 +269,7 @@ pub const PARAMS: &[Param] = &[
         key: "max_steps",
         section: Section::Rules,
         label: "Step limit",
-        help: "Step limit per episode (default: 3 × (width + height) / initial speed)",
+        help: "Step limit per episode; auto: 3 × (width + height) / initial speed",
         kind: Kind::OptionalCount {
             min: 1,
             max: MAX_STEPS,
@@ -282,7 +282,7 @@ pub const PARAMS: &[Param] = &[
         Motion,
         "Dynamics",
         Dynamics,
-        "The motion model: kinematic (the thesis's)",
+        "The motion model (kinematic: the thesis's)",
         |d| d.motion.dynamics
     ),
     float!(
