@@ -11,7 +11,7 @@ use super::SandboxApp;
 use crate::sandbox::Sandbox;
 use quadseek_sim::bounds::MAX_OBSTACLES;
 use quadseek_sim::config::{
-    CountField, Kind, LevelSize, Lower, PARAMS, Param, Section, obstacle_count,
+    CountField, Kind, LevelSize, Lower, PARAMS, Param, Section, obstacle_count, param,
 };
 use quadseek_sim::level::Family;
 use quadseek_sim::{EnvPreset, LevelSource, SimConfigDraft, Spawn};
@@ -266,9 +266,9 @@ impl SandboxApp {
             });
         ui.end_row();
         for key in ["width", "height"] {
-            let p = PARAMS.iter().find(|p| p.key == key).expect("a parameter");
+            let Some(p) = param(key) else { continue };
             let Kind::Float { max, unit, .. } = p.kind else {
-                unreachable!("the world's sides are numbers")
+                continue;
             };
             ui.label(p.label).on_hover_text(p.help);
             let side = if key == "width" {
