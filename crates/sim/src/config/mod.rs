@@ -80,8 +80,11 @@ impl SimConfigDraft {
     /// Reads the four parts or, where the table names no part, the flat form of config files
     /// written before the split ([`legacy`]); the error names the field at fault by its path.
     fn from_value(value: serde_json::Value) -> Result<Self, String> {
+        // A file naming any part is of the split form; one naming none, of the flat form.
         let split = match &value {
-            serde_json::Value::Object(map) => map.keys().all(|k| PART_NAMES.contains(&k.as_str())),
+            serde_json::Value::Object(map) => {
+                map.is_empty() || map.keys().any(|k| PART_NAMES.contains(&k.as_str()))
+            }
             _ => true,
         };
         let at = |e: serde_path_to_error::Error<serde_json::Error>| {
@@ -96,7 +99,13 @@ impl SimConfigDraft {
                 motion: p.motion,
             })
         } else {
-            let flat: legacy::FlatConfig = serde_path_to_error::deserialize(value).map_err(at)?;
+            let flat: legacy::FlatConfig = serde_path_to_error::deserialize(value).map_err(|e| {
+                format!(
+                    "{} (a config file holds the parts {}, or the flat fields of earlier releases)",
+                    at(e),
+                    PART_NAMES.join(", ")
+                )
+            })?;
             Ok(flat.into())
         }
     }
@@ -461,7 +470,20 @@ mod tests {
         assert_eq!(c, expected);
         let split = serde_json::to_string(&c).unwrap();
         assert_eq!(SimConfig::from_json(&split).unwrap(), c);
-        assert!(SimConfig::from_json(r#"{"widht": 3.0}"#).is_err());
+        let err = SimConfig::from_json(r#"{"widht": 3.0}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("widht") && err.contains("generator, sensors"),
+            "{err}"
+        );
+        let err = SimConfig::from_json(r#"{"sensors": {"rays": 5}, "width": 300.0}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("unknown field `width`"),
+            "a part and a flat field: {err}"
+        );
     }
 
     #[test]
