@@ -28,6 +28,7 @@ pub mod runner;
 pub mod sandbox;
 pub mod scene;
 pub mod ui;
+#[cfg(feature = "window")]
 pub mod window;
 pub mod workshop;
 
