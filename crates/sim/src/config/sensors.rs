@@ -214,7 +214,7 @@ impl Default for SensorConfig {
 }
 
 impl SensorConfig {
-    /// Floats in one observation (counted, not listed: every step checks it).
+    /// Floats in one observation (counted, not listed: nothing allocated).
     pub fn observation_size(&self) -> usize {
         self.state.blocks().iter().map(|b| b.len(self.rays)).sum()
     }

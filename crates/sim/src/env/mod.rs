@@ -422,12 +422,13 @@ impl Env {
     }
 
     fn check_obs(&self, obs: &[f32]) -> Result<(), SimError> {
-        if obs.len() == self.config.observation_size() {
+        // The env's own buffer has the config's size: no recount on every step.
+        if obs.len() == self.obs.len() {
             Ok(())
         } else {
             Err(SimError::BufferSize {
                 name: "obs",
-                expected: self.config.observation_size(),
+                expected: self.obs.len(),
                 actual: obs.len(),
             })
         }
