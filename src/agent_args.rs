@@ -3,7 +3,7 @@
 
 use clap::Args;
 
-use quadseek_learn::agent::{Recurrent, TrainConfig};
+use quadseek_learn::agent::{Recurrent, TrainConfigDraft};
 
 /// Flags left out keep the algorithm's defaults (`TrainConfig::defaults`).
 #[derive(Args, Debug)]
@@ -52,7 +52,7 @@ pub struct AgentArgs {
 
 impl AgentArgs {
     /// Writes the flags given over `train`.
-    pub fn apply(&self, train: &mut TrainConfig) {
+    pub fn apply(&self, train: &mut TrainConfigDraft) {
         set(&mut train.envs, self.envs);
         set(&mut train.hidden, self.hidden.clone());
         if self.recurrent.is_some() {

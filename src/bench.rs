@@ -221,7 +221,7 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
     }
     let config: SimConfig = args.sim.single_config()?;
     let level = generate(&config, 0)?;
-    let world = Vec2::new(level.width, level.height);
+    let world = Vec2::new(level.width(), level.height());
     let mut rng = Pcg32::seed_from_u64(1);
     let half = config.object_size() / 2.0;
     let poses: Vec<(Vec2, f32)> = (0..1024)
@@ -235,8 +235,8 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
         .collect();
     println!(
         "world: {}×{}, {} obstacles, {} rays, {} scans each",
-        level.width,
-        level.height,
+        level.width(),
+        level.height(),
         config.generator().obstacles,
         config.sensors().rays,
         args.scans
@@ -247,7 +247,7 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
         config.sensors().lidar_range,
         config.lidar_margin(),
     );
-    let nearby = Nearby::from_obstacles(&level.obstacles);
+    let nearby = Nearby::from_obstacles(level.obstacles());
     let mut checksum = 0.0f32;
     let start = Instant::now();
     for i in 0..args.scans {
@@ -268,7 +268,7 @@ fn bench_lidar(args: &LidarBench) -> Result<()> {
             p,
             angle,
             world,
-            &level.obstacles,
+            level.obstacles(),
         );
         checksum -= r[0];
     }
@@ -326,10 +326,11 @@ fn bench_policy(args: &PolicyBench) -> Result<()> {
 
 fn bench_train(args: &TrainBench) -> Result<()> {
     let sim = args.sim.single_config()?;
-    let mut train = TrainConfig::defaults(args.algo);
+    let mut train = quadseek_learn::agent::TrainConfigDraft::defaults(args.algo);
     if let Some(h) = &args.hidden {
         train.hidden = h.clone();
     }
+    let train = train.build()?;
     println!(
         "{} on {}×{}, {} obstacles, hidden {:?}, {} envs × {} steps per update",
         args.algo,
@@ -345,11 +346,7 @@ fn bench_train(args: &TrainBench) -> Result<()> {
         println!("steps_per_s: {steps_per_s:.0}");
         return Ok(());
     };
-    let recurrent_train = TrainConfig {
-        recurrent: Some(recurrent),
-        ..train.clone()
-    };
-    recurrent_train.validate()?;
+    let recurrent_train = train.edited(|t| t.recurrent = Some(recurrent))?;
     // Alternated, so both see the same load on shared cores.
     let (mut feedforward, mut memory) = (Vec::new(), Vec::new());
     for round in 1..=args.rounds {
@@ -506,14 +503,14 @@ fn movable_obstacle(level: &quadseek_sim::Level, object_size: f32) -> Option<(Ve
         Vec2::new(0.0, 8.0),
         Vec2::new(-8.0, 0.0),
     ];
-    (0..level.obstacles.len()).find_map(|i| {
+    (0..level.obstacles().len()).find_map(|i| {
         nudges.into_iter().find_map(|nudge| {
-            let mut moved = level.clone();
+            let mut moved = level.to_draft();
             moved.obstacles[i].x += nudge.x;
             moved.obstacles[i].y += nudge.y;
-            let o = &level.obstacles[i];
+            let o = &level.obstacles()[i];
             moved
-                .validate(object_size)
+                .build_for(object_size)
                 .is_ok()
                 .then(|| (Vec2::new(o.x, o.y), nudge))
         })

@@ -228,5 +228,5 @@ fn log_figures(
         t.set_time("eval_episode", k as u64);
         t.episode(trajectory, object_size)?;
     }
-    t.finish()
+    Ok(t.finish()?)
 }

@@ -17,6 +17,7 @@ use quadseek_learn::run_dir::{Existing, RunDir, Sharing};
 use quadseek_learn::ued::Method;
 use quadseek_learn::ued::params::Families;
 use quadseek_telemetry::Telemetry;
+use quadseek_telemetry::error::TelemetryError;
 
 use super::rerun_args::RerunArgs;
 
@@ -237,7 +238,13 @@ fn ued(args: UedArgs) -> Result<()> {
             ));
         }
     });
-    finish(report, &bar, &mut telemetry, &experiment.out, &mut claim)
+    finish(
+        report.map_err(anyhow::Error::from),
+        &bar,
+        &mut telemetry,
+        &experiment.out,
+        &mut claim,
+    )
 }
 
 /// What both experiments do once their protocol returned: the figures to the recording,
@@ -260,9 +267,12 @@ fn finish(
 }
 
 /// Live rows of an experiment are best effort: a failed write is reported, not fatal.
-fn warn(result: Result<()>) {
+fn warn(result: Result<(), TelemetryError>) {
     if let Err(e) = result {
-        eprintln!("warning: rerun logging failed: {e:#}");
+        eprintln!(
+            "warning: rerun logging failed: {}",
+            quadseek_sim::error::describe(&e)
+        );
     }
 }
 
@@ -318,7 +328,13 @@ fn thesis(args: ThesisArgs) -> Result<()> {
             ));
         }
     });
-    finish(report, &bar, &mut telemetry, &experiment.out, &mut claim)
+    finish(
+        report.map_err(anyhow::Error::from),
+        &bar,
+        &mut telemetry,
+        &experiment.out,
+        &mut claim,
+    )
 }
 
 /// `methods` in their order, each once (`--methods dr,dr` compares DR once).

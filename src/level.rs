@@ -71,9 +71,9 @@ pub fn run(command: LevelCommand) -> Result<ExitCode> {
                     eprintln!(
                         "wrote {}: {}×{}, {} obstacles ({:.1} % covered)",
                         path.display(),
-                        level.width,
-                        level.height,
-                        level.obstacles.len(),
+                        level.width(),
+                        level.height(),
+                        level.obstacles().len(),
                         100.0 * level.density()
                     );
                 }

@@ -82,7 +82,7 @@ fn open_window() -> Result<()> {
         Ok(dir) => app.policy_path = dir.display().to_string(),
         Err(e) => eprintln!("warning: the bundled policy is not available: {e:#}"),
     }
-    quadseek_app::window::run(app)
+    Ok(quadseek_app::window::run(app)?)
 }
 
 #[cfg(not(feature = "app"))]
@@ -230,18 +230,7 @@ fn stopped(continue_with: &str) -> anyhow::Error {
 /// The error and its causes, each said once: a cause already quoted by the message before
 /// it (an OS error that its wrapper prints too) is not repeated.
 pub fn error_message(error: &anyhow::Error) -> String {
-    let mut text = String::new();
-    for cause in error.chain() {
-        let part = cause.to_string();
-        if text.contains(&part) {
-            continue;
-        }
-        if !text.is_empty() {
-            text.push_str(": ");
-        }
-        text.push_str(&part);
-    }
-    text
+    quadseek_sim::error::describe(error.as_ref())
 }
 
 #[cfg(test)]

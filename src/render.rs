@@ -135,7 +135,7 @@ fn render_app(
     height: u32,
 ) -> Result<image::RgbaImage> {
     let ctx = egui::Context::default();
-    offscreen.render_ui(&ctx, width, height, 1.0, 3, |ui| app.ui(ui))
+    Ok(offscreen.render_ui(&ctx, width, height, 1.0, 3, |ui| app.ui(ui))?)
 }
 
 /// Encodes in memory and writes atomically.
@@ -150,7 +150,7 @@ pub fn save_png(image: &image::RgbaImage, path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    quadseek_learn::fsutil::write_file(path, &encoded)
+    Ok(quadseek_learn::fsutil::write_file(path, &encoded)?)
 }
 
 #[derive(Args, Debug)]

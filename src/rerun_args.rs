@@ -29,6 +29,6 @@ impl RerunArgs {
             (None, Some(addr)) => Destination::connect(Some(addr)),
             (None, None) => return Ok(None),
         };
-        Telemetry::open(&destination, name).map(Some)
+        Ok(Telemetry::open(&destination, name).map(Some)?)
     }
 }

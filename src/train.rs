@@ -60,11 +60,11 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    fn train_config(&self) -> TrainConfig {
-        let mut t = TrainConfig::defaults(self.algo);
+    fn train_config(&self) -> Result<TrainConfig> {
+        let mut t = quadseek_learn::agent::TrainConfigDraft::defaults(self.algo);
         self.agent.apply(&mut t);
         set(&mut t.checkpoint_every, self.checkpoint_every);
-        t
+        Ok(t.build()?)
     }
 }
 
@@ -90,8 +90,7 @@ pub fn run(args: TrainArgs, on_update: &mut dyn FnMut(&MetricsRow) -> Control) -
                 Some(path) => LevelSource::Level(Level::load(path, sim.object_size())?),
                 None => args.sim.env.source(),
             };
-            let train = args.train_config();
-            train.validate()?;
+            let train = args.train_config()?;
             Some(RunConfig {
                 eval_episodes: args.eval_episodes,
                 ..RunConfig::new(args.seed, env, sim, train)?
@@ -250,5 +249,5 @@ fn copy_run(from: &Path, to: &Path) -> Result<()> {
     if !from.join(CHECKPOINT_FILE).exists() {
         bail!("{} holds no checkpoint to resume from", from.display());
     }
-    quadseek_learn::fsutil::copy_files(from, to, &RUN_FILES)
+    Ok(quadseek_learn::fsutil::copy_files(from, to, &RUN_FILES)?)
 }

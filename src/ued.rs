@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use quadseek_learn::agent::{Algorithm, Control, TrainConfig};
+use quadseek_learn::agent::{Algorithm, Control, TrainConfigDraft};
 use quadseek_learn::run_dir::Sharing;
 use quadseek_learn::ued::level_buffer::ScoreFunction;
 use quadseek_learn::ued::params::Families;
 use quadseek_learn::ued::plr::ExploratoryUpdates;
-use quadseek_learn::ued::{BudgetCounts, Method, UedConfig, UedRow, UedRun};
+use quadseek_learn::ued::{BudgetCounts, Method, UedConfig, UedConfigDraft, UedRow, UedRun};
 use quadseek_telemetry::UedLog;
 
 use super::agent_args::{AgentArgs, set};
@@ -149,10 +149,11 @@ pub struct UedArgs {
 
 impl UedArgs {
     fn config(&self, method: Method) -> Result<UedConfig> {
-        let mut c = UedConfig::new(method, self.seed);
+        let mut c = UedConfigDraft::new(method, self.seed);
         c.sim = self.sim.config()?;
-        c.train = TrainConfig::defaults(self.algo);
-        self.agent.apply(&mut c.train);
+        let mut train = TrainConfigDraft::defaults(self.algo);
+        self.agent.apply(&mut train);
+        c.train = train.build()?;
         c.cycle_steps = self.cycle_steps;
         c.ranges.max_density = self.density_max;
         c.ranges.families = self.families;
@@ -192,7 +193,7 @@ impl UedArgs {
         set(&mut f.refresh_every, self.refresh_every);
         set(&mut f.sampled_fraction, self.sampled_fraction);
         set(&mut c.accel.num_edits, self.num_edits);
-        Ok(c)
+        Ok(c.build()?)
     }
 }
 
@@ -212,7 +213,6 @@ pub fn run(args: UedArgs) -> Result<()> {
         }
         (None, Some(method), Some(out)) => {
             let config = args.config(method)?;
-            config.validate()?;
             let resume = format!("quadseek ued --resume {}", out.display());
             let claim = super::claim_out(out, args.force, Sharing::Exclusive, Some(&resume))?;
             (claim, UedRun::new(config, out)?)

@@ -9,16 +9,17 @@ use quadseek_learn::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FI
 use quadseek_learn::agent::metrics::read_metrics;
 use quadseek_learn::agent::tensors::load_tensors;
 use quadseek_learn::agent::{
-    ActionMode, Algorithm, Budget, Control, Diverged, MetricsRow, Policy, Recurrent, RunConfig,
-    TrainConfig, Trainer, load_policy,
+    ActionMode, Algorithm, Budget, Control, MetricsRow, Policy, Recurrent, RunConfig,
+    TrainConfigDraft, Trainer, load_policy,
 };
+use quadseek_learn::error::LearnError;
 use quadseek_learn::eval::evaluate_env;
 use quadseek_sim::level::{DroneStart, TargetSpec};
-use quadseek_sim::{Env, Level, LevelSource, Reward, SimConfig};
+use quadseek_sim::{Env, Level, LevelDraft, LevelSource, Reward, SimConfig};
 
 /// An empty 250×200 world: the target up and to the right of a drone facing +x.
 fn tiny_level() -> Level {
-    Level::empty(
+    LevelDraft::empty(
         250.0,
         200.0,
         DroneStart {
@@ -28,6 +29,8 @@ fn tiny_level() -> Level {
         },
         TargetSpec { x: 200.0, y: 50.0 },
     )
+    .build()
+    .unwrap()
 }
 
 fn tiny_run(algorithm: Algorithm, seed: u64) -> RunConfig {
@@ -44,12 +47,14 @@ fn tiny_run(algorithm: Algorithm, seed: u64) -> RunConfig {
             d.sensors.lidar_range = 160.0;
         })
         .unwrap();
-    let train = TrainConfig {
+    let train = TrainConfigDraft {
         envs: 8,
         rollout_steps: 32,
         checkpoint_every: 3,
-        ..TrainConfig::defaults(algorithm)
-    };
+        ..TrainConfigDraft::defaults(algorithm)
+    }
+    .build()
+    .unwrap();
     RunConfig::new(seed, LevelSource::Level(tiny_level()), sim, train).unwrap()
 }
 
@@ -71,8 +76,12 @@ fn a2c_and_ppo_solve_the_tiny_level() {
         let mut run = tiny_run(algorithm, 1);
         let budget = match algorithm {
             Algorithm::A2c => {
-                (run.train.envs, run.train.rollout_steps) = (32, 8);
-                run.train.learning_rate = 2e-3;
+                run.train = (run.train)
+                    .edited(|t| {
+                        (t.envs, t.rollout_steps) = (32, 8);
+                        t.learning_rate = 2e-3;
+                    })
+                    .unwrap();
                 200_000
             }
             _ => 100_000,
@@ -116,17 +125,21 @@ fn resume_continues_bit_identically() {
         (Algorithm::A2c, gru),
     ] {
         let mut run = tiny_run(algorithm, 7);
-        run.train.recurrent = recurrent;
+        run.train = run.train.edited(|t| t.recurrent = recurrent).unwrap();
         let algorithm = format!(
             "{algorithm}{}",
             if recurrent.is_some() { "-gru" } else { "" }
         );
         run.env = LevelSource::Generated; // random levels: the environments' state must travel too
-        run.train.learning_starts = 500;
-        run.train.replay_size = 2_000;
-        run.train.batch_size = 32;
-        run.train.target_update = 1_000;
-        run.train.epsilon_decay_steps = 2_000;
+        run.train = (run.train)
+            .edited(|t| {
+                t.learning_starts = 500;
+                t.replay_size = 2_000;
+                t.batch_size = 32;
+                t.target_update = 1_000;
+                t.epsilon_decay_steps = 2_000;
+            })
+            .unwrap();
         let total = 10 * (run.train.envs * run.train.rollout_steps) as u64;
 
         let straight = scratch(&format!("straight-{algorithm}"));
@@ -223,14 +236,20 @@ fn bad_checkpoints_are_clear_errors() {
 fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
     let dir = scratch("nan");
     let mut run = tiny_run(Algorithm::Ppo, 3);
-    run.train.learning_rate = 1e30;
-    run.train.max_grad_norm = 1e30;
-    run.train.checkpoint_every = 1;
+    run.train = (run.train)
+        .edited(|t| {
+            t.learning_rate = 1e30;
+            t.max_grad_norm = 1e30;
+            t.checkpoint_every = 1;
+        })
+        .unwrap();
     let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
     let err = trainer
         .train(steps(1_000_000), &mut never_stop)
         .unwrap_err();
-    let diverged = err.downcast_ref::<Diverged>().expect("a divergence error");
+    let LearnError::Diverged(diverged) = &err else {
+        panic!("a divergence error, got {err}");
+    };
     assert!(diverged.update >= 1);
     assert!(err.to_string().contains("non-finite loss at update"));
     // The checkpoint on disk still loads and acts.
@@ -245,7 +264,9 @@ fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
 fn a_recurrent_policy_carries_its_memory_and_its_layout_is_checked() {
     let dir = scratch("recurrent-policy");
     let mut run = tiny_run(Algorithm::Ppo, 4);
-    run.train.recurrent = Some(Recurrent::Gru { units: 8 });
+    run.train = (run.train)
+        .edited(|t| t.recurrent = Some(Recurrent::Gru { units: 8 }))
+        .unwrap();
     let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
     trainer.train(steps(512), &mut never_stop).unwrap();
 
@@ -294,12 +315,14 @@ fn a_recurrent_policy_carries_its_memory_and_its_layout_is_checked() {
 
 #[test]
 fn dqn_refuses_a_recurrent_core() {
-    let mut run = tiny_run(Algorithm::Dqn, 0);
-    run.train.recurrent = Some(Recurrent::Gru { units: 8 });
-    let err = run.train.validate().unwrap_err();
+    let run = tiny_run(Algorithm::Dqn, 0);
+    let gru = Some(Recurrent::Gru { units: 8 });
+    let err = run.train.edited(|t| t.recurrent = gru).unwrap_err();
     assert_eq!(err.field, "train.recurrent");
     assert!(err.to_string().contains("ppo or a2c"), "{err}");
-    let dir = scratch("recurrent-dqn");
-    assert!(Trainer::new(run, &dir).is_err());
-    let _ = std::fs::remove_dir_all(&dir);
+    // Nor does a hand-edited `config.json` reach a trainer: reading it checks it.
+    let mut json = serde_json::to_value(&run).unwrap();
+    json["train"]["recurrent"] = serde_json::to_value(gru).unwrap();
+    let err = serde_json::from_value::<RunConfig>(json).unwrap_err();
+    assert!(err.to_string().contains("train.recurrent"), "{err}");
 }

@@ -22,11 +22,11 @@ use quadseek_app::ui::Tab;
 use quadseek_app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
 use quadseek_learn::agent::{Algorithm, Budget, RunConfig, TrainConfig};
 use quadseek_sim::level::{DroneStart, Obstacle, TargetSpec};
-use quadseek_sim::{Level, LevelSource, SimConfig, Spawn};
+use quadseek_sim::{Level, LevelDraft, LevelSource, SimConfig, Spawn};
 use quadseek_telemetry::palette;
 
 fn level() -> Level {
-    Level {
+    LevelDraft {
         width: 250.0,
         height: 200.0,
         drone: DroneStart {
@@ -42,6 +42,8 @@ fn level() -> Level {
             h: 32.0,
         }],
     }
+    .build()
+    .unwrap()
 }
 
 fn sim() -> SimConfig {
@@ -154,8 +156,9 @@ fn keyboard_app() -> SandboxApp {
         })
         .unwrap();
     let mut sandbox = Sandbox::new(config, 0).unwrap();
-    let mut level = sandbox.env().level().clone();
-    level.target = TargetSpec { x: 360.0, y: 170.0 };
+    let level = (sandbox.env().level())
+        .edited(|d| d.target = TargetSpec { x: 360.0, y: 170.0 })
+        .unwrap();
     sandbox.load_level(level).unwrap();
     SandboxApp::new(sandbox)
 }
@@ -260,10 +263,9 @@ fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
     use quadseek_app::sandbox::Pilot;
     use quadseek_learn::agent::{Control, MetricsRow, Policy, Recurrent, Trainer};
     let dir = scratch("recurrent-playback");
-    let train = TrainConfig {
-        recurrent: Some(Recurrent::Gru { units: 8 }),
-        ..small_ppo()
-    };
+    let train = small_ppo()
+        .edited(|t| t.recurrent = Some(Recurrent::Gru { units: 8 }))
+        .unwrap();
     let run = RunConfig::new(0, LevelSource::Level(level()), sim(), train).unwrap();
     let budget = Budget {
         env_steps: Some(512),
@@ -326,9 +328,9 @@ fn the_training_tab_keeps_a_feedforward_agent_until_asked() {
 }
 
 fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {
-    let mut train = TrainConfig::defaults(Algorithm::Ppo);
-    train.envs = 8;
-    train.rollout_steps = 32;
+    let train = TrainConfig::defaults(Algorithm::Ppo)
+        .edited(|t| (t.envs, t.rollout_steps) = (8, 32))
+        .unwrap();
     JobSpec {
         kind: JobKind::Train(Box::new(
             RunConfig::new(3, LevelSource::Generated, sim(), train).unwrap(),
@@ -404,8 +406,9 @@ fn a_background_run_can_be_paused_and_stopped() {
 }
 
 /// A PLR⊥ run of a small PPO agent with a buffer of `capacity` levels.
-fn small_plr(capacity: usize) -> quadseek_learn::ued::UedConfig {
-    let mut config = quadseek_learn::ued::UedConfig::new(quadseek_learn::ued::Method::Plr, 5);
+fn small_plr(capacity: usize) -> quadseek_learn::ued::UedConfigDraft {
+    use quadseek_learn::ued::{Method, UedConfigDraft};
+    let mut config = UedConfigDraft::new(Method::Plr, 5);
     config.train = small_ppo();
     config.cycle_steps = 64;
     config.plr.capacity = capacity;
@@ -416,7 +419,7 @@ fn small_plr(capacity: usize) -> quadseek_learn::ued::UedConfig {
 fn a_background_ued_run_reports_its_levels() {
     let dir = scratch("ued");
     let job = Job::spawn(JobSpec {
-        kind: JobKind::Ued(Box::new(small_plr(16))),
+        kind: JobKind::Ued(Box::new(small_plr(16).build().unwrap())),
         budget: Budget {
             env_steps: Some(3_000),
             ..Budget::default()
@@ -432,7 +435,11 @@ fn a_background_ued_run_reports_its_levels() {
                 iterations += 1;
                 assert_eq!(row.iteration, iterations);
                 // One of the step's levels, within the curriculum's ranges.
-                assert!((250.0..=800.0).contains(&level.width), "{}", level.width);
+                assert!(
+                    (250.0..=800.0).contains(&level.width()),
+                    "{}",
+                    level.width()
+                );
                 assert!(level.validate(32.0).is_ok());
             }
             Progress::Policy(..) => {}
@@ -463,7 +470,9 @@ fn a_background_ued_run_reports_its_levels() {
 /// An empty 400×320 level, the drone at (48, 160) facing +x, the target at (352, 160).
 fn workshop_app() -> SandboxApp {
     let mut sandbox = Sandbox::new(sim(), 0).unwrap();
-    sandbox.load_level(Level::open(400.0, 320.0, 32.0)).unwrap();
+    sandbox
+        .load_level(Level::open(400.0, 320.0, 32.0).unwrap())
+        .unwrap();
     let mut app = SandboxApp::new(sandbox);
     app.tab = Tab::Level;
     app
@@ -528,11 +537,11 @@ fn a_wall_drawn_with_the_mouse_the_target_moved_and_undone_saves_a_level_that_ch
 
     // A click on the floor adds a square; pulling its bottom edge down makes it a wall.
     click(&mut h, 208.0, 80.0, egui::PointerButton::Primary);
-    let obstacles = level(&h).obstacles;
+    let obstacles = level(&h).obstacles().to_vec();
     assert_eq!(obstacles.len(), 1, "the click added an obstacle");
     assert_eq!((obstacles[0].x, obstacles[0].y), (208.0, 80.0));
     drag(&mut h, (208.0, 95.0), (208.0, 250.0));
-    let wall = level(&h).obstacles[0];
+    let wall = level(&h).obstacles()[0];
     assert_eq!((wall.w, wall.h, wall.y), (32.0, 192.0, 160.0), "{wall:?}");
 
     // The A* verdict follows the edit: the wall leaves a way around.
@@ -543,7 +552,7 @@ fn a_wall_drawn_with_the_mouse_the_target_moved_and_undone_saves_a_level_that_ch
     // Dragged onto the wall, the target stops where it last fitted, against the wall's
     // face, and the reason is shown; undo puts it back.
     drag(&mut h, (352.0, 160.0), (208.0, 160.0));
-    assert_eq!(level(&h).target, TargetSpec { x: 240.0, y: 160.0 });
+    assert_eq!(level(&h).target(), TargetSpec { x: 240.0, y: 160.0 });
     let why = h
         .state()
         .workshop
@@ -556,28 +565,32 @@ fn a_wall_drawn_with_the_mouse_the_target_moved_and_undone_saves_a_level_that_ch
     assert!(h.query_all_by_label_contains("overlaps the target").count() >= 1);
     h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
     h.run();
-    assert_eq!(level(&h).target, TargetSpec { x: 352.0, y: 160.0 });
+    assert_eq!(level(&h).target(), TargetSpec { x: 352.0, y: 160.0 });
     drag(&mut h, (352.0, 160.0), (336.0, 60.0));
-    assert_eq!(level(&h).target, TargetSpec { x: 336.0, y: 64.0 });
+    assert_eq!(level(&h).target(), TargetSpec { x: 336.0, y: 64.0 });
     h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
     h.run();
     assert_eq!(
-        level(&h).target,
+        level(&h).target(),
         TargetSpec { x: 352.0, y: 160.0 },
         "undone"
     );
     h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, Key::Z);
     h.run();
-    assert_eq!(level(&h).target, TargetSpec { x: 336.0, y: 64.0 }, "redone");
+    assert_eq!(
+        level(&h).target(),
+        TargetSpec { x: 336.0, y: 64.0 },
+        "redone"
+    );
     h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
     h.run();
 
     // A right-click removes an obstacle, and undo brings it back.
     click(&mut h, 208.0, 200.0, egui::PointerButton::Secondary);
-    assert!(level(&h).obstacles.is_empty());
+    assert!(level(&h).obstacles().is_empty());
     h.key_press_modifiers(egui::Modifiers::COMMAND, Key::Z);
     h.run();
-    assert_eq!(level(&h).obstacles, vec![wall]);
+    assert_eq!(level(&h).obstacles(), vec![wall]);
 
     // Saved under a name, the file passes `quadseek level check`.
     let dir = scratch("workshop-save");
@@ -591,7 +604,7 @@ fn a_wall_drawn_with_the_mouse_the_target_moved_and_undone_saves_a_level_that_ch
     assert_eq!(common::stdout(&check).trim(), "feasible");
     let saved = Level::load(&file, 32.0).unwrap();
     assert_eq!(saved, level(&h));
-    assert_eq!(saved.obstacles, vec![wall]);
+    assert_eq!(saved.obstacles(), vec![wall]);
 
     // Tab again: the keys fly the drone on the edited level.
     h.key_press(Key::Tab);
@@ -680,13 +693,13 @@ fn a_policy_races_the_oracle_on_the_edited_level() {
 
 #[test]
 fn a_level_sent_to_a_running_plr_run_lands_in_its_buffer_file() {
-    use quadseek_learn::ued::{Method, UedConfig};
+    use quadseek_learn::ued::{Method, UedConfigDraft};
     let dir = scratch("send-plr");
     let mut config = small_plr(64);
     // Every env ends an episode within a cycle, so the level gets a score.
     config.sim = config.sim.edited(|d| d.rules.max_steps = Some(32)).unwrap();
-    let spec = |config: UedConfig, dir: PathBuf| JobSpec {
-        kind: JobKind::Ued(Box::new(config)),
+    let spec = |config: UedConfigDraft, dir: PathBuf| JobSpec {
+        kind: JobKind::Ued(Box::new(config.build().unwrap())),
         budget: Budget {
             env_steps: Some(50_000_000),
             ..Budget::default()

@@ -24,7 +24,7 @@ fn level_gen_then_check_is_feasible() {
     assert!(generated.status.success(), "{}", stderr(&generated));
     let level = Level::load(Path::new(out), 32.0).unwrap();
     assert_eq!(
-        (level.width, level.height, level.obstacles.len()),
+        (level.width(), level.height(), level.obstacles().len()),
         (400.0, 320.0, 8)
     );
     let check = quadseek(&["level", "check", out]);
@@ -187,7 +187,7 @@ fn sim_overrides_apply_and_bad_values_are_named() {
     ]);
     assert!(generated.status.success(), "{}", stderr(&generated));
     let level = Level::load(Path::new(out), 32.0).unwrap();
-    assert_eq!((level.width, level.obstacles.len()), (1000.0, 50));
+    assert_eq!((level.width(), level.obstacles().len()), (1000.0, 50));
 
     for (args, needle) in [
         (vec!["--env", "4.1"], "env"),
@@ -246,7 +246,7 @@ fn a_config_file_sets_parameters_and_flags_override_it() {
     assert!(o.status.success(), "{}", stderr(&o));
     let level = Level::load(Path::new(out), 32.0).unwrap();
     assert_eq!(
-        (level.width, level.height, level.obstacles.len()),
+        (level.width(), level.height(), level.obstacles().len()),
         (600.0, 500.0, 3)
     );
 
@@ -257,7 +257,7 @@ fn a_config_file_sets_parameters_and_flags_override_it() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let level = Level::load(Path::new(out), 32.0).unwrap();
-    assert_eq!((level.width, level.obstacles.len()), (1200.0, 24));
+    assert_eq!((level.width(), level.obstacles().len()), (1200.0, 24));
 
     let bad = write(&dir, "bad.toml", "width = 600.0\nrays = 0\n");
     let o = quadseek(&["level", "gen", "--config", &bad]);
@@ -655,7 +655,7 @@ fn structured_levels_are_generated_feasible_and_bad_knobs_are_named() {
         assert!(o.status.success(), "{family}: {}", stderr(&o));
         let level = Level::load(&file, 32.0).unwrap();
         assert!(
-            level.obstacles.iter().any(|o| o.w != o.h),
+            level.obstacles().iter().any(|o| o.w != o.h),
             "{family}: walls"
         );
         let o = quadseek(&["level", "check", file.to_str().unwrap()]);

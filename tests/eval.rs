@@ -13,7 +13,7 @@ use quadseek_learn::eval::{
     EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid,
 };
 use quadseek_sim::level::{DroneStart, TargetSpec};
-use quadseek_sim::{ActionSet, Level, SimConfig, SimRng, rng_from_seed};
+use quadseek_sim::{ActionSet, Level, LevelDraft, SimConfig, SimRng, rng_from_seed};
 use rand::RngExt;
 
 fn action(name: &str) -> u32 {
@@ -64,7 +64,7 @@ impl Policy for Random {
 /// An empty 400×320 level: the drone at the left facing +x, the target straight ahead.
 fn straight_level(ahead: bool) -> Level {
     let target_x = if ahead { 340.0 } else { 20.0 };
-    Level::empty(
+    LevelDraft::empty(
         400.0,
         320.0,
         DroneStart {
@@ -77,6 +77,8 @@ fn straight_level(ahead: bool) -> Level {
             y: 160.0,
         },
     )
+    .build()
+    .unwrap()
 }
 
 fn suite(ahead: bool, n: usize) -> Vec<NamedLevel> {
@@ -143,8 +145,8 @@ fn the_grid_and_its_results_do_not_depend_on_threads() {
     assert_eq!(one.len(), 9);
     for cell in &one {
         assert_eq!(cell.levels.len(), 4);
-        assert_eq!(cell.levels[0].width, cell.preset.width());
-        assert_eq!(cell.levels[0].obstacles.len(), cell.obstacles);
+        assert_eq!(cell.levels[0].width(), cell.preset.width());
+        assert_eq!(cell.levels[0].obstacles().len(), cell.obstacles);
         assert!(cell.levels.iter().all(quadseek_sim::level::feasible));
     }
     assert_ne!(one, thesis_grid(4, 32.0, 1).unwrap(), "the seed matters");

@@ -1,6 +1,8 @@
 //! The workspace's shape, checked: no import circle between the modules of a crate, no
-//! source file over 600 lines before its tests, and no function over 150 lines, the
-//! integration tests' included. (The compiler already refuses a circle between crates.)
+//! source file over 600 lines before its tests, no function over 150 lines, the
+//! integration tests' included, and typed errors in the library crates (`anyhow` only at
+//! the edges: the command line and the Python binding). The compiler already refuses a
+//! circle between crates.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -190,6 +192,19 @@ fn circles(root: &str) -> Vec<Vec<String>> {
 fn no_crate_has_an_import_circle() {
     for root in CRATES {
         assert_eq!(circles(root), Vec::<Vec<String>>::new(), "in {root}");
+    }
+}
+
+#[test]
+fn the_library_crates_have_typed_errors() {
+    for root in CRATES.iter().filter(|r| r.starts_with("crates/")) {
+        let manifest = std::fs::read_to_string(Path::new(root).join("Cargo.toml")).unwrap();
+        let dependencies = manifest.split("[dependencies]").nth(1).unwrap_or("");
+        let dependencies = dependencies.split("\n[").next().unwrap_or("");
+        assert!(
+            !dependencies.lines().any(|l| l.trim_start().starts_with("anyhow")),
+            "{root} depends on anyhow: give it a `thiserror` error type of its own"
+        );
     }
 }
 

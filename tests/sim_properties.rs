@@ -8,7 +8,8 @@ use quadseek_sim::geometry::Aabb;
 use quadseek_sim::level::{DroneStart, Feasibility, Obstacle, TargetSpec, feasible_with, generate};
 use quadseek_sim::lidar::reference_scan;
 use quadseek_sim::{
-    Choice, Env, Level, LevelSource, LidarMode, Outcome, SimConfig, SimError, VecBuffers, VecEnv,
+    Choice, Env, Level, LevelDraft, LevelSource, LidarMode, Outcome, SimConfig, SimError,
+    VecBuffers, VecEnv,
 };
 
 const SIZE: f32 = 32.0;
@@ -50,14 +51,14 @@ fn arb_level() -> impl Strategy<Value = Level> {
                     })
                     .filter(|o| !o.aabb().overlaps(&drone_box) && !o.aabb().overlaps(&target_box))
                     .collect();
-                let level = Level {
+                let level = LevelDraft {
                     width: w,
                     height: h,
                     drone,
                     target,
                     obstacles,
                 };
-                level.validate(SIZE).is_ok().then_some(level)
+                level.build_for(SIZE).ok()
             })
     })
 }
@@ -70,7 +71,7 @@ fn overlaps_anything(level: &Level, p: Vec2) -> bool {
 /// an obstacle.
 fn touches_anything(level: &Level, p: Vec2, tolerance: f32) -> bool {
     let drone = Aabb::square(p, SIZE + 2.0 * tolerance);
-    !drone.inside(&level.world()) || level.obstacles.iter().any(|o| o.aabb().overlaps(&drone))
+    !drone.inside(&level.world()) || level.obstacles().iter().any(|o| o.aabb().overlaps(&drone))
 }
 
 proptest! {
@@ -97,7 +98,7 @@ proptest! {
             let d = *env.drone();
             let reference = reference_scan(
                 rays, range, margin, d.position, d.angle_deg,
-                Vec2::new(level.width, level.height), &level.obstacles,
+                Vec2::new(level.width(), level.height()), level.obstacles(),
             );
             for (got, want) in env.lidar().readings().iter().zip(&reference) {
                 prop_assert!((0.0..=1.0).contains(got), "reading {got}");
@@ -197,9 +198,9 @@ proptest! {
             d.generator.easy = easy;
         }).unwrap();
         let level = generate(&config, seed).unwrap();
-        prop_assert_eq!(level.obstacles.len(), obstacles);
+        prop_assert_eq!(level.obstacles().len(), obstacles);
         level.validate(SIZE).unwrap();
-        let boxes: Vec<Aabb> = level.obstacles.iter().map(Obstacle::aabb).collect();
+        let boxes: Vec<Aabb> = level.obstacles().iter().map(Obstacle::aabb).collect();
         for (i, a) in boxes.iter().enumerate() {
             for b in &boxes[i + 1..] {
                 prop_assert!(!a.overlaps(b));
@@ -234,15 +235,15 @@ fn flood_fill(level: &Level, pitch: f32) -> bool {
         let drone = Aabb::square(p, SIZE);
         drone.inside(&world)
             && !level
-                .obstacles
+                .obstacles()
                 .iter()
                 .any(|o| o.aabb().overlaps(&drone.inflated(pitch / 2.0)))
     };
     let goal =
         |p: Vec2| Aabb::square(p, SIZE).overlaps(&Aabb::square(level.target_position(), SIZE));
     let (cols, rows) = (
-        (2.0 * level.width / pitch) as i32 + 2,
-        (2.0 * level.height / pitch) as i32 + 2,
+        (2.0 * level.width() / pitch) as i32 + 2,
+        (2.0 * level.height() / pitch) as i32 + 2,
     );
     let mut seen = std::collections::HashSet::from([(0i32, 0i32)]);
     let mut queue = VecDeque::from([(0i32, 0i32)]);
@@ -346,18 +347,18 @@ fn kept_obstacles_stay_and_new_seeds_replace_them() {
         .edited(|d| d.generator.replace_obstacles = false)
         .unwrap();
     let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
-    let first = env.level().obstacles.clone();
-    let start = env.level().drone;
+    let first = env.level().obstacles().to_vec();
+    let start = env.level().drone();
     env.reset(None).unwrap();
-    assert_eq!(env.level().obstacles, first);
-    assert_ne!(env.level().drone, start, "drone re-placed");
+    assert_eq!(env.level().obstacles(), first);
+    assert_ne!(env.level().drone(), start, "drone re-placed");
     env.reset(Some(4)).unwrap();
-    assert_ne!(env.level().obstacles, first);
+    assert_ne!(env.level().obstacles(), first);
 
     let mut replacing = Env::new(SimConfig::default(), LevelSource::Generated, 3).unwrap();
-    let first = replacing.level().obstacles.clone();
+    let first = replacing.level().obstacles().to_vec();
     replacing.reset(None).unwrap();
-    assert_ne!(replacing.level().obstacles, first);
+    assert_ne!(replacing.level().obstacles(), first);
 }
 
 #[test]
@@ -435,11 +436,11 @@ fn preset_environments_draw_every_grid_cell() {
     let mut sizes = std::collections::BTreeSet::new();
     for _ in 0..60 {
         let level = env.level();
-        sizes.insert((level.width as u32, level.obstacles.len()));
+        sizes.insert((level.width() as u32, level.obstacles().len()));
         // The step limit follows the level flown, not the config's own size.
         assert_eq!(
             env.max_steps(),
-            config.max_steps_for(level.width, level.height)
+            config.max_steps_for(level.width(), level.height())
         );
         env.reset(None).unwrap();
     }

@@ -11,9 +11,9 @@ use std::time::{Duration, Instant};
 
 use common::scratch;
 use quadseek_learn::agent::{
-    Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer,
+    Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfig, TrainConfigDraft, Trainer,
 };
-use quadseek_learn::ued::{Method, UedConfig, UedRow, UedRun};
+use quadseek_learn::ued::{Method, UedConfigDraft, UedRow, UedRun};
 use quadseek_sim::{LevelSource, SimConfig};
 use quadseek_telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
 use rerun::log::{Chunk, LogMsg};
@@ -62,11 +62,13 @@ fn decode(path: &Path) -> Contents {
 }
 
 fn small_train() -> TrainConfig {
-    TrainConfig {
+    TrainConfigDraft {
         envs: 8,
         rollout_steps: 32,
-        ..TrainConfig::defaults(Algorithm::Ppo)
+        ..TrainConfigDraft::defaults(Algorithm::Ppo)
     }
+    .build()
+    .unwrap()
 }
 
 #[test]
@@ -140,15 +142,17 @@ fn a_curriculum_recording_holds_its_iterations() {
     let dir = scratch("ued");
     let rrd = dir.join("ued.rrd");
     let telemetry = Telemetry::open(&Destination::File(rrd.clone()), "test").unwrap();
-    let mut config = UedConfig::new(Method::Dr, 2);
-    config.train = TrainConfig {
+    let mut config = UedConfigDraft::new(Method::Dr, 2);
+    config.train = TrainConfigDraft {
         hidden: vec![16],
         minibatches: 2,
         epochs: 2,
-        ..small_train()
-    };
+        ..small_train().into_draft()
+    }
+    .build()
+    .unwrap();
     config.cycle_steps = 64;
-    let mut run = UedRun::new(config, &dir.join("run")).unwrap();
+    let mut run = UedRun::new(config.build().unwrap(), &dir.join("run")).unwrap();
     let mut log = UedLog::new(telemetry, run.config(), run.protagonist(), 1);
     let mut observer = |row: &UedRow, step: &quadseek_learn::ued::Step, run: &UedRun| {
         log.iteration(row, step, run.protagonist());

@@ -8,12 +8,12 @@ use common::{scratch, small_ppo};
 use quadseek_learn::agent::Algorithm;
 use quadseek_learn::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
 use quadseek_learn::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
-use quadseek_learn::ued::{Method, UedConfig, UedRow, UedRun, read_ued_metrics};
+use quadseek_learn::ued::{Method, UedConfigDraft, UedRow, UedRun, read_ued_metrics};
 use quadseek_sim::LevelSource;
 
 /// Small agents and short cycles so that a test iteration takes milliseconds.
-fn small(method: Method, seed: u64) -> UedConfig {
-    let mut c = UedConfig::new(method, seed);
+fn small(method: Method, seed: u64) -> UedConfigDraft {
+    let mut c = UedConfigDraft::new(method, seed);
     c.train = small_ppo();
     c.cycle_steps = 64;
     c.plr.capacity = 16;
@@ -84,7 +84,7 @@ fn every_method_runs_and_writes_its_files() {
         }
         let out = dir.join(method.name());
         let max_density = c.ranges.max_density;
-        let mut run = UedRun::new(c, &out).unwrap();
+        let mut run = UedRun::new(c.build().unwrap(), &out).unwrap();
         let last = run.run(budget(), &mut iterations(6)).unwrap();
         assert_eq!(last.iteration, 6, "{method}");
         let rows = read_ued_metrics(&out.join(UED_METRICS_FILE)).unwrap();
@@ -126,12 +126,12 @@ fn a_resumed_run_continues_as_if_uninterrupted() {
     let dir = scratch("resume");
     for method in [Method::Dr, Method::Plr, Method::Paired, Method::Sfl] {
         let straight = dir.join(format!("{method}-straight"));
-        UedRun::new(small(method, 3), &straight)
+        UedRun::new(small(method, 3).build().unwrap(), &straight)
             .unwrap()
             .run(budget(), &mut iterations(6))
             .unwrap();
         let split = dir.join(format!("{method}-split"));
-        UedRun::new(small(method, 3), &split)
+        UedRun::new(small(method, 3).build().unwrap(), &split)
             .unwrap()
             .run(budget(), &mut iterations(3))
             .unwrap();
@@ -163,7 +163,11 @@ fn budgets_count_the_configured_agents_and_stop_inside_the_thesis_training() {
         ..Budget::default()
     };
     // 8 envs × 64 steps of protagonist per iteration.
-    let mut paired = UedRun::new(small(Method::Paired, 2), &dir.join("paired")).unwrap();
+    let mut paired = UedRun::new(
+        small(Method::Paired, 2).build().unwrap(),
+        &dir.join("paired"),
+    )
+    .unwrap();
     let last = paired.run(steps(2_000), &mut iterations(u64::MAX)).unwrap();
     assert_eq!(last.protagonist_env_steps, 2_048);
     assert_eq!(paired.budget_steps(), 2_048);
@@ -176,7 +180,7 @@ fn budgets_count_the_configured_agents_and_stop_inside_the_thesis_training() {
     let thesis = |name: &str| {
         let mut c = small(Method::Thesis, 4);
         c.antagonist = Some(pretrained.clone());
-        UedRun::new(c, &dir.join(name)).unwrap()
+        UedRun::new(c.build().unwrap(), &dir.join(name)).unwrap()
     };
     let straight = dir.join("straight");
     thesis("straight")
@@ -213,26 +217,28 @@ fn budgets_count_the_configured_agents_and_stop_inside_the_thesis_training() {
 #[test]
 fn bad_configurations_are_clear_errors() {
     let dir = scratch("bad");
-    let err = UedRun::new(small(Method::Thesis, 0), &dir).err().unwrap();
+    let err = small(Method::Thesis, 0).build().err().unwrap();
     assert!(err.to_string().contains("--antagonist"), "{err}");
     let mut c = small(Method::Plr, 0);
     c.plr.replay_prob = 2.0;
-    let err = UedRun::new(c, &dir).err().unwrap();
+    let err = c.build().err().unwrap();
     assert!(err.to_string().contains("plr.replay_prob"), "{err}");
     let mut c = small(Method::Sfl, 0);
     c.sfl.sampled_fraction = -0.5;
-    let err = UedRun::new(c, &dir).err().unwrap();
+    let err = c.build().err().unwrap();
     assert!(err.to_string().contains("sfl.sampled_fraction"), "{err}");
     let mut c = small(Method::Dr, 0);
     c.train = TrainConfig::defaults(Algorithm::Dqn);
-    let err = UedRun::new(c, &dir).err().unwrap();
+    let err = c.build().err().unwrap();
     assert!(err.to_string().contains("DQN"), "{err}");
     // An antagonist that observes something else.
     let pretrained = antagonist(&dir);
     let mut c = small(Method::Thesis, 0);
     c.antagonist = Some(pretrained);
     c.sim = c.sim.edited(|d| d.sensors.rays = 5).unwrap();
-    let err = UedRun::new(c, &dir.join("run")).err().unwrap();
+    let err = UedRun::new(c.build().unwrap(), &dir.join("run"))
+        .err()
+        .unwrap();
     assert!(err.to_string().contains("observes"), "{err}");
     let err = UedRun::resume(&dir.join("nothing")).err().unwrap();
     assert!(err.to_string().contains("ued.json"), "{err}");
@@ -243,7 +249,7 @@ fn bad_configurations_are_clear_errors() {
 fn levels_sent_to_a_run_are_judged_by_the_buffer_methods_and_refused_by_the_others() {
     use quadseek_learn::ued::Submission;
     let dir = scratch("submit");
-    let level = quadseek_sim::Level::open(320.0, 256.0, 32.0);
+    let level = quadseek_sim::Level::open(320.0, 256.0, 32.0).unwrap();
     for method in [
         Method::Dr,
         Method::Paired,
@@ -254,7 +260,7 @@ fn levels_sent_to_a_run_are_judged_by_the_buffer_methods_and_refused_by_the_othe
         let mut config = small(method, 3);
         // Episodes end within a cycle, so that the level gets a score.
         config.sim = config.sim.edited(|d| d.rules.max_steps = Some(32)).unwrap();
-        let mut run = UedRun::new(config, &dir.join(method.name())).unwrap();
+        let mut run = UedRun::new(config.build().unwrap(), &dir.join(method.name())).unwrap();
         let (send, inbox) = std::sync::mpsc::channel();
         let accepted = run.accept_submissions(inbox);
         if !method.keeps_levels() {

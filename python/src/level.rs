@@ -62,32 +62,32 @@ impl Level {
 
     #[getter]
     fn width(&self) -> f32 {
-        self.level.width
+        self.level.width()
     }
 
     #[getter]
     fn height(&self) -> f32 {
-        self.level.height
+        self.level.height()
     }
 
     /// `(x, y, angle_deg)` of the drone's start.
     #[getter]
     fn drone(&self) -> (f32, f32, f32) {
-        let d = &self.level.drone;
+        let d = &self.level.drone();
         (d.x, d.y, d.angle_deg)
     }
 
     /// `(x, y)` of the target's centre.
     #[getter]
     fn target(&self) -> (f32, f32) {
-        (self.level.target.x, self.level.target.y)
+        (self.level.target().x, self.level.target().y)
     }
 
     /// `(x, y, w, h)` of every obstacle (centre and size).
     #[getter]
     fn obstacles(&self) -> Vec<(f32, f32, f32, f32)> {
         self.level
-            .obstacles
+            .obstacles()
             .iter()
             .map(|o| (o.x, o.y, o.w, o.h))
             .collect()

@@ -26,8 +26,8 @@ pyo3::create_exception!(
 );
 
 /// The Python exception carrying `error` and its causes, as the command line says them.
-pub(crate) fn to_py(error: anyhow::Error) -> PyErr {
-    QuadseekError::new_err(quadseek::error_message(&error))
+pub(crate) fn to_py(error: impl Into<anyhow::Error>) -> PyErr {
+    QuadseekError::new_err(quadseek::error_message(&error.into()))
 }
 
 /// A command-line parse error, as clap words it (without its leading `error: `).

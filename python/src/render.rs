@@ -14,7 +14,7 @@ pub fn frame(env: &quadseek_sim::Env, width: u32, height: u32) -> Result<image::
     let renderer = RENDERER.get_or_init(|| {
         Offscreen::new(AdapterChoice::Auto)
             .map(Mutex::new)
-            .map_err(|e| format!("{e:#}"))
+            .map_err(|e| quadseek_sim::error::describe(&e))
     });
     let offscreen = renderer
         .as_ref()
@@ -22,5 +22,5 @@ pub fn frame(env: &quadseek_sim::Env, width: u32, height: u32) -> Result<image::
         .lock()
         .map_err(|_| anyhow!("the offscreen renderer failed in another thread"))?;
     let scene = Scene::of_env(env, &[], None, Layers::default());
-    offscreen.render_world(&scene, None, width, height)
+    Ok(offscreen.render_world(&scene, None, width, height)?)
 }

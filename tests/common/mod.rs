@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use quadseek_learn::agent::{Algorithm, TrainConfig};
+use quadseek_learn::agent::{Algorithm, TrainConfig, TrainConfigDraft};
 
 /// A fresh, empty directory for one test, unique to this test binary and process.
 pub fn scratch(name: &str) -> PathBuf {
@@ -36,14 +36,16 @@ pub fn stderr(o: &Output) -> String {
 
 /// A small PPO agent whose updates take milliseconds.
 pub fn small_ppo() -> TrainConfig {
-    TrainConfig {
+    TrainConfigDraft {
         envs: 8,
         hidden: vec![16],
         rollout_steps: 32,
         minibatches: 2,
         epochs: 2,
-        ..TrainConfig::defaults(Algorithm::Ppo)
+        ..TrainConfigDraft::defaults(Algorithm::Ppo)
     }
+    .build()
+    .unwrap()
 }
 
 /// A JSON file the binary wrote.

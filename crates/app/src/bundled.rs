@@ -1,9 +1,10 @@
 //! The policy shipped inside the binary, so the window has one to fly whatever folder it
 //! is opened from (or wherever `cargo install` put it).
 
+use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use crate::error::Result;
 
 use quadseek_learn::agent::checkpoint::{CONFIG_FILE, POLICY_FILE};
 
@@ -32,7 +33,7 @@ pub fn bundled_policy_dir() -> Result<PathBuf> {
     let dir = std::env::temp_dir()
         .join(format!("quadseek-{}", env!("CARGO_PKG_VERSION")))
         .join("ppo_grid");
-    std::fs::create_dir_all(&dir)?;
+    std::fs::create_dir_all(&dir).map_err(FileError::of("create", &dir))?;
     for (name, bytes) in FILES {
         let path = dir.join(name);
         if std::fs::read(&path).ok().as_deref() != Some(bytes) {

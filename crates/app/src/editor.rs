@@ -11,9 +11,9 @@
 
 use glam::Vec2;
 
-use quadseek_sim::Level;
 use quadseek_sim::geometry::Aabb;
 use quadseek_sim::level::Obstacle;
+use quadseek_sim::{Level, LevelDraft};
 
 /// The snap grid's default pitch: half the default object size, so a wall of
 /// [`quadseek_sim::level::WALL_THICKNESS`] and a drone both sit on it.
@@ -130,7 +130,7 @@ impl Editor {
 
     /// Where the heading handle is drawn: one object size ahead of the drone.
     pub fn heading_handle(&self) -> Vec2 {
-        let angle = self.level.drone.angle_deg.to_radians();
+        let angle = self.level.drone().angle_deg.to_radians();
         // y points down, so "up" (90°) is −y.
         self.level.drone_position() + Vec2::new(angle.cos(), -angle.sin()) * self.object_size
     }
@@ -168,7 +168,7 @@ impl Editor {
             return Some(Grip::Target);
         }
         self.level
-            .obstacles
+            .obstacles()
             .iter()
             .enumerate()
             .rev()
@@ -205,7 +205,7 @@ impl Editor {
         let anchor = match grip {
             Grip::Obstacle { index, .. } => {
                 self.selected = Some(index);
-                let o = &self.level.obstacles[index];
+                let o = &self.level.obstacles()[index];
                 Vec2::new(o.x, o.y)
             }
             Grip::Drone => self.level.drone_position(),
@@ -230,7 +230,7 @@ impl Editor {
             return;
         };
         let (grip, at) = (drag.grip, p + drag.offset);
-        let mut candidate = self.level.clone();
+        let mut candidate = self.level.to_draft();
         match grip {
             Grip::Obstacle { index, x, y } => {
                 let o = &mut candidate.obstacles[index];
@@ -260,7 +260,7 @@ impl Editor {
                 candidate.drone.angle_deg = angle.rem_euclid(360.0);
             }
         }
-        if candidate != self.level {
+        if candidate != self.level.to_draft() {
             self.accept(candidate);
         }
     }
@@ -312,11 +312,11 @@ impl Editor {
             w: self.object_size,
             h: self.object_size,
         };
-        let mut candidate = self.level.clone();
+        let mut candidate = self.level.to_draft();
         candidate.obstacles.push(self.moved(&square, p));
         let accepted = self.change(candidate);
         if accepted {
-            self.selected = Some(self.level.obstacles.len() - 1);
+            self.selected = Some(self.level.obstacles().len() - 1);
         }
         accepted
     }
@@ -335,10 +335,10 @@ impl Editor {
     }
 
     fn remove(&mut self, index: usize) -> bool {
-        if index >= self.level.obstacles.len() {
+        if index >= self.level.obstacles().len() {
             return false;
         }
-        let mut candidate = self.level.clone();
+        let mut candidate = self.level.to_draft();
         candidate.obstacles.remove(index);
         self.selected = None;
         self.change(candidate)
@@ -346,11 +346,11 @@ impl Editor {
 
     /// Replaces the whole level (a level loaded or generated elsewhere), as one undo step.
     pub fn replace(&mut self, level: Level) -> bool {
-        self.change(level)
+        self.change(level.to_draft())
     }
 
     /// A change of its own undo step.
-    fn change(&mut self, candidate: Level) -> bool {
+    fn change(&mut self, candidate: LevelDraft) -> bool {
         let before = self.level.clone();
         let accepted = self.accept(candidate);
         if accepted {
@@ -360,10 +360,10 @@ impl Editor {
     }
 
     /// Takes `candidate` if it is a valid level, else keeps the level and says why.
-    fn accept(&mut self, candidate: Level) -> bool {
-        match candidate.validate(self.object_size) {
-            Ok(()) => {
-                self.level = candidate;
+    fn accept(&mut self, candidate: LevelDraft) -> bool {
+        match candidate.build_for(self.object_size) {
+            Ok(level) => {
+                self.level = level;
                 self.refusal = None;
                 self.revision += 1;
                 true
@@ -404,7 +404,7 @@ impl Editor {
             return false;
         };
         to.push(std::mem::replace(&mut self.level, level));
-        self.selected = self.selected.filter(|&i| i < self.level.obstacles.len());
+        self.selected = self.selected.filter(|&i| i < self.level.obstacles().len());
         self.refusal = None;
         self.revision += 1;
         true
@@ -429,7 +429,7 @@ mod tests {
 
     /// 400×320, the drone at (48, 160) facing +x, the target at (352, 160), no obstacles.
     fn editor() -> Editor {
-        Editor::new(Level::open(400.0, 320.0, 32.0), 32.0)
+        Editor::new(Level::open(400.0, 320.0, 32.0).unwrap(), 32.0)
     }
 
     const REACH: f32 = 4.0;
@@ -440,7 +440,7 @@ mod tests {
         assert!(e.add_obstacle(Vec2::new(203.0, 77.0)));
         // Corner snapped to (192, 64): a 32 px square centred at (208, 80).
         assert_eq!(
-            e.level().obstacles[0],
+            e.level().obstacles()[0],
             Obstacle {
                 x: 208.0,
                 y: 80.0,
@@ -462,7 +462,7 @@ mod tests {
         e.drag_to(Vec2::new(209.0, 250.0));
         e.release();
         assert_eq!(
-            e.level().obstacles[0],
+            e.level().obstacles()[0],
             Obstacle {
                 x: 208.0,
                 y: 160.0,
@@ -475,7 +475,7 @@ mod tests {
         e.drag_to(Vec2::new(210.0, 30.0));
         e.release();
         assert_eq!(
-            e.level().obstacles[0],
+            e.level().obstacles()[0],
             Obstacle {
                 x: 216.0,
                 y: 144.0,
@@ -494,13 +494,13 @@ mod tests {
         e.press(Vec2::new(200.0, 72.0), REACH);
         e.drag_to(Vec2::new(250.0, 73.0));
         assert_eq!(
-            (e.level().obstacles[0].x, e.level().obstacles[0].y),
+            (e.level().obstacles()[0].x, e.level().obstacles()[0].y),
             (256.0, 80.0)
         );
         // Over the drone: refused, the obstacle stays where it last was valid.
         e.drag_to(Vec2::new(40.0, 152.0));
         assert_eq!(
-            (e.level().obstacles[0].x, e.level().obstacles[0].y),
+            (e.level().obstacles()[0].x, e.level().obstacles()[0].y),
             (256.0, 80.0)
         );
         let why = e.refusal.clone().expect("a reason");
@@ -515,13 +515,13 @@ mod tests {
         );
         e.release();
         assert_eq!(
-            (e.level().obstacles[0].x, e.level().obstacles[0].y),
+            (e.level().obstacles()[0].x, e.level().obstacles()[0].y),
             (256.0, 80.0)
         );
         // A square dropped on the target is refused too.
         assert!(!e.add_obstacle(Vec2::new(352.0, 160.0)));
         assert!(e.refusal.as_ref().unwrap().contains("overlaps the target"));
-        assert_eq!(e.level().obstacles.len(), 1);
+        assert_eq!(e.level().obstacles().len(), 1);
     }
 
     #[test]
@@ -531,24 +531,24 @@ mod tests {
         assert_eq!(e.dragging(), Some(Grip::Target));
         e.drag_to(Vec2::new(330.0, 60.0));
         e.release();
-        assert_eq!(e.level().target, TargetSpec { x: 336.0, y: 64.0 });
+        assert_eq!(e.level().target(), TargetSpec { x: 336.0, y: 64.0 });
         // The heading handle sits one object size ahead (+x); drag it straight up.
         assert_eq!(e.heading_handle(), Vec2::new(80.0, 160.0));
         assert!(e.press(Vec2::new(80.0, 160.0), REACH));
         assert_eq!(e.dragging(), Some(Grip::Heading));
         e.drag_to(Vec2::new(50.0, 100.0));
         e.release();
-        assert_eq!(e.level().drone.angle_deg, 90.0, "snapped to 15°");
+        assert_eq!(e.level().drone().angle_deg, 90.0, "snapped to 15°");
         e.snap = false;
         e.press(e.heading_handle(), REACH);
         e.drag_to(Vec2::new(48.0 + 10.0, 160.0 + 10.0));
         e.release();
-        assert!((e.level().drone.angle_deg - 315.0).abs() < 1e-3);
+        assert!((e.level().drone().angle_deg - 315.0).abs() < 1e-3);
         e.press(Vec2::new(48.0, 160.0), REACH);
         assert_eq!(e.dragging(), Some(Grip::Drone));
         e.drag_to(Vec2::new(61.5, 170.25));
         e.release();
-        assert_eq!((e.level().drone.x, e.level().drone.y), (61.5, 170.25));
+        assert_eq!((e.level().drone().x, e.level().drone().y), (61.5, 170.25));
     }
 
     #[test]
@@ -574,7 +574,7 @@ mod tests {
         // A new change clears what could be redone.
         e.undo();
         e.remove_at(Vec2::new(208.0, 80.0), REACH);
-        assert!(e.level().obstacles.is_empty());
+        assert!(e.level().obstacles().is_empty());
         assert!(!e.can_redo());
         // A press that moves nothing adds no step.
         let steps = e.undo.len();
@@ -591,8 +591,8 @@ mod tests {
         assert!(e.press(Vec2::new(208.0, 80.0), REACH));
         e.release();
         assert!(e.remove_selected());
-        assert_eq!(e.level().obstacles.len(), 1);
-        assert_eq!(e.level().obstacles[0].y, 240.0);
+        assert_eq!(e.level().obstacles().len(), 1);
+        assert_eq!(e.level().obstacles()[0].y, 240.0);
         assert!(!e.remove_selected(), "nothing selected any more");
         e.press(Vec2::new(208.0, 240.0), REACH);
         e.release();

@@ -9,7 +9,7 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use anyhow::{Context, Result, anyhow};
+use crate::error::{AppError, Result};
 use image::RgbaImage;
 
 /// Which adapter headless rendering uses.
@@ -106,7 +106,7 @@ pub fn headless(
     pollster::block_on(egui_wgpu::RenderState::create(
         &config, &instance, None, options,
     ))
-    .map_err(|e| anyhow!("cannot start headless rendering: {e}"))
+    .map_err(|e| AppError::Gpu(format!("cannot start headless rendering: {e}")))
 }
 
 /// One line naming the adapter, for logs and `render`'s report.
@@ -170,15 +170,15 @@ pub fn read_back(state: &egui_wgpu::RenderState, texture: &wgpu::Texture) -> Res
             submission_index: Some(submission),
             timeout: Some(std::time::Duration::from_secs(60)),
         })
-        .map_err(|e| anyhow!("the GPU did not finish the frame: {e}"))?;
+        .map_err(|e| AppError::Gpu(format!("the GPU did not finish the frame: {e}")))?;
     receiver
         .recv()
-        .context("read-back was dropped")?
-        .map_err(|e| anyhow!("cannot map the read-back buffer: {e}"))?;
+        .map_err(|_| AppError::Gpu("read-back was dropped".into()))?
+        .map_err(|e| AppError::Gpu(format!("cannot map the read-back buffer: {e}")))?;
     let mapped = buffer
         .slice(..)
         .get_mapped_range()
-        .map_err(|e| anyhow!("cannot read the read-back buffer: {e}"))?;
+        .map_err(|e| AppError::Gpu(format!("cannot read the read-back buffer: {e}")))?;
     let mut pixels = Vec::with_capacity(unpadded * height as usize);
     for row in mapped.chunks_exact(padded) {
         pixels.extend_from_slice(&row[..unpadded]);
@@ -191,5 +191,6 @@ pub fn read_back(state: &egui_wgpu::RenderState, texture: &wgpu::Texture) -> Res
             px.swap(0, 2);
         }
     }
-    RgbaImage::from_raw(width, height, pixels).context("read-back has the wrong size")
+    RgbaImage::from_raw(width, height, pixels)
+        .ok_or_else(|| AppError::Gpu("read-back has the wrong size".into()))
 }

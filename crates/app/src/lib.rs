@@ -10,6 +10,7 @@
 //! - [`workshop`], [`editor`], [`feasibility_watch`], [`race`]: the level workshop: what
 //!   the Level tab holds, the editor's gestures, snap and history, the A* check on a thread
 //!   of its own, and two pilots raced on one level (none of them draws either).
+//! - [`error`]: what can fail, and what to do about it ([`error::AppError`]).
 //! - [`ui`]: the egui frame, a file per panel, and the training form's job
 //!   ([`ui::job_form`]); [`window`]: winit plumbing around it; [`bundled`]: the policy
 //!   shipped in the binary.
@@ -18,6 +19,7 @@ pub mod bundled;
 pub mod camera;
 pub mod controls;
 pub mod editor;
+pub mod error;
 pub mod feasibility_watch;
 pub mod gpu;
 pub mod offscreen;

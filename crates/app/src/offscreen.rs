@@ -2,7 +2,7 @@
 //! (`render --with-panel`, the screenshots, the GUI tests), through the same pipeline and
 //! egui renderer the window uses.
 
-use anyhow::Result;
+use crate::error::Result;
 use glam::Vec2;
 use image::RgbaImage;
 

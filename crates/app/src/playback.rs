@@ -5,6 +5,7 @@
 //! A call reports what went wrong as the text of the panel's notice ([`Complaint`]); when
 //! several things did, the last one, as the notice would have shown it.
 
+use quadseek_sim::error::describe;
 use std::time::{Duration, Instant};
 
 use super::controls::action_for;
@@ -110,7 +111,7 @@ impl Playback {
                     return result;
                 }
                 if let Err(e) = sandbox.reset() {
-                    result = Err(format!("{e:#}"));
+                    result = Err(describe(&e));
                 }
             }
             match sandbox.policy_step() {
@@ -189,7 +190,7 @@ fn manual_step(sandbox: &mut Sandbox, action: u32) -> Result<(), Complaint> {
     if sandbox.episode_over()
         && let Err(e) = sandbox.reset()
     {
-        result = Err(format!("{e:#}"));
+        result = Err(describe(&e));
     }
     let auto_reset = std::mem::replace(&mut sandbox.auto_reset, false);
     if let Err(e) = sandbox.step(action) {

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{AppError, Result};
 use glam::Vec2;
 
 use super::sandbox::EpisodeEnd;
@@ -84,7 +84,9 @@ impl Entrant {
             Entrant::Oracle => ("oracle".to_owned(), Box::new(Oracle::new(sim)), sim.clone()),
             Entrant::Policy(dir) => {
                 if dir.trim().is_empty() {
-                    bail!("give a run directory for each policy in the race");
+                    return Err(AppError::Usage(
+                        "give a run directory for each policy in the race".into(),
+                    ));
                 }
                 let path = Path::new(dir.trim());
                 let (run, policy) = checkpoint::load_policy(path, None, seed)?;
@@ -103,11 +105,13 @@ impl Entrant {
             }
         };
         let env = Env::new(config, LevelSource::Level(level.clone()), seed)
-            .with_context(|| format!("{name} cannot fly this level"))?;
+            .map_err(|e| AppError::from(e).context(format!("{name} cannot fly this level")))?;
         if policy.observation_size() != env.observation_size()
             || policy.action_count() != env.action_count()
         {
-            bail!("{name} does not fit its own env: its files disagree with its config");
+            return Err(AppError::Usage(format!(
+                "{name} does not fit its own env: its files disagree with its config"
+            )));
         }
         Ok(Lane {
             name,
@@ -123,7 +127,7 @@ impl Race {
     /// The entrants lined up on `level`, each at the start.
     pub fn new(level: &Level, entrants: &[Entrant], sim: &SimConfig, seed: u64) -> Result<Race> {
         if entrants.is_empty() {
-            bail!("a race needs at least one entrant");
+            return Err(AppError::Usage("a race needs at least one entrant".into()));
         }
         let mut lanes = entrants
             .iter()
@@ -160,6 +164,7 @@ impl Race {
 mod tests {
     use super::*;
     use quadseek_sim::Outcome;
+    use quadseek_sim::error::describe;
     use quadseek_sim::level::walled_test_level;
 
     #[test]
@@ -184,8 +189,8 @@ mod tests {
         );
 
         let missing = Race::new(&level, &[Entrant::Policy("/no/such/run".into())], &sim, 3);
-        assert!(format!("{:#}", missing.err().unwrap()).contains("/no/such/run"));
+        assert!(describe(&missing.err().unwrap()).contains("/no/such/run"));
         let empty = Race::new(&level, &[Entrant::Policy(" ".into())], &sim, 3);
-        assert!(format!("{:#}", empty.err().unwrap()).contains("run directory"));
+        assert!(describe(&empty.err().unwrap()).contains("run directory"));
     }
 }

@@ -8,6 +8,7 @@
 //! with the run's usual checkpoint, so a run started here writes the same files as the CLI
 //! and can be resumed by it.
 
+use quadseek_sim::error::describe;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -15,7 +16,7 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use crate::error::Result;
 
 use quadseek_learn::agent::{Budget, Control, MetricsRow, NetworkPolicy, RunConfig, Trainer};
 use quadseek_learn::ued::{BufferView, Submission, UedConfig, UedRow, UedRun};
@@ -106,7 +107,7 @@ impl Job {
                 let sender = worker.sender.clone();
                 let message = match worker.run(job_spec, inbox) {
                     Ok(env_steps) => Progress::Finished { env_steps },
-                    Err(e) => Progress::Failed(format!("{e:#}")),
+                    Err(e) => Progress::Failed(describe(&e)),
                 };
                 let _ = sender.send(message);
             })

@@ -1,10 +1,11 @@
 //! The sandbox's model: the env on screen, who flies it (keyboard or a policy) and what the
 //! last step reported. No egui or wgpu here, so flight and playback are tested directly.
 
+use quadseek_sim::FileError;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::Result;
 use glam::Vec2;
 
 use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy, RunConfig, checkpoint};
@@ -145,10 +146,8 @@ impl Sandbox {
     }
 
     pub fn save_level(&self, path: &Path) -> Result<()> {
-        self.env
-            .level()
-            .save(path)
-            .with_context(|| format!("cannot write {}", path.display()))
+        let level = self.env.level();
+        Ok(level.save(path).map_err(FileError::of("write", path))?)
     }
 
     /// Loads the policy of a training run (its directory or its `policy.safetensors`).
@@ -327,7 +326,7 @@ mod tests {
         sandbox.regenerate().unwrap();
         assert_eq!(sandbox.source, LevelSource::Generated);
         assert_eq!(
-            sandbox.env().level().width,
+            sandbox.env().level().width(),
             SimConfig::default().generator().width
         );
     }
@@ -338,7 +337,7 @@ mod tests {
         sandbox.draft.generator.structure.family = Family::Maze;
         sandbox.generate().unwrap();
         let maze = sandbox.env().level().clone();
-        assert!(maze.obstacles.iter().any(|o| o.w != o.h), "walls");
+        assert!(maze.obstacles().iter().any(|o| o.w != o.h), "walls");
         sandbox.regenerate().unwrap();
         assert_ne!(sandbox.env().level(), &maze);
         sandbox.draft.generator.structure.door = 0.0;

@@ -88,8 +88,8 @@ impl Scene {
     pub fn of_env(env: &Env, trail: &[Vec2], path: Option<&[Vec2]>, layers: Layers) -> Scene {
         let level = env.level();
         let side = env.config().object_size();
-        let world = Vec2::new(level.width, level.height);
-        let mut under = Vec::with_capacity(level.obstacles.len() + 6);
+        let world = Vec2::new(level.width(), level.height());
+        let mut under = Vec::with_capacity(level.obstacles().len() + 6);
         under.push(Quad::rect(world / 2.0, world, palette::FLOOR));
         let wall = (side / 4.0).max(4.0);
         for (center, size) in [
@@ -114,7 +114,7 @@ impl Scene {
         }
         under.extend(
             level
-                .obstacles
+                .obstacles()
                 .iter()
                 .map(|o| Quad::rect(Vec2::new(o.x, o.y), Vec2::new(o.w, o.h), palette::OBSTACLE)),
         );
@@ -225,7 +225,7 @@ mod tests {
     use quadseek_sim::{SimConfig, level::*};
 
     fn env() -> Env {
-        let level = Level {
+        let level = quadseek_sim::LevelDraft {
             width: 250.0,
             height: 200.0,
             drone: DroneStart {
@@ -240,7 +240,9 @@ mod tests {
                 w: 32.0,
                 h: 32.0,
             }],
-        };
+        }
+        .build()
+        .unwrap();
         let config = SimConfig::default()
             .edited(|d| {
                 d.sensors.rays = 9;

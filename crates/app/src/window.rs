@@ -8,7 +8,7 @@ use std::num::NonZeroU32;
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{Result, anyhow};
+use crate::error::{AppError, Result};
 use egui::ViewportId;
 use winit::application::ApplicationHandler;
 use winit::event::WindowEvent;
@@ -31,7 +31,7 @@ struct Running {
 struct Handler {
     app: SandboxApp,
     running: Option<Running>,
-    error: Option<anyhow::Error>,
+    error: Option<crate::error::AppError>,
 }
 
 /// Opens the window and runs until it is closed. With no display this is an error that
@@ -41,13 +41,17 @@ pub fn run(app: SandboxApp) -> Result<()> {
         && std::env::var_os("WAYLAND_DISPLAY").is_none()
         && cfg!(all(unix, not(target_os = "macos")));
     if no_display {
-        return Err(anyhow!(
+        return Err(AppError::Window(
             "no display to open a window on (neither DISPLAY nor WAYLAND_DISPLAY is set). \
              Run `quadseek render ...` for images, or `quadseek train|ued|eval|bench` headless"
+                .into(),
         ));
     }
-    let event_loop = EventLoop::new()
-        .map_err(|e| anyhow!("cannot open a window: {e}. Use `quadseek render` for images"))?;
+    let event_loop = EventLoop::new().map_err(|e| {
+        AppError::Window(format!(
+            "cannot open a window: {e}. Use `quadseek render` for images"
+        ))
+    })?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let mut handler = Handler {
         app,
@@ -56,7 +60,7 @@ pub fn run(app: SandboxApp) -> Result<()> {
     };
     event_loop
         .run_app(&mut handler)
-        .map_err(|e| anyhow!("the window's event loop failed: {e}"))?;
+        .map_err(|e| AppError::Window(format!("the window's event loop failed: {e}")))?;
     handler.error.map_or(Ok(()), Err)
 }
 
@@ -72,7 +76,7 @@ impl Handler {
         let window = Arc::new(
             event_loop
                 .create_window(attributes)
-                .map_err(|e| anyhow!("cannot create the window: {e}"))?,
+                .map_err(|e| AppError::Window(format!("cannot create the window: {e}")))?,
         );
         let ctx = egui::Context::default();
         let mut painter = pollster::block_on(egui_wgpu::winit::Painter::new(
@@ -82,10 +86,10 @@ impl Handler {
             egui_wgpu::RendererOptions::default(),
         ));
         pollster::block_on(painter.set_window(ViewportId::ROOT, Some(Arc::clone(&window))))
-            .map_err(|e| anyhow!("cannot draw into the window: {e}"))?;
+            .map_err(|e| AppError::Window(format!("cannot draw into the window: {e}")))?;
         let state = painter
             .render_state()
-            .ok_or_else(|| anyhow!("the window has no GPU device"))?;
+            .ok_or_else(|| AppError::Window("the window has no GPU device".into()))?;
         eprintln!(
             "quadseek: drawing with {}",
             egui_wgpu::adapter_info_summary(&state.adapter.get_info())

@@ -4,9 +4,10 @@
 //! level as edited. No egui here: the Level tab (`ui/level_tab.rs`) and the world view's
 //! edit mode (`ui/edit_view.rs`) draw it.
 
+use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Result, bail};
+use crate::error::{AppError, Result};
 
 use super::bundled::bundled_policy_dir;
 use super::editor::Editor;
@@ -110,7 +111,9 @@ impl Workshop {
     pub fn save_path(&self) -> Result<PathBuf> {
         let name = self.name.trim();
         if name.is_empty() {
-            bail!("give the level a name (or a path ending in .json) to save it");
+            return Err(AppError::Usage(
+                "give the level a name (or a path ending in .json) to save it".into(),
+            ));
         }
         if name.contains('/') || name.ends_with(".json") {
             let path = PathBuf::from(name);
@@ -121,7 +124,9 @@ impl Workshop {
             });
         }
         if name.contains(['\\', ':']) || name.starts_with('.') {
-            bail!("`{name}` is not a file name: use letters, digits, `-` and `_`");
+            return Err(AppError::Usage(format!(
+                "`{name}` is not a file name: use letters, digits, `-` and `_`"
+            )));
         }
         Ok(Path::new(LEVELS_DIR).join(format!("{name}.json")))
     }
@@ -131,14 +136,13 @@ impl Workshop {
     pub fn save(&self, sandbox: &Sandbox) -> Result<PathBuf> {
         let path = self.save_path()?;
         if path.exists() && !self.replace {
-            bail!(
+            return Err(AppError::Usage(format!(
                 "{} exists: pick another name or tick \"replace\"",
                 path.display()
-            );
+            )));
         }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(FileError::of("create", dir))?;
         }
         sandbox.save_level(&path)?;
         Ok(path)
@@ -209,7 +213,7 @@ mod tests {
         w.set_editing(true, &sandbox);
         assert!(w.editor.add_obstacle(glam::Vec2::new(120.0, 40.0)));
         w.sync(&mut sandbox).unwrap();
-        assert_eq!(sandbox.env().level().obstacles.len(), 1);
+        assert_eq!(sandbox.env().level().obstacles().len(), 1);
         w.set_editing(false, &sandbox);
         // A level drawn elsewhere is what the next edit starts from.
         sandbox.regenerate().unwrap();

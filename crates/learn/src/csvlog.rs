@@ -6,10 +6,11 @@
 //! its field names) and read back through its `Deserialize`, column by name, with the
 //! `csv` crate.
 
+use quadseek_sim::FileError;
 use std::fs::File;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{LearnError, Result};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -22,12 +23,12 @@ pub trait CsvRow: Serialize + DeserializeOwned {
 /// Every row of the log at `path`, each read under the file's own header; a malformed
 /// row is an error naming the file and the line.
 pub fn read_rows<R: DeserializeOwned>(path: &Path) -> Result<Vec<R>> {
-    let mut reader =
-        csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let header = reader
-        .headers()
-        .with_context(|| format!("cannot read {}", path.display()))?
-        .clone();
+    let cannot_read = |e| LearnError::Context {
+        context: format!("cannot read {}", path.display()),
+        source: Box::new(LearnError::Csv(e)),
+    };
+    let mut reader = csv::Reader::from_path(path).map_err(cannot_read)?;
+    let header = reader.headers().map_err(cannot_read)?.clone();
     reader
         .deserialize()
         .map(|row| {
@@ -40,9 +41,9 @@ pub fn read_rows<R: DeserializeOwned>(path: &Path) -> Result<Vec<R>> {
                 .and_then(|i| header.get(i as usize));
                 match column {
                     Some(name) => {
-                        anyhow::anyhow!("{} line {line}, column `{name}`: {e}", path.display())
+                        LearnError::malformed(path, format!(" line {line}, column `{name}`: {e}"))
                     }
-                    None => anyhow::anyhow!("{} line {line}: {e}", path.display()),
+                    None => LearnError::malformed(path, format!(" line {line}: {e}")),
                 }
             })
         })
@@ -53,7 +54,10 @@ pub fn read_rows<R: DeserializeOwned>(path: &Path) -> Result<Vec<R>> {
 pub fn columns<R: Serialize>(row: &R) -> Result<Vec<(String, String)>> {
     let mut writer = csv::Writer::from_writer(Vec::new());
     writer.serialize(row)?;
-    let text = String::from_utf8(writer.into_inner()?)?;
+    let bytes = writer
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))?;
+    let text = String::from_utf8_lossy(&bytes).into_owned();
     let mut lines = text.lines();
     let (header, values) = (lines.next().unwrap_or(""), lines.next().unwrap_or(""));
     Ok(header
@@ -83,11 +87,14 @@ impl<R: CsvRow> CsvLog<R> {
         for row in &kept {
             text.serialize(row)?;
         }
-        crate::fsutil::write_file(path, &text.into_inner()?)?;
+        let text = text
+            .into_inner()
+            .map_err(|e| csv::Error::from(e.into_error()))?;
+        crate::fsutil::write_file(path, &text)?;
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)
-            .with_context(|| format!("cannot open {}", path.display()))?;
+            .map_err(FileError::of("open", path))?;
         // A file without rows gets its header with the first one.
         let writer = csv::WriterBuilder::new()
             .has_headers(kept.is_empty())
@@ -100,7 +107,7 @@ impl<R: CsvRow> CsvLog<R> {
 
     pub fn write(&mut self, row: &R) -> Result<()> {
         self.writer.serialize(row)?;
-        self.writer.flush()?;
+        self.writer.flush().map_err(|e| LearnError::Csv(e.into()))?;
         Ok(())
     }
 }
@@ -156,7 +163,7 @@ mod tests {
         let rows: Vec<Row> = read_rows(&path).unwrap();
         assert_eq!((rows[0].step, rows[0].spare), (7, Some(3)));
         std::fs::write(&path, "step,name,rate,spare\none,x,0.5,\n").unwrap();
-        let err = format!("{:#}", read_rows::<Row>(&path).unwrap_err());
+        let err = quadseek_sim::error::describe(&read_rows::<Row>(&path).unwrap_err());
         assert!(err.contains("line 2, column `step`"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -21,7 +21,7 @@ pub const EXIT_CODE: u8 = 130;
 pub struct Interrupted;
 
 /// Installs the Ctrl-C handler (the command line does; a library user may not want it).
-pub fn install_handler() -> anyhow::Result<()> {
+pub fn install_handler() -> Result<(), ctrlc::Error> {
     ctrlc::set_handler(|| {
         if REQUESTED.swap(true, Ordering::SeqCst) || DEFERRING.load(Ordering::SeqCst) == 0 {
             match CONTINUE_WITH.lock().ok().and_then(|c| c.clone()) {

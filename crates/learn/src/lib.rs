@@ -7,13 +7,16 @@
 //!   [`plot`] draws the figures (learning curves, heatmaps, box plots) for both.
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
 //!
-//! Shared by these: [`fsutil`] (JSON files, copying a run's files), [`run_dir`] (claiming
+//! Shared by these: [`checked`] (configs that passed their checks, read-only), [`error`]
+//! (what can fail), [`fsutil`] (JSON files, copying a run's files), [`run_dir`] (claiming
 //! the folder a run writes: one writer, nothing overwritten unless asked), [`interrupt`]
 //! (Ctrl-C as a request to checkpoint and stop) and [`csvlog`] (per-step CSV logs, written
 //! and read back by column name).
 
 pub mod agent;
+pub mod checked;
 pub mod csvlog;
+pub mod error;
 pub mod eval;
 pub mod experiment;
 pub mod fsutil;

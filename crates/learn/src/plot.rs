@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::Result;
+use crate::error::{LearnError, Result};
 use image::ImageEncoder;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -150,7 +150,9 @@ fn success_colour(value: f64) -> RGBColor {
 /// Heatmaps side by side (three to a row), each annotated with percentages in the
 /// thesis's layout: size down the rows, density across the columns.
 pub fn heatmaps(maps: &[Heatmap], path: &Path) -> Result<()> {
-    anyhow::ensure!(!maps.is_empty(), "no heatmaps to draw");
+    if maps.is_empty() {
+        return Err(LearnError::Usage("no heatmaps to draw".into()));
+    }
     let columns = maps.len().min(3);
     let rows = maps.len().div_ceil(3);
     let panel = (460u32, 430u32);
@@ -220,10 +222,11 @@ fn draw_heatmap(area: &Area<'_>, map: &Heatmap) -> Result<()> {
 /// quartiles, the whiskers reach the most extreme values within 1.5 × the interquartile
 /// range, every value is a dot and the mean a red cross.
 pub fn boxplot(groups: &[(String, Vec<f64>)], title: &str, path: &Path) -> Result<()> {
-    anyhow::ensure!(
-        !groups.is_empty() && groups.iter().all(|(_, v)| !v.is_empty()),
-        "a box plot needs at least one value in every group"
-    );
+    if groups.is_empty() || groups.iter().any(|(_, v)| v.is_empty()) {
+        return Err(LearnError::Usage(
+            "a box plot needs at least one value in every group".into(),
+        ));
+    }
     let width = (200 * groups.len() as u32 + 160).clamp(500, 1800);
     png(path, (width, 520), |root| {
         let n = groups.len() as f64;

@@ -12,6 +12,8 @@ use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
+use quadseek_sim::FileError;
+
 /// The lock file inside a claimed folder. It is left behind when the claim ends (removing
 /// it would let a waiting process and a new one lock two different files).
 pub const LOCK_FILE: &str = ".quadseek.lock";
@@ -49,22 +51,13 @@ pub enum ClaimError {
         match holder { Some(pid) => format!(" (pid {pid})"), None => String::new() }
     )]
     Locked { path: PathBuf, holder: Option<u32> },
-    #[error("cannot {action} {}", path.display())]
-    Io {
-        action: &'static str,
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] FileError),
 }
 
 fn io(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ClaimError {
-    let path = path.to_path_buf();
-    move |source| ClaimError::Io {
-        action,
-        path,
-        source,
-    }
+    let wrap = FileError::of(action, path);
+    move |source| ClaimError::File(wrap(source))
 }
 
 /// A claimed folder; the claim ends when it is dropped.

@@ -97,6 +97,52 @@ pub struct PlacementError {
     pub height: f32,
 }
 
+/// A file or folder that could not be read, written or created, named with what was
+/// being done to it. Every layer's errors hold this for their I/O.
+#[derive(Debug, Error)]
+#[error("cannot {action} {}", path.display())]
+pub struct FileError {
+    /// `read`, `write`, `create`, `open`, `move`, ...
+    pub action: &'static str,
+    pub path: std::path::PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+impl FileError {
+    /// The wrapper of an I/O error of `action` on `path`, for `map_err`.
+    pub fn of(
+        action: &'static str,
+        path: &std::path::Path,
+    ) -> impl FnOnce(std::io::Error) -> FileError {
+        let path = path.to_path_buf();
+        move |source| FileError {
+            action,
+            path,
+            source,
+        }
+    }
+}
+
+/// An error and its causes as one line, each said once: a cause already quoted by the
+/// message before it (an OS error that its wrapper prints too) is not repeated. Every layer
+/// reports its errors through this, the command line and the app alike.
+pub fn describe(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = String::new();
+    let mut cause = Some(error);
+    while let Some(e) = cause {
+        let part = e.to_string();
+        if !text.contains(&part) {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&part);
+        }
+        cause = e.source();
+    }
+    text
+}
+
 /// Any failure of the simulation layer.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {

@@ -27,8 +27,8 @@ pub use config::{
     Reward, RulesConfig, SensorConfig, SimConfig, SimConfigDraft, Spawn, StateType,
 };
 pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult};
-pub use error::{ConfigError, LevelError, PlacementError, SimError};
-pub use level::{Level, LevelSource};
+pub use error::{ConfigError, FileError, LevelError, PlacementError, SimError};
+pub use level::{Level, LevelDraft, LevelSource};
 pub use reward::{Outcome, RewardTerms};
 pub use vec_env::{StepBuffers, VecBuffers, VecEnv};
 

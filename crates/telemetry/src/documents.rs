@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Result, TelemetryError};
 
 use super::Telemetry;
 
@@ -18,8 +18,7 @@ impl Telemetry {
 
     /// A PNG file as an image under `eval/<name>`.
     pub fn image(&self, name: &str, png: &Path) -> Result<()> {
-        let image = rerun::EncodedImage::from_file(png)
-            .with_context(|| format!("cannot read {}", png.display()))?;
+        let image = rerun::EncodedImage::from_file(png).map_err(TelemetryError::read(png))?;
         self.rec.log(format!("eval/{name}"), &image)?;
         Ok(())
     }
@@ -28,7 +27,7 @@ impl Telemetry {
     /// recording flushed.
     pub fn experiment(&mut self, out: &Path) -> Result<()> {
         let mut figures: Vec<PathBuf> = std::fs::read_dir(out)
-            .with_context(|| format!("cannot read {}", out.display()))?
+            .map_err(TelemetryError::read(out))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "png"))
             .collect();

@@ -17,6 +17,7 @@
 //! themselves; a flush every few seconds bounds what a killed run can lose.
 //!
 //! The files, one concern each (every one adds its own `impl Telemetry`):
+//! - `error`: what can fail ([`error::TelemetryError`]).
 //! - `sink`: where a recording goes, opening it and flushing it ([`Telemetry`]).
 //! - `blueprint`: the layout the viewer opens on.
 //! - `metrics`: metrics rows and scalars.
@@ -30,6 +31,7 @@
 
 mod blueprint;
 mod documents;
+pub mod error;
 mod metrics;
 pub mod palette;
 mod recorder;

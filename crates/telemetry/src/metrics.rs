@@ -1,7 +1,7 @@
 //! Metrics rows and scalars: every `metrics.csv` column under `metrics/`, a curriculum's
 //! level parameters under `curriculum/`.
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::Serialize;
 
 use super::Telemetry;

@@ -1,6 +1,6 @@
 //! Which training episodes are flown again for the recording, and flying them.
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::Telemetry;
 use quadseek_learn::agent::{ActionMode, NetworkPolicy, RunConfig};

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, anyhow};
+use crate::error::{Result, TelemetryError};
 use rerun::RecordingStream;
 
 /// Where a recording goes.
@@ -46,13 +46,19 @@ impl Telemetry {
         let rec = match destination {
             Destination::File(path) => {
                 check_writable(path)?;
-                builder
-                    .save(path)
-                    .with_context(|| format!("cannot record to {}", path.display()))?
+                builder.save(path).map_err(|source| TelemetryError::Open {
+                    what: format!("record to {}", path.display()),
+                    source,
+                })?
             }
-            Destination::Connect(url) => builder
-                .connect_grpc_opts(url.clone())
-                .with_context(|| format!("cannot stream to the rerun viewer at {url}"))?,
+            Destination::Connect(url) => {
+                builder
+                    .connect_grpc_opts(url.clone())
+                    .map_err(|source| TelemetryError::Open {
+                        what: format!("stream to the rerun viewer at {url}"),
+                        source,
+                    })?
+            }
         };
         Ok(Telemetry {
             rec,
@@ -78,19 +84,24 @@ impl Telemetry {
     pub fn finish(&self) -> Result<()> {
         self.rec
             .flush_blocking()
-            .map_err(|e| anyhow!("cannot finish the rerun recording: {e}"))
+            .map_err(|e| TelemetryError::Finish(e.to_string()))
     }
 }
 
 /// Creates (or truncates) `path` now, so an unwritable destination fails before the run.
 fn check_writable(path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create {} for the rerun recording", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(TelemetryError::recording(format!(
+            "{} for the rerun recording",
+            dir.display()
+        )))?;
     }
     std::fs::File::create(path)
         .map(drop)
-        .with_context(|| format!("cannot write the rerun recording {}", path.display()))
+        .map_err(TelemetryError::recording(format!(
+            "the rerun recording {}",
+            path.display()
+        )))
 }
 
 #[cfg(test)]

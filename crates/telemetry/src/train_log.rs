@@ -1,9 +1,10 @@
 //! A training run's recording, and the observer that feeds it.
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::{EpisodeRecorder, Telemetry};
 use quadseek_learn::agent::{MetricsRow, NetworkPolicy, RunConfig};
+use quadseek_sim::error::describe;
 
 /// A training run's recording: every metrics row, and an episode now and then. A logging
 /// failure (a viewer that went away, a full disk) is reported once and ends the recording,
@@ -45,7 +46,7 @@ impl TrainLog {
         if let Some(telemetry) = &mut self.telemetry
             && let Err(e) = f(telemetry, &mut self.episodes)
         {
-            eprintln!("warning: rerun logging stopped: {e:#}");
+            eprintln!("warning: rerun logging stopped: {}", describe(&e));
             self.telemetry = None;
         }
     }
@@ -87,7 +88,11 @@ impl<O: quadseek_learn::agent::Observer> quadseek_learn::agent::Observer for Log
         self.inner.wants_policy(row) || logged
     }
 
-    fn on_policy(&mut self, row: &MetricsRow, policy: NetworkPolicy) -> Result<()> {
+    fn on_policy(
+        &mut self,
+        row: &MetricsRow,
+        policy: NetworkPolicy,
+    ) -> quadseek_learn::error::Result<()> {
         if let Some(log) = &mut self.log
             && log.wants_policy(row)
         {

@@ -4,6 +4,7 @@ use super::train_log::TrainLog;
 use super::{EpisodeRecorder, Telemetry};
 use quadseek_learn::agent::Trainer;
 use quadseek_learn::ued::{Step, UedConfig, UedRow};
+use quadseek_sim::error::describe;
 
 /// A curriculum run's recording: every iteration's row and level, and every K protagonist
 /// episodes one episode of the protagonist on the level just proposed.
@@ -39,7 +40,7 @@ impl UedLog {
                 Ok(policy) => self.log.attempt(|telemetry, episodes| {
                     episodes.record(telemetry, protagonist.episodes(), &policy, Some(level))
                 }),
-                Err(e) => eprintln!("warning: no policy to record: {e:#}"),
+                Err(e) => eprintln!("warning: no policy to record: {}", describe(&e)),
             }
         }
     }

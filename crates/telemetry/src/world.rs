@@ -1,6 +1,6 @@
 //! Levels and flown episodes, drawn in the app's colours.
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::Telemetry;
 use crate::palette;
@@ -13,16 +13,16 @@ impl Telemetry {
         self.rec.log(
             "world/bounds",
             &rerun::Boxes2D::from_centers_and_sizes(
-                [[level.width / 2.0, level.height / 2.0]],
-                [[level.width, level.height]],
+                [[level.width() / 2.0, level.height() / 2.0]],
+                [[level.width(), level.height()]],
             )
             .with_colors([rgb(palette::WALL)]),
         )?;
         self.rec.log(
             "world/obstacles",
             &rerun::Boxes2D::from_centers_and_sizes(
-                level.obstacles.iter().map(|o| [o.x, o.y]),
-                level.obstacles.iter().map(|o| [o.w, o.h]),
+                level.obstacles().iter().map(|o| [o.x, o.y]),
+                level.obstacles().iter().map(|o| [o.w, o.h]),
             )
             .with_colors([rgb(palette::OBSTACLE)]),
         )?;
@@ -30,7 +30,7 @@ impl Telemetry {
         self.rec.log(
             "world/target",
             &rerun::Boxes2D::from_centers_and_sizes(
-                [[level.target.x, level.target.y]],
+                [[level.target().x, level.target().y]],
                 [[side, side]],
             )
             .with_colors([rgb(palette::TARGET)]),

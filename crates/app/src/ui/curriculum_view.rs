@@ -3,6 +3,7 @@
 //! can be flown here.
 
 use egui::{RichText, Ui};
+use quadseek_sim::error::describe;
 
 use super::{SandboxApp, color32};
 use quadseek_telemetry::palette;
@@ -54,9 +55,9 @@ impl SandboxApp {
                     let l = &entry.level;
                     ui.label(format!(
                         "{:.0}×{:.0}, {}",
-                        l.width,
-                        l.height,
-                        l.obstacles.len()
+                        l.width(),
+                        l.height(),
+                        l.obstacles().len()
                     ));
                     if ui.small_button("Fly").clicked() {
                         fly = Some(l.clone());
@@ -68,7 +69,7 @@ impl SandboxApp {
             self.training.watch_live = false;
             match self.sandbox.load_level(level) {
                 Ok(()) => self.tell("flying a level of the buffer (live flight paused)"),
-                Err(e) => self.complain(format!("{e:#}")),
+                Err(e) => self.complain(describe(&e)),
             }
         }
     }

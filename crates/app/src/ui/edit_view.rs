@@ -122,7 +122,7 @@ impl SandboxApp {
         painter.line_segment([drone, heading], Stroke::new(1.5, color));
         painter.circle_filled(heading, 4.5, color);
         let held = editor.dragging();
-        if let Some(o) = editor.selected.and_then(|i| level.obstacles.get(i)) {
+        if let Some(o) = editor.selected.and_then(|i| level.obstacles().get(i)) {
             let rect = outline(o.aabb(), 2.0);
             for corner in [
                 rect.left_top(),

@@ -1,6 +1,7 @@
 //! The Flight tab: the key map, loading a policy, its playback (play, pause, single step,
 //! speed, greedy or sampled actions) and which layers the world view draws.
 
+use quadseek_sim::error::describe;
 use std::path::PathBuf;
 
 use egui::{RichText, Ui};
@@ -32,7 +33,7 @@ impl SandboxApp {
                 let path = PathBuf::from(&self.policy_path);
                 match self.sandbox.load_policy(&path) {
                     Ok(note) => self.tell(note),
-                    Err(e) => self.complain(format!("{e:#}")),
+                    Err(e) => self.complain(describe(&e)),
                 }
             }
             ui.add(egui::TextEdit::singleline(&mut self.policy_path).hint_text("run directory"));

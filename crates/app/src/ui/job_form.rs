@@ -4,11 +4,11 @@
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-use anyhow::bail;
+use crate::error::AppError;
 
 use crate::runner::{JobKind, JobSpec};
-use quadseek_learn::agent::{Algorithm, Budget, Recurrent, RunConfig, TrainConfig};
-use quadseek_learn::ued::{Method, UedConfig};
+use quadseek_learn::agent::{Algorithm, Budget, Recurrent, RunConfig, TrainConfigDraft};
+use quadseek_learn::ued::{Method, UedConfigDraft};
 use quadseek_sim::config::{Base, Overrides, PARAMS, Value};
 use quadseek_sim::{EnvPreset, LevelSource, SimConfigDraft};
 use quadseek_telemetry::Destination;
@@ -79,7 +79,7 @@ impl JobForm {
         &self,
         draft: &SimConfigDraft,
         explicit: &BTreeSet<&'static str>,
-    ) -> anyhow::Result<JobSpec> {
+    ) -> crate::error::Result<JobSpec> {
         let mut overrides = Overrides::default();
         for p in PARAMS.iter().filter(|p| explicit.contains(p.key)) {
             overrides.set(p.key, Value::Text(p.get(draft)))?;
@@ -91,18 +91,20 @@ impl JobForm {
         };
         let dir = PathBuf::from(&self.out_dir);
         if self.out_dir.trim().is_empty() {
-            bail!("give an output directory for the run");
+            return Err(AppError::Usage(
+                "give an output directory for the run".into(),
+            ));
         }
         if !self.offers(self.algorithm) {
-            bail!(UED_ALGORITHMS);
+            return Err(AppError::Usage(UED_ALGORITHMS.into()));
         }
-        let train = TrainConfig {
+        let train = TrainConfigDraft {
             recurrent: self.recurrent.then_some(Recurrent::Gru {
                 units: self.gru_units,
             }),
-            ..TrainConfig::defaults(self.algorithm)
-        };
-        train.validate()?;
+            ..TrainConfigDraft::defaults(self.algorithm)
+        }
+        .build()?;
         let rerun = self
             .record
             .then(|| Destination::File(PathBuf::from(&self.rerun_path)));
@@ -116,14 +118,13 @@ impl JobForm {
                 JobKind::Train(Box::new(RunConfig::new(self.seed, env, sim, train)?))
             }
             RunKind::Ued(method) => {
-                let mut config = UedConfig::new(method, self.seed);
+                let mut config = UedConfigDraft::new(method, self.seed);
                 config.sim = draft.build()?;
                 config.train = train;
                 if method == Method::Thesis {
                     config.antagonist = Some(PathBuf::from(&self.antagonist));
                 }
-                config.validate()?;
-                JobKind::Ued(Box::new(config))
+                JobKind::Ued(Box::new(config.build()?))
             }
         };
         Ok(JobSpec {

@@ -3,6 +3,7 @@
 //! name, sending it to the running curriculum, and racing two pilots on it.
 
 use egui::{RichText, Ui};
+use quadseek_sim::error::describe;
 
 use super::{SandboxApp, color32, outcome_text};
 use crate::race::Entrant;
@@ -62,9 +63,11 @@ impl SandboxApp {
         });
         ui.horizontal(|ui| {
             if ui.button("Clear obstacles").clicked() {
-                let mut level = self.workshop.editor.level().clone();
-                level.obstacles.clear();
-                self.edit_to(level);
+                let cleared = self.workshop.editor.level().edited(|d| d.obstacles.clear());
+                match cleared {
+                    Ok(level) => self.edit_to(level),
+                    Err(e) => self.complain(describe(&e)),
+                }
             }
             if ui
                 .button("New empty level")
@@ -74,7 +77,10 @@ impl SandboxApp {
                 .clicked()
             {
                 let g = &self.sandbox.draft.generator;
-                self.edit_to(Level::open(g.width, g.height, g.object_size));
+                match Level::open(g.width, g.height, g.object_size) {
+                    Ok(level) => self.edit_to(level),
+                    Err(e) => self.complain(describe(&e)),
+                }
             }
         });
     }
@@ -88,12 +94,12 @@ impl SandboxApp {
     /// Size, obstacles, density, the A* verdict and the last refusal.
     fn facts_section(&mut self, ui: &mut Ui) {
         let level = self.sandbox.env().level();
-        let walls = level.obstacles.iter().filter(|o| o.is_wall()).count();
+        let walls = level.obstacles().iter().filter(|o| o.is_wall()).count();
         ui.label(format!(
             "{:.0}×{:.0} px · {} obstacles ({walls} walls) · {:.1} % covered",
-            level.width,
-            level.height,
-            level.obstacles.len(),
+            level.width(),
+            level.height(),
+            level.obstacles().len(),
             100.0 * level.density()
         ));
         if !self.workshop.editing {
@@ -146,7 +152,7 @@ impl SandboxApp {
             if ui.button("Save level").clicked() {
                 match self.workshop.save(&self.sandbox) {
                     Ok(path) => self.tell(format!("saved {}", path.display())),
-                    Err(e) => self.complain(format!("{e:#}")),
+                    Err(e) => self.complain(describe(&e)),
                 }
             }
             let reason = self.send_blocker();
@@ -230,7 +236,7 @@ impl SandboxApp {
                     Ok(()) => {
                         self.tell("racing: both pilots fly the level greedily, step for step")
                     }
-                    Err(e) => self.complain(format!("{e:#}")),
+                    Err(e) => self.complain(describe(&e)),
                 }
             }
             if racing {

@@ -15,6 +15,7 @@
 //! is [`super::playback`], editing [`super::editor`] and [`super::workshop`], racing
 //! [`super::race`], the job a form describes [`job_form`].
 
+use quadseek_sim::error::describe;
 use std::time::Instant;
 
 use egui::{RichText, Ui};
@@ -81,7 +82,7 @@ pub struct SandboxApp {
 impl SandboxApp {
     pub fn new(sandbox: Sandbox) -> SandboxApp {
         let level = sandbox.env().level();
-        let world = Vec2::new(level.width, level.height);
+        let world = Vec2::new(level.width(), level.height());
         SandboxApp {
             camera: Camera::fit(world, Vec2::new(800.0, 600.0)),
             workshop: Workshop::new(&sandbox),
@@ -132,9 +133,9 @@ impl SandboxApp {
         }
     }
 
-    fn try_do(&mut self, what: impl FnOnce(&mut Sandbox) -> anyhow::Result<()>) {
+    fn try_do(&mut self, what: impl FnOnce(&mut Sandbox) -> crate::error::Result<()>) {
         if let Err(e) = what(&mut self.sandbox) {
-            self.complain(format!("{e:#}"));
+            self.complain(describe(&e));
         }
     }
 
@@ -161,7 +162,7 @@ impl SandboxApp {
         }
         if let Err(e) = self.workshop.fly_race(dt) {
             self.workshop.race = None;
-            self.complain(format!("the race stopped: {e:#}"));
+            self.complain(format!("the race stopped: {}", describe(&e)));
         }
 
         egui::Panel::left("controls")
@@ -184,7 +185,7 @@ impl SandboxApp {
         if self.workshop.editing
             && let Err(e) = self.workshop.sync(&mut self.sandbox)
         {
-            self.complain(format!("{e:#}"));
+            self.complain(describe(&e));
         }
 
         let busy = self.playback.playing

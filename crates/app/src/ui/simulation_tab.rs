@@ -3,6 +3,7 @@
 //! rows are the simulation's one list of parameters (`quadseek_sim::config::PARAMS`): its
 //! labels, help, bounds and units, as the command line and Python read them.
 
+use quadseek_sim::error::describe;
 use std::path::PathBuf;
 
 use egui::Ui;
@@ -183,7 +184,7 @@ impl SandboxApp {
             if ui.button("New seed").clicked() {
                 let result = self.sandbox.regenerate();
                 if let Err(e) = result {
-                    self.complain(format!("{e:#}"));
+                    self.complain(describe(&e));
                 }
             }
             if ui.button("Reset (R)").clicked() {
@@ -198,7 +199,7 @@ impl SandboxApp {
             };
             match result {
                 Ok(()) => self.notice = None,
-                Err(e) => self.complain(format!("{e:#}")),
+                Err(e) => self.complain(describe(&e)),
             }
         }
         ui.separator();
@@ -209,13 +210,13 @@ impl SandboxApp {
             if ui.button("Load level").clicked() {
                 match self.sandbox.load_level_file(&path) {
                     Ok(()) => self.tell(format!("loaded {}", path.display())),
-                    Err(e) => self.complain(format!("{e:#}")),
+                    Err(e) => self.complain(describe(&e)),
                 }
             }
             if ui.button("Save level").clicked() {
                 match self.sandbox.save_level(&path) {
                     Ok(()) => self.tell(format!("saved {}", path.display())),
-                    Err(e) => self.complain(format!("{e:#}")),
+                    Err(e) => self.complain(describe(&e)),
                 }
             }
         });
@@ -227,9 +228,9 @@ impl SandboxApp {
     fn world_rows(&mut self, ui: &mut Ui) -> bool {
         let level = self.sandbox.env().level();
         let flown = LevelSize {
-            width: level.width,
-            height: level.height,
-            obstacles: level.obstacles.len(),
+            width: level.width(),
+            height: level.height(),
+            obstacles: level.obstacles().len(),
         };
         let loaded = matches!(self.sandbox.source, LevelSource::Level(_));
         let draft = &mut self.sandbox.draft;

@@ -1,6 +1,7 @@
 //! The Training tab's run: starting it, and taking in what it reports each frame (rows for
 //! the curves, the curriculum's latest level, fresh copies of the policy to fly here).
 
+use quadseek_sim::error::describe;
 use std::path::PathBuf;
 
 use super::SandboxApp;
@@ -25,7 +26,7 @@ impl SandboxApp {
                 t.status = format!("running into {}", job.spec.dir.display());
                 t.job = Some(job);
             }
-            Err(e) => self.training.status = format!("{e:#}"),
+            Err(e) => self.training.status = describe(&e),
         }
     }
 
@@ -80,7 +81,7 @@ impl SandboxApp {
         if let Some(level) = self.training.live_level.clone()
             && let Err(e) = self.sandbox.load_level(level)
         {
-            self.complain(format!("{e:#}"));
+            self.complain(describe(&e));
         }
         self.sandbox.install_policy(policy, run, dir);
         self.playback.playing = true;

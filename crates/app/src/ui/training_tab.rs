@@ -3,6 +3,7 @@
 //! form describes is built by [`JobForm::job_spec`]; `training_run.rs` starts the run and
 //! takes in what it reports.
 
+use quadseek_sim::error::describe;
 use std::path::{Path, PathBuf};
 
 use egui::{RichText, Ui};
@@ -129,7 +130,7 @@ impl SandboxApp {
                         copy_policy(&PathBuf::from(&t.form.out_dir), &PathBuf::from(&t.save_to));
                     match result {
                         Ok(()) => t.status = format!("saved the policy to {}", t.save_to),
-                        Err(e) => t.status = format!("{e:#}"),
+                        Err(e) => t.status = describe(&e),
                     }
                 }
                 ui.add(egui::TextEdit::singleline(&mut t.save_to).hint_text("copy policy to…"));
@@ -231,9 +232,13 @@ fn job_form_ui(ui: &mut Ui, f: &mut JobForm) {
 }
 
 /// Copies a run's policy and config into `to` (the "Save policy" button).
-fn copy_policy(from: &Path, to: &Path) -> anyhow::Result<()> {
+fn copy_policy(from: &Path, to: &Path) -> crate::error::Result<()> {
+    use crate::error::AppError;
     if to.as_os_str().is_empty() {
-        anyhow::bail!("give a directory to save the policy to");
+        return Err(AppError::Usage(
+            "give a directory to save the policy to".into(),
+        ));
     }
-    quadseek_learn::fsutil::copy_files(from, to, &quadseek_learn::agent::checkpoint::POLICY_FILES)
+    let files = &quadseek_learn::agent::checkpoint::POLICY_FILES;
+    Ok(quadseek_learn::fsutil::copy_files(from, to, files)?)
 }

@@ -26,7 +26,7 @@ impl SandboxApp {
         let viewport = Vec2::new(rect.width(), rect.height()) * ppp;
         (self.world_rect, self.pixels_per_point) = (rect, ppp);
         let level = self.sandbox.env().level();
-        let world = Vec2::new(level.width, level.height);
+        let world = Vec2::new(level.width(), level.height());
         self.camera.keep_fitted(world, viewport);
         if response.hovered() {
             let (scroll, zoom, pointer) = ui.input(|i| {
@@ -163,9 +163,9 @@ impl SandboxApp {
             egui::Align2::LEFT_TOP,
             format!(
                 "{:.0}×{:.0} · {} obstacles ({:.1} %) · seed {} · {pilot}{}",
-                level.width,
-                level.height,
-                level.obstacles.len(),
+                level.width(),
+                level.height(),
+                level.obstacles().len(),
                 level.density() * 100.0,
                 self.sandbox.seed,
                 if self.workshop.editing {

@@ -3,7 +3,7 @@
 //! gradient step on the policy gradient with n-step returns (GAE with λ = 1 by default), a
 //! value loss and an entropy bonus.
 
-use anyhow::Result;
+use crate::error::Result;
 use candle_core::{Device, Tensor};
 
 use super::config::TrainConfig;

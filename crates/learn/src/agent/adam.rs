@@ -1,6 +1,7 @@
 //! Adam on candle tensors, with its moments exposed so checkpoints can store them
 //! (candle-nn's `AdamW` keeps its state private, so a resumed run could not continue it).
 
+use crate::error::LearnError;
 use candle_core::backprop::GradStore;
 use candle_core::{Tensor, Var};
 
@@ -102,17 +103,19 @@ impl Adam {
         &mut self,
         prefix: &str,
         tensors: &std::collections::HashMap<String, Tensor>,
-    ) -> anyhow::Result<()> {
+    ) -> crate::error::Result<()> {
         let get = |name: String| {
-            tensors
-                .get(&name)
-                .ok_or_else(|| anyhow::anyhow!("optimiser tensor `{name}` is missing"))
+            tensors.get(&name).ok_or_else(|| {
+                LearnError::Checkpoint(format!("optimiser tensor `{name}` is missing"))
+            })
         };
         for (i, (m, v)) in self.moments.iter().enumerate() {
             for (kind, var) in [("m", m), ("v", v)] {
                 let t = get(format!("{prefix}.{kind}.{i}"))?;
                 if t.dims() != var.dims() {
-                    anyhow::bail!("optimiser tensor `{prefix}.{kind}.{i}` has the wrong shape");
+                    return Err(LearnError::Checkpoint(format!(
+                        "optimiser tensor `{prefix}.{kind}.{i}` has the wrong shape"
+                    )));
                 }
                 var.set(t)?;
             }

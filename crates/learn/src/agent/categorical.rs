@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, LearnError, Result};
 use candle_core::{D, Device, Tensor};
 use candle_nn::ops::log_softmax;
 
@@ -96,7 +96,9 @@ impl CategoricalHeads {
         let entropy = (log_probs.exp()? * &log_probs)?.sum(1)?.neg()?.mean_all()?;
         let loss = (policy_loss - (entropy * f64::from(entropy_coef))?)?;
         let value = loss.to_scalar::<f32>()?;
-        anyhow::ensure!(value.is_finite(), "the loss became {value}");
+        if !value.is_finite() {
+            return Err(LearnError::NonFinite(value));
+        }
         let grads = loss.backward()?;
         let norm = self.adam.grad_norm(&grads)?;
         let scale = (f64::from(max_grad_norm) / (f64::from(norm) + 1e-6)).min(1.0);

@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Context, LearnError, Result};
 
 use super::config::{Algorithm, RunConfig};
 use super::learner::ActingNet;
@@ -32,29 +32,24 @@ pub fn write_config(dir: &Path, run: &RunConfig) -> Result<()> {
 
 pub fn read_config(dir: &Path) -> Result<RunConfig> {
     let path = dir.join(CONFIG_FILE);
-    let text = std::fs::read_to_string(&path).with_context(|| {
-        format!(
-            "cannot read {}: is {} a training run directory?",
-            path.display(),
-            dir.display()
-        )
+    let text = std::fs::read_to_string(&path).map_err(|source| LearnError::NotARun {
+        path: path.clone(),
+        dir: dir.to_path_buf(),
+        source,
     })?;
     let mut json = serde_json::Deserializer::from_str(&text);
     let run: RunConfig = serde_path_to_error::deserialize(&mut json)
-        .map_err(|e| anyhow::anyhow!("{} at `{}`: {}", path.display(), e.path(), e.inner()))?;
-    // A hand-edited file is checked as a new run's flags are (reading `sim` checked it):
-    // the networks are sized from it.
-    run.train
-        .validate()
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        .map_err(|e| LearnError::malformed(&path, format!(" at `{}`: {}", e.path(), e.inner())))?;
+    // Reading `sim` and `train` checked them as a new run's flags are: a hand-edited file
+    // sizes the networks.
     let (observations, actions) = (run.sim.observation_size(), run.sim.rules().action_set.len());
     if (run.observation_size, run.action_count) != (observations, actions) {
-        bail!(
+        return Err(LearnError::Checkpoint(format!(
             "{}: `observation_size` {} and `action_count` {} do not match `sim`, which gives {observations} and {actions}",
             path.display(),
             run.observation_size,
-            run.action_count,
-        );
+            run.action_count
+        )));
     }
     Ok(run)
 }
@@ -78,20 +73,20 @@ pub fn load_policy(
     if let Some(sim) = sim {
         let layout = sim.observation_layout();
         if layout != run.observation_layout {
-            bail!(
+            return Err(LearnError::Checkpoint(format!(
                 "the policy in {} was trained on observations `{}`, but this environment gives `{}`",
                 dir.display(),
                 run.observation_layout,
                 layout
-            );
+            )));
         }
         if sim.rules().action_set.len() != run.action_count {
-            bail!(
+            return Err(LearnError::Checkpoint(format!(
                 "the policy in {} has {} actions, but this environment's action set has {}",
                 dir.display(),
                 run.action_count,
                 sim.rules().action_set.len()
-            );
+            )));
         }
     }
     let path = dir.join(POLICY_FILE);

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::checked::{Check, Checked};
 use quadseek_sim::config::ObservationLayout;
 use quadseek_sim::{ConfigError, LevelSource, SimConfig};
 
@@ -84,11 +85,14 @@ impl std::fmt::Display for Recurrent {
     }
 }
 
-/// Every hyper-parameter of a run. Each algorithm has its own defaults
-/// ([`TrainConfig::defaults`]); fields an algorithm does not use are ignored by it.
+/// Every hyper-parameter of a run, checked ([`TrainConfigDraft`] is what is checked).
+pub type TrainConfig = Checked<TrainConfigDraft>;
+
+/// Every hyper-parameter of a run, as given. Each algorithm has its own defaults
+/// ([`TrainConfigDraft::defaults`]); fields an algorithm does not use are ignored by it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct TrainConfig {
+pub struct TrainConfigDraft {
     pub algorithm: Algorithm,
     /// Parallel environments.
     pub envs: usize,
@@ -161,7 +165,12 @@ fn default_entropy_coef_end() -> f32 {
     0.01
 }
 
-impl TrainConfig {
+impl TrainConfigDraft {
+    /// The checked config, or the error naming the field at fault.
+    pub fn build(self) -> Result<TrainConfig, ConfigError> {
+        Checked::new(self)
+    }
+
     /// The entropy coefficient after `env_steps` steps of training.
     pub fn entropy_coef_at(&self, env_steps: u64) -> f32 {
         if self.entropy_decay_steps == 0 {
@@ -185,8 +194,8 @@ impl TrainConfig {
     /// Defaults of each algorithm. PPO's follow CleanRL's `ppo.py` with a larger batch
     /// (64 envs × 64 steps) that suits candle's per-op cost; A2C's follow the thesis (small
     /// batches, one update per batch) and SB3; DQN's follow CleanRL's `dqn.py`.
-    pub fn defaults(algorithm: Algorithm) -> TrainConfig {
-        let base = TrainConfig {
+    pub fn defaults(algorithm: Algorithm) -> TrainConfigDraft {
+        let base = TrainConfigDraft {
             algorithm,
             envs: 64,
             hidden: vec![32],
@@ -218,7 +227,7 @@ impl TrainConfig {
             stats_window: 200,
         };
         match algorithm {
-            Algorithm::Ppo => TrainConfig {
+            Algorithm::Ppo => TrainConfigDraft {
                 learning_rate: 1e-3,
                 // Careful flight pays off only over long horizons: the thesis reward charges
                 // a detour at once (0.8 per px flown away) and pays the +50 at the end. At
@@ -226,7 +235,7 @@ impl TrainConfig {
                 gamma: 0.999,
                 ..base
             },
-            Algorithm::A2c => TrainConfig {
+            Algorithm::A2c => TrainConfigDraft {
                 envs: 32,
                 rollout_steps: 8,
                 learning_rate: 7e-4,
@@ -236,7 +245,7 @@ impl TrainConfig {
                 checkpoint_every: 500,
                 ..base
             },
-            Algorithm::Dqn => TrainConfig {
+            Algorithm::Dqn => TrainConfigDraft {
                 envs: 16,
                 rollout_steps: 64,
                 learning_rate: 2.5e-4,
@@ -244,20 +253,29 @@ impl TrainConfig {
             },
         }
     }
+}
 
-    /// This config with the learning rate and the entropy coefficient their schedules
-    /// give after `env_steps` steps.
-    pub fn scheduled(&self, env_steps: u64) -> TrainConfig {
-        TrainConfig {
-            learning_rate: self.learning_rate_at(env_steps),
-            entropy_coef: self.entropy_coef_at(env_steps),
-            ..self.clone()
-        }
+impl TrainConfig {
+    /// The defaults of `algorithm`, checked.
+    pub fn defaults(algorithm: Algorithm) -> TrainConfig {
+        Checked(TrainConfigDraft::defaults(algorithm))
     }
 
+    /// This config with the learning rate and the entropy coefficient their schedules
+    /// give after `env_steps` steps (values between the schedule's checked ends).
+    pub fn scheduled(&self, env_steps: u64) -> TrainConfig {
+        Checked(TrainConfigDraft {
+            learning_rate: self.learning_rate_at(env_steps),
+            entropy_coef: self.entropy_coef_at(env_steps),
+            ..self.to_draft()
+        })
+    }
+}
+
+impl Check for TrainConfigDraft {
     /// Checks the values an algorithm relies on; the error names the field (`train.envs`,
     /// as in a run's `config.json`).
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    fn check(&self) -> Result<(), ConfigError> {
         let non_negative = |field, v: f64| {
             ConfigError::check(v >= 0.0 && v.is_finite(), field, || {
                 format!("must be a non-negative number, got {v}")
@@ -332,7 +350,9 @@ impl TrainConfig {
             MAX_STATS_WINDOW,
         )
     }
+}
 
+impl TrainConfigDraft {
     /// Widths of a network's head: the whole MLP from `inputs`, or for a recurrent agent
     /// one linear layer from the core's hidden state.
     pub fn head_widths(&self, inputs: usize, outputs: usize) -> Vec<usize> {
@@ -399,7 +419,7 @@ mod tests {
 
     #[test]
     fn the_entropy_bonus_anneals_linearly_then_holds() {
-        let mut t = TrainConfig::defaults(Algorithm::Ppo);
+        let mut t = TrainConfigDraft::defaults(Algorithm::Ppo);
         assert_eq!(
             t.entropy_coef_at(123_456_789),
             t.entropy_coef,
@@ -413,12 +433,12 @@ mod tests {
         assert!((t.entropy_coef_at(1000) - 0.002).abs() < 1e-7);
         assert_eq!(t.entropy_coef_at(5000), t.entropy_coef_at(1000));
         t.entropy_coef_end = -1.0;
-        assert_eq!(t.validate().unwrap_err().field, "train.entropy_coef_end");
+        assert_eq!(t.build().unwrap_err().field, "train.entropy_coef_end");
     }
 
     #[test]
     fn the_learning_rate_anneals_when_asked() {
-        let mut t = TrainConfig::defaults(Algorithm::Ppo);
+        let mut t = TrainConfigDraft::defaults(Algorithm::Ppo);
         assert_eq!(t.learning_rate_at(10_000_000), 1e-3);
         t.learning_rate_end = Some(0.0);
         t.lr_decay_steps = 100;

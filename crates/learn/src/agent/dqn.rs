@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use anyhow::{Result, bail};
+use crate::error::{LearnError, Result};
 use candle_core::{D, DType, Device, Tensor};
 use rand::RngExt;
 
@@ -306,11 +306,13 @@ fn replay_tensors(replay: &Replay) -> Result<Vec<(String, Tensor)>> {
 fn load_replay(replay: &mut Replay, tensors: &HashMap<String, Tensor>) -> Result<()> {
     let o = replay.obs_size;
     let get = |name: &str, dtype: DType, len: usize| -> Result<&Tensor> {
-        let t = tensors
-            .get(name)
-            .ok_or_else(|| anyhow::anyhow!("checkpoint tensor `{name}` is missing"))?;
+        let t = tensors.get(name).ok_or_else(|| {
+            LearnError::Checkpoint(format!("checkpoint tensor `{name}` is missing"))
+        })?;
         if t.dtype() != dtype || t.elem_count() != len {
-            bail!("checkpoint tensor `{name}` has the wrong type or size");
+            return Err(LearnError::Checkpoint(format!(
+                "checkpoint tensor `{name}` has the wrong type or size"
+            )));
         }
         Ok(t)
     };

@@ -1,7 +1,7 @@
 //! Builds the learner of a run's algorithm. It stands apart from [`super::learner`] so that
 //! the algorithms, which implement that trait, are not imported back by it.
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::a2c::A2c;
 use super::config::{Algorithm, TrainConfig};

@@ -125,7 +125,7 @@ impl Gru {
         &self,
         prefix: &str,
         tensors: &HashMap<String, Tensor>,
-    ) -> anyhow::Result<()> {
+    ) -> crate::error::Result<()> {
         for (name, var) in self.named_vars(prefix) {
             let t = named(tensors, &name)?;
             check_shape(&name, t, var.dims())?;

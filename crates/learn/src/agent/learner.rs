@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use anyhow::Result;
+use crate::error::Result;
 use candle_core::Tensor;
 use serde::{Deserialize, Serialize};
 

@@ -125,7 +125,7 @@ impl CsvRow for MetricsRow {
 }
 
 /// Reads a `metrics.csv`.
-pub fn read_metrics(path: &Path) -> anyhow::Result<Vec<MetricsRow>> {
+pub fn read_metrics(path: &Path) -> crate::error::Result<Vec<MetricsRow>> {
     read_rows(path)
 }
 

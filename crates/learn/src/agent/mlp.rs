@@ -104,7 +104,7 @@ impl Mlp {
         &self,
         prefix: &str,
         tensors: &std::collections::HashMap<String, Tensor>,
-    ) -> anyhow::Result<()> {
+    ) -> crate::error::Result<()> {
         for (name, var) in self.named_vars(prefix) {
             let t = named(tensors, &name)?;
             let t = if name.ends_with(".bias") && t.rank() == 1 {

@@ -28,7 +28,7 @@ pub mod tensors;
 pub mod trainer;
 
 pub use checkpoint::load_policy;
-pub use config::{Algorithm, Recurrent, RunConfig, TrainConfig};
+pub use config::{Algorithm, Recurrent, RunConfig, TrainConfig, TrainConfigDraft};
 pub use learner::{Learner, Losses};
 pub use metrics::{EpisodeRecord, MetricsRow};
 pub use oracle::Oracle;

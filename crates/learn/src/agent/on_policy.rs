@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use anyhow::Result;
+use crate::error::Result;
 use candle_core::{D, Device, Tensor};
 use candle_nn::ops::log_softmax;
 
@@ -270,7 +270,7 @@ impl ActorCritic {
     pub fn load(
         &mut self,
         tensors: &std::collections::HashMap<String, Tensor>,
-    ) -> anyhow::Result<()> {
+    ) -> crate::error::Result<()> {
         self.actor.load_named("actor", tensors)?;
         self.critic.load_named("critic", tensors)?;
         if let Some(core) = &self.core {

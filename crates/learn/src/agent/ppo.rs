@@ -3,7 +3,7 @@
 //! passes over it in shuffled minibatches, each a gradient step on the clipped surrogate
 //! with per-minibatch advantage normalisation, a value loss and an entropy bonus.
 
-use anyhow::Result;
+use crate::error::Result;
 use candle_core::{Device, Tensor};
 use rand::RngExt;
 
@@ -111,7 +111,7 @@ fn normalise(v: &mut [f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::config::Algorithm;
+    use crate::agent::config::{Algorithm, TrainConfigDraft};
 
     #[test]
     fn shuffle_is_a_seeded_permutation() {
@@ -128,11 +128,13 @@ mod tests {
 
     #[test]
     fn the_candle_gradient_matches_finite_differences() {
-        let config = TrainConfig {
+        let config = TrainConfigDraft {
             minibatches: 1,
             epochs: 1,
-            ..TrainConfig::defaults(Algorithm::Ppo)
-        };
+            ..TrainConfigDraft::defaults(Algorithm::Ppo)
+        }
+        .build()
+        .unwrap();
         let mut rng = quadseek_sim::rng_from_seed(5);
         let net = ActorCritic::new(&config, 4, 3, &mut rng).unwrap();
         let mut rollout = Rollout::new(6, 2, 4);
@@ -220,7 +222,7 @@ mod tests {
                 _ => [0.0; 3],
             }
         };
-        let config = TrainConfig {
+        let config = TrainConfigDraft {
             envs: 16,
             rollout_steps: 16,
             hidden: vec![16],
@@ -228,8 +230,10 @@ mod tests {
             learning_rate: 3e-3,
             gamma: 0.99,
             reward_scale: 1.0,
-            ..TrainConfig::defaults(Algorithm::Ppo)
-        };
+            ..TrainConfigDraft::defaults(Algorithm::Ppo)
+        }
+        .build()
+        .unwrap();
         let mut rng = quadseek_sim::rng_from_seed(21);
         let mut net = ActorCritic::new(&config, 3, 2, &mut rng).unwrap();
         let (envs, steps) = (config.envs, config.rollout_steps);

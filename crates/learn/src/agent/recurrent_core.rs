@@ -99,7 +99,7 @@ impl RecurrentCore {
         tensors
     }
 
-    pub fn load_named(&self, tensors: &HashMap<String, Tensor>) -> anyhow::Result<()> {
+    pub fn load_named(&self, tensors: &HashMap<String, Tensor>) -> crate::error::Result<()> {
         self.encoder.load_named("encoder", tensors)?;
         self.gru.load_named("gru", tensors)
     }

@@ -2,10 +2,11 @@
 //! shape checks, a JSON string as a tensor. The networks load and save through these, and
 //! the run's files ([`super::checkpoint`]) are made of them.
 
+use quadseek_sim::FileError;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Context, LearnError, Result};
 use candle_core::{DType, Device, Tensor};
 
 /// Name of the tensor holding the JSON training state inside the checkpoint.
@@ -17,7 +18,7 @@ pub fn save_tensors(path: &Path, tensors: Vec<(String, Tensor)>) -> Result<()> {
     let tmp = temp_path(path);
     candle_core::safetensors::save(&map, &tmp)
         .with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    std::fs::rename(&tmp, path).map_err(FileError::of("write", path))?;
     Ok(())
 }
 
@@ -31,11 +32,11 @@ fn temp_path(path: &Path) -> PathBuf {
 
 /// Reads a safetensors file; a missing, truncated or corrupt file is an error naming it.
 pub fn load_tensors(path: &Path) -> Result<HashMap<String, Tensor>> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let bytes = std::fs::read(path).map_err(FileError::of("read", path))?;
     candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| {
-        anyhow::anyhow!(
-            "{} is not a valid safetensors file (truncated or corrupt?): {e}",
-            path.display()
+        LearnError::malformed(
+            path,
+            format!(" is not a valid safetensors file (truncated or corrupt?): {e}"),
         )
     })
 }
@@ -44,17 +45,17 @@ pub fn load_tensors(path: &Path) -> Result<HashMap<String, Tensor>> {
 pub fn named<'a>(tensors: &'a HashMap<String, Tensor>, name: &str) -> Result<&'a Tensor> {
     tensors
         .get(name)
-        .ok_or_else(|| anyhow::anyhow!("tensor `{name}` is missing"))
+        .ok_or_else(|| LearnError::Checkpoint(format!("tensor `{name}` is missing")))
 }
 
 /// Checks that tensor `name` is f32 of shape `dims`.
 pub fn check_shape(name: &str, t: &Tensor, dims: &[usize]) -> Result<()> {
     if t.dims() != dims || t.dtype() != DType::F32 {
-        bail!(
+        return Err(LearnError::Checkpoint(format!(
             "tensor `{name}` has shape {:?} ({:?}), expected {dims:?} (f32)",
             t.dims(),
-            t.dtype(),
-        );
+            t.dtype()
+        )));
     }
     Ok(())
 }
@@ -73,9 +74,12 @@ pub fn json_tensor(json: &str) -> Result<(String, Tensor)> {
 pub fn tensor_json(tensors: &HashMap<String, Tensor>) -> Result<String> {
     let t = tensors
         .get(STATE_TENSOR)
-        .ok_or_else(|| anyhow::anyhow!("the checkpoint has no `{STATE_TENSOR}`"))?;
+        .ok_or_else(|| LearnError::Checkpoint(format!("the checkpoint has no `{STATE_TENSOR}`")))?;
     if t.dtype() != DType::U8 {
-        bail!("`{STATE_TENSOR}` in the checkpoint is not a byte string");
+        return Err(LearnError::Checkpoint(format!(
+            "`{STATE_TENSOR}` in the checkpoint is not a byte string"
+        )));
     }
-    String::from_utf8(t.to_vec1::<u8>()?).context("the checkpoint's state is not UTF-8")
+    String::from_utf8(t.to_vec1::<u8>()?)
+        .map_err(|_| LearnError::Checkpoint("the checkpoint's state is not UTF-8".into()))
 }

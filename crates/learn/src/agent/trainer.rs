@@ -3,10 +3,11 @@
 //! `checkpoint_every` updates and at the end, and resumes bit-identically from a
 //! checkpoint. What an update does is the learner's ([`super::learner::Learner`]).
 
+use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Context, LearnError, Result};
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, policy_prefix, write_config};
@@ -142,7 +143,7 @@ impl Trainer {
     /// A fresh run writing into `dir` (created if needed; an existing run there is
     /// overwritten). Weights, sampling and environments all derive from `run.seed`.
     pub fn new(run: RunConfig, dir: &Path) -> Result<Trainer> {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(FileError::of("create", dir))?;
         let trainer = Trainer::build(run, dir, None)?;
         write_config(dir, &trainer.run)?;
         trainer.checkpoint()?;
@@ -157,11 +158,11 @@ impl Trainer {
             .context("the checkpoint's training state is malformed")?;
         let mut trainer = Trainer::build(run, dir, Some(state.counters.update))?;
         if state.envs.len() != trainer.exp.venv.num_envs() {
-            bail!(
+            return Err(LearnError::Checkpoint(format!(
                 "the checkpoint holds {} environments, the run's config {}",
                 state.envs.len(),
                 trainer.exp.venv.num_envs()
-            );
+            )));
         }
         let exp = &mut trainer.exp;
         for (env, snapshot) in exp.venv.envs_mut().iter_mut().zip(&state.envs) {
@@ -180,12 +181,13 @@ impl Trainer {
     }
 
     fn build(run: RunConfig, dir: &Path, resume_at: Option<u64>) -> Result<Trainer> {
-        run.train.validate()?;
         let t = &run.train;
         let venv = VecEnv::for_source(&run.sim, &run.env, t.envs, run.seed)?;
         let (obs_size, actions) = (run.observation_size, run.action_count);
         if venv.observation_size() != obs_size {
-            bail!("config.json's observation size {obs_size} does not match the simulation's");
+            return Err(LearnError::Checkpoint(format!(
+                "config.json's observation size {obs_size} does not match the simulation's"
+            )));
         }
         // Weights, action sampling and minibatch shuffling each draw from their own stream
         // of the run's seed.
@@ -238,7 +240,7 @@ impl Trainer {
     /// statistics. Curricula call this between updates. A2C and PPO only.
     pub fn set_levels(&mut self, levels: &[Level]) -> Result<()> {
         if levels.is_empty() {
-            bail!("no levels to train on");
+            return Err(LearnError::Usage("no levels to train on".into()));
         }
         self.require_on_policy()?;
         for (i, env) in self.exp.venv.envs_mut().iter_mut().enumerate() {
@@ -252,7 +254,9 @@ impl Trainer {
 
     fn require_on_policy(&self) -> Result<()> {
         if self.learner.last_rollout().is_none() {
-            bail!("curricula train A2C or PPO agents; DQN is not supported");
+            return Err(LearnError::Usage(
+                "curricula train A2C or PPO agents; DQN is not supported".into(),
+            ));
         }
         Ok(())
     }

@@ -3,10 +3,11 @@
 //! training run's learning curve (what its folder says of its training is
 //! [`super::training`]).
 
+use quadseek_sim::FileError;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Context, LearnError, Result};
 use serde::{Deserialize, Serialize};
 
 use super::training::{Training, TrainingEnv};
@@ -391,17 +392,16 @@ fn write_trajectories(out: &Path, trajectories: &[Trajectory]) -> Result<()> {
         return Ok(());
     }
     let dir = out.join(TRAJECTORY_DIR);
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(FileError::of("create", &dir))?;
     for (i, t) in trajectories.iter().enumerate() {
         let path = dir.join(format!("{i:04}.json"));
-        t.save(&path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        t.save(&path).map_err(FileError::of("write", &path))?;
     }
     Ok(())
 }
 
 fn create_dir(out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))
+    Ok(std::fs::create_dir_all(out).map_err(FileError::of("create", out))?)
 }
 
 /// Writes a grid evaluation into `out`.
@@ -466,7 +466,9 @@ pub const COMPARE_HEATMAPS: &str = "heatmaps.png";
 /// suites cannot be mixed.
 pub fn compare(inputs: &[PathBuf], out: &Path) -> Result<()> {
     if inputs.len() < 2 {
-        bail!("--compare needs at least two evaluation folders");
+        return Err(LearnError::Usage(
+            "--compare needs at least two evaluation folders".into(),
+        ));
     }
     let named: Vec<(String, Results)> = inputs
         .iter()
@@ -481,7 +483,9 @@ pub fn compare(inputs: &[PathBuf], out: &Path) -> Result<()> {
         }
     }
     if !grids.is_empty() && !suites.is_empty() {
-        bail!("cannot compare grid evaluations with level-suite evaluations");
+        return Err(LearnError::Usage(
+            "cannot compare grid evaluations with level-suite evaluations".into(),
+        ));
     }
     let mut s = String::from("# Comparison\n\n");
     if !grids.is_empty() {

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::levels::{GridCell, NamedLevel, THESIS_GRID_SEED};
 use super::report::{self, GridHeader, GridResults, Results, SuiteResults};

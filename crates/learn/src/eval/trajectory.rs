@@ -54,7 +54,7 @@ impl Trajectory {
     }
 
     /// Reads a trajectory written by [`Trajectory::save`].
-    pub fn load(path: &Path) -> anyhow::Result<Trajectory> {
+    pub fn load(path: &Path) -> crate::error::Result<Trajectory> {
         crate::fsutil::read_json(path)
     }
 }

@@ -4,16 +4,17 @@
 pub mod thesis;
 pub mod ued;
 
-use anyhow::{Result, ensure};
+use crate::error::{LearnError, Result};
 
 pub use thesis::{ThesisExperiment, run_thesis};
 pub use ued::{UedExperiment, run_ued_comparison};
 
 /// Both protocols scale every budget by `--scale`, which must leave them positive.
 fn check_scale(scale: f64) -> Result<()> {
-    ensure!(
-        scale > 0.0 && scale.is_finite(),
-        "--scale must be a positive number, got {scale}"
-    );
+    if !(scale > 0.0 && scale.is_finite()) {
+        return Err(LearnError::Usage(format!(
+            "--scale must be a positive number, got {scale}"
+        )));
+    }
     Ok(())
 }

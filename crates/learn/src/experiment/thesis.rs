@@ -15,7 +15,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 
 use crate::agent::checkpoint::{CHECKPOINT_FILE, METRICS_FILE};
 use crate::agent::metrics::read_metrics;
@@ -28,7 +28,7 @@ use crate::eval::{
 };
 use crate::plot::{Heatmap, boxplot, heatmaps};
 use crate::ued::runner::UED_CONFIG_FILE;
-use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
+use crate::ued::{Method, Step, UedConfigDraft, UedRow, UedRun};
 use quadseek_sim::{EnvPreset, LevelSource, LidarMode, SimConfig, StateType};
 
 /// Episode budgets of the thesis's normal agents.
@@ -268,14 +268,14 @@ fn train_ued(
     } else {
         // Each agent its own seed, as each is its own training in the thesis.
         let seed = quadseek_sim::derive_seed(experiment.seed, index as u64);
-        let mut config = UedConfig::new(Method::Thesis, seed);
+        let mut config = UedConfigDraft::new(Method::Thesis, seed);
         config.train = TrainConfig::defaults(experiment.algorithm);
         config.sim = config.sim.edited(|d| {
             d.sensors.state = StateType::Lidar;
             d.sensors.lidar_mode = LidarMode::Ray;
         })?;
         config.antagonist = Some(antagonist.to_path_buf());
-        UedRun::new(config, dir)?
+        UedRun::new(config.build()?, dir)?
     };
     if run.protagonist().episodes() >= episodes {
         return Ok(());

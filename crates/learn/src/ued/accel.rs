@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 use rand::RngExt;
 
 use super::params::{ParamRanges, uniform};
@@ -18,7 +18,7 @@ use super::plr::{Plr, PlrParams};
 use super::submission::{BufferView, Submission};
 use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_state, save_state};
 use quadseek_sim::level::{Family, Obstacle, Structure, build_walls};
-use quadseek_sim::{Level, SimConfig, SimRng};
+use quadseek_sim::{Level, LevelDraft, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AccelParams {
@@ -77,10 +77,10 @@ pub fn edit_level(
     let mut out = level.clone();
     for _ in 0..edits {
         for _ in 0..EDIT_TRIES {
-            let mut candidate = out.clone();
+            let mut candidate = out.to_draft();
             apply_edit(&mut candidate, ranges, object_size, rng);
-            if candidate.validate(object_size).is_ok() {
-                out = candidate;
+            if let Ok(edited) = candidate.build_for(object_size) {
+                out = edited;
                 break;
             }
         }
@@ -88,7 +88,7 @@ pub fn edit_level(
     out
 }
 
-fn random_point(level: &Level, object_size: f32, rng: &mut SimRng) -> (f32, f32) {
+fn random_point(level: &LevelDraft, object_size: f32, rng: &mut SimRng) -> (f32, f32) {
     let h = object_size / 2.0;
     (
         uniform(rng, h, level.width - h),
@@ -97,14 +97,14 @@ fn random_point(level: &Level, object_size: f32, rng: &mut SimRng) -> (f32, f32)
 }
 
 /// A random wall segment of `level`, if it has one.
-fn pick_wall(level: &Level, rng: &mut SimRng) -> Option<usize> {
+fn pick_wall(level: &LevelDraft, rng: &mut SimRng) -> Option<usize> {
     let walls: Vec<usize> = (0..level.obstacles.len())
         .filter(|&i| level.obstacles[i].is_wall())
         .collect();
     (!walls.is_empty()).then(|| walls[rng.random_range(0..walls.len())])
 }
 
-fn apply_edit(level: &mut Level, ranges: &ParamRanges, object_size: f32, rng: &mut SimRng) {
+fn apply_edit(level: &mut LevelDraft, ranges: &ParamRanges, object_size: f32, rng: &mut SimRng) {
     // The wall edits only where walls are asked for, so that squares-only runs draw as
     // they always did.
     let structured = ranges.families.list() != [Family::Squares];
@@ -302,7 +302,7 @@ mod tests {
         for _ in 0..50 {
             let edited = edit_level(&level, 5, &ranges, base.object_size(), &mut rng);
             assert!(edited.validate(base.object_size()).is_ok());
-            assert!(edited.width >= ranges.min_width && edited.width <= ranges.max_width);
+            assert!(edited.width() >= ranges.min_width && edited.width() <= ranges.max_width);
             changed += usize::from(edited != level);
         }
         assert!(
@@ -320,7 +320,7 @@ mod tests {
         };
         let mut rng = quadseek_sim::rng_from_seed(3);
         let walls = |l: &Level| -> Vec<Obstacle> {
-            l.obstacles
+            l.obstacles()
                 .iter()
                 .copied()
                 .filter(Obstacle::is_wall)

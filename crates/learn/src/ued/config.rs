@@ -13,6 +13,7 @@ use super::sfl::SflParams;
 use super::thesis::ThesisParams;
 use crate::agent::config::MAX_ROLLOUT_SAMPLES;
 use crate::agent::{Algorithm, TrainConfig};
+use crate::checked::{Check, Checked};
 use quadseek_sim::level::Family;
 use quadseek_sim::{ConfigError, SimConfig};
 
@@ -43,9 +44,12 @@ impl std::str::FromStr for BudgetCounts {
     }
 }
 
-/// Everything a UED run is made of.
+/// Everything a UED run is made of, checked ([`UedConfigDraft`] is what is checked).
+pub type UedConfig = Checked<UedConfigDraft>;
+
+/// Everything a UED run is made of, as given.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct UedConfig {
+pub struct UedConfigDraft {
     pub quadseek_version: String,
     pub method: Method,
     pub seed: u64,
@@ -74,12 +78,17 @@ pub struct UedConfig {
     pub antagonist: Option<PathBuf>,
 }
 
-impl UedConfig {
+impl UedConfigDraft {
+    /// The checked config, or the error naming the field at fault.
+    pub fn build(self) -> Result<UedConfig, ConfigError> {
+        Checked::new(self)
+    }
+
     /// The defaults of `method` (see each module for where they come from). The budget
     /// counts the protagonist's steps, as the references do, but for the thesis method,
     /// whose protocol counts every agent's.
-    pub fn new(method: Method, seed: u64) -> UedConfig {
-        UedConfig {
+    pub fn new(method: Method, seed: u64) -> UedConfigDraft {
+        UedConfigDraft {
             quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
             method,
             seed,
@@ -103,9 +112,15 @@ impl UedConfig {
         }
     }
 
+    /// Rollouts in one cycle.
+    pub(super) fn rollouts_per_cycle(&self) -> usize {
+        self.cycle_steps.div_ceil(self.train.rollout_steps)
+    }
+}
+
+impl Check for UedConfigDraft {
     /// Checks every part; the error names the field (`plr.capacity`, `antagonist`).
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.train.validate()?;
+    fn check(&self) -> Result<(), ConfigError> {
         ConfigError::check(
             self.train.algorithm != Algorithm::Dqn,
             "train.algorithm",
@@ -154,10 +169,5 @@ impl UedConfig {
             )),
             _ => Ok(()),
         }
-    }
-
-    /// Rollouts in one cycle.
-    pub(super) fn rollouts_per_cycle(&self) -> usize {
-        self.cycle_steps.div_ceil(self.train.rollout_steps)
     }
 }

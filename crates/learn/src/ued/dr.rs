@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::params::{ParamRanges, place};
 use super::{Feedback, LevelGenerator, Method, Step};

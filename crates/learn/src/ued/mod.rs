@@ -34,14 +34,14 @@ use std::fmt;
 use std::path::Path;
 use std::str::FromStr;
 
-use anyhow::{Result, bail};
+use crate::error::{LearnError, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::fsutil::{read_json, write_json};
 use quadseek_sim::{Level, SimRng};
 
-pub use config::{BudgetCounts, UedConfig};
+pub use config::{BudgetCounts, UedConfig, UedConfigDraft};
 pub use metrics::{UedRow, read_ued_metrics};
 pub use runner::UedRun;
 pub use score::LevelScore;
@@ -129,13 +129,13 @@ pub trait LevelGenerator: Send {
     /// without a buffer refuses it and says why.
     fn submit(&mut self, submission: Submission) -> Result<()> {
         let method = self.method();
-        bail!(
+        Err(LearnError::Usage(format!(
             "cannot send `{}`: {}",
             submission.name,
             method
                 .no_buffer_reason()
                 .unwrap_or("this curriculum takes no levels")
-        )
+        )))
     }
     /// The buffer as the app's curriculum view shows it, its `top` best levels listed;
     /// `None` for a method without one.

@@ -19,7 +19,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, LearnError, Result};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
@@ -214,11 +214,12 @@ impl Paired {
             return Ok(());
         };
         let rows = pending.choices.len();
-        anyhow::ensure!(
-            regret.len() == rows,
-            "expected {rows} regrets, got {}",
-            regret.len()
-        );
+        if regret.len() != rows {
+            return Err(LearnError::Usage(format!(
+                "expected {rows} regrets, got {}",
+                regret.len()
+            )));
+        }
         let mean = regret.iter().sum::<f32>() / rows as f32;
         let advantages: Vec<f32> = regret.iter().map(|r| r - self.state.baseline).collect();
         self.adversary
@@ -284,7 +285,7 @@ impl LevelGenerator for Paired {
                 .collect();
             let asked = self.params_of(&choice);
             let level = place(asked, &self.base, rng)?;
-            let squares = level.obstacles.iter().filter(|o| !o.is_wall()).count();
+            let squares = level.obstacles().iter().filter(|o| !o.is_wall()).count();
             if squares < asked.obstacles {
                 choice[DENSITY] = self.density_bin(squares, &level);
             }
@@ -293,7 +294,7 @@ impl LevelGenerator for Paired {
             let plain = families.iter().position(|&f| f == Family::Squares);
             if let (Some(plain), Some(family)) = (plain, choice.get_mut(FAMILY))
                 && asked.structure.family != Family::Squares
-                && squares == level.obstacles.len()
+                && squares == level.obstacles().len()
             {
                 *family = plain as u32;
             }
@@ -335,14 +336,14 @@ mod tests {
         };
         let mut paired = Paired::new(params, ParamRanges::default(), base, 32, &mut rng).unwrap();
         let widest =
-            |step: &Step| step.levels().iter().filter(|l| l.width > 700.0).count() as f32 / 32.0;
+            |step: &Step| step.levels().iter().filter(|l| l.width() > 700.0).count() as f32 / 32.0;
         let first = paired.propose(&mut rng).unwrap();
         let before = widest(&first);
         let ranges = ParamRanges::default();
         for _ in 0..10 {
             for level in paired.propose(&mut rng).unwrap().levels() {
                 assert!(level.validate(32.0).is_ok(), "an invalid level");
-                assert!(level.width >= ranges.min_width && level.width <= ranges.max_width);
+                assert!(level.width() >= ranges.min_width && level.width() <= ranges.max_width);
                 assert!(
                     level.density() <= ranges.max_density + 1e-3,
                     "{}",
@@ -351,7 +352,7 @@ mod tests {
             }
         }
         let reward =
-            |step: &Step| -> Vec<f32> { step.levels().iter().map(|l| l.width / 100.0).collect() };
+            |step: &Step| -> Vec<f32> { step.levels().iter().map(|l| l.width() / 100.0).collect() };
         let mut step = first;
         for _ in 0..150 {
             let feedback = Feedback {
@@ -401,7 +402,7 @@ mod tests {
         let walled = |step: &Step| {
             step.levels()
                 .iter()
-                .filter(|l| l.obstacles.iter().any(|o| o.is_wall()))
+                .filter(|l| l.obstacles().iter().any(|o| o.is_wall()))
                 .count() as f32
                 / 32.0
         };
@@ -412,7 +413,7 @@ mod tests {
             let regret = step
                 .levels()
                 .iter()
-                .map(|l| l.obstacles.iter().filter(|o| o.is_wall()).count() as f32)
+                .map(|l| l.obstacles().iter().filter(|o| o.is_wall()).count() as f32)
                 .collect();
             let feedback = Feedback {
                 regret,

@@ -1,6 +1,7 @@
 //! Level parameters that curricula choose (size, obstacle count and, for structured
 //! levels, the family's walls), their ranges, and generating a feasible level from them.
 
+use crate::error::LearnError;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
@@ -50,9 +51,9 @@ impl LevelParams {
 
     pub fn of_level(level: &Level) -> LevelParams {
         LevelParams {
-            width: level.width,
-            height: level.height,
-            obstacles: level.obstacles.len(),
+            width: level.width(),
+            height: level.height(),
+            obstacles: level.obstacles().len(),
             structure: Structure::default(),
         }
     }
@@ -332,7 +333,11 @@ pub fn uniform(rng: &mut SimRng, lo: f32, hi: f32) -> f32 {
 
 /// A level of `params`. A layout that cannot be placed loses a square, and walls that
 /// leave no room for the drone and the target, without squares, are dropped.
-pub fn place(params: LevelParams, base: &SimConfig, rng: &mut SimRng) -> anyhow::Result<Level> {
+pub fn place(
+    params: LevelParams,
+    base: &SimConfig,
+    rng: &mut SimRng,
+) -> crate::error::Result<Level> {
     let mut p = params;
     loop {
         match p.generate(base, rng.random()) {
@@ -366,18 +371,17 @@ pub fn feasible_level_lowering(
     base: &SimConfig,
     tries: u32,
     rng: &mut SimRng,
-) -> anyhow::Result<Level> {
+) -> crate::error::Result<Level> {
     let mut p = *params;
     loop {
         if let Some(level) = feasible_level(&p, base, tries, rng) {
             return Ok(level);
         }
         if p.obstacles == 0 {
-            anyhow::bail!(
+            return Err(LearnError::Usage(format!(
                 "no feasible {}×{} level even without obstacles",
-                p.width,
-                p.height
-            );
+                p.width, p.height
+            )));
         }
         p.obstacles -= 1;
     }
@@ -406,7 +410,7 @@ mod tests {
             level.validate(base.object_size()).unwrap();
             // Walls are longer than wide; squares are not. A small world may have room for
             // no wall (a maze of one row of two cells) or lose them to placement.
-            walled += usize::from(level.obstacles.iter().any(|o| o.w != o.h));
+            walled += usize::from(level.obstacles().iter().any(|o| o.w != o.h));
         }
         assert_eq!(seen.len(), 2, "both families drawn");
         assert!(walled >= 30, "{walled} of 40 levels have walls");

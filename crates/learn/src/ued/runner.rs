@@ -14,11 +14,12 @@
 //! (cycles cost the same); the thesis method's long training phase stops at the budget
 //! itself and carries on from there when the run is resumed with more.
 
+use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::Receiver;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Context, LearnError, Result};
 use serde::{Deserialize, Serialize};
 
 use super::accel::Accel;
@@ -96,8 +97,7 @@ fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn Level
 impl UedRun {
     /// A fresh run in `dir`.
     pub fn new(config: UedConfig, dir: &Path) -> Result<UedRun> {
-        config.validate()?;
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(FileError::of("create", dir))?;
         let mut rng = rng_from_seed(derive_seed(config.seed, 0x0ED));
         let antagonist = match (config.method, &config.antagonist) {
             (Method::Thesis, Some(from)) => {
@@ -106,14 +106,14 @@ impl UedRun {
                 if pre.observation_layout != config.sim.observation_layout()
                     || pre.action_count != config.sim.rules().action_set.len()
                 {
-                    bail!(
+                    return Err(LearnError::Checkpoint(format!(
                         "the antagonist in {} observes `{}` with {} actions, but this run's agents observe `{}` with {}",
                         from.display(),
                         pre.observation_layout,
                         pre.action_count,
                         config.sim.observation_layout(),
                         config.sim.rules().action_set.len()
-                    );
+                    )));
                 }
                 // The thesis's antagonist joins the run as a copy of its training run.
                 let to = dir.join(ANTAGONIST_DIR);
@@ -168,7 +168,6 @@ impl UedRun {
     /// Continues the run in `dir` from its last checkpoint.
     pub fn resume(dir: &Path) -> Result<UedRun> {
         let config: UedConfig = read_json(&dir.join(UED_CONFIG_FILE))?;
-        config.validate()?;
         let state: RunState = read_json(&dir.join(STATE_FILE))?;
         let protagonist = Trainer::resume(&dir.join(PROTAGONIST_DIR))?;
         let antagonist = if config.method.has_antagonist() {
@@ -196,7 +195,7 @@ impl UedRun {
     /// keeps no levels ([`Method::keeps_levels`]).
     pub fn accept_submissions(&mut self, inbox: Receiver<Submission>) -> Result<()> {
         if let Some(reason) = self.config.method.no_buffer_reason() {
-            bail!("{reason}");
+            return Err(LearnError::Usage(reason.to_string()));
         }
         self.inbox = Some(inbox);
         Ok(())
@@ -324,12 +323,11 @@ impl UedRun {
         self.metrics.write(&row)?;
         if (self.state.iteration - 1).is_multiple_of(self.config.sample_every) {
             let dir = self.dir.join(LEVELS_DIR);
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
+            std::fs::create_dir_all(&dir).map_err(FileError::of("create", &dir))?;
             let path = dir.join(format!("iteration_{:06}.json", self.state.iteration));
             step.levels()[0]
                 .save(&path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+                .map_err(FileError::of("write", &path))?;
         }
         Ok((row, step))
     }
@@ -343,7 +341,7 @@ impl UedRun {
         let antagonist = self
             .antagonist
             .as_mut()
-            .context("the thesis method needs an antagonist")?;
+            .ok_or_else(|| LearnError::Usage("the thesis method needs an antagonist".into()))?;
         for (i, trainer) in [&mut self.protagonist, antagonist].into_iter().enumerate() {
             let target = pending.targets[i];
             if trainer.episodes() >= target {
@@ -380,7 +378,7 @@ impl UedRun {
                 let antagonist = self
                     .antagonist
                     .as_mut()
-                    .context("PAIRED needs an antagonist")?;
+                    .ok_or_else(|| LearnError::Usage("PAIRED needs an antagonist".into()))?;
                 let protagonist = cycle(&mut self.protagonist, levels, true, rollouts)?;
                 let antagonist = cycle(antagonist, levels, true, rollouts)?;
                 let regret = protagonist
@@ -405,7 +403,9 @@ impl UedRun {
                 self.protagonist.set_levels(train_levels)?;
                 self.antagonist
                     .as_mut()
-                    .context("the thesis method needs an antagonist")?
+                    .ok_or_else(|| {
+                        LearnError::Usage("the thesis method needs an antagonist".into())
+                    })?
                     .set_levels(train_levels)?;
                 Ok(feedback)
             }
@@ -417,7 +417,7 @@ impl UedRun {
         let antagonist = self
             .antagonist
             .as_ref()
-            .context("the thesis method needs an antagonist")?;
+            .ok_or_else(|| LearnError::Usage("the thesis method needs an antagonist".into()))?;
         // Greedy, as the thesis tests its agents (eq. 4.5).
         let options = EvalOptions {
             threads: 1,

@@ -19,7 +19,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 

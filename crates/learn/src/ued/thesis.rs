@@ -15,7 +15,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
 use super::LevelScore;
@@ -180,7 +180,7 @@ impl ThesisCurriculum {
             rng,
         )?;
         self.state.difficulty.obstacles = level
-            .obstacles
+            .obstacles()
             .len()
             .max(1)
             .min(self.state.difficulty.obstacles);
@@ -325,7 +325,7 @@ mod tests {
         let step = c.propose(&mut rng).unwrap();
         for level in all_levels(&step) {
             assert_eq!(
-                (level.width, level.height, level.obstacles.len()),
+                (level.width(), level.height(), level.obstacles().len()),
                 (250.0, 200.0, 1)
             );
         }

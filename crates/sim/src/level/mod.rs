@@ -3,8 +3,14 @@
 //! All coordinates are object centres in pixels, y pointing down; `angle_deg` 0 = +x and
 //! 90 = up on screen. The JSON form is exactly the struct's shape; `w`/`h` of an obstacle
 //! may be left out and default to the object size (32), so a hand-written level can hold
-//! walls and corridors. Generated levels ([`generate`]) and file levels reach the
-//! environment through the same [`Level::validate`] and install path.
+//! walls and corridors.
+//!
+//! A [`Level`] holds its invariants: finite numbers, a world within bounds, obstacles of
+//! positive size inside it. Only [`LevelDraft::build`] makes one from free numbers (a file,
+//! an editor's gesture, a curriculum's edit), and its fields are read through accessors.
+//! What depends on the size of the drone and the target (that they fit, apart and clear
+//! of every obstacle) is [`Level::validate`]'s, which the environment runs as it installs
+//! a level: generated levels ([`generate`]) and file levels alike.
 
 mod distance_field;
 mod feasible;
@@ -76,9 +82,22 @@ impl Obstacle {
     }
 }
 
+/// A checked level ([`LevelDraft::build`]); it reads and writes as the draft's JSON.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "LevelDraft")]
+pub struct Level {
+    pub(crate) width: f32,
+    pub(crate) height: f32,
+    pub(crate) drone: DroneStart,
+    pub(crate) target: TargetSpec,
+    pub(crate) obstacles: Vec<Obstacle>,
+}
+
+/// A level as written in a file or being edited: free numbers, checked by
+/// [`LevelDraft::build`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Level {
+pub struct LevelDraft {
     pub width: f32,
     pub height: f32,
     pub drone: DroneStart,
@@ -87,15 +106,106 @@ pub struct Level {
     pub obstacles: Vec<Obstacle>,
 }
 
+impl LevelDraft {
+    /// An empty `width`×`height` level with the drone and target at the given points.
+    pub fn empty(width: f32, height: f32, drone: DroneStart, target: TargetSpec) -> LevelDraft {
+        LevelDraft {
+            width,
+            height,
+            drone,
+            target,
+            obstacles: Vec::new(),
+        }
+    }
+
+    /// The level, once its numbers are finite, its world within bounds and its obstacles
+    /// of positive size inside it; else the error naming the field (`width`, `drone.x`,
+    /// `obstacles[3].w`).
+    pub fn build(self) -> Result<Level, LevelError> {
+        let finite = |field: &'static str, v: f32| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(LevelError::new(
+                    field,
+                    format!("must be a finite number, got {v}"),
+                ))
+            }
+        };
+        for (field, v) in [("width", self.width), ("height", self.height)] {
+            finite(field, v)?;
+            if v <= 0.0 {
+                return Err(LevelError::new(field, format!("must be positive, got {v}")));
+            }
+            if v > MAX_WORLD_SIDE {
+                return Err(LevelError::new(
+                    field,
+                    format!("must be at most {MAX_WORLD_SIDE} px, got {v}"),
+                ));
+            }
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(LevelError::new(
+                "obstacles",
+                format!(
+                    "holds {} obstacles, at most {MAX_OBSTACLES} are allowed",
+                    self.obstacles.len()
+                ),
+            ));
+        }
+        finite("drone.x", self.drone.x)?;
+        finite("drone.y", self.drone.y)?;
+        finite("drone.angle_deg", self.drone.angle_deg)?;
+        finite("target.x", self.target.x)?;
+        finite("target.y", self.target.y)?;
+        let world = Aabb {
+            min: Vec2::ZERO,
+            max: Vec2::new(self.width, self.height),
+        };
+        if let Some(i) = self
+            .obstacles
+            .iter()
+            .position(|o| !obstacle_fits(o, &world))
+        {
+            return Err(misfit_error(i, &self.obstacles[i]));
+        }
+        Ok(Level {
+            width: self.width,
+            height: self.height,
+            drone: self.drone,
+            target: self.target,
+            obstacles: self.obstacles,
+        })
+    }
+}
+
+impl LevelDraft {
+    /// [`LevelDraft::build`], then [`Level::validate`] for objects of side `object_size`:
+    /// a level that the environment flies as it is.
+    pub fn build_for(self, object_size: f32) -> Result<Level, LevelError> {
+        let level = self.build()?;
+        level.validate(object_size)?;
+        Ok(level)
+    }
+}
+
+impl TryFrom<LevelDraft> for Level {
+    type Error = LevelError;
+
+    fn try_from(draft: LevelDraft) -> Result<Level, LevelError> {
+        draft.build()
+    }
+}
+
 /// Whether an obstacle has a positive finite size and lies inside `world`. NaN fails every
-/// comparison, so this also rejects non-finite numbers. Shared by [`Level::validate`] and
+/// comparison, so this also rejects non-finite numbers. Shared by [`LevelDraft::build`] and
 /// the environment's world so the two can never disagree.
 pub(crate) fn obstacle_fits(o: &Obstacle, world: &Aabb) -> bool {
     (o.w > 0.0) & (o.h > 0.0) & o.w.is_finite() & o.h.is_finite() & o.aabb().inside(world)
 }
 
-/// Why obstacle `i` failed validation.
-fn obstacle_error(i: usize, o: &Obstacle, world: &Aabb, drone: &Aabb) -> LevelError {
+/// Why obstacle `i` does not fit its world.
+fn misfit_error(i: usize, o: &Obstacle) -> LevelError {
     let field = |name: &str| format!("obstacles[{i}].{name}");
     for (name, v) in [("x", o.x), ("y", o.y), ("w", o.w), ("h", o.h)] {
         if !v.is_finite() {
@@ -107,22 +217,16 @@ fn obstacle_error(i: usize, o: &Obstacle, world: &Aabb, drone: &Aabb) -> LevelEr
             return LevelError::new(field(name), format!("must be positive, got {v}"));
         }
     }
-    let at = format!("obstacles[{i}]");
-    if !o.aabb().inside(world) {
-        LevelError::new(
-            at,
-            format!("the obstacle at ({}, {}) sticks out of the world", o.x, o.y),
-        )
-    } else if o.aabb().overlaps(drone) {
-        LevelError::new(at, "overlaps the drone at spawn")
-    } else {
-        LevelError::new(at, "overlaps the target")
-    }
+    LevelError::new(
+        format!("obstacles[{i}]"),
+        format!("the obstacle at ({}, {}) sticks out of the world", o.x, o.y),
+    )
 }
 
 impl Level {
-    /// An empty `width`×`height` level with the drone and target at the given points.
-    pub fn empty(width: f32, height: f32, drone: DroneStart, target: TargetSpec) -> Level {
+    /// An empty `width`×`height` level with the drone and target at the given points, from
+    /// numbers this crate has checked.
+    pub(crate) fn empty(width: f32, height: f32, drone: DroneStart, target: TargetSpec) -> Level {
         Level {
             width,
             height,
@@ -134,9 +238,9 @@ impl Level {
 
     /// An empty `width`×`height` level for `object_size` objects: the drone at the left,
     /// facing the target at the right, each a size and a half from its wall.
-    pub fn open(width: f32, height: f32, object_size: f32) -> Level {
+    pub fn open(width: f32, height: f32, object_size: f32) -> Result<Level, LevelError> {
         let margin = object_size * 1.5;
-        Level::empty(
+        LevelDraft::empty(
             width,
             height,
             DroneStart {
@@ -149,6 +253,45 @@ impl Level {
                 y: height / 2.0,
             },
         )
+        .build_for(object_size)
+    }
+
+    pub fn width(&self) -> f32 {
+        self.width
+    }
+
+    pub fn height(&self) -> f32 {
+        self.height
+    }
+
+    pub fn drone(&self) -> DroneStart {
+        self.drone
+    }
+
+    pub fn target(&self) -> TargetSpec {
+        self.target
+    }
+
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The level's numbers, to edit and [`LevelDraft::build`] again.
+    pub fn to_draft(&self) -> LevelDraft {
+        LevelDraft {
+            width: self.width,
+            height: self.height,
+            drone: self.drone,
+            target: self.target,
+            obstacles: self.obstacles.clone(),
+        }
+    }
+
+    /// This level with `edit` applied, checked again.
+    pub fn edited(&self, edit: impl FnOnce(&mut LevelDraft)) -> Result<Level, LevelError> {
+        let mut draft = self.to_draft();
+        edit(&mut draft);
+        draft.build()
     }
 
     pub fn world(&self) -> Aabb {
@@ -172,33 +315,31 @@ impl Level {
         covered / (self.width * self.height)
     }
 
-    /// Rejects what cannot be flown. `object_size` is the side of the drone and the target.
-    /// The error names the field: `width`, `drone.x`, `obstacles[3].w`, ...
+    /// Rejects what cannot be flown with objects of side `object_size` (the drone and the
+    /// target): a world smaller than them, either outside it, the two overlapping, or an
+    /// obstacle over either. The error names the field: `width`, `drone`, `obstacles[3]`.
     pub fn validate(&self, object_size: f32) -> Result<(), LevelError> {
         let [drone, target] = self.validate_frame(object_size)?;
-        let world = self.world();
-        match self.obstacles.iter().position(|o| {
-            !obstacle_fits(o, &world) || o.aabb().overlaps(&drone) || o.aabb().overlaps(&target)
-        }) {
+        match self
+            .obstacles
+            .iter()
+            .position(|o| o.aabb().overlaps(&drone) || o.aabb().overlaps(&target))
+        {
             None => Ok(()),
-            Some(i) => Err(obstacle_error(i, &self.obstacles[i], &world, &drone)),
+            Some(i) if self.obstacles[i].aabb().overlaps(&drone) => Err(LevelError::new(
+                format!("obstacles[{i}]"),
+                "overlaps the drone at spawn",
+            )),
+            Some(i) => Err(LevelError::new(
+                format!("obstacles[{i}]"),
+                "overlaps the target",
+            )),
         }
     }
 
     /// The checks of [`Level::validate`] that do not look at obstacles; returns the drone's
     /// and the target's boxes.
     pub(crate) fn validate_frame(&self, object_size: f32) -> Result<[Aabb; 2], LevelError> {
-        // Field names are built only on error: validation runs at every reset.
-        let finite = |field: &dyn Fn() -> String, v: f32| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(LevelError::new(
-                    field(),
-                    format!("must be a finite number, got {v}"),
-                ))
-            }
-        };
         if !(object_size >= MIN_OBJECT_SIZE && object_size.is_finite()) {
             return Err(LevelError::new(
                 "object_size",
@@ -206,33 +347,14 @@ impl Level {
             ));
         }
         for (field, v) in [("width", self.width), ("height", self.height)] {
-            finite(&|| field.into(), v)?;
             if v < object_size {
                 return Err(LevelError::new(
                     field,
                     format!("{v} is smaller than the object size {object_size}"),
                 ));
             }
-            if v > MAX_WORLD_SIDE {
-                return Err(LevelError::new(
-                    field,
-                    format!("must be at most {MAX_WORLD_SIDE} px, got {v}"),
-                ));
-            }
-        }
-        if self.obstacles.len() > MAX_OBSTACLES {
-            return Err(LevelError::new(
-                "obstacles",
-                format!(
-                    "holds {} obstacles, at most {MAX_OBSTACLES} are allowed",
-                    self.obstacles.len()
-                ),
-            ));
         }
         let world = self.world();
-        finite(&|| "drone.x".into(), self.drone.x)?;
-        finite(&|| "drone.y".into(), self.drone.y)?;
-        finite(&|| "drone.angle_deg".into(), self.drone.angle_deg)?;
         let drone = Aabb::square(self.drone_position(), object_size);
         if !drone.inside(&world) {
             return Err(LevelError::new(
@@ -243,8 +365,6 @@ impl Level {
                 ),
             ));
         }
-        finite(&|| "target.x".into(), self.target.x)?;
-        finite(&|| "target.y".into(), self.target.y)?;
         let target = Aabb::square(self.target_position(), object_size);
         if !target.inside(&world) {
             return Err(LevelError::new(
@@ -264,7 +384,7 @@ impl Level {
     /// Parses and validates a level from JSON text.
     pub fn from_json(text: &str, object_size: f32) -> Result<Level, LevelError> {
         let mut json = serde_json::Deserializer::from_str(text);
-        let level: Level = serde_path_to_error::deserialize(&mut json).map_err(|e| {
+        let draft: LevelDraft = serde_path_to_error::deserialize(&mut json).map_err(|e| {
             // The path names the field (`obstacles[2].x`); `.` means the document itself.
             let field = e.path().to_string();
             LevelError::new(
@@ -272,8 +392,7 @@ impl Level {
                 e.into_inner().to_string(),
             )
         })?;
-        level.validate(object_size)?;
-        Ok(level)
+        draft.build_for(object_size)
     }
 
     /// Loads and validates a level file.
@@ -371,10 +490,17 @@ mod tests {
 
     #[test]
     fn every_bad_case_names_its_field() {
-        type Case = (&'static str, Box<dyn Fn(&mut Level)>);
+        type Case = (&'static str, Box<dyn Fn(&mut LevelDraft)>);
         let cases: Vec<Case> = vec![
             ("width", Box::new(|l| l.width = f32::NAN)),
-            ("height", Box::new(|l| l.height = 10.0)),
+            (
+                "height",
+                Box::new(|l| {
+                    l.height = 10.0;
+                    l.obstacles.clear();
+                }),
+            ),
+            ("height", Box::new(|l| l.height = -1.0)),
             ("drone.x", Box::new(|l| l.drone.x = f32::INFINITY)),
             ("drone", Box::new(|l| l.drone.x = 5.0)),
             ("target", Box::new(|l| l.target.y = 1000.0)),
@@ -405,9 +531,10 @@ mod tests {
             ),
         ];
         for (field, mutate) in cases {
-            let mut l = level();
-            mutate(&mut l);
-            let err = l.validate(32.0).unwrap_err();
+            let err = level()
+                .edited(&*mutate)
+                .and_then(|l| l.validate(32.0))
+                .unwrap_err();
             assert_eq!(err.field, field, "{err}");
         }
     }

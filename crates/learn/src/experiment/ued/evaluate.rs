@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::selection::Selection;
 use super::{Arm, SELECTED_DIR, SELECTION_FILE, UedExperiment};

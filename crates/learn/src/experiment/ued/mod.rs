@@ -30,7 +30,7 @@ mod train;
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, LearnError, Result};
 
 use crate::agent::{Algorithm, Recurrent};
 use crate::eval::levels::load_suite;
@@ -155,11 +155,12 @@ impl UedExperiment {
             .flat_map(|a| (0..self.seeds).map(move |s| a.run_name(s)))
             .collect();
         for name in &self.only {
-            anyhow::ensure!(
-                names.contains(name),
-                "--only names `{name}`, which is not a run of this experiment; its runs are {}",
-                names.join(", ")
-            );
+            if !names.contains(name) {
+                return Err(LearnError::Usage(format!(
+                    "--only names `{name}`, which is not a run of this experiment; its runs are {}",
+                    names.join(", ")
+                )));
+            }
         }
         Ok(())
     }
@@ -206,26 +207,30 @@ pub fn run_ued_comparison(
     progress: &mut dyn FnMut(UedProgress<'_>),
 ) -> Result<PathBuf> {
     super::check_scale(experiment.scale)?;
-    anyhow::ensure!(experiment.seeds > 0, "--seeds must be at least 1");
-    anyhow::ensure!(!experiment.methods.is_empty(), "--methods names no method");
-    anyhow::ensure!(!experiment.agents.is_empty(), "--agents names no agent");
+    if experiment.seeds == 0 {
+        return Err(LearnError::Usage("--seeds must be at least 1".into()));
+    }
+    if experiment.methods.is_empty() {
+        return Err(LearnError::Usage("--methods names no method".into()));
+    }
+    if experiment.agents.is_empty() {
+        return Err(LearnError::Usage("--agents names no agent".into()));
+    }
     experiment.check_only()?;
     for recurrent in experiment.agents.iter().flatten() {
-        let train = crate::agent::TrainConfig {
-            recurrent: Some(*recurrent),
-            ..crate::agent::TrainConfig::defaults(experiment.algorithm)
-        };
-        train.validate()?;
+        crate::agent::TrainConfig::defaults(experiment.algorithm)
+            .edited(|t| t.recurrent = Some(*recurrent))?;
     }
     let budget = ((BUDGET as f64 * experiment.scale).round() as u64).max(1);
 
     // The levels: the final grid and the suite, and the held-out ones flown while training.
     let size = SimConfig::default().object_size();
     let grid = thesis_grid(experiment.levels_per_cell, size, THESIS_GRID_SEED)?;
-    anyhow::ensure!(
-        experiment.validation_levels > 0,
-        "--validation-levels must be at least 1"
-    );
+    if experiment.validation_levels == 0 {
+        return Err(LearnError::Usage(
+            "--validation-levels must be at least 1".into(),
+        ));
+    }
     let held_out = HeldOut::new(CURVE_LEVELS_PER_CELL, experiment.validation_levels, size)?;
     let suite = load_suite(&experiment.suite, size)
         .with_context(|| format!("cannot load the level suite {}", experiment.suite.display()))?;

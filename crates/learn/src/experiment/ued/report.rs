@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::Result;
+use crate::error::Result;
 
 use super::evaluate::{RunResult, Selected};
 use super::stats::mean_interval;
@@ -13,7 +13,7 @@ use super::{ANTAGONIST_SHARE, Arm, UedExperiment, VALIDATION_POINTS};
 use crate::eval::report::{GridResults, SuiteResults};
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
 use crate::ued::params::Families;
-use crate::ued::{Method, UedConfig, UedRow};
+use crate::ued::{Method, UedConfigDraft, UedRow};
 use quadseek_sim::SimConfig;
 
 /// The selected checkpoints' results per method; empty when no run has one.
@@ -362,7 +362,7 @@ pub(super) fn agent_name(recurrent: Option<crate::agent::Recurrent>) -> String {
 /// `(env steps in millions, value)` averaged over at most 200 bins of `method`'s rows, the
 /// steps those its budget counts.
 fn binned(method: Method, rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Vec<(f64, f64)> {
-    let counts = UedConfig::new(method, 0).budget_counts;
+    let counts = UedConfigDraft::new(method, 0).budget_counts;
     let per_bin = rows.len().div_ceil(200).max(1);
     rows.chunks(per_bin)
         .map(|bin| {

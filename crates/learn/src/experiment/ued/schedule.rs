@@ -1,9 +1,10 @@
 //! Which run trains next, and the per-run file locks that let several invocations sharing
 //! `--out` divide the runs between them.
 
+use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use crate::error::Result;
 
 use super::{Arm, UedExperiment, UedProgress};
 use crate::run_dir::{self, Sharing};
@@ -55,7 +56,7 @@ pub(super) fn each_run(
 /// that no two invocations train one run. If another process holds it, waits for it after
 /// calling `waiting`, or returns `None` when not to `wait`.
 fn lock_run(dir: &Path, wait: bool, waiting: impl FnOnce()) -> Result<Option<std::fs::File>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(FileError::of("create", dir))?;
     Ok(match run_dir::try_lock(dir, Sharing::Exclusive)? {
         Some(file) => Some(file),
         None if !wait => None,

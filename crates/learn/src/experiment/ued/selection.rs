@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::error::{LearnError, Result};
 use serde::{Deserialize, Serialize};
 
 use super::SELECTED_DIR;
@@ -39,11 +39,12 @@ impl HeldOut {
             if levels.len() == validation {
                 break;
             }
-            anyhow::ensure!(
-                draw < 100 * validation,
-                "only {} feasible validation levels in {draw} draws",
-                levels.len()
-            );
+            if draw >= 100 * validation {
+                return Err(LearnError::Usage(format!(
+                    "only {} feasible validation levels in {draw} draws",
+                    levels.len()
+                )));
+            }
             let level = random_level(&ranges, &base, &mut rng)?;
             if feasible_with(&level, &feasibility) {
                 levels.push(NamedLevel {

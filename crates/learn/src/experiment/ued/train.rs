@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use crate::error::{LearnError, Result};
 
 use super::selection::{HeldOut, Selection, ValidationPoint};
 use super::{
@@ -15,7 +15,7 @@ use crate::agent::checkpoint::CHECKPOINT_FILE;
 use crate::agent::{Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
 use crate::eval::EvalOptions;
 use crate::fsutil::{read_json, write_json};
-use crate::ued::{Method, Step, UedConfig, UedRow, UedRun};
+use crate::ued::{Method, Step, UedConfig, UedConfigDraft, UedRow, UedRun};
 use quadseek_sim::{EnvPreset, LevelSource, SimConfig, derive_seed};
 
 /// Whether the run in `dir` has its whole test curve: trained to its end.
@@ -47,22 +47,24 @@ pub(super) fn train_method(
     let mut curve: Vec<(f64, f64)> = read_json(&curve_file).unwrap_or_default();
     let mut selection: Selection = read_json(&selection_file).unwrap_or_default();
     let method = arm.method;
-    let mut config = UedConfig::new(method, u64::from(seed));
-    config.train = TrainConfig::defaults(experiment.algorithm);
-    config.train.recurrent = arm.recurrent;
+    let mut config = UedConfigDraft::new(method, u64::from(seed));
+    config.train =
+        TrainConfig::defaults(experiment.algorithm).edited(|t| t.recurrent = arm.recurrent)?;
     config.ranges.families = experiment.families;
     config.sim = config.sim.edited(|d| d.rules.reward = experiment.reward)?;
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
         config.antagonist = Some(pre.clone());
     }
+    let config = config.build()?;
     let mut run = if UedRun::has_checkpoint(dir) {
         let run = UedRun::resume(dir)?;
-        anyhow::ensure!(
-            *run.config() == config,
-            "{} holds a run with other settings than this experiment's; move it away or choose another --out",
-            dir.display()
-        );
+        if *run.config() != config {
+            return Err(LearnError::Usage(format!(
+                "{} holds a run with other settings than this experiment's; move it away or choose another --out",
+                dir.display()
+            )));
+        }
         run
     } else {
         curve.clear();
