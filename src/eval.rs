@@ -11,7 +11,7 @@ use quadseek_learn::agent::checkpoint::read_config;
 use quadseek_learn::eval::report::{self, Results};
 use quadseek_learn::eval::training::Training;
 use quadseek_learn::eval::{
-    EvalLevels, EvalOptions, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
+    EvalLevels, EvalOptionsDraft, PolicySource, RunEval, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
     evaluate_run,
     levels::{family_grid, load_suite},
     oracle_run,
@@ -96,15 +96,15 @@ pub fn run(args: EvalArgs) -> Result<()> {
     let Some(out) = args.out.clone() else {
         bail!("--out is required: the folder for results.json, summary.md and the figures");
     };
-    let options = EvalOptions {
+    let options = EvalOptionsDraft {
         mode: args.mode,
         episodes_per_level: args.episodes,
         seed: args.seed,
         threads: args.threads,
         save_trajectories: args.save_trajectories,
-        ..EvalOptions::default()
-    };
-    options.validate()?;
+        ..EvalOptionsDraft::default()
+    }
+    .build()?;
     let policy = if dir.as_os_str() == PolicySource::ORACLE {
         PolicySource::Oracle
     } else {

@@ -10,7 +10,7 @@ use quadseek_learn::agent::{ActionMode, Policy};
 use quadseek_learn::eval::levels::{NamedLevel, load_suite};
 use quadseek_learn::eval::report::{self, GridHeader, GridResults, Results, SuiteResults};
 use quadseek_learn::eval::{
-    EvalOptions, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid,
+    EvalOptions, EvalOptionsDraft, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid,
 };
 use quadseek_sim::level::{DroneStart, TargetSpec};
 use quadseek_sim::{ActionSet, Level, LevelDraft, SimConfig, SimRng, rng_from_seed};
@@ -93,10 +93,12 @@ fn suite(ahead: bool, n: usize) -> Vec<NamedLevel> {
 #[test]
 fn flying_straight_at_the_target_always_succeeds() {
     let config = SimConfig::default();
-    let options = EvalOptions {
+    let options = EvalOptionsDraft {
         episodes_per_level: 3,
-        ..EvalOptions::default()
-    };
+        ..EvalOptionsDraft::default()
+    }
+    .build()
+    .unwrap();
     let out = evaluate_suite(&config, &suite(true, 4), &options, |_| {
         Constant(action("forward"))
     })
@@ -153,14 +155,16 @@ fn the_grid_and_its_results_do_not_depend_on_threads() {
 
     let config = SimConfig::default();
     let run = |threads| {
-        let options = EvalOptions {
+        let options = EvalOptionsDraft {
             mode: ActionMode::Sample,
             episodes_per_level: 2,
             seed: 9,
             threads,
             save_trajectories: 5,
-            ..EvalOptions::default()
-        };
+            ..EvalOptionsDraft::default()
+        }
+        .build()
+        .unwrap();
         evaluate_grid(&config, &one, &options, |s| Random(rng_from_seed(s))).unwrap()
     };
     let serial = run(1);
@@ -173,10 +177,12 @@ fn the_grid_and_its_results_do_not_depend_on_threads() {
 #[test]
 fn trajectories_record_every_step() {
     let config = SimConfig::default();
-    let options = EvalOptions {
+    let options = EvalOptionsDraft {
         save_trajectories: 1,
-        ..EvalOptions::default()
-    };
+        ..EvalOptionsDraft::default()
+    }
+    .build()
+    .unwrap();
     let out = evaluate_suite(&config, &suite(true, 2), &options, |_| {
         Constant(action("forward"))
     })

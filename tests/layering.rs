@@ -202,7 +202,9 @@ fn the_library_crates_have_typed_errors() {
         let dependencies = manifest.split("[dependencies]").nth(1).unwrap_or("");
         let dependencies = dependencies.split("\n[").next().unwrap_or("");
         assert!(
-            !dependencies.lines().any(|l| l.trim_start().starts_with("anyhow")),
+            !dependencies
+                .lines()
+                .any(|l| l.trim_start().starts_with("anyhow")),
             "{root} depends on anyhow: give it a `thiserror` error type of its own"
         );
     }

@@ -1,6 +1,6 @@
-//! Configs that have passed their checks. A draft (`TrainConfigDraft`, `UedConfigDraft`)
-//! holds free numbers, as flags, the app's forms, Python keywords or a hand-edited file give
-//! them; [`Checked::new`] is the one way to a [`Checked`] config, which can be read but not
+//! Configs that have passed their checks. A draft (`TrainConfigDraft`, `UedConfigDraft`,
+//! `EvalOptionsDraft`) holds free numbers, as flags, the app's forms, Python keywords or a
+//! hand-edited file give them; [`Checked::new`] is the one way to a [`Checked`] config, which can be read but not
 //! changed, so a trainer or curriculum is never handed one it cannot run. A change is a new
 //! draft, checked again ([`Checked::edited`]). The checked config reads and writes as its
 //! draft's JSON, and reading one checks it too.
@@ -15,7 +15,7 @@ pub trait Check {
 }
 
 /// A draft that passed [`Check::check`]; it dereferences to the draft, read-only.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Checked<D>(pub(crate) D);
 
 impl<D: Check> Checked<D> {

@@ -29,7 +29,7 @@ use quadseek_sim::{ConfigError, Env, EnvPreset, SimConfig, SimError};
 
 pub use levels::{GridCell, NamedLevel, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL, thesis_grid};
 pub use run::{EvalLevels, PolicySource, RunEval, RunEvaluation, evaluate_run, oracle_run};
-pub use runner::{EvalOptions, fly_levels};
+pub use runner::{EvalOptions, EvalOptionsDraft, fly_levels};
 pub use stats::{EpisodeSummary, Tally, wilson_interval};
 pub use trajectory::{Trajectory, TrajectoryStep};
 

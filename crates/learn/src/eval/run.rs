@@ -90,7 +90,6 @@ pub fn evaluate_run(
     eval: &RunEval<'_>,
     training: impl FnOnce(&RunConfig) -> Option<Training>,
 ) -> Result<RunEvaluation> {
-    eval.options.validate()?;
     match eval.policy {
         PolicySource::Run(dir) => {
             let (run, policy) = load_policy(dir, None, eval.options.seed)?;
@@ -124,10 +123,7 @@ fn fly_and_report<P: Policy>(
     training: Option<Training>,
     make_policy: impl Fn(u64) -> P + Sync,
 ) -> Result<RunEvaluation> {
-    let options = EvalOptions {
-        gamma: run.train.gamma,
-        ..eval.options
-    };
+    let options = eval.options.edited(|o| o.gamma = run.train.gamma)?;
     let (results, trajectories) = match eval.levels {
         EvalLevels::Grid {
             cells,

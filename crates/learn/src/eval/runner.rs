@@ -10,11 +10,15 @@ use super::EvalError;
 use super::stats::EpisodeSummary;
 use super::trajectory::{Trajectory, TrajectoryStep};
 use crate::agent::{ActionMode, Policy};
+use crate::checked::{Check, Checked};
 use quadseek_sim::{ConfigError, Env, Level, SimConfig, SimError, derive_seed};
 
-/// How to fly a set of levels.
+/// How to fly a set of levels, checked ([`EvalOptionsDraft`] is what is checked).
+pub type EvalOptions = Checked<EvalOptionsDraft>;
+
+/// How to fly a set of levels, as given.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EvalOptions {
+pub struct EvalOptionsDraft {
     pub mode: ActionMode,
     /// Episodes per level, each from the level's own start.
     pub episodes_per_level: u32,
@@ -34,9 +38,16 @@ pub const MAX_EPISODES_PER_LEVEL: u64 = 100_000;
 pub const MAX_TRAJECTORIES: usize = 100_000;
 pub const MAX_THREADS: usize = 1024;
 
-impl EvalOptions {
+impl EvalOptionsDraft {
+    /// The checked options, or the error naming the option at fault.
+    pub fn build(self) -> Result<EvalOptions, ConfigError> {
+        Checked::new(self)
+    }
+}
+
+impl Check for EvalOptionsDraft {
     /// Checks the counts; the error names the option.
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    fn check(&self) -> Result<(), ConfigError> {
         ConfigError::count(
             "episodes_per_level",
             u64::from(self.episodes_per_level),
@@ -58,9 +69,9 @@ impl EvalOptions {
     }
 }
 
-impl Default for EvalOptions {
+impl Default for EvalOptionsDraft {
     fn default() -> Self {
-        EvalOptions {
+        EvalOptionsDraft {
             mode: ActionMode::Greedy,
             episodes_per_level: 1,
             seed: 0,
@@ -68,6 +79,12 @@ impl Default for EvalOptions {
             save_trajectories: 0,
             gamma: 0.99,
         }
+    }
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Checked(EvalOptionsDraft::default())
     }
 }
 
@@ -140,10 +157,11 @@ pub fn record_episode(
     mode: ActionMode,
     name: String,
 ) -> Result<Trajectory, EvalError> {
-    let options = EvalOptions {
+    let options = EvalOptionsDraft {
         mode,
-        ..EvalOptions::default()
-    };
+        ..EvalOptionsDraft::default()
+    }
+    .build()?;
     let (_, trajectory) = fly(config, level, policy, &options, Some(name))?;
     Ok(trajectory.expect("a named episode is recorded"))
 }

@@ -23,7 +23,7 @@ use crate::agent::{Algorithm, Budget, Control, MetricsRow, RunConfig, TrainConfi
 use crate::eval::report::GridResults;
 use crate::eval::training::{Training, TrainingEnv};
 use crate::eval::{
-    EvalLevels, EvalOptions, GridCell, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run,
+    EvalLevels, EvalOptionsDraft, GridCell, PolicySource, RunEval, THESIS_GRID_SEED, evaluate_run,
     thesis_grid,
 };
 use crate::plot::{Heatmap, boxplot, heatmaps};
@@ -241,10 +241,11 @@ fn evaluate_on_grid(
         policy,
         name: name.to_owned(),
         levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
-        options: EvalOptions {
+        options: EvalOptionsDraft {
             threads: experiment.threads,
-            ..EvalOptions::default()
-        },
+            ..EvalOptionsDraft::default()
+        }
+        .build()?,
         out: &experiment.out.join("eval").join(name),
     };
     Ok(evaluate_run(&eval, training)?

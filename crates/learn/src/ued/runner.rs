@@ -37,7 +37,7 @@ use super::{BudgetCounts, Feedback, LevelGenerator, Method, Step};
 use crate::agent::checkpoint::{POLICY_FILES, RUN_FILES, read_config};
 use crate::agent::{Budget, Control, RunConfig, Trainer};
 use crate::csvlog::CsvLog;
-use crate::eval::{EvalOptions, fly_levels};
+use crate::eval::{EvalOptionsDraft, fly_levels};
 use crate::fsutil::{copy_files, read_json, write_json};
 use quadseek_sim::{Level, LevelSource, SimRng, derive_seed, rng_from_seed};
 
@@ -419,11 +419,12 @@ impl UedRun {
             .as_ref()
             .ok_or_else(|| LearnError::Usage("the thesis method needs an antagonist".into()))?;
         // Greedy, as the thesis tests its agents (eq. 4.5).
-        let options = EvalOptions {
+        let options = EvalOptionsDraft {
             threads: 1,
             gamma: self.config.train.gamma,
-            ..EvalOptions::default()
-        };
+            ..EvalOptionsDraft::default()
+        }
+        .build()?;
         let levels: Vec<(String, &Level)> = eval_levels
             .iter()
             .enumerate()

@@ -12,7 +12,7 @@ use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
 use crate::eval::report::{GridResults, Results, SuiteResults, read_results};
 use crate::eval::training::{Training, TrainingEnv};
-use crate::eval::{EvalLevels, EvalOptions, PolicySource, RunEval, evaluate_run};
+use crate::eval::{EvalLevels, EvalOptionsDraft, PolicySource, RunEval, evaluate_run};
 use crate::fsutil::read_json;
 use crate::ued::runner::UED_METRICS_FILE;
 use crate::ued::{UedRow, read_ued_metrics};
@@ -131,11 +131,12 @@ fn evaluate_protagonist(
                 policy: PolicySource::Run(policy_dir),
                 name: name.to_owned(),
                 levels: EvalLevels::Suite(suite),
-                options: EvalOptions {
+                options: EvalOptionsDraft {
                     mode: ActionMode::Sample,
                     episodes_per_level: episodes,
                     ..options(experiment)
-                },
+                }
+                .build()?,
                 out: &out("suite_sampled"),
             };
             evaluated(&sampled, |_| None, reuse)?.into_suite()
@@ -163,10 +164,10 @@ pub(super) fn evaluate_oracle(
 }
 
 /// How every policy of the experiment is flown: greedily, once a level.
-fn options(experiment: &UedExperiment) -> EvalOptions {
-    EvalOptions {
+fn options(experiment: &UedExperiment) -> EvalOptionsDraft {
+    EvalOptionsDraft {
         threads: experiment.threads,
-        ..EvalOptions::default()
+        ..EvalOptionsDraft::default()
     }
 }
 
@@ -186,7 +187,7 @@ fn grid_and_suite(
             policy,
             name: name.to_owned(),
             levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
-            options: options(experiment),
+            options: options(experiment).build()?,
             out: &out("eval"),
         },
         training,
@@ -199,7 +200,7 @@ fn grid_and_suite(
             policy,
             name: name.to_owned(),
             levels: EvalLevels::Suite(suite),
-            options: options(experiment),
+            options: options(experiment).build()?,
             out: &out("suite"),
         },
         training,

@@ -13,7 +13,7 @@ use super::{
 };
 use crate::agent::checkpoint::CHECKPOINT_FILE;
 use crate::agent::{Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer};
-use crate::eval::EvalOptions;
+use crate::eval::EvalOptionsDraft;
 use crate::fsutil::{read_json, write_json};
 use crate::ued::{Method, Step, UedConfig, UedConfigDraft, UedRow, UedRun};
 use quadseek_sim::{EnvPreset, LevelSource, SimConfig, derive_seed};
@@ -76,10 +76,11 @@ pub(super) fn train_method(
     };
     // A crash between the two writes below leaves the curve one point ahead.
     curve.truncate(selection.points.len() / 2);
-    let options = EvalOptions {
+    let options = EvalOptionsDraft {
         threads: experiment.threads,
-        ..EvalOptions::default()
-    };
+        ..EvalOptionsDraft::default()
+    }
+    .build()?;
     for point in selection.points.len() as u64 + 1..=VALIDATION_POINTS {
         let target = budget * point / VALIDATION_POINTS;
         if run.budget_steps() < target {
