@@ -72,7 +72,7 @@ impl Default for PairedParams {
 }
 
 impl PairedParams {
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         let width = MAX_WIDTH as u64;
         ConfigError::count("paired.noise_dim", self.noise_dim as u64, width)?;
         ConfigError::count("paired.hidden", self.hidden as u64, width)?;

@@ -246,7 +246,7 @@ impl Default for ParamRanges {
 }
 
 impl ParamRanges {
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         let at_least = |field, min: f32, name, max: f32| {
             ConfigError::check(max.is_finite() && min <= max, field, || {
                 format!("must be a finite number of at least {name} ({min}), got {max}")

@@ -139,7 +139,7 @@ impl PlrParams {
         (scaled.round() as usize).max(per_proposal)
     }
 
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::count("plr.capacity", self.capacity as u64, MAX_LEVELS)?;
         ConfigError::count("plr.envs_per_level", self.envs_per_level as u64, MAX_ENVS)?;
         ConfigError::fraction("plr.replay_prob", f64::from(self.replay_prob))?;

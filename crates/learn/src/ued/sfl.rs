@@ -61,7 +61,7 @@ impl Default for SflParams {
 }
 
 impl SflParams {
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::count("sfl.scored_levels", self.scored_levels as u64, MAX_LEVELS)?;
         ConfigError::count("sfl.envs_per_level", self.envs_per_level as u64, MAX_ENVS)?;
         ConfigError::count("sfl.keep", self.keep as u64, MAX_LEVELS)?;

@@ -69,7 +69,7 @@ impl Default for ThesisParams {
 }
 
 impl ThesisParams {
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    pub(crate) fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::fraction("thesis.target_sf", f64::from(self.target_sf))?;
         let (episodes, tries) = (MAX_EPISODES, u64::from(MAX_PLACEMENT_TRIES));
         let train = u64::from(self.train_episodes);
