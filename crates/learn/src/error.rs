@@ -149,3 +149,30 @@ impl<T, E: Into<LearnError>> Context<T> for std::result::Result<T, E> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quadseek_sim::error::describe;
+
+    #[test]
+    fn a_ctrl_c_is_found_under_its_context_and_said_once() {
+        let stopped: Result<()> = Err(Interrupted.into());
+        let err = stopped.context("training runs/a2c").unwrap_err();
+        assert!(err.was_interrupted());
+        assert_eq!(describe(&err), "training runs/a2c: interrupted by Ctrl-C");
+        let other = LearnError::Usage("--seeds must be at least 1".into());
+        let other: Result<()> = Err(other);
+        assert!(!other.context("experiment").unwrap_err().was_interrupted());
+    }
+
+    #[test]
+    fn a_file_error_names_the_file_and_the_cause() {
+        let missing = std::fs::read("/no/such/file")
+            .map_err(FileError::of("read", Path::new("/no/such/file")));
+        let err = LearnError::from(missing.unwrap_err());
+        let text = describe(&err);
+        assert!(text.starts_with("cannot read /no/such/file: "), "{text}");
+        assert_eq!(text.matches("os error 2").count(), 1, "{text}");
+    }
+}
