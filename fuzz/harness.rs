@@ -67,7 +67,7 @@ pub fn run_files(bytes: &[u8]) {
     write(POLICY_FILE, tensors);
     write("checkpoint.safetensors", tensors);
     if let Ok((run, mut policy)) = load_policy(&dir, None, 0) {
-        let observation = vec![0.0; run.observation_size];
+        let observation = vec![0.0; run.observation_size()];
         policy.act(&observation, ActionMode::Greedy, &mut [0]);
     }
     let _ = Trainer::resume(&dir);

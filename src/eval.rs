@@ -112,8 +112,8 @@ pub fn run(args: EvalArgs) -> Result<()> {
     };
     // The levels are drawn for the policy's own object size.
     let object_size = match policy {
-        PolicySource::Run(dir) => read_config(dir)?.sim.object_size(),
-        PolicySource::Oracle => oracle_run()?.sim.object_size(),
+        PolicySource::Run(dir) => read_config(dir)?.sim().object_size(),
+        PolicySource::Oracle => oracle_run()?.sim().object_size(),
     };
     let grid;
     let suite;
@@ -155,7 +155,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
             t.scalar(path, *value)?;
         }
         t.scalar("eval/mean_success_factor", mean)?;
-        let object_size = evaluated.run.sim.object_size();
+        let object_size = evaluated.run.sim().object_size();
         log_figures(t, &out, &evaluated.trajectories, object_size)?;
     }
     match &evaluated.results {

@@ -91,10 +91,7 @@ pub fn run(args: TrainArgs, on_update: &mut dyn FnMut(&MetricsRow) -> Control) -
                 None => args.sim.env.source(),
             };
             let train = args.train_config()?;
-            Some(RunConfig {
-                eval_episodes: args.eval_episodes,
-                ..RunConfig::new(args.seed, env, sim, train)?
-            })
+            Some(RunConfig::new(args.seed, env, sim, train)?.with_eval_episodes(args.eval_episodes))
         }
     };
     let resume = format!("quadseek train --resume {}", dir.display());
@@ -157,7 +154,7 @@ pub fn run(args: TrainArgs, on_update: &mut dyn FnMut(&MetricsRow) -> Control) -
 
     let episodes = args
         .eval_episodes
-        .or(trainer.run_config().eval_episodes)
+        .or(trainer.run_config().eval_episodes())
         .unwrap_or(DEFAULT_EVAL_EPISODES);
     if episodes > 0 {
         greedy_report(&mut trainer, episodes)?;
@@ -192,10 +189,10 @@ pub fn curve(args: &CurveArgs) -> Result<()> {
 fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
     let run = trainer.run_config().clone();
     let mut policy = trainer.policy()?;
-    let seed = quadseek_sim::derive_seed(run.seed, 0xE7A1);
-    match run.env {
+    let seed = quadseek_sim::derive_seed(run.seed(), 0xE7A1);
+    match run.env() {
         LevelSource::Level(level) => {
-            let mut env = quadseek_sim::Env::from_level(run.sim.clone(), level.clone())?;
+            let mut env = quadseek_sim::Env::from_level(run.sim().clone(), level.clone())?;
             let tally = quadseek_learn::eval::evaluate_env(
                 &mut policy,
                 &mut env,
@@ -215,7 +212,7 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
         LevelSource::Generated => {
             let options = EvalOptions::default();
             let tally =
-                evaluate_fresh(&run.sim, episodes, seed, &options, |s| policy.with_seed(s))?;
+                evaluate_fresh(run.sim(), episodes, seed, &options, |s| policy.with_seed(s))?;
             println!(
                 "greedy evaluation on {episodes} fresh feasible levels: {} successes, {} collisions, {} timeouts",
                 tally.successes, tally.collisions, tally.timeouts
@@ -223,8 +220,8 @@ fn greedy_report(trainer: &mut Trainer, episodes: u32) -> Result<()> {
             println!("greedy_success_factor: {:.3}", tally.success_factor());
         }
         LevelSource::Grid => {
-            let grid = thesis_grid(episodes, run.sim.object_size(), seed)?;
-            let cells = evaluate_grid(&run.sim, &grid, &EvalOptions::default(), |s| {
+            let grid = thesis_grid(episodes, run.sim().object_size(), seed)?;
+            let cells = evaluate_grid(run.sim(), &grid, &EvalOptions::default(), |s| {
                 policy.with_seed(s)
             })?;
             let mut sum = 0.0;

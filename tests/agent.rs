@@ -76,12 +76,13 @@ fn a2c_and_ppo_solve_the_tiny_level() {
         let mut run = tiny_run(algorithm, 1);
         let budget = match algorithm {
             Algorithm::A2c => {
-                run.train = (run.train)
+                let train = (run.train())
                     .edited(|t| {
                         (t.envs, t.rollout_steps) = (32, 8);
                         t.learning_rate = 2e-3;
                     })
                     .unwrap();
+                run = run.with_train(train).unwrap();
                 200_000
             }
             _ => 100_000,
@@ -89,14 +90,14 @@ fn a2c_and_ppo_solve_the_tiny_level() {
         let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
         trainer.train(steps(budget), &mut never_stop).unwrap();
         let mut policy = trainer.policy().unwrap();
-        let mut env = Env::from_level(run.sim.clone(), tiny_level()).unwrap();
+        let mut env = Env::from_level(run.sim().clone(), tiny_level()).unwrap();
         let tally = evaluate_env(&mut policy, &mut env, 1, ActionMode::Greedy).unwrap();
         assert_eq!(
             tally.successes, 1,
             "{algorithm} did not learn to reach the target"
         );
         // The saved policy is the same policy.
-        let (_, mut loaded) = load_policy(&dir, Some(&run.sim), 0).unwrap();
+        let (_, mut loaded) = load_policy(&dir, Some(run.sim()), 0).unwrap();
         let tally = evaluate_env(&mut loaded, &mut env, 1, ActionMode::Greedy).unwrap();
         assert_eq!(tally.successes, 1);
         std::fs::remove_dir_all(&dir).unwrap();
@@ -125,13 +126,14 @@ fn resume_continues_bit_identically() {
         (Algorithm::A2c, gru),
     ] {
         let mut run = tiny_run(algorithm, 7);
-        run.train = run.train.edited(|t| t.recurrent = recurrent).unwrap();
+        let train = run.train().edited(|t| t.recurrent = recurrent).unwrap();
+        run = run.with_train(train).unwrap();
         let algorithm = format!(
             "{algorithm}{}",
             if recurrent.is_some() { "-gru" } else { "" }
         );
-        run.env = LevelSource::Generated; // random levels: the environments' state must travel too
-        run.train = (run.train)
+        run = run.with_env(LevelSource::Generated); // random levels: the environments' state must travel too
+        let train = (run.train())
             .edited(|t| {
                 t.learning_starts = 500;
                 t.replay_size = 2_000;
@@ -140,7 +142,8 @@ fn resume_continues_bit_identically() {
                 t.epsilon_decay_steps = 2_000;
             })
             .unwrap();
-        let total = 10 * (run.train.envs * run.train.rollout_steps) as u64;
+        run = run.with_train(train).unwrap();
+        let total = 10 * (run.train().envs * run.train().rollout_steps) as u64;
 
         let straight = scratch(&format!("straight-{algorithm}"));
         Trainer::new(run.clone(), &straight)
@@ -201,7 +204,7 @@ fn bad_checkpoints_are_clear_errors() {
         .unwrap();
 
     // Another sensor layout.
-    let other = run.sim.edited(|d| d.sensors.rays = 7).unwrap();
+    let other = run.sim().edited(|d| d.sensors.rays = 7).unwrap();
     let err = load_policy(&dir, Some(&other), 0)
         .err()
         .unwrap()
@@ -236,13 +239,14 @@ fn bad_checkpoints_are_clear_errors() {
 fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
     let dir = scratch("nan");
     let mut run = tiny_run(Algorithm::Ppo, 3);
-    run.train = (run.train)
+    let train = (run.train())
         .edited(|t| {
             t.learning_rate = 1e30;
             t.max_grad_norm = 1e30;
             t.checkpoint_every = 1;
         })
         .unwrap();
+    run = run.with_train(train).unwrap();
     let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
     let err = trainer
         .train(steps(1_000_000), &mut never_stop)
@@ -253,7 +257,7 @@ fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
     assert!(diverged.update >= 1);
     assert!(err.to_string().contains("non-finite loss at update"));
     // The checkpoint on disk still loads and acts.
-    let (_, mut policy) = load_policy(&dir, Some(&run.sim), 0).unwrap();
+    let (_, mut policy) = load_policy(&dir, Some(run.sim()), 0).unwrap();
     let mut actions = [0u32];
     policy.act(&[0.5; 12], ActionMode::Greedy, &mut actions);
     assert!(actions[0] < 12);
@@ -264,17 +268,18 @@ fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
 fn a_recurrent_policy_carries_its_memory_and_its_layout_is_checked() {
     let dir = scratch("recurrent-policy");
     let mut run = tiny_run(Algorithm::Ppo, 4);
-    run.train = (run.train)
+    let train = (run.train())
         .edited(|t| t.recurrent = Some(Recurrent::Gru { units: 8 }))
         .unwrap();
+    run = run.with_train(train).unwrap();
     let mut trainer = Trainer::new(run.clone(), &dir).unwrap();
     trainer.train(steps(512), &mut never_stop).unwrap();
 
     // The trained policy and the one loaded from its files act alike, step by step, and
     // forget on a new episode.
     let mut live = trainer.policy().unwrap();
-    let (_, mut loaded) = load_policy(&dir, Some(&run.sim), 0).unwrap();
-    let mut env = Env::from_level(run.sim.clone(), tiny_level()).unwrap();
+    let (_, mut loaded) = load_policy(&dir, Some(run.sim()), 0).unwrap();
+    let mut env = Env::from_level(run.sim().clone(), tiny_level()).unwrap();
     for policy in [&mut live, &mut loaded] {
         policy.begin_episode(0, &env);
         assert_eq!(policy.memory_norm(), Some(0.0));
@@ -317,7 +322,7 @@ fn a_recurrent_policy_carries_its_memory_and_its_layout_is_checked() {
 fn dqn_refuses_a_recurrent_core() {
     let run = tiny_run(Algorithm::Dqn, 0);
     let gru = Some(Recurrent::Gru { units: 8 });
-    let err = run.train.edited(|t| t.recurrent = gru).unwrap_err();
+    let err = run.train().edited(|t| t.recurrent = gru).unwrap_err();
     assert_eq!(err.field, "train.recurrent");
     assert!(err.to_string().contains("ppo or a2c"), "{err}");
     // Nor does a hand-edited `config.json` reach a trainer: reading it checks it.

@@ -324,7 +324,7 @@ fn the_training_tab_keeps_a_feedforward_agent_until_asked() {
     let quadseek_app::runner::JobKind::Train(run) = spec.kind else {
         panic!("a training run");
     };
-    assert_eq!(run.train.recurrent, None);
+    assert_eq!(run.train().recurrent, None);
 }
 
 fn tiny_run(steps: u64, dir: PathBuf) -> JobSpec {

@@ -111,7 +111,7 @@ fn every_method_runs_and_writes_its_files() {
         }
         // The protagonist loads like any trained policy.
         let (config, _) = load_policy(&out, Some(&quadseek_sim::SimConfig::default()), 0).unwrap();
-        assert_eq!(config.train.hidden, vec![16]);
+        assert_eq!(config.train().hidden, vec![16]);
         let samples = std::fs::read_dir(out.join(LEVELS_DIR)).unwrap().count();
         assert_eq!(samples, 3, "{method}: iterations 1, 3 and 5 are sampled");
     }

@@ -55,7 +55,7 @@ impl Policy {
         if width != expected {
             return Err(py_err(anyhow::anyhow!(
                 "observations have {width} entries, but this policy reads {expected} ({})",
-                self.run.observation_layout
+                self.run.observation_layout()
             )));
         }
         let obs = obs
@@ -85,17 +85,17 @@ impl Policy {
 
     #[getter]
     fn observation_size(&self) -> usize {
-        self.run.observation_size
+        self.run.observation_size()
     }
 
     #[getter]
     fn action_count(&self) -> usize {
-        self.run.action_count
+        self.run.action_count()
     }
 
     #[getter]
     fn recurrent(&self) -> bool {
-        self.run.train.recurrent.is_some()
+        self.run.train().recurrent.is_some()
     }
 
     /// The run's `config.json`: its simulation, training config and seed.

@@ -91,14 +91,14 @@ impl Entrant {
                 let path = Path::new(dir.trim());
                 let (run, policy) = checkpoint::load_policy(path, None, seed)?;
                 let config = run
-                    .sim
+                    .sim()
                     .edited(|d| d.rules.max_steps = sim.rules().max_steps)
                     .unwrap();
                 let name = path
                     .file_name()
                     .map_or(dir.clone(), |n| n.to_string_lossy().into_owned());
                 (
-                    format!("{name} ({})", run.train.algorithm),
+                    format!("{name} ({})", run.train().algorithm),
                     Box::new(policy),
                     config,
                 )

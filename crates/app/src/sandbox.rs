@@ -162,14 +162,14 @@ impl Sandbox {
         let (run, policy) = checkpoint::load_policy(&dir, None, self.seed)?;
         let mut note = format!(
             "loaded {} policy from {}",
-            run.train.algorithm,
+            run.train().algorithm,
             dir.display()
         );
-        if run.observation_layout != self.env.config().observation_layout()
-            || run.action_count != self.env.action_count()
+        if run.observation_layout() != self.env.config().observation_layout()
+            || run.action_count() != self.env.action_count()
         {
             // The policy's sensors and actions, in this world.
-            let mut adopted = run.sim.draft();
+            let mut adopted = run.sim().draft();
             adopted.generator = GeneratorConfig {
                 object_size: adopted.generator.object_size,
                 ..self.draft.generator
@@ -205,8 +205,8 @@ impl Sandbox {
         match &self.pilot {
             Pilot::Keyboard => true,
             Pilot::Policy(p) => {
-                p.run.observation_layout == self.env.config().observation_layout()
-                    && p.run.action_count == self.env.action_count()
+                p.run.observation_layout() == self.env.config().observation_layout()
+                    && p.run.action_count() == self.env.action_count()
             }
         }
     }

@@ -40,10 +40,10 @@ impl EpisodeRecorder {
         level: Option<&Level>,
     ) -> Result<()> {
         self.next_at = (episodes / self.every + 1) * self.every;
-        let seed = derive_seed(self.run.seed, 0x7E1E_0000 + self.recorded);
+        let seed = derive_seed(self.run.seed(), 0x7E1E_0000 + self.recorded);
         self.recorded += 1;
         let (sim, level) = match level {
-            Some(level) => (self.run.sim.clone(), level.clone()),
+            Some(level) => (self.run.sim().clone(), level.clone()),
             None => episode_level(&self.run, seed)?,
         };
         let mut policy = policy.with_seed(seed);
@@ -60,8 +60,8 @@ impl EpisodeRecorder {
 
 /// A level like the ones the run trains on, drawn from its own source with `seed`.
 fn episode_level(run: &RunConfig, seed: u64) -> Result<(SimConfig, Level)> {
-    let env = Env::new(run.sim.clone(), run.env.clone(), seed)?;
-    Ok((run.sim.clone(), env.level().clone()))
+    let env = Env::new(run.sim().clone(), run.env().clone(), seed)?;
+    Ok((run.sim().clone(), env.level().clone()))
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ impl UedLog {
 
     pub fn iteration(&mut self, row: &UedRow, step: &Step, protagonist: &Trainer) {
         let level = step.levels().first();
-        let object_size = protagonist.run_config().sim.object_size();
+        let object_size = protagonist.run_config().sim().object_size();
         self.log
             .attempt(|telemetry, _| telemetry.ued_row(None, row, level.map(|l| (l, object_size))));
         if self.log.telemetry.is_some()

@@ -201,11 +201,11 @@ mod tests {
         let JobKind::Train(run) = spec.kind else {
             panic!("a training job");
         };
-        assert_eq!(run.train.algorithm, Algorithm::Dqn);
+        assert_eq!(run.train().algorithm, Algorithm::Dqn);
         let mut expected = sensors.with_preset(cell);
-        expected.rules.shaping_discount = run.train.gamma;
-        assert_eq!(run.sim.draft(), expected);
-        assert_eq!(run.sim.sensors().rays, 15, "the Simulation tab's sensors");
+        expected.rules.shaping_discount = run.train().gamma;
+        assert_eq!(run.sim().draft(), expected);
+        assert_eq!(run.sim().sensors().rays, 15, "the Simulation tab's sensors");
         assert_eq!(spec.budget.env_steps, Some(5_000_000));
     }
 
@@ -221,14 +221,14 @@ mod tests {
         let JobKind::Train(run) = train.job_spec(&tab, &explicit).unwrap().kind else {
             panic!("a training job");
         };
-        let g = run.sim.generator();
+        let g = run.sim().generator();
         // The cell's height and 6 % density, at the tab's width.
         assert_eq!((g.width, g.height, g.obstacles), (600.0, 200.0, 7));
         let JobKind::Train(run) = train.job_spec(&tab, &BTreeSet::new()).unwrap().kind else {
             panic!("a training job");
         };
         assert_eq!(
-            run.sim.generator().width,
+            run.sim().generator().width,
             250.0,
             "nothing explicit: the cell's"
         );

@@ -150,7 +150,7 @@ impl SandboxApp {
             Pilot::Keyboard => "keyboard".to_owned(),
             Pilot::Policy(p) => format!(
                 "{} policy ({})",
-                p.run.train.algorithm,
+                p.run.train().algorithm,
                 if p.mode == ActionMode::Greedy {
                     "greedy"
                 } else {

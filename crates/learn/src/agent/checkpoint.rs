@@ -42,13 +42,16 @@ pub fn read_config(dir: &Path) -> Result<RunConfig> {
         .map_err(|e| LearnError::malformed(&path, format!(" at `{}`: {}", e.path(), e.inner())))?;
     // Reading `sim` and `train` checked them as a new run's flags are: a hand-edited file
     // sizes the networks.
-    let (observations, actions) = (run.sim.observation_size(), run.sim.rules().action_set.len());
-    if (run.observation_size, run.action_count) != (observations, actions) {
+    let (observations, actions) = (
+        run.sim().observation_size(),
+        run.sim().rules().action_set.len(),
+    );
+    if (run.observation_size(), run.action_count()) != (observations, actions) {
         return Err(LearnError::Checkpoint(format!(
             "{}: `observation_size` {} and `action_count` {} do not match `sim`, which gives {observations} and {actions}",
             path.display(),
-            run.observation_size,
-            run.action_count
+            run.observation_size(),
+            run.action_count()
         )));
     }
     Ok(run)
@@ -72,44 +75,44 @@ pub fn load_policy(
     let run = read_config(dir)?;
     if let Some(sim) = sim {
         let layout = sim.observation_layout();
-        if layout != run.observation_layout {
+        if layout != run.observation_layout() {
             return Err(LearnError::Checkpoint(format!(
                 "the policy in {} was trained on observations `{}`, but this environment gives `{}`",
                 dir.display(),
-                run.observation_layout,
+                run.observation_layout(),
                 layout
             )));
         }
-        if sim.rules().action_set.len() != run.action_count {
+        if sim.rules().action_set.len() != run.action_count() {
             return Err(LearnError::Checkpoint(format!(
                 "the policy in {} has {} actions, but this environment's action set has {}",
                 dir.display(),
-                run.action_count,
+                run.action_count(),
                 sim.rules().action_set.len()
             )));
         }
     }
     let path = dir.join(POLICY_FILE);
     let tensors = load_tensors(&path)?;
-    let (o, a) = (run.observation_size, run.action_count);
+    let (o, a) = (run.observation_size(), run.action_count());
     let mut rng = quadseek_sim::rng_from_seed(0);
-    let core = RecurrentCore::for_config(&run.train, o, &mut rng)?;
-    let head = Mlp::init(&run.train.head_widths(o, a), 1.0, &mut rng)?;
+    let core = RecurrentCore::for_config(run.train(), o, &mut rng)?;
+    let head = Mlp::init(&run.train().head_widths(o, a), 1.0, &mut rng)?;
     let net = ActingNet {
         core: core.as_ref(),
         head: &head,
     };
-    let prefix = policy_prefix(run.train.algorithm);
+    let prefix = policy_prefix(run.train().algorithm);
     head.load_named(prefix, &tensors)
         .and_then(|()| core.iter().try_for_each(|core| core.load_named(&tensors)))
         .with_context(|| {
             format!(
                 "in {} (does its `config.json`, `train.hidden` {:?} and `train.recurrent` {}, describe it?)",
                 path.display(),
-                run.train.hidden,
-                run.train.recurrent.map_or("none".to_owned(), |r| r.to_string())
+                run.train().hidden,
+                run.train().recurrent.map_or("none".to_owned(), |r| r.to_string())
             )
         })?;
-    let policy = net.policy(OutputKind::of(run.train.algorithm), seed)?;
+    let policy = net.policy(OutputKind::of(run.train().algorithm), seed)?;
     Ok((run, policy))
 }

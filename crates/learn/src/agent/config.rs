@@ -373,21 +373,24 @@ impl TrainConfigDraft {
 
 /// What `config.json` records about a run: enough to rebuild it and to refuse a policy in
 /// an environment whose observations differ from the ones it was trained on.
+/// Made by [`RunConfig::new`] or read from a run's file
+/// ([`super::checkpoint::read_config`], which checks that the recorded sizes are the
+/// simulation's), so the sizes always agree with `sim`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunConfig {
-    pub quadseek_version: String,
-    pub seed: u64,
+    quadseek_version: String,
+    seed: u64,
     /// Where the run's levels come from.
-    pub env: LevelSource,
-    pub sim: SimConfig,
-    pub train: TrainConfig,
-    pub observation_layout: ObservationLayout,
-    pub observation_size: usize,
-    pub action_count: usize,
+    env: LevelSource,
+    sim: SimConfig,
+    train: TrainConfig,
+    observation_layout: ObservationLayout,
+    observation_size: usize,
+    action_count: usize,
     /// The greedy evaluation `quadseek train` flies after training (`--eval-episodes`),
     /// kept so that `--resume` flies the same one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eval_episodes: Option<u32>,
+    eval_episodes: Option<u32>,
 }
 
 impl RunConfig {
@@ -410,6 +413,64 @@ impl RunConfig {
             train,
             eval_episodes: None,
         })
+    }
+
+    /// This run trained by `train` instead (the shaping discount follows its `gamma`).
+    pub fn with_train(self, train: TrainConfig) -> Result<RunConfig, ConfigError> {
+        let eval_episodes = self.eval_episodes;
+        Ok(RunConfig::new(self.seed, self.env, self.sim, train)?.with_eval_episodes(eval_episodes))
+    }
+
+    /// This run on the levels of `env` instead.
+    pub fn with_env(self, env: LevelSource) -> RunConfig {
+        RunConfig { env, ..self }
+    }
+
+    /// This run with `quadseek train`'s closing evaluation of `episodes` per level.
+    pub fn with_eval_episodes(self, episodes: Option<u32>) -> RunConfig {
+        RunConfig {
+            eval_episodes: episodes,
+            ..self
+        }
+    }
+
+    /// The version of quadseek that wrote the run.
+    pub fn quadseek_version(&self) -> &str {
+        &self.quadseek_version
+    }
+
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Where the run's levels come from.
+    pub fn env(&self) -> &LevelSource {
+        &self.env
+    }
+
+    pub fn sim(&self) -> &SimConfig {
+        &self.sim
+    }
+
+    pub fn train(&self) -> &TrainConfig {
+        &self.train
+    }
+
+    pub fn observation_layout(&self) -> ObservationLayout {
+        self.observation_layout
+    }
+
+    pub fn observation_size(&self) -> usize {
+        self.observation_size
+    }
+
+    pub fn action_count(&self) -> usize {
+        self.action_count
+    }
+
+    /// The greedy evaluation `quadseek train` flies after training, if it was given.
+    pub fn eval_episodes(&self) -> Option<u32> {
+        self.eval_episodes
     }
 }
 

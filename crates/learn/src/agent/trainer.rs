@@ -181,9 +181,9 @@ impl Trainer {
     }
 
     fn build(run: RunConfig, dir: &Path, resume_at: Option<u64>) -> Result<Trainer> {
-        let t = &run.train;
-        let venv = VecEnv::for_source(&run.sim, &run.env, t.envs, run.seed)?;
-        let (obs_size, actions) = (run.observation_size, run.action_count);
+        let t = &run.train();
+        let venv = VecEnv::for_source(run.sim(), run.env(), t.envs, run.seed())?;
+        let (obs_size, actions) = (run.observation_size(), run.action_count());
         if venv.observation_size() != obs_size {
             return Err(LearnError::Checkpoint(format!(
                 "config.json's observation size {obs_size} does not match the simulation's"
@@ -191,7 +191,7 @@ impl Trainer {
         }
         // Weights, action sampling and minibatch shuffling each draw from their own stream
         // of the run's seed.
-        let mut init_rng = rng_from_seed(derive_seed(run.seed, u64::MAX));
+        let mut init_rng = rng_from_seed(derive_seed(run.seed(), u64::MAX));
         let learner = new_learner(t, obs_size, actions, t.envs, &mut init_rng)?;
         let mut exp = Experience {
             step: VecBuffers::for_env(&venv),
@@ -200,8 +200,8 @@ impl Trainer {
                 tracker: EpisodeTracker::new(t.envs),
                 window: EpisodeWindow::new(t.stats_window),
             },
-            sample_rng: rng_from_seed(derive_seed(run.seed, u64::MAX - 1)),
-            update_rng: rng_from_seed(derive_seed(run.seed, u64::MAX - 2)),
+            sample_rng: rng_from_seed(derive_seed(run.seed(), u64::MAX - 1)),
+            update_rng: rng_from_seed(derive_seed(run.seed(), u64::MAX - 2)),
             env_steps: 0,
             episodes: 0,
             finished: Vec::new(),
@@ -247,7 +247,7 @@ impl Trainer {
             env.load_level(levels[i % levels.len()].clone())?;
         }
         self.exp.reread_observations();
-        self.exp.stats.tracker = EpisodeTracker::new(self.run.train.envs);
+        self.exp.stats.tracker = EpisodeTracker::new(self.run.train().envs);
         self.learner.reset_memory();
         Ok(())
     }
@@ -274,7 +274,7 @@ impl Trainer {
         let record = RolloutRecord {
             rollout,
             episodes: &self.exp.finished,
-            reward_scale: self.run.train.reward_scale,
+            reward_scale: self.run.train().reward_scale,
         };
         Ok((row, record))
     }
@@ -286,8 +286,8 @@ impl Trainer {
 
     /// The trained policy as it is now, for evaluation.
     pub fn policy(&self) -> Result<NetworkPolicy> {
-        let kind = OutputKind::of(self.run.train.algorithm);
-        Ok(self.learner.acting_net().policy(kind, self.run.seed)?)
+        let kind = OutputKind::of(self.run.train().algorithm);
+        Ok(self.learner.acting_net().policy(kind, self.run.seed())?)
     }
 
     /// Trains until `budget` is spent, `observer` says stop or Ctrl-C asks to
@@ -299,7 +299,10 @@ impl Trainer {
         let mut last = MetricsRow::default();
         while !budget.spent(self.exp.env_steps, self.exp.episodes, start) {
             last = self.update(true, start, elapsed_before)?;
-            if self.updates.is_multiple_of(self.run.train.checkpoint_every) {
+            if self
+                .updates
+                .is_multiple_of(self.run.train().checkpoint_every)
+            {
                 self.checkpoint()?;
             }
             let control = observer.on_update(&last);
@@ -326,7 +329,7 @@ impl Trainer {
         let update_start = Instant::now();
         let steps_before = self.exp.env_steps;
         self.exp.finished.clear();
-        let scheduled = self.run.train.scheduled(self.exp.env_steps);
+        let scheduled = self.run.train().scheduled(self.exp.env_steps);
         let losses: Losses = self.learner.update(&mut self.exp, &scheduled, learn)?;
         if losses.non_finite {
             return Err(Diverged {
@@ -377,7 +380,7 @@ impl Trainer {
         };
         tensors.push(json_tensor(&serde_json::to_string(&state)?)?);
         save_tensors(&self.dir.join(CHECKPOINT_FILE), tensors)?;
-        let prefix = policy_prefix(self.run.train.algorithm);
+        let prefix = policy_prefix(self.run.train().algorithm);
         save_tensors(
             &self.dir.join(POLICY_FILE),
             self.learner.acting_net().named_tensors(prefix),

@@ -35,9 +35,9 @@ pub fn draw_learning_curve(dir: &Path, run: &RunConfig, out: &Path) -> Result<()
     let rows = read_metrics(&dir.join(METRICS_FILE))?;
     let title = format!(
         "{} on env {}, seed {}",
-        run.train.algorithm,
+        run.train().algorithm,
         TrainingEnv::of_run(run),
-        run.seed
+        run.seed()
     );
     crate::plot::learning_curve(&rows, &title, out)
         .with_context(|| format!("cannot draw {}", out.display()))

@@ -98,7 +98,7 @@ pub fn evaluate_run(
         }
         PolicySource::Oracle => {
             let run = oracle_run()?;
-            let sim = run.sim.clone();
+            let sim = run.sim().clone();
             fly_and_report(eval, run, None, |_| Oracle::new(&sim))
         }
     }
@@ -123,7 +123,7 @@ fn fly_and_report<P: Policy>(
     training: Option<Training>,
     make_policy: impl Fn(u64) -> P + Sync,
 ) -> Result<RunEvaluation> {
-    let options = eval.options.edited(|o| o.gamma = run.train.gamma)?;
+    let options = eval.options.edited(|o| o.gamma = run.train().gamma)?;
     let (results, trajectories) = match eval.levels {
         EvalLevels::Grid {
             cells,
@@ -131,7 +131,7 @@ fn fly_and_report<P: Policy>(
             levels_per_cell,
             family,
         } => {
-            let cells = evaluate_grid(&run.sim, cells, &options, &make_policy)?;
+            let cells = evaluate_grid(run.sim(), cells, &options, &make_policy)?;
             let header = GridHeader {
                 grid: match family {
                     Family::Squares => "thesis".to_owned(),
@@ -151,7 +151,7 @@ fn fly_and_report<P: Policy>(
             (Results::Grid(results), trajectories)
         }
         EvalLevels::Suite(levels) => {
-            let levels = evaluate_suite(&run.sim, levels, &options, &make_policy)?;
+            let levels = evaluate_suite(run.sim(), levels, &options, &make_policy)?;
             let results = SuiteResults::new(
                 eval.name.clone(),
                 options.episodes_per_level,

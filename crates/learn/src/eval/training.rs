@@ -26,7 +26,7 @@ impl Training {
         let rows = read_metrics(&dir.join(METRICS_FILE)).ok()?;
         let last = rows.last()?;
         Some(Training {
-            algorithm: run.train.algorithm,
+            algorithm: run.train().algorithm,
             env: TrainingEnv::of_run(run),
             env_steps: last.env_steps,
             episodes: last.episodes,
@@ -58,14 +58,14 @@ pub enum TrainingEnv {
 impl TrainingEnv {
     /// A run's training env, for a single config its grid cell when it matches one.
     pub fn of_run(run: &RunConfig) -> TrainingEnv {
-        match &run.env {
+        match &run.env() {
             LevelSource::Grid => TrainingEnv::Grid,
             LevelSource::Level(_) => TrainingEnv::Level,
             LevelSource::Generated => EnvPreset::grid()
-                .find(|&p| run.sim.is_preset(p))
+                .find(|&p| run.sim().is_preset(p))
                 .map_or_else(
                     || {
-                        let generator = run.sim.generator();
+                        let generator = run.sim().generator();
                         TrainingEnv::Generated {
                             width: generator.width,
                             height: generator.height,

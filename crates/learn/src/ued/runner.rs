@@ -103,14 +103,14 @@ impl UedRun {
             (Method::Thesis, Some(from)) => {
                 let pre = read_config(from)
                     .with_context(|| format!("cannot load the antagonist in {}", from.display()))?;
-                if pre.observation_layout != config.sim.observation_layout()
-                    || pre.action_count != config.sim.rules().action_set.len()
+                if pre.observation_layout() != config.sim.observation_layout()
+                    || pre.action_count() != config.sim.rules().action_set.len()
                 {
                     return Err(LearnError::Checkpoint(format!(
                         "the antagonist in {} observes `{}` with {} actions, but this run's agents observe `{}` with {}",
                         from.display(),
-                        pre.observation_layout,
-                        pre.action_count,
+                        pre.observation_layout(),
+                        pre.action_count(),
                         config.sim.observation_layout(),
                         config.sim.rules().action_set.len()
                     )));
@@ -525,7 +525,7 @@ fn cycle(
     rollouts: usize,
 ) -> Result<Vec<LevelScore>> {
     trainer.set_levels(levels)?;
-    let mut scorer = CycleScorer::new(trainer.run_config().train.envs);
+    let mut scorer = CycleScorer::new(trainer.run_config().train().envs);
     for _ in 0..rollouts {
         let (_, record) = trainer.rollout(learn)?;
         scorer.add(&record);
