@@ -9,6 +9,7 @@ use indicatif::ProgressBar;
 use quadseek_sim::Reward;
 
 use quadseek_learn::agent::{Algorithm, Recurrent};
+use quadseek_learn::error::LearnError;
 use quadseek_learn::eval::THESIS_LEVELS_PER_CELL;
 use quadseek_learn::experiment::thesis::{Progress, agents};
 use quadseek_learn::experiment::ued::UedProgress;
@@ -238,25 +239,19 @@ fn ued(args: UedArgs) -> Result<()> {
             ));
         }
     });
-    finish(
-        report.map_err(anyhow::Error::from),
-        &bar,
-        &mut telemetry,
-        &experiment.out,
-        &mut claim,
-    )
+    finish(report, &bar, &mut telemetry, &experiment.out, &mut claim)
 }
 
 /// What both experiments do once their protocol returned: the figures to the recording,
 /// the report's path printed, the output folder committed.
 fn finish(
-    report: Result<PathBuf>,
+    report: Result<PathBuf, LearnError>,
     bar: &ProgressBar,
     telemetry: &mut Option<Telemetry>,
     out: &Path,
     claim: &mut RunDir,
 ) -> Result<()> {
-    let report = report.map_err(or_stopped)?;
+    let report = report.map_err(|e| or_stopped(e.into()))?;
     bar.finish_and_clear();
     if let Some(t) = telemetry {
         t.experiment(out)?;
@@ -328,13 +323,7 @@ fn thesis(args: ThesisArgs) -> Result<()> {
             ));
         }
     });
-    finish(
-        report.map_err(anyhow::Error::from),
-        &bar,
-        &mut telemetry,
-        &experiment.out,
-        &mut claim,
-    )
+    finish(report, &bar, &mut telemetry, &experiment.out, &mut claim)
 }
 
 /// `methods` in their order, each once (`--methods dr,dr` compares DR once).

@@ -260,7 +260,7 @@ impl Editor {
                 candidate.drone.angle_deg = angle.rem_euclid(360.0);
             }
         }
-        if candidate != self.level.to_draft() {
+        if candidate != self.level {
             self.accept(candidate);
         }
     }

@@ -189,6 +189,15 @@ impl LevelDraft {
     }
 }
 
+/// Whether the draft holds the level's numbers (an editor's gesture that changed nothing).
+impl PartialEq<Level> for LevelDraft {
+    fn eq(&self, level: &Level) -> bool {
+        (self.width, self.height, self.drone, self.target)
+            == (level.width, level.height, level.drone, level.target)
+            && self.obstacles == level.obstacles
+    }
+}
+
 impl TryFrom<LevelDraft> for Level {
     type Error = LevelError;
 
