@@ -1,12 +1,12 @@
 //! The policy shipped inside the binary, so the window has one to fly whatever folder it
 //! is opened from (or wherever `cargo install` put it).
 
-use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 
 use quadseek_learn::agent::checkpoint::{CONFIG_FILE, POLICY_FILE};
+use quadseek_sim::FileError;
 
 /// Where the bundled policy lives in a checkout, relative to the repository root.
 pub const BUNDLED_POLICY: &str = "assets/policies/ppo_grid";

@@ -5,12 +5,12 @@
 //! A call reports what went wrong as the text of the panel's notice ([`Complaint`]); when
 //! several things did, the last one, as the notice would have shown it.
 
-use quadseek_sim::error::describe;
 use std::time::{Duration, Instant};
 
 use super::controls::action_for;
 use super::sandbox::{Pilot, Sandbox};
 use quadseek_sim::Command;
+use quadseek_sim::error::describe;
 
 /// Policy steps per second at 1× playback.
 pub const BASE_STEPS_PER_S: f32 = 30.0;

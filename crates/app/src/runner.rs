@@ -8,7 +8,6 @@
 //! with the run's usual checkpoint, so a run started here writes the same files as the CLI
 //! and can be resumed by it.
 
-use quadseek_sim::error::describe;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -21,6 +20,7 @@ use crate::error::Result;
 use quadseek_learn::agent::{Budget, Control, MetricsRow, NetworkPolicy, RunConfig, Trainer};
 use quadseek_learn::ued::{BufferView, Submission, UedConfig, UedRow, UedRun};
 use quadseek_sim::Level;
+use quadseek_sim::error::describe;
 use quadseek_telemetry::{Destination, Logged, Telemetry, TrainLog, UedLog};
 
 /// Env steps between two copies of the live policy.

@@ -1,7 +1,6 @@
 //! The sandbox's model: the env on screen, who flies it (keyboard or a policy) and what the
 //! last step reported. No egui or wgpu here, so flight and playback are tested directly.
 
-use quadseek_sim::FileError;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
@@ -9,6 +8,7 @@ use crate::error::Result;
 use glam::Vec2;
 
 use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy, RunConfig, checkpoint};
+use quadseek_sim::FileError;
 use quadseek_sim::level::{Feasibility, shortest_path};
 use quadseek_sim::{
     Env, GeneratorConfig, Level, LevelSource, Outcome, SimConfig, SimConfigDraft, StepInfo,

@@ -4,7 +4,6 @@
 //! level as edited. No egui here: the Level tab (`ui/level_tab.rs`) and the world view's
 //! edit mode (`ui/edit_view.rs`) draw it.
 
-use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 
 use crate::error::{AppError, Result};
@@ -15,6 +14,7 @@ use super::feasibility_watch::FeasibilityWatch;
 use super::playback::Playback;
 use super::race::{Entrant, Race};
 use super::sandbox::Sandbox;
+use quadseek_sim::FileError;
 use quadseek_sim::level::{Feasibility, Verdict};
 
 /// Where a level saved under a bare name goes.

@@ -6,11 +6,11 @@
 //! its field names) and read back through its `Deserialize`, column by name, with the
 //! `csv` crate.
 
-use quadseek_sim::FileError;
 use std::fs::File;
 use std::path::Path;
 
 use crate::error::{LearnError, Result};
+use quadseek_sim::FileError;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 

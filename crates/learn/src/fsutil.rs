@@ -1,9 +1,9 @@
 //! File helpers shared by every layer.
 
-use quadseek_sim::FileError;
 use std::path::Path;
 
 use crate::error::{Context, Result};
+use quadseek_sim::FileError;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 

@@ -1,7 +1,6 @@
 //! The Flight tab: the key map, loading a policy, its playback (play, pause, single step,
 //! speed, greedy or sampled actions) and which layers the world view draws.
 
-use quadseek_sim::error::describe;
 use std::path::PathBuf;
 
 use egui::{RichText, Ui};
@@ -10,6 +9,7 @@ use super::SandboxApp;
 use crate::controls::KEY_HELP;
 use crate::sandbox::Pilot;
 use quadseek_learn::agent::ActionMode;
+use quadseek_sim::error::describe;
 
 impl SandboxApp {
     /// The key map, the policy and its playback, and what the world view shows.

@@ -15,7 +15,6 @@
 //! is [`super::playback`], editing [`super::editor`] and [`super::workshop`], racing
 //! [`super::race`], the job a form describes [`job_form`].
 
-use quadseek_sim::error::describe;
 use std::time::Instant;
 
 use egui::{RichText, Ui};
@@ -27,6 +26,7 @@ use super::sandbox::Sandbox;
 use super::scene::Layers;
 use super::workshop::Workshop;
 use quadseek_sim::Outcome;
+use quadseek_sim::error::describe;
 
 mod curriculum_view;
 pub mod curves;

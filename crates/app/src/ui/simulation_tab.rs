@@ -3,7 +3,6 @@
 //! rows are the simulation's one list of parameters (`quadseek_sim::config::PARAMS`): its
 //! labels, help, bounds and units, as the command line and Python read them.
 
-use quadseek_sim::error::describe;
 use std::path::PathBuf;
 
 use egui::Ui;
@@ -14,6 +13,7 @@ use quadseek_sim::bounds::MAX_OBSTACLES;
 use quadseek_sim::config::{
     CountField, Kind, LevelSize, Lower, PARAMS, Param, Section, obstacle_count, param,
 };
+use quadseek_sim::error::describe;
 use quadseek_sim::level::Family;
 use quadseek_sim::{EnvPreset, LevelSource, SimConfigDraft, Spawn};
 

@@ -1,12 +1,12 @@
 //! The Training tab's run: starting it, and taking in what it reports each frame (rows for
 //! the curves, the curriculum's latest level, fresh copies of the policy to fly here).
 
-use quadseek_sim::error::describe;
 use std::path::PathBuf;
 
 use super::SandboxApp;
 use crate::runner::{Job, Progress};
 use quadseek_learn::agent::{NetworkPolicy, RunConfig};
+use quadseek_sim::error::describe;
 
 impl SandboxApp {
     /// Starts the run the training form describes, or says in the status why it cannot.

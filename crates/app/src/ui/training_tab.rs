@@ -3,7 +3,6 @@
 //! form describes is built by [`JobForm::job_spec`]; `training_run.rs` starts the run and
 //! takes in what it reports.
 
-use quadseek_sim::error::describe;
 use std::path::{Path, PathBuf};
 
 use egui::{RichText, Ui};
@@ -14,6 +13,7 @@ use super::job_form::{JobForm, RunKind, UED_ALGORITHMS};
 use crate::runner::Job;
 use quadseek_learn::agent::{Algorithm, MetricsRow};
 use quadseek_learn::ued::{BufferView, Method, UedRow};
+use quadseek_sim::error::describe;
 use quadseek_sim::{EnvPreset, Level};
 
 /// The training tab: its form, the run it started and what the run reported.

@@ -2,12 +2,12 @@
 //! shape checks, a JSON string as a tensor. The networks load and save through these, and
 //! the run's files ([`super::checkpoint`]) are made of them.
 
-use quadseek_sim::FileError;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Context, LearnError, Result};
 use candle_core::{DType, Device, Tensor};
+use quadseek_sim::FileError;
 
 /// Name of the tensor holding the JSON training state inside the checkpoint.
 pub const STATE_TENSOR: &str = "state.json";

@@ -3,7 +3,6 @@
 //! `checkpoint_every` updates and at the end, and resumes bit-identically from a
 //! checkpoint. What an update does is the learner's ([`super::learner::Learner`]).
 
-use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -19,6 +18,7 @@ use super::metrics::{EpisodeRecord, EpisodeTracker, EpisodeWindow, MetricsRow, M
 use super::policy::{NetworkPolicy, OutputKind};
 use super::rollout::Rollout;
 use super::tensors::{json_tensor, load_tensors, save_tensors, tensor_json};
+use quadseek_sim::FileError;
 use quadseek_sim::{
     Env, EnvSnapshot, Level, SimRng, VecBuffers, VecEnv, derive_seed, rng_from_seed,
 };

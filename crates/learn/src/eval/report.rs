@@ -3,7 +3,6 @@
 //! training run's learning curve (what its folder says of its training is
 //! [`super::training`]).
 
-use quadseek_sim::FileError;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -19,6 +18,7 @@ use crate::agent::{ActionMode, RunConfig};
 use crate::fsutil::{read_json, write_json};
 use crate::plot::{Heatmap, boxplot, heatmaps};
 use quadseek_sim::EnvPreset;
+use quadseek_sim::FileError;
 
 pub const RESULTS_FILE: &str = "results.json";
 pub const SUMMARY_FILE: &str = "summary.md";

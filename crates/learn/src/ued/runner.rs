@@ -14,7 +14,6 @@
 //! (cycles cost the same); the thesis method's long training phase stops at the budget
 //! itself and carries on from there when the run is resumed with more.
 
-use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::Receiver;
 use std::time::Instant;
@@ -39,6 +38,7 @@ use crate::agent::{Budget, Control, RunConfig, Trainer};
 use crate::csvlog::CsvLog;
 use crate::eval::{EvalOptionsDraft, fly_levels};
 use crate::fsutil::{copy_files, read_json, write_json};
+use quadseek_sim::FileError;
 use quadseek_sim::{Level, LevelSource, SimRng, derive_seed, rng_from_seed};
 
 pub const UED_CONFIG_FILE: &str = "ued.json";

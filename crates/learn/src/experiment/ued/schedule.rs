@@ -1,13 +1,13 @@
 //! Which run trains next, and the per-run file locks that let several invocations sharing
 //! `--out` divide the runs between them.
 
-use quadseek_sim::FileError;
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 
 use super::{Arm, UedExperiment, UedProgress};
 use crate::run_dir::{self, Sharing};
+use quadseek_sim::FileError;
 
 /// One method, agent and seed of the comparison.
 pub(super) struct RunSlot {
