@@ -17,6 +17,7 @@ use quadseek_learn::eval::{
     oracle_run,
 };
 use quadseek_learn::run_dir::Sharing;
+use quadseek_sim::config::Conditions;
 use quadseek_sim::level::Family;
 use quadseek_telemetry::Telemetry;
 
@@ -76,6 +77,11 @@ pub struct EvalArgs {
     /// Compare earlier evaluation folders instead.
     #[arg(long, num_args = 2.., value_name = "OUT", conflicts_with_all = ["policy", "levels", "grid"])]
     pub compare: Option<Vec<PathBuf>>,
+    /// Fly under these conditions, laid over the policy's own simulation config: a name
+    /// (calm, breeze, gale, gusty, noisy, latent) or a JSON/TOML file of parameter values
+    /// (`{"wind_mean_x": 1.0}`); the report names them.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub conditions: Option<String>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -110,6 +116,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
     } else {
         PolicySource::Run(&dir)
     };
+    let conditions = args
+        .conditions
+        .as_deref()
+        .map(Conditions::parse)
+        .transpose()?;
     // The levels are drawn for the policy's own object size.
     let object_size = match policy {
         PolicySource::Run(dir) => read_config(dir)?.sim().object_size(),
@@ -144,6 +155,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         levels,
         options,
         out: &out,
+        conditions: conditions.as_ref(),
     };
     let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
     let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;

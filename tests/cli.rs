@@ -1101,3 +1101,76 @@ fn ued_cli_runs_and_resumes() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`scaled`"), "{}", stderr(&o));
 }
+
+#[test]
+fn eval_flies_a_quadrotor_policy_under_named_conditions() {
+    let dir = scratch("eval-conditions");
+    let run = dir.join("run");
+    let run = run.to_str().unwrap();
+    let o = quadseek(&[
+        "train",
+        "--env",
+        "1.1",
+        "--dynamics",
+        "quadrotor",
+        "--env-steps",
+        "2000",
+        "--eval-episodes",
+        "0",
+        "--out",
+        run,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config = read_json(&dir.join("run").join("config.json"));
+    assert_eq!(config["sim"]["motion"]["dynamics"], "quadrotor");
+    assert_eq!(config["observation_size"], 16, "13 + velocity and yaw rate");
+    let grid = dir.join("gale");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--grid",
+        "thesis",
+        "--levels-per-cell",
+        "1",
+        "--conditions",
+        "gale",
+        "--out",
+        grid.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(read_json(&grid.join("results.json"))["conditions"], "gale");
+    let summary = std::fs::read_to_string(grid.join("summary.md")).unwrap();
+    assert!(summary.contains("conditions `gale`"), "{summary}");
+    // A name it does not know, and a wind for the kinematic point, are clear errors.
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--grid",
+        "thesis",
+        "--conditions",
+        "hurricane",
+        "--out",
+        dir.join("bad").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("calm, breeze, gale"), "{}", stderr(&o));
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        "assets/policies/ppo_grid",
+        "--grid",
+        "thesis",
+        "--conditions",
+        "gale",
+        "--out",
+        dir.join("point").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--dynamics quadrotor"),
+        "{}",
+        stderr(&o)
+    );
+}

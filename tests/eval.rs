@@ -227,6 +227,7 @@ fn reports_and_figures_are_written_and_compared() {
             episodes_per_level: 1,
             mode: ActionMode::Greedy,
             training: None,
+            conditions: None,
         };
         let results = GridResults::new(header, &cells);
         let out = dir.join(name);
@@ -260,7 +261,7 @@ fn reports_and_figures_are_written_and_compared() {
         Constant(action("forward"))
     })
     .unwrap();
-    let results = SuiteResults::new("forward".into(), 1, ActionMode::Greedy, None, &levels);
+    let results = SuiteResults::new("forward".into(), 1, ActionMode::Greedy, None, None, &levels);
     assert_eq!(results.mean_success_factor, 1.0);
     report::write_suite(&suite_out, &results, &[]).unwrap();
     let err = report::compare(&[outs[0].clone(), suite_out], &compared).unwrap_err();

@@ -14,6 +14,19 @@ fn stepping_allocates_nothing() {
         SimConfig::default()
             .edited(|d| d.generator.replace_obstacles = false)
             .unwrap(),
+        // The quadrotor under every condition: wind, kicks, noisy sensors and latencies.
+        SimConfig::default()
+            .edited(|d| {
+                d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor;
+                d.motion.quadrotor.action_latency = 2;
+                let c = &mut d.conditions;
+                (c.wind_mean_x, c.wind_turbulence) = (0.5, 0.3);
+                (c.kick_probability, c.kick_force) = (0.05, 0.5);
+                (c.lidar_noise, c.lidar_dropout, c.lidar_spurious) = (2.0, 0.02, 0.02);
+                (c.position_noise, c.heading_noise_deg) = (0.02, 2.0);
+                c.observation_latency = 3;
+            })
+            .unwrap(),
     ] {
         let mut env = VecEnv::for_source(&config, &LevelSource::Generated, 32, 9).unwrap();
         let mut buffers = VecBuffers::for_env(&env);

@@ -39,6 +39,12 @@ class SetupAttributes:
         """The simulation config, as JSON."""
         return self._setup.config_json
 
+    @property
+    def config(self) -> dict[str, Any]:
+        """The resolved simulation config as a dict: the ``sim`` of a run's ``config.json``
+        (its parts ``generator``, ``sensors``, ``rules``, ``motion``, ``conditions``)."""
+        return json.loads(self._setup.config_json)
+
 
 def params_doc() -> str:
     """The keyword parameters' section of the env classes' docstrings, from

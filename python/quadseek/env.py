@@ -20,11 +20,16 @@ class Env(SetupAttributes, gymnasium.Env):
     simulation parameter may follow as a keyword (``reward="progress"``, ``rays=16``,
     ``keep_obstacles=True``; listed below), winning over the cell's or the config's value.
 
-    Observations are the simulation's (lidar readings, speed, target readings; see
-    ``observation_names``), actions the 12 of the thesis's action set (``Discrete(12)``).
-    ``info`` holds the step's ``outcome`` (``running``, ``reached_target``, ``collided``,
-    ``timed_out``), ``episode_steps``, ``episode_return`` and the ``drone``'s
-    ``(x, y, angle_deg, speed)``.
+    Observations are the simulation's (lidar readings, speed, target readings, and a
+    quadrotor's velocity and yaw rate; see ``observation_names``), actions the 12 of the
+    thesis's action set (``Discrete(12)``) or, with ``dynamics="quadrotor",
+    actions="continuous"``, the quadrotor's set-points (``Box(-1, 1, (3,))``: forward and
+    left acceleration ÷ ``max_accel``, yaw rate ÷ ``max_yaw_rate``). ``info`` holds the
+    step's ``outcome`` (``running``, ``reached_target``, ``collided``, ``timed_out``),
+    ``episode_steps``, ``episode_return``, the ``drone``'s ``(x, y, angle_deg, speed)`` and
+    its ``motion``: ``vx``, ``vy`` (m/s), ``yaw_rate`` (rad/s), ``ax``, ``ay`` (m/s²) and the
+    wind ``wind_x``, ``wind_y`` at the drone (zero for the kinematic point). ``config`` is the
+    resolved simulation config as a dict.
 
     ``render_mode="rgb_array"`` draws frames with the app's offscreen renderer (a GPU, or
     Mesa's software rasterisers lavapipe or llvmpipe); a build without the ``render``
@@ -58,7 +63,12 @@ class Env(SetupAttributes, gymnasium.Env):
         self._env = _native.Env(env, config_json(config), params, level, seed)
         self._setup = self._env.setup
         self.observation_space = observation_space(self._setup)
-        self.action_space = spaces.Discrete(self._setup.action_count)
+        self._continuous = self._setup.continuous
+        self.action_space: spaces.Space[Any] = (
+            spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+            if self._continuous
+            else spaces.Discrete(self._setup.action_count)
+        )
         self.render_mode = render_mode
         self.render_size = render_size
 
@@ -69,7 +79,11 @@ class Env(SetupAttributes, gymnasium.Env):
         return self._env.reset(seed), {}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, info = self._env.step(int(action))
+        if self._continuous:
+            values = np.asarray(action, dtype=np.float32).reshape(-1)
+            obs, reward, terminated, truncated, info = self._env.step_continuous(values.tolist())
+        else:
+            obs, reward, terminated, truncated, info = self._env.step(int(action))
         return obs, float(reward), terminated, truncated, info
 
     def render(self) -> np.ndarray | None:

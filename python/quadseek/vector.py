@@ -45,6 +45,11 @@ class VectorEnv(SetupAttributes, gymnasium.vector.VectorEnv):
     ) -> None:
         self._env = _native.VecEnv(num_envs, env, config_json(config), params, level, seed)
         self._setup = self._env.setup
+        if self._setup.continuous:
+            raise _native.QuadseekError(
+                "actions='continuous': VectorEnv steps discrete actions only so far; vectorise "
+                "quadseek.Env with gymnasium.vector.SyncVectorEnv for continuous set-points"
+            )
         self.num_envs = num_envs
         self.single_observation_space = observation_space(self._setup)
         self.single_action_space = spaces.Discrete(self._setup.action_count)

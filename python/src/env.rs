@@ -54,13 +54,48 @@ fn info_dict<'py>(
             drone.speed,
         ),
     )?;
+    let motion = PyDict::new(py);
+    let wind = env.wind();
+    for (key, value) in [
+        ("vx", drone.velocity.x),
+        ("vy", drone.velocity.y),
+        ("yaw_rate", drone.yaw_rate),
+        ("ax", drone.accel.x),
+        ("ay", drone.accel.y),
+        ("wind_x", wind.x),
+        ("wind_y", wind.y),
+    ] {
+        motion.set_item(key, value)?;
+    }
+    dict.set_item("motion", motion)?;
     Ok(dict)
 }
+
+/// A step's tuple for Python.
+type StepTuple<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f32,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
 
 #[pyclass(module = "quadseek._native")]
 pub struct Env {
     env: quadseek_sim::Env,
     setup: Py<Setup>,
+}
+
+impl Env {
+    fn step_tuple<'py>(&self, py: Python<'py>, info: StepInfo) -> PyResult<StepTuple<'py>> {
+        Ok((
+            PyArray1::from_slice(py, self.env.observation()),
+            info.reward_terms.total(),
+            info.outcome.terminated(),
+            info.outcome.truncated(),
+            info_dict(py, &info, &self.env)?,
+        ))
+    }
 }
 
 #[pymethods]
@@ -97,31 +132,21 @@ impl Env {
         Ok(PyArray1::from_slice(py, obs))
     }
 
-    /// One step: observation, reward, terminated, truncated, info.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
+    /// One step of a discrete action: observation, reward, terminated, truncated, info.
+    fn step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepTuple<'py>> {
+        let action = checked_action(action, self.env.action_count(), || "action".to_owned())?;
+        let info = self.env.step(action).map_err(py_err)?.info;
+        self.step_tuple(py, info)
+    }
+
+    /// One step of a continuous action (three set-points in [-1, 1]).
+    fn step_continuous<'py>(
         &mut self,
         py: Python<'py>,
-        action: i64,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f32,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
-        let action = checked_action(action, self.env.action_count(), || "action".to_owned())?;
-        let step = self.env.step(action).map_err(py_err)?;
-        let (reward, terminated, truncated, info) =
-            (step.reward, step.terminated, step.truncated, step.info);
-        let obs = PyArray1::from_slice(py, step.obs);
-        Ok((
-            obs,
-            reward,
-            terminated,
-            truncated,
-            info_dict(py, &info, &self.env)?,
-        ))
+        action: Vec<f32>,
+    ) -> PyResult<StepTuple<'py>> {
+        let info = self.env.step_continuous(&action).map_err(py_err)?.info;
+        self.step_tuple(py, info)
     }
 
     /// The current episode's step limit (it depends on the level's size).

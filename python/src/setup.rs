@@ -186,6 +186,10 @@ pub struct Setup {
     observation_size: usize,
     #[pyo3(get)]
     action_count: usize,
+    /// Whether actions are the quadrotor's continuous set-points (a point of [-1, 1]^3)
+    /// rather than an index below `action_count`.
+    #[pyo3(get)]
+    continuous: bool,
     /// Each observation entry's least and greatest value.
     #[pyo3(get)]
     observation_bounds: Vec<(f32, f32)>,
@@ -203,8 +207,9 @@ impl Setup {
         let setup = Setup {
             observation_size: env.observation_size(),
             action_count: env.action_count(),
-            observation_bounds: config.sensors().observation_bounds(),
-            observation_names: config.sensors().observation_names(),
+            continuous: config.rules().actions == quadseek_sim::Actions::Continuous,
+            observation_bounds: config.observation_bounds(),
+            observation_names: config.observation_names(),
             config_json: serde_json::to_string(config)
                 .map_err(|e| py_err(anyhow!("cannot write the config as JSON: {e}")))?,
         };

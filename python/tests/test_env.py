@@ -154,3 +154,48 @@ def test_rgb_array_frames_or_a_clear_error() -> None:
     frame = env.render()
     assert frame.shape == (160, 200, 3) and frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3, "the world is drawn"
+
+
+@pytest.mark.parametrize("actions", ["discrete", "continuous"])
+@pytest.mark.parametrize(
+    "conditions",
+    [{}, {"wind_mean_x": 0.5, "wind_turbulence": 0.3, "lidar_noise": 2.0, "observation_latency": 2}],
+)
+def test_the_quadrotor_passes_the_checker_with_either_kind_of_action(
+    actions: str, conditions: dict[str, float]
+) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        made = gymnasium.make("quadseek/Seek-v0", dynamics="quadrotor", actions=actions, **conditions)
+        env = made.unwrapped
+        check_env(env)
+    expected = (
+        gymnasium.spaces.Box(-1.0, 1.0, (3,), np.float32)
+        if actions == "continuous"
+        else gymnasium.spaces.Discrete(12)
+    )
+    assert env.action_space == expected
+    assert env.observation_names[-3:] == ["velocity fwd", "velocity lat", "yaw rate"]
+    assert env.config["motion"]["dynamics"] == "quadrotor"
+    assert env.config["rules"]["actions"] == actions
+
+
+def test_info_holds_the_motion_and_the_wind_at_the_drone() -> None:
+    env = quadseek.Env(dynamics="quadrotor", actions="continuous", wind_mean_x=1.0, seed=3)
+    env.reset(seed=3)
+    for _ in range(5):
+        _, _, terminated, truncated, info = env.step(np.array([1.0, 0.0, 0.0], np.float32))
+        if terminated or truncated:
+            break
+    motion = info["motion"]
+    assert set(motion) == {"vx", "vy", "yaw_rate", "ax", "ay", "wind_x", "wind_y"}
+    assert motion["wind_x"] == pytest.approx(1.0)
+    assert motion["ax"] ** 2 + motion["ay"] ** 2 > 0.1, motion
+    assert len(info["drone"]) == 4
+    kinematic = quadseek.Env()
+    kinematic.reset(seed=0)
+    assert kinematic.step(2)[4]["motion"]["vx"] == 0.0
+    with pytest.raises(quadseek.QuadseekError, match="quadrotor"):
+        quadseek.Env(actions="continuous")
+    with pytest.raises(quadseek.QuadseekError, match="VectorEnv steps discrete actions"):
+        quadseek.VectorEnv(2, dynamics="quadrotor", actions="continuous")

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::choice::{Choice, named_choice};
 
 /// Signs of the four basic motions; each is -1, 0 or +1.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Command {
     /// +1 forward, -1 backward.
     pub forward: i8,
@@ -75,6 +75,34 @@ const THESIS_12_NAMES: [&str; 12] = [
     "forward + rotate cw",
     "forward + rotate ccw",
 ];
+
+/// Whether the policy picks one of the action set's commands or gives set-points.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Actions {
+    /// An index into the action set.
+    #[default]
+    Discrete,
+    /// The quadrotor's set-points as a point of [−1, 1]³: forward and left acceleration ÷
+    /// `max_accel` (then clipped to its norm), yaw rate ÷ `max_yaw_rate`.
+    Continuous,
+}
+
+impl Choice for Actions {
+    const ALL: &'static [Self] = &[Actions::Discrete, Actions::Continuous];
+    const WHAT: &'static str = "actions";
+
+    fn name(self) -> &'static str {
+        match self {
+            Actions::Discrete => "discrete",
+            Actions::Continuous => "continuous",
+        }
+    }
+}
+named_choice!(Actions);
+
+/// The size of a continuous action.
+pub const CONTINUOUS_ACTION_DIMS: usize = 3;
 
 /// The action sets of sections 3.2.3 and 4.2.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

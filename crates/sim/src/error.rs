@@ -154,6 +154,13 @@ pub enum SimError {
     Placement(#[from] PlacementError),
     #[error("action {action} is out of range: the action set has {count} actions")]
     InvalidAction { action: u32, count: usize },
+    #[error(
+        "this environment takes {expected} actions (--actions {expected}); step it with {hint}"
+    )]
+    ActionKind {
+        expected: &'static str,
+        hint: &'static str,
+    },
     #[error("buffer `{name}` holds {actual} values, expected {expected}")]
     BufferSize {
         name: &'static str,

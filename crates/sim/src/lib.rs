@@ -21,10 +21,11 @@ pub mod world;
 
 use rand::SeedableRng;
 
-pub use action::{ActionSet, Command};
+pub use action::{ActionSet, Actions, CONTINUOUS_ACTION_DIMS, Command};
 pub use config::{
-    Choice, Dynamics, EnvPreset, GeneratorConfig, Kinematics, LevelSize, LidarMode, MotionConfig,
-    Reward, RulesConfig, SensorConfig, SimConfig, SimConfigDraft, Spawn, StateType,
+    Choice, ConditionsConfig, Dynamics, EnvPreset, GeneratorConfig, Kinematics, LevelSize,
+    LidarMode, MotionConfig, Quadrotor, Reward, RulesConfig, SensorConfig, SimConfig,
+    SimConfigDraft, Spawn, StateType,
 };
 pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult};
 pub use error::{ConfigError, FileError, LevelError, PlacementError, SimError};

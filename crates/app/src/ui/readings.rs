@@ -15,7 +15,7 @@ impl SandboxApp {
         let config = env.config();
         ui.label(RichText::new("Observation").strong());
         let obs = env.observation();
-        let names = config.sensors().observation_names();
+        let names = config.observation_names();
         egui::Grid::new("obs").num_columns(3).show(ui, |ui| {
             for (name, value) in names.iter().zip(obs) {
                 ui.monospace(name);
@@ -58,6 +58,29 @@ impl SandboxApp {
             env.drone().speed,
             env.drone().angle_deg
         ));
+        if config.quadrotor().is_some() {
+            let d = env.drone();
+            let wind = env.wind();
+            ui.label(format!(
+                "velocity ({:+.2}, {:+.2}) m/s · yaw rate {:+.2} rad/s",
+                d.velocity.x, d.velocity.y, d.yaw_rate
+            ));
+            ui.label(format!(
+                "accel ({:+.2}, {:+.2}) m/s² · wind ({:+.2}, {:+.2}) m/s",
+                d.accel.x, d.accel.y, wind.x, wind.y
+            ));
+            let queued: Vec<String> = env
+                .queued_setpoints()
+                .map(|u| format!("({:+.1}, {:+.1}, {:+.1})", u.forward, u.left, u.yaw_rate))
+                .collect();
+            if !queued.is_empty() {
+                ui.label(format!("on the way (fwd, left, yaw): {}", queued.join(" ")));
+            }
+        }
+        let latency = config.conditions().observation_latency;
+        if latency > 0 {
+            ui.label(format!("observations read {latency} control steps late"));
+        }
         if let Some(end) = self.sandbox.last_end {
             let (text, color) = outcome_text(end.outcome, ui.visuals());
             ui.label(

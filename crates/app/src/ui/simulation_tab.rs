@@ -15,7 +15,7 @@ use quadseek_sim::config::{
 };
 use quadseek_sim::error::describe;
 use quadseek_sim::level::Family;
-use quadseek_sim::{EnvPreset, LevelSource, SimConfigDraft, Spawn};
+use quadseek_sim::{Dynamics, EnvPreset, LevelSource, SimConfigDraft, Spawn};
 
 /// The row of parameter `p` of `draft`; true when it was changed. `auto_steps` is what an
 /// automatic step limit comes to on the level flown.
@@ -129,7 +129,17 @@ fn spawn_row(ui: &mut Ui, spawn: &mut Spawn, object_size: f32) -> bool {
 /// read do not).
 fn applies(key: &str, draft: &SimConfigDraft) -> bool {
     let family = draft.generator.structure.family;
+    let quadrotor = draft.motion.dynamics == Dynamics::Quadrotor;
+    if let Some(p) = param(key)
+        && p.section == Section::Dynamics
+    {
+        return quadrotor;
+    }
     match key {
+        "initial_speed" | "min_speed" | "max_speed" | "speed_step" | "turn_rate_deg" => !quadrotor,
+        "wind_mean_x" | "wind_mean_y" | "wind_turbulence" | "wind_correlation"
+        | "kick_probability" | "kick_force" | "actions" => quadrotor,
+        "lidar_noise_a" | "lidar_noise_b" | "lidar_noise_c" => draft.conditions.lidar_noise > 0.0,
         "easy_radius" => draft.generator.easy,
         "shaping_discount" => draft.rules.reward.uses_shaping_discount(),
         "walls" => matches!(family, Family::Walls | Family::Rooms | Family::Traps),
@@ -147,6 +157,13 @@ impl SandboxApp {
         let (mut world_changed, mut changed) = (false, false);
         let auto_steps = self.sandbox.env().max_steps();
         for section in Section::ALL {
+            let draft = &self.sandbox.draft;
+            if !PARAMS
+                .iter()
+                .any(|p| p.section == section && applies(p.key, draft))
+            {
+                continue;
+            }
             egui::CollapsingHeader::new(section.title())
                 .default_open(true)
                 .show(ui, |ui| {

@@ -73,6 +73,9 @@ pub struct GridResults {
     pub episodes_per_level: u32,
     pub mode: ActionMode,
     pub training: Option<Training>,
+    /// The conditions flown under (`eval --conditions`), where they were given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<String>,
     pub cells: Vec<CellResult>,
     pub mean_success_factor: f64,
     /// Wilson interval of all episodes pooled: every cell has the same number, so the
@@ -102,6 +105,9 @@ pub struct SuiteResults {
     pub episodes_per_level: u32,
     pub mode: ActionMode,
     pub training: Option<Training>,
+    /// The conditions flown under (`eval --conditions`), where they were given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<String>,
     pub levels: Vec<LevelResult>,
     pub mean_success_factor: f64,
 }
@@ -163,6 +169,7 @@ pub struct GridHeader {
     pub episodes_per_level: u32,
     pub mode: ActionMode,
     pub training: Option<Training>,
+    pub conditions: Option<String>,
 }
 
 impl GridResults {
@@ -180,6 +187,7 @@ impl GridResults {
             episodes_per_level: header.episodes_per_level,
             mode: header.mode,
             training: header.training,
+            conditions: header.conditions,
             cells,
             mean_success_factor: mean,
             mean_ci95: wilson_interval(successes, episodes),
@@ -228,6 +236,7 @@ impl SuiteResults {
         episodes_per_level: u32,
         mode: ActionMode,
         training: Option<Training>,
+        conditions: Option<String>,
         levels: &[LevelOutcome],
     ) -> SuiteResults {
         let levels: Vec<LevelResult> = levels.iter().map(level_result).collect();
@@ -238,6 +247,7 @@ impl SuiteResults {
             episodes_per_level,
             mode,
             training,
+            conditions,
             levels,
             mean_success_factor: mean,
         }
@@ -314,6 +324,13 @@ fn grid_table(out: &mut String, cells: &[CellResult], value: impl Fn(&CellResult
     }
 }
 
+/// The line that names the conditions flown under, where there were any.
+fn conditions_line(s: &mut String, conditions: Option<&str>) {
+    if let Some(name) = conditions {
+        let _ = writeln!(s, "Flown under the conditions `{name}`.\n");
+    }
+}
+
 /// `summary.md` of a grid evaluation: the Table 5.5 row, the grid and the per-cell detail.
 pub fn grid_summary(results: &GridResults) -> String {
     let mut s = String::new();
@@ -326,6 +343,7 @@ pub fn grid_summary(results: &GridResults) -> String {
         results.episodes_per_level,
         mode_name(results.mode)
     );
+    conditions_line(&mut s, results.conditions.as_deref());
     s.push_str("| Episodes trained | Env trained | mean(SF) | 95 % interval |\n| --- | --- | ---: | --- |\n");
     let (episodes, env) = episodes_label(results.training.as_ref());
     let _ = writeln!(
@@ -369,6 +387,7 @@ pub fn suite_summary(results: &SuiteResults) -> String {
         mode_name(results.mode),
         percent(results.mean_success_factor)
     );
+    conditions_line(&mut s, results.conditions.as_deref());
     s.push_str("| level | episodes | successes | SF | 95 % interval | mean steps | collisions | timeouts |\n| --- | ---: | ---: | ---: | --- | ---: | ---: | ---: |\n");
     for l in &results.levels {
         let _ = writeln!(

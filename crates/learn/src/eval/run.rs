@@ -13,6 +13,7 @@ use super::training::Training;
 use super::trajectory::Trajectory;
 use super::{evaluate_grid, evaluate_suite};
 use crate::agent::{Algorithm, Oracle, Policy, RunConfig, TrainConfig, load_policy};
+use quadseek_sim::config::Conditions;
 use quadseek_sim::level::Family;
 use quadseek_sim::{ConfigError, LevelSource, SimConfig};
 
@@ -71,6 +72,8 @@ pub struct RunEval<'a> {
     pub options: EvalOptions,
     /// The folder the results go to (created).
     pub out: &'a Path,
+    /// Conditions laid over the policy's own simulation config (`eval --conditions`).
+    pub conditions: Option<&'a Conditions>,
 }
 
 /// What [`evaluate_run`] flew and wrote.
@@ -124,6 +127,11 @@ fn fly_and_report<P: Policy>(
     make_policy: impl Fn(u64) -> P + Sync,
 ) -> Result<RunEvaluation> {
     let options = eval.options.edited(|o| o.gamma = run.train().gamma)?;
+    let sim = match eval.conditions {
+        Some(conditions) => conditions.over(run.sim())?,
+        None => run.sim().clone(),
+    };
+    let conditions = eval.conditions.map(|c| c.name().to_owned());
     let (results, trajectories) = match eval.levels {
         EvalLevels::Grid {
             cells,
@@ -131,7 +139,7 @@ fn fly_and_report<P: Policy>(
             levels_per_cell,
             family,
         } => {
-            let cells = evaluate_grid(run.sim(), cells, &options, &make_policy)?;
+            let cells = evaluate_grid(&sim, cells, &options, &make_policy)?;
             let header = GridHeader {
                 grid: match family {
                     Family::Squares => "thesis".to_owned(),
@@ -143,6 +151,7 @@ fn fly_and_report<P: Policy>(
                 episodes_per_level: options.episodes_per_level,
                 mode: options.mode,
                 training,
+                conditions,
             };
             let results = GridResults::new(header, &cells);
             let trajectories: Vec<Trajectory> =
@@ -151,12 +160,13 @@ fn fly_and_report<P: Policy>(
             (Results::Grid(results), trajectories)
         }
         EvalLevels::Suite(levels) => {
-            let levels = evaluate_suite(run.sim(), levels, &options, &make_policy)?;
+            let levels = evaluate_suite(&sim, levels, &options, &make_policy)?;
             let results = SuiteResults::new(
                 eval.name.clone(),
                 options.episodes_per_level,
                 options.mode,
                 training,
+                conditions,
                 &levels,
             );
             let trajectories: Vec<Trajectory> =

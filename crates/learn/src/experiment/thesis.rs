@@ -247,6 +247,7 @@ fn evaluate_on_grid(
         }
         .build()?,
         out: &experiment.out.join("eval").join(name),
+        conditions: None,
     };
     Ok(evaluate_run(&eval, training)?
         .results

@@ -92,6 +92,7 @@ impl From<FlatConfig> for SimConfigDraft {
                 state: f.state,
             },
             rules: RulesConfig {
+                actions: Default::default(),
                 action_set: f.action_set,
                 reward: f.reward,
                 shaping_discount: f.shaping_discount,
@@ -101,6 +102,7 @@ impl From<FlatConfig> for SimConfigDraft {
                 kinematics: f.kinematics,
                 ..MotionConfig::default()
             },
+            conditions: Default::default(),
         }
     }
 }

@@ -1,17 +1,21 @@
 //! Simulation parameters (section 3.2.3 of the thesis) and the 3×3 test-grid presets.
 //!
-//! A config is four parts, each a type with its own checks: the level generator
-//! ([`GeneratorConfig`]), the sensors ([`SensorConfig`]), the rules ([`RulesConfig`]) and
-//! the drone's motion ([`MotionConfig`]). [`SimConfigDraft`] holds them as plain data to
+//! A config is five parts, each a type with its own checks: the level generator
+//! ([`GeneratorConfig`]), the sensors ([`SensorConfig`]), the rules ([`RulesConfig`]), the
+//! drone's motion ([`MotionConfig`]) and the conditions it flies in ([`ConditionsConfig`]). [`SimConfigDraft`] holds them as plain data to
 //! edit; [`SimConfigDraft::build`] checks every parameter's bounds (from the one list,
 //! [`PARAMS`]) and what ties the parts together, and only then gives a [`SimConfig`], so
-//! that every `SimConfig` is a valid one. Both serialise to TOML/JSON as the four parts;
+//! that every `SimConfig` is a valid one. Both serialise to TOML/JSON as the five parts;
 //! files of the flat form written before the split still load ([`legacy`]).
 
 pub(crate) mod choice;
+mod conditions;
 mod generator;
 mod legacy;
+#[macro_use]
+mod macros;
 mod motion;
+mod named_conditions;
 mod overrides;
 mod param_list;
 mod params;
@@ -23,13 +27,16 @@ mod structure;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use crate::action::Actions;
 use crate::bounds::MAX_STEPS;
 use crate::error::ConfigError;
 pub use choice::Choice;
+pub use conditions::{AERIAL_GYM_LIDAR_NOISE, ConditionsConfig, MAX_LATENCY};
 pub use generator::{
     DEFAULT_OBJECT_SIZE, GeneratorConfig, LevelSize, Spawn, obstacle_count, obstacle_count_within,
 };
-pub use motion::{Dynamics, Kinematics, MotionConfig};
+pub use motion::{Dynamics, Kinematics, MotionConfig, Quadrotor};
+pub use named_conditions::Conditions;
 pub use overrides::{Base, Overrides};
 pub use param_list::{PARAMS, param};
 pub use params::{CountField, Kind, Lower, Param, Section, Value};
@@ -50,9 +57,10 @@ pub struct SimConfigDraft {
     pub sensors: SensorConfig,
     pub rules: RulesConfig,
     pub motion: MotionConfig,
+    pub conditions: ConditionsConfig,
 }
 
-/// The four parts as files hold them; a part left out keeps its defaults.
+/// The five parts as files hold them; a part left out keeps its defaults.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct Parts {
@@ -60,6 +68,7 @@ struct Parts {
     sensors: SensorConfig,
     rules: RulesConfig,
     motion: MotionConfig,
+    conditions: ConditionsConfig,
 }
 
 impl Default for Parts {
@@ -70,11 +79,12 @@ impl Default for Parts {
             sensors: d.sensors,
             rules: d.rules,
             motion: d.motion,
+            conditions: d.conditions,
         }
     }
 }
 
-const PART_NAMES: [&str; 4] = ["generator", "sensors", "rules", "motion"];
+const PART_NAMES: [&str; 5] = ["generator", "sensors", "rules", "motion", "conditions"];
 
 impl SimConfigDraft {
     /// Reads the four parts or, where the table names no part, the flat form of config files
@@ -97,6 +107,7 @@ impl SimConfigDraft {
                 sensors: p.sensors,
                 rules: p.rules,
                 motion: p.motion,
+                conditions: p.conditions,
             })
         } else {
             let flat: legacy::FlatConfig = serde_path_to_error::deserialize(value).map_err(|e| {
@@ -137,6 +148,15 @@ impl SimConfigDraft {
             ));
         }
         self.motion.validate(self.generator.object_size)?;
+        self.conditions
+            .validate(&self.motion, self.generator.object_size)?;
+        if self.rules.actions == Actions::Continuous && self.motion.dynamics != Dynamics::Quadrotor
+        {
+            return Err(ConfigError::new(
+                "actions",
+                "continuous actions are the quadrotor's set-points: give --dynamics quadrotor as well",
+            ));
+        }
         Ok(SimConfig { draft: self })
     }
 }
@@ -195,6 +215,15 @@ impl SimConfig {
         &self.draft.motion
     }
 
+    pub fn conditions(&self) -> &ConditionsConfig {
+        &self.draft.conditions
+    }
+
+    /// The quadrotor's parameters when it flies one, `None` for the kinematic point.
+    pub fn quadrotor(&self) -> Option<&Quadrotor> {
+        (self.draft.motion.dynamics == Dynamics::Quadrotor).then_some(&self.draft.motion.quadrotor)
+    }
+
     /// Side of the drone, the target and generated obstacles.
     pub fn object_size(&self) -> f32 {
         self.draft.generator.object_size
@@ -233,13 +262,44 @@ impl SimConfig {
 
     /// Floats in one observation.
     pub fn observation_size(&self) -> usize {
-        self.sensors().observation_size()
+        let rays = self.sensors().rays;
+        self.sensors()
+            .blocks(self.quadrotor().is_some())
+            .map(|b| b.len(rays))
+            .sum()
     }
 
-    /// What each observation float means ([`SensorConfig::observation_layout`]).
+    /// Names of the observation's entries, in the order the env writes them.
+    pub fn observation_names(&self) -> Vec<String> {
+        let entries = self.sensors().entries(self.quadrotor().is_some());
+        entries.into_iter().map(|(name, _)| name).collect()
+    }
+
+    /// The least and greatest value of each observation entry, in the order of
+    /// [`SimConfig::observation_names`].
+    pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
+        let entries = self.sensors().entries(self.quadrotor().is_some());
+        entries.into_iter().map(|(_, bounds)| bounds).collect()
+    }
+
+    /// What the speed reading is a fraction of, in pixels per step: the kinematic top
+    /// speed, or the quadrotor's top airspeed.
+    pub fn speed_scale(&self) -> f32 {
+        match self.quadrotor() {
+            Some(q) => q.px_per_step(q.terminal_airspeed()),
+            None => self.motion().kinematics.max_speed,
+        }
+    }
+
+    /// What each observation float means ([`SensorConfig::observation_layout`]); a
+    /// quadrotor's velocity readings are fractions of its top airspeed, its yaw rate of
+    /// `max_yaw_rate`.
     pub fn observation_layout(&self) -> ObservationLayout {
+        let motion = self
+            .quadrotor()
+            .map(|q| (q.terminal_airspeed(), q.max_yaw_rate));
         self.sensors()
-            .observation_layout(self.motion().kinematics.max_speed)
+            .observation_layout(self.speed_scale(), motion)
     }
 
     /// How far out of the drone's centre the lidar's readings start.
@@ -379,19 +439,19 @@ mod tests {
         for &state in StateType::ALL {
             let config = with(|d| d.sensors.state = state);
             assert_eq!(
-                config.sensors().observation_names().len(),
+                config.observation_names().len(),
                 config.observation_size(),
                 "{state:?}"
             );
             assert_eq!(
-                config.sensors().observation_bounds().len(),
+                config.observation_bounds().len(),
                 config.observation_size(),
                 "{state:?}"
             );
         }
         let bearing = with(|d| d.sensors.state = StateType::LidarBearing);
         assert_eq!(
-            bearing.sensors().observation_names()[9..],
+            bearing.observation_names()[9..],
             [
                 "speed",
                 "target fwd",

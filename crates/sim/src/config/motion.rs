@@ -1,5 +1,5 @@
-//! How the drone moves: today the thesis's kinematics; a dynamic model lands beside it as
-//! another [`Dynamics`].
+//! How the drone moves: the thesis's kinematics, or a quadrotor seen from above with
+//! inertia, lags and drag ([`Quadrotor`]; the equations are `env/quadrotor.rs`'s).
 
 use serde::{Deserialize, Serialize};
 
@@ -14,15 +14,19 @@ pub enum Dynamics {
     /// heading by a step, and the drone moves along its frame at that speed.
     #[default]
     Kinematic,
+    /// A quadrotor seen from above: actions are acceleration and yaw-rate set-points that the
+    /// airframe reaches through first-order lags, against drag, in SI units ([`Quadrotor`]).
+    Quadrotor,
 }
 
 impl Choice for Dynamics {
-    const ALL: &'static [Self] = &[Dynamics::Kinematic];
+    const ALL: &'static [Self] = &[Dynamics::Kinematic, Dynamics::Quadrotor];
     const WHAT: &'static str = "dynamics";
 
     fn name(self) -> &'static str {
         match self {
             Dynamics::Kinematic => "kinematic",
+            Dynamics::Quadrotor => "quadrotor",
         }
     }
 }
@@ -59,12 +63,128 @@ impl Default for Kinematics {
     }
 }
 
+/// The quadrotor's airframe and rates, in SI units (a level stays in pixels).
+///
+/// The defaults are a 0.32 m, 250 g indoor quadrotor (a DJI Mini or a 5-inch frame with
+/// props, between a Crazyflie's 0.09 m and a 0.45 m camera drone), so that the drone's 32 px
+/// are 0.32 m at 1 cm per pixel: env 2.2's 400×320 px world is a 4×3.2 m room and the 40 px
+/// lidar sees 0.24 m past the airframe. It tilts at most 11.5° (2 m/s²); its attitude
+/// settles in 0.15 s (safe-control-gym's Crazyflie and Aerial Gym's motor lags of 0.01–0.04
+/// s are faster, but those are the motors, not the tilt they produce). Drag holds it to 2 m/s
+/// in calm air, and lets it hold station in a wind up to 2 m/s
+/// ([`Quadrotor::terminal_airspeed`]). It turns at up to 2.6 rad/s (the kinematic 15° per
+/// step at 10 Hz). The policy acts at 10 Hz, as Aerial Gym's lidar navigation does, on 50 Hz
+/// physics (gym-pybullet-drones runs 30–60 Hz control on 240 Hz).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Quadrotor {
+    /// The level's scale: metres in one pixel.
+    pub metres_per_px: f32,
+    /// The largest horizontal acceleration set-point, m/s².
+    pub max_accel: f32,
+    /// Time constant of the acceleration's first-order lag, s.
+    pub accel_lag: f32,
+    /// The largest yaw-rate set-point, rad/s.
+    pub max_yaw_rate: f32,
+    /// Time constant of the yaw rate's first-order lag, s.
+    pub yaw_lag: f32,
+    /// Linear drag per unit mass, 1/s.
+    pub drag_linear: f32,
+    /// Quadratic drag per unit mass, 1/m.
+    pub drag_quadratic: f32,
+    /// Mass, kg (external force kicks are divided by it).
+    pub mass: f32,
+    /// Policy steps per second.
+    pub control_hz: u32,
+    /// Physics steps per second, a whole multiple of `control_hz`.
+    pub physics_hz: u32,
+    /// Control steps between choosing a command and the airframe receiving it.
+    pub action_latency: u32,
+}
+
+impl Default for Quadrotor {
+    fn default() -> Self {
+        Quadrotor {
+            metres_per_px: 0.01,
+            max_accel: 2.0,
+            accel_lag: 0.15,
+            max_yaw_rate: 2.6,
+            yaw_lag: 0.1,
+            drag_linear: 0.6,
+            drag_quadratic: 0.2,
+            mass: 0.25,
+            control_hz: 10,
+            physics_hz: 50,
+            action_latency: 0,
+        }
+    }
+}
+
+impl Quadrotor {
+    /// Physics steps in one control step.
+    pub fn substeps(&self) -> u32 {
+        self.physics_hz / self.control_hz
+    }
+
+    /// The airspeed at which drag balances `max_accel`: the top speed in calm air, and the
+    /// strongest steady wind the airframe can hold station in. Step 6 at rest in the air
+    /// gives `max_accel = drag_linear·v + drag_quadratic·v²`.
+    pub fn terminal_airspeed(&self) -> f32 {
+        let (a, c1, c2) = (self.max_accel, self.drag_linear, self.drag_quadratic);
+        if c2 > 0.0 {
+            (-c1 + (c1 * c1 + 4.0 * c2 * a).sqrt()) / (2.0 * c2)
+        } else {
+            a / c1
+        }
+    }
+
+    /// Pixels per control step at `metres_per_second` (the kinematic model's speed unit).
+    pub fn px_per_step(&self, metres_per_second: f32) -> f32 {
+        metres_per_second / self.metres_per_px / self.control_hz as f32
+    }
+
+    fn validate(&self, object_size: f32) -> Result<(), ConfigError> {
+        if self.drag_linear == 0.0 && self.drag_quadratic == 0.0 {
+            return Err(ConfigError::new(
+                "drag_linear",
+                "drag_linear and drag_quadratic cannot both be 0: nothing would bound the drone's speed",
+            ));
+        }
+        if self.physics_hz < self.control_hz || !self.physics_hz.is_multiple_of(self.control_hz) {
+            return Err(ConfigError::new(
+                "physics_hz",
+                format!(
+                    "{} must be a whole multiple of control_hz {} (each command is held for whole physics steps)",
+                    self.physics_hz, self.control_hz
+                ),
+            ));
+        }
+        // Contact is tested once per physics step: at top airspeed the drone must move less
+        // than its side in one, or it could pass through an obstacle.
+        let per_physics_step =
+            self.terminal_airspeed() / self.metres_per_px / self.physics_hz as f32;
+        if per_physics_step >= object_size / 2.0 {
+            return Err(ConfigError::new(
+                "physics_hz",
+                format!(
+                    "{} is too slow: at its top speed of {:.2} m/s the drone moves {per_physics_step:.1} px per physics step, more than half its side ({object_size} px); raise physics_hz or drag",
+                    self.physics_hz,
+                    self.terminal_airspeed()
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The drone's motion: the model and its parameters.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MotionConfig {
     pub dynamics: Dynamics,
     pub kinematics: Kinematics,
+    /// Read by `--dynamics quadrotor`; `metres_per_px` also scales the sensor noise.
+    pub quadrotor: Quadrotor,
 }
 
 impl MotionConfig {
@@ -95,6 +215,6 @@ impl MotionConfig {
                 ),
             ));
         }
-        Ok(())
+        self.quadrotor.validate(object_size)
     }
 }

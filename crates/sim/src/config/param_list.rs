@@ -2,48 +2,12 @@
 
 use super::choice::Choice;
 use super::params::{CountField, Kind, Lower, Param, Section};
-use super::{Dynamics, Family, LidarMode, MAX_WALLS, Reward, Spawn, StateType};
-use crate::action::ActionSet;
+use super::{Dynamics, Family, LidarMode, MAX_LATENCY, MAX_WALLS, Reward, Spawn, StateType};
+use crate::action::{ActionSet, Actions};
 use crate::bounds::{
     MAX_OBSTACLES, MAX_PLACEMENT_TRIES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE,
     MIN_OBJECT_SIZE,
 };
-
-macro_rules! float {
-    ($key:literal, $section:ident, $label:literal, $unit:literal, $min:expr, $max:expr, $help:literal, |$d:ident| $place:expr) => {
-        Param {
-            key: $key,
-            section: Section::$section,
-            label: $label,
-            help: $help,
-            kind: Kind::Float {
-                min: $min,
-                max: $max,
-                unit: $unit,
-                field: |$d| &mut $place,
-            },
-        }
-    };
-}
-
-macro_rules! choice {
-    ($key:literal, $section:ident, $label:literal, $ty:ty, $help:literal, |$d:ident| $place:expr) => {
-        Param {
-            key: $key,
-            section: Section::$section,
-            label: $label,
-            help: $help,
-            kind: Kind::Text {
-                names: || <$ty as Choice>::ALL.iter().map(|c| c.name()).collect(),
-                get: |$d| $place.name().to_owned(),
-                set: |$d, s| {
-                    $place = <$ty as Choice>::parse_name(s)?;
-                    Ok(())
-                },
-            },
-        }
-    };
-}
 
 /// Every parameter, in the order help and the app list them.
 pub const PARAMS: &[Param] = &[
@@ -240,6 +204,14 @@ pub const PARAMS: &[Param] = &[
         |d| d.sensors.target_range
     ),
     choice!(
+        "actions",
+        Rules,
+        "Action kind",
+        Actions,
+        "discrete (an index into the action set) or continuous (the quadrotor's acceleration and yaw-rate set-points in [-1, 1]^3; needs --dynamics quadrotor)",
+        |d| d.rules.actions
+    ),
+    choice!(
         "action_set",
         Rules,
         "Actions",
@@ -282,7 +254,7 @@ pub const PARAMS: &[Param] = &[
         Motion,
         "Dynamics",
         Dynamics,
-        "The motion model (kinematic: the thesis's)",
+        "The motion model: kinematic (the thesis's point, whose actions step its speed and heading) or quadrotor (acceleration and yaw-rate set-points through lags and drag, in SI units)",
         |d| d.motion.dynamics
     ),
     float!(
@@ -334,6 +306,262 @@ pub const PARAMS: &[Param] = &[
         180.0,
         "The heading change of one rotate action, in degrees per step",
         |d| d.motion.kinematics.turn_rate_deg
+    ),
+    float!(
+        "metres_per_px",
+        Dynamics,
+        "Scale",
+        " m/px",
+        Lower::Above(0.0),
+        10.0,
+        "The level's scale in metres per pixel (the quadrotor's equations and the sensor noise are in metres)",
+        |d| d.motion.quadrotor.metres_per_px
+    ),
+    float!(
+        "max_accel",
+        Dynamics,
+        "Max accel",
+        " m/s²",
+        Lower::Above(0.0),
+        100.0,
+        "The quadrotor's largest horizontal acceleration set-point, in m/s²",
+        |d| d.motion.quadrotor.max_accel
+    ),
+    float!(
+        "accel_lag",
+        Dynamics,
+        "Accel lag",
+        " s",
+        Lower::Above(0.0),
+        10.0,
+        "Time constant of the first-order lag from acceleration set-point to acceleration, in seconds",
+        |d| d.motion.quadrotor.accel_lag
+    ),
+    float!(
+        "max_yaw_rate",
+        Dynamics,
+        "Max yaw rate",
+        " rad/s",
+        Lower::Above(0.0),
+        50.0,
+        "The quadrotor's largest yaw-rate set-point, in rad/s",
+        |d| d.motion.quadrotor.max_yaw_rate
+    ),
+    float!(
+        "yaw_lag",
+        Dynamics,
+        "Yaw lag",
+        " s",
+        Lower::Above(0.0),
+        10.0,
+        "Time constant of the first-order lag from yaw-rate set-point to yaw rate, in seconds",
+        |d| d.motion.quadrotor.yaw_lag
+    ),
+    float!(
+        "drag_linear",
+        Dynamics,
+        "Linear drag",
+        " 1/s",
+        Lower::AtLeast(0.0),
+        100.0,
+        "Linear drag per unit mass on the airspeed, in 1/s",
+        |d| d.motion.quadrotor.drag_linear
+    ),
+    float!(
+        "drag_quadratic",
+        Dynamics,
+        "Quadratic drag",
+        " 1/m",
+        Lower::AtLeast(0.0),
+        100.0,
+        "Quadratic drag per unit mass on the airspeed, in 1/m",
+        |d| d.motion.quadrotor.drag_quadratic
+    ),
+    float!(
+        "mass",
+        Dynamics,
+        "Mass",
+        " kg",
+        Lower::Above(0.0),
+        1000.0,
+        "The quadrotor's mass in kg (force kicks accelerate it by force / mass)",
+        |d| d.motion.quadrotor.mass
+    ),
+    count!(
+        "control_hz",
+        Dynamics,
+        "Control rate",
+        1,
+        1000,
+        "Policy steps per second: each command is held for physics_hz / control_hz physics steps",
+        |d| d.motion.quadrotor.control_hz
+    ),
+    count!(
+        "physics_hz",
+        Dynamics,
+        "Physics rate",
+        1,
+        10_000,
+        "Physics steps per second, a whole multiple of control_hz; contact is tested at each",
+        |d| d.motion.quadrotor.physics_hz
+    ),
+    count!(
+        "action_latency",
+        Dynamics,
+        "Action latency",
+        0,
+        MAX_LATENCY as u64,
+        "Control steps before a command reaches the airframe (zero set-points before the first)",
+        |d| d.motion.quadrotor.action_latency
+    ),
+    float!(
+        "wind_mean_x",
+        Conditions,
+        "Wind x",
+        " m/s",
+        Lower::AtLeast(-100.0),
+        100.0,
+        "Mean wind along x (right), in m/s (needs --dynamics quadrotor)",
+        |d| d.conditions.wind_mean_x
+    ),
+    float!(
+        "wind_mean_y",
+        Conditions,
+        "Wind y",
+        " m/s",
+        Lower::AtLeast(-100.0),
+        100.0,
+        "Mean wind along y (down on screen), in m/s (needs --dynamics quadrotor)",
+        |d| d.conditions.wind_mean_y
+    ),
+    float!(
+        "wind_turbulence",
+        Conditions,
+        "Turbulence",
+        " m/s",
+        Lower::AtLeast(0.0),
+        100.0,
+        "σ of each axis of the Ornstein–Uhlenbeck gust around the mean wind, in m/s",
+        |d| d.conditions.wind_turbulence
+    ),
+    float!(
+        "wind_correlation",
+        Conditions,
+        "Gust time",
+        " s",
+        Lower::Above(0.0),
+        1000.0,
+        "Correlation time of the gusts, in seconds",
+        |d| d.conditions.wind_correlation
+    ),
+    float!(
+        "kick_probability",
+        Conditions,
+        "Kick chance",
+        "",
+        Lower::AtLeast(0.0),
+        1.0,
+        "Chance per physics step of an external force kick (Aerial Gym's disturbances)",
+        |d| d.conditions.kick_probability
+    ),
+    float!(
+        "kick_force",
+        Conditions,
+        "Kick force",
+        " N",
+        Lower::AtLeast(0.0),
+        1000.0,
+        "A kick's largest force in newtons: uniform in size up to it, uniform in direction",
+        |d| d.conditions.kick_force
+    ),
+    float!(
+        "lidar_noise",
+        Conditions,
+        "Lidar noise",
+        "×",
+        Lower::AtLeast(0.0),
+        100.0,
+        "Scale of the lidar's range noise σ(r) = a·r² + b·r + c (0: exact; 1: Aerial Gym's lidar)",
+        |d| d.conditions.lidar_noise
+    ),
+    float!(
+        "lidar_noise_a",
+        Conditions,
+        "Noise a",
+        " 1/m",
+        Lower::AtLeast(-10.0),
+        10.0,
+        "σ(r)'s r² coefficient (Aerial Gym: 3.8e-4)",
+        |d| d.conditions.lidar_noise_a
+    ),
+    float!(
+        "lidar_noise_b",
+        Conditions,
+        "Noise b",
+        "",
+        Lower::AtLeast(-10.0),
+        10.0,
+        "σ(r)'s r coefficient (Aerial Gym: -3.4e-3)",
+        |d| d.conditions.lidar_noise_b
+    ),
+    float!(
+        "lidar_noise_c",
+        Conditions,
+        "Noise c",
+        " m",
+        Lower::AtLeast(-10.0),
+        10.0,
+        "σ(r)'s constant, in metres (Aerial Gym: 1.55e-2)",
+        |d| d.conditions.lidar_noise_c
+    ),
+    float!(
+        "lidar_dropout",
+        Conditions,
+        "Dropouts",
+        "",
+        Lower::AtLeast(0.0),
+        1.0,
+        "Chance per lidar reading of a dropout: it reads its full range",
+        |d| d.conditions.lidar_dropout
+    ),
+    float!(
+        "lidar_spurious",
+        Conditions,
+        "Spurious returns",
+        "",
+        Lower::AtLeast(0.0),
+        1.0,
+        "Chance per lidar reading of a spurious return: a uniform reading short of the true one",
+        |d| d.conditions.lidar_spurious
+    ),
+    float!(
+        "position_noise",
+        Conditions,
+        "Position noise",
+        " m",
+        Lower::AtLeast(0.0),
+        100.0,
+        "σ of the noise on the drone's own position as the target sensor sees it, in metres",
+        |d| d.conditions.position_noise
+    ),
+    float!(
+        "heading_noise_deg",
+        Conditions,
+        "Heading noise",
+        "°",
+        Lower::AtLeast(0.0),
+        180.0,
+        "σ of the noise on the drone's own heading as the target sensor sees it, in degrees",
+        |d| d.conditions.heading_noise_deg
+    ),
+    count!(
+        "observation_latency",
+        Conditions,
+        "Obs. latency",
+        0,
+        MAX_LATENCY as u64,
+        "Control steps between sensing the world and the policy reading it",
+        |d| d.conditions.observation_latency
     ),
 ];
 

@@ -15,14 +15,19 @@ pub enum Section {
     Sensors,
     Rules,
     Motion,
+    /// The quadrotor's airframe and rates (part of the motion config).
+    Dynamics,
+    Conditions,
 }
 
 impl Section {
-    pub const ALL: [Section; 4] = [
+    pub const ALL: [Section; 6] = [
         Section::Generator,
         Section::Sensors,
         Section::Rules,
         Section::Motion,
+        Section::Dynamics,
+        Section::Conditions,
     ];
 
     pub fn title(self) -> &'static str {
@@ -31,6 +36,8 @@ impl Section {
             Section::Sensors => "Sensors",
             Section::Rules => "Rules",
             Section::Motion => "Motion",
+            Section::Dynamics => "Dynamics",
+            Section::Conditions => "Conditions",
         }
     }
 }

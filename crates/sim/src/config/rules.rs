@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::choice::{Choice, named_choice};
-use crate::action::ActionSet;
+use crate::action::{ActionSet, Actions};
 
 /// The reward functions (`crate::reward` implements each).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -64,6 +64,8 @@ impl Reward {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RulesConfig {
+    /// Discrete (the action set's) or continuous (the quadrotor's set-points).
+    pub actions: Actions,
     pub action_set: ActionSet,
     pub reward: Reward,
     /// γ of the geodesic rewards' potential-based shaping, which keeps the optimal
@@ -78,6 +80,7 @@ pub struct RulesConfig {
 impl Default for RulesConfig {
     fn default() -> Self {
         RulesConfig {
+            actions: Actions::Discrete,
             action_set: ActionSet::Thesis12,
             reward: Reward::Thesis,
             shaping_discount: 0.99,

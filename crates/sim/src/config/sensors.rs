@@ -121,6 +121,9 @@ pub enum ObservationBlock {
     Spread,
     /// x/width, y/height, cos and sin of the heading, speed, target x/width and y/height.
     Pose,
+    /// A dynamic drone's velocity in its own frame (forward, left) ÷ its top airspeed, and
+    /// its yaw rate ÷ `max_yaw_rate`.
+    Motion,
 }
 
 impl ObservationBlock {
@@ -130,6 +133,7 @@ impl ObservationBlock {
             ObservationBlock::Rays => rays,
             ObservationBlock::Speed | ObservationBlock::Spread => 1,
             ObservationBlock::Target | ObservationBlock::Bearing => 2,
+            ObservationBlock::Motion => 3,
             ObservationBlock::Pose => 7,
         }
     }
@@ -150,6 +154,11 @@ impl ObservationBlock {
             ObservationBlock::Target => named(&[("target fwd", SIGNED), ("target lat", SIGNED)]),
             ObservationBlock::Bearing => named(&[("bearing fwd", SIGNED), ("bearing lat", SIGNED)]),
             ObservationBlock::Spread => named(&[("spread", UNIT)]),
+            ObservationBlock::Motion => named(&[
+                ("velocity fwd", SIGNED),
+                ("velocity lat", SIGNED),
+                ("yaw rate", SIGNED),
+            ]),
             ObservationBlock::Pose => named(&[
                 ("x", UNIT),
                 ("y", UNIT),
@@ -214,31 +223,19 @@ impl Default for SensorConfig {
 }
 
 impl SensorConfig {
-    /// Floats in one observation (counted, not listed: nothing allocated).
-    pub fn observation_size(&self) -> usize {
-        self.state.blocks().iter().map(|b| b.len(self.rays)).sum()
+    /// The observation's blocks: the state's, then a dynamic drone's motion readings
+    /// (`motion`), last so that every other entry keeps its index.
+    pub(crate) fn blocks(&self, motion: bool) -> impl Iterator<Item = ObservationBlock> {
+        let extra = motion.then_some(ObservationBlock::Motion);
+        self.state.blocks().iter().copied().chain(extra)
     }
 
-    /// Names of the observation's entries, in the order the env writes them.
-    pub fn observation_names(&self) -> Vec<String> {
-        self.entries().into_iter().map(|(name, _)| name).collect()
-    }
-
-    /// The least and greatest value of each observation entry, in the order of
-    /// [`SensorConfig::observation_names`]: lidar readings, speed and spread are fractions
-    /// of their range; target readings and directions lie in [-1, 1] (the target sensor's
-    /// readings become a unit direction beyond its range).
-    pub fn observation_bounds(&self) -> Vec<(f32, f32)> {
-        self.entries()
-            .into_iter()
-            .map(|(_, bounds)| bounds)
-            .collect()
-    }
-
-    fn entries(&self) -> Vec<(String, (f32, f32))> {
-        self.state
-            .blocks()
-            .iter()
+    /// The names and bounds of the observation's entries, in the order the env writes them:
+    /// lidar readings, speed and spread are fractions of their range; target readings,
+    /// directions and motion readings lie in [-1, 1] (the target sensor's readings become
+    /// a unit direction beyond its range).
+    pub(crate) fn entries(&self, motion: bool) -> Vec<(String, (f32, f32))> {
+        self.blocks(motion)
             .flat_map(|b| b.entries(self.rays))
             .collect()
     }
@@ -254,10 +251,14 @@ impl SensorConfig {
     }
 
     /// What each observation float means, for a drone whose speed is normalised by
-    /// `max_speed`.
-    pub fn observation_layout(&self, max_speed: f32) -> ObservationLayout {
+    /// `max_speed` and, for a dynamic one, whose motion readings by `motion`.
+    pub fn observation_layout(
+        &self,
+        max_speed: f32,
+        motion: Option<(f32, f32)>,
+    ) -> ObservationLayout {
         if self.state == StateType::Position {
-            return ObservationLayout::Position { max_speed };
+            return ObservationLayout::Position { max_speed, motion };
         }
         ObservationLayout::Lidar {
             lidar_mode: self.lidar_mode,
@@ -267,6 +268,7 @@ impl SensorConfig {
             target_range: self.target_range,
             bearing: self.state == StateType::LidarBearing,
             spread: (self.state != StateType::Lidar).then_some((STUCK_WINDOW, SPREAD_SCALE)),
+            motion,
         }
     }
 }
@@ -287,14 +289,38 @@ pub enum ObservationLayout {
         bearing: bool,
         /// The spread reading's window and scale, where the state has one.
         spread: Option<(usize, f32)>,
+        /// The motion readings' scales (m/s, rad/s), for a dynamic drone.
+        motion: Option<(f32, f32)>,
     },
     Position {
         max_speed: f32,
+        motion: Option<(f32, f32)>,
     },
+}
+
+impl ObservationLayout {
+    fn motion(&self) -> Option<(f32, f32)> {
+        match *self {
+            ObservationLayout::Lidar { motion, .. }
+            | ObservationLayout::Position { motion, .. } => motion,
+        }
+    }
 }
 
 impl fmt::Display for ObservationLayout {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.fmt_sensed(f)?;
+        match self.motion() {
+            Some((speed, yaw_rate)) => write!(f, ":motion/{speed}/{yaw_rate}"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl ObservationLayout {
+    /// The layout without its motion readings: the name that kinematic runs have always
+    /// held.
+    fn fmt_sensed(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             ObservationLayout::Lidar {
                 lidar_mode,
@@ -304,6 +330,7 @@ impl fmt::Display for ObservationLayout {
                 target_range,
                 bearing,
                 spread,
+                motion: _,
             } => {
                 let kind = match lidar_mode {
                     LidarMode::Ray => "lidar",
@@ -321,7 +348,9 @@ impl fmt::Display for ObservationLayout {
                 }
                 Ok(())
             }
-            ObservationLayout::Position { max_speed } => write!(f, "position:speed/{max_speed}"),
+            ObservationLayout::Position { max_speed, .. } => {
+                write!(f, "position:speed/{max_speed}")
+            }
         }
     }
 }
@@ -332,13 +361,20 @@ impl FromStr for ObservationLayout {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let bad = || format!("observation layout: `{s}` is not one this quadseek writes");
         let number = |text: &str| text.parse::<f32>().map_err(|_| bad());
-        let mut parts = s.split(':');
+        let (sensed, motion) = match s.split_once(":motion/") {
+            Some((sensed, scales)) => {
+                let (speed, yaw_rate) = scales.split_once('/').ok_or_else(bad)?;
+                (sensed, Some((number(speed)?, number(yaw_rate)?)))
+            }
+            None => (s, None),
+        };
+        let mut parts = sensed.split(':');
         let head = parts.next().ok_or_else(bad)?;
         let speed = parts.next().and_then(|p| p.strip_prefix("speed/"));
         let max_speed = number(speed.ok_or_else(bad)?)?;
         if head == "position" {
             return match parts.next() {
-                None => Ok(ObservationLayout::Position { max_speed }),
+                None => Ok(ObservationLayout::Position { max_speed, motion }),
                 Some(_) => Err(bad()),
             };
         }
@@ -372,6 +408,7 @@ impl FromStr for ObservationLayout {
             target_range: number(target.ok_or_else(bad)?)?,
             bearing: layout.0,
             spread: layout.1,
+            motion,
         })
     }
 }

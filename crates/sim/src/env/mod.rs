@@ -5,15 +5,22 @@
 //! level generator reuses its storage, and the `*_into` variants copy the observation
 //! into a caller's slice (the rollout buffer, for [`super::VecEnv`]).
 
+mod drone;
+mod latency;
+mod observation;
+mod quadrotor;
+mod sensor_noise;
 mod snapshot;
 
 use glam::Vec2;
 use rand::RngExt;
 
+pub use drone::{Drone, contact};
+pub use quadrotor::{Setpoint, Wind};
 pub use snapshot::EnvSnapshot;
 
-use super::action::Command;
-use super::config::{EnvPreset, Kinematics, SPREAD_SCALE, SimConfig, StateType};
+use super::action::{Actions, CONTINUOUS_ACTION_DIMS, Command};
+use super::config::{EnvPreset, SimConfig};
 use super::error::SimError;
 use super::level::{
     DroneStart, Family, Level, LevelSource, TargetSpec, generate_into, generate_structured_into,
@@ -21,79 +28,13 @@ use super::level::{
 use super::lidar::Lidar;
 use super::reward::{self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms};
 use super::world::{Nearby, World};
-use super::{SimRng, rng_from_seed};
+use super::{SimRng, derive_seed, rng_from_seed};
+use latency::{Delay, RowDelay};
+use quadrotor::Rates;
 
-/// The drone's kinematic state.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Drone {
-    pub position: Vec2,
-    /// Degrees, 0 = +x, 90 = up on screen, kept in [0, 360).
-    pub angle_deg: f32,
-    /// Pixels per step.
-    pub speed: f32,
-    cos: f32,
-    sin: f32,
-}
-
-impl Drone {
-    fn new(start: DroneStart, speed: f32) -> Drone {
-        let angle_deg = start.angle_deg.rem_euclid(360.0);
-        let (sin, cos) = angle_deg.to_radians().sin_cos();
-        Drone {
-            position: Vec2::new(start.x, start.y),
-            angle_deg,
-            speed,
-            cos,
-            sin,
-        }
-    }
-
-    /// Unit vector the drone faces (y down).
-    pub fn forward(&self) -> Vec2 {
-        Vec2::new(self.cos, -self.sin)
-    }
-
-    /// Unit vector to the drone's left.
-    pub fn left(&self) -> Vec2 {
-        Vec2::new(-self.sin, -self.cos)
-    }
-
-    /// Kinematics of section 3.2.1: speed change, rotation, then motion in the drone frame.
-    pub fn apply(&mut self, c: Command, k: &Kinematics) {
-        if c.accelerate != 0 {
-            self.speed = (self.speed + f32::from(c.accelerate) * k.speed_step)
-                .clamp(k.min_speed, k.max_speed);
-        }
-        if c.rotate != 0 {
-            self.angle_deg =
-                (self.angle_deg + f32::from(c.rotate) * k.turn_rate_deg).rem_euclid(360.0);
-            (self.sin, self.cos) = self.angle_deg.to_radians().sin_cos();
-        }
-        if c.forward != 0 || c.lateral != 0 {
-            let motion = self.forward() * f32::from(c.forward) + self.left() * f32::from(c.lateral);
-            self.position += motion * self.speed;
-        }
-    }
-}
-
-/// How a drone of side `object_size` at `p` ends the episode, if it does: a collision
-/// (its box leaves the world or overlaps an obstacle of `nearby`, gathered around `p`)
-/// before reaching the target (its box overlaps the target's).
-pub fn contact(level: &Level, nearby: &Nearby, p: Vec2, object_size: f32) -> Outcome {
-    let half = object_size / 2.0;
-    let outside = p.x - half < 0.0
-        || p.y - half < 0.0
-        || p.x + half > level.width
-        || p.y + half > level.height;
-    let to_target = (level.target_position() - p).abs();
-    if outside || nearby.overlaps_square(p, half) {
-        Outcome::Collided
-    } else if to_target.x < object_size && to_target.y < object_size {
-        Outcome::ReachedTarget
-    } else {
-        Outcome::Running
-    }
-}
+/// The stream of [`derive_seed`] that an env's noise (wind, kicks, sensors) is drawn from,
+/// apart from its levels' stream: a condition switched on leaves the levels as they were.
+const NOISE_STREAM: u64 = 0x006e_6f69_7365;
 
 /// What a step reports besides observation, reward and the two flags.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -115,6 +56,17 @@ pub struct StepResult<'a> {
     pub truncated: bool,
     pub info: StepInfo,
 }
+
+/// What a control step asks of the drone, kept as given until the airframe receives it
+/// (after the action latency): a discrete action's command, or a continuous action.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+enum Order {
+    Command(Command),
+    Unit([f32; 3]),
+}
+
+/// What the quadrotor receives before its first command: zero set-points.
+const NO_ORDER: Order = Order::Unit([0.0; 3]);
 
 /// How the env gets its next level: drawn from its [`LevelSource`] at every reset, or the
 /// fixed one it holds in `level`.
@@ -144,6 +96,17 @@ pub struct Env {
     recent: PositionWindow,
     spread: Option<f32>,
     drone: Drone,
+    /// Wind, kicks and sensor noise draw from this stream ([`NOISE_STREAM`]).
+    noise_rng: SimRng,
+    /// The quadrotor's physics-step constants.
+    rates: Rates,
+    wind: Wind,
+    /// The commands on their way to the airframe (`action_latency`).
+    orders: Delay<Order>,
+    /// The observations on their way to the policy (`observation_latency`).
+    delayed: RowDelay,
+    /// The lidar's readings as sensed (with the conditions' noise), beside its exact ones.
+    sensed: Vec<f32>,
     max_steps: u32,
     steps: u32,
     episode_return: f32,
@@ -201,7 +164,15 @@ impl Env {
                 y: centre.y,
             },
         );
+        let action_latency = config.quadrotor().map_or(0, |q| q.action_latency);
+        let observation_latency = config.conditions().observation_latency;
         Env {
+            noise_rng: rng_from_seed(0),
+            rates: Rates::new(&config.motion().quadrotor, config.conditions()),
+            wind: Wind::default(),
+            orders: Delay::new(action_latency as usize, NO_ORDER),
+            delayed: RowDelay::new(observation_latency as usize, config.observation_size()),
+            sensed: vec![1.0; config.sensors().rays],
             commands: config.rules().action_set.commands(),
             draw: Draw::Generated,
             fresh: true,
@@ -257,6 +228,7 @@ impl Env {
     fn reset_inner(&mut self, seed: Option<u64>) -> Result<(), SimError> {
         if let Some(seed) = seed {
             self.rng = rng_from_seed(seed);
+            self.noise_rng = rng_from_seed(derive_seed(seed, NOISE_STREAM));
         }
         let generator = self.config.generator();
         let drawn = match self.draw {
@@ -281,14 +253,22 @@ impl Env {
             None if self.fresh => self.install(),
             None => {}
         }
-        let drone = Drone::new(
-            self.level.drone,
-            self.config.motion().kinematics.initial_speed,
-        );
+        let drone = Drone::new(self.level.drone, self.initial_speed());
         self.begin_episode(drone, 0, 0.0);
+        self.wind = Wind::settled(self.config.conditions(), &mut self.noise_rng);
+        self.orders.reset(NO_ORDER);
         self.recent.reset(self.drone.position);
         self.read_sensors();
         Ok(())
+    }
+
+    /// The speed an episode starts at: the kinematic initial speed; a quadrotor starts at
+    /// rest.
+    fn initial_speed(&self) -> f32 {
+        match self.config.quadrotor() {
+            Some(_) => 0.0,
+            None => self.config.motion().kinematics.initial_speed,
+        }
     }
 
     /// Flies `drone` on the installed level from step `steps`, having earned
@@ -304,12 +284,15 @@ impl Env {
         self.reward_fn.reset(&self.level);
     }
 
-    /// Reads the sensors and writes the observation of an episode's first step.
+    /// Reads the sensors and writes the observation of an episode's first step, which the
+    /// policy also reads in place of the ones before it while the observation latency
+    /// holds them back.
     fn read_sensors(&mut self) {
         self.spread = self.recent.spread();
         self.last_info = StepInfo::default();
         self.sense();
         self.write_observation();
+        self.delayed.fill(&self.obs);
     }
 
     /// Indexes a fixed level's obstacles; the level was validated when it was handed over.
@@ -334,13 +317,18 @@ impl Env {
     /// Applies `action` and returns the Gymnasium step tuple.
     pub fn step(&mut self, action: u32) -> Result<StepResult<'_>, SimError> {
         let info = self.step_inner(action)?;
-        Ok(StepResult {
+        Ok(self.step_result(info))
+    }
+
+    /// The Gymnasium step tuple of a step that reported `info`.
+    fn step_result(&self, info: StepInfo) -> StepResult<'_> {
+        StepResult {
             obs: &self.obs,
             reward: info.reward_terms.total(),
             terminated: info.outcome.terminated(),
             truncated: info.outcome.truncated(),
             info,
-        })
+        }
     }
 
     /// [`Env::step`] also copying the observation into `obs` (a rollout buffer's row).
@@ -353,7 +341,48 @@ impl Env {
         Ok(info)
     }
 
+    /// [`Env::step`] for continuous actions (`--actions continuous`): a point of [−1, 1]³
+    /// ([`Setpoint::from_unit`]; values outside are clipped).
+    pub fn step_continuous(&mut self, action: &[f32]) -> Result<StepResult<'_>, SimError> {
+        let info = self.step_continuous_inner(action)?;
+        Ok(self.step_result(info))
+    }
+
+    /// [`Env::step_continuous`] also copying the observation into `obs`.
+    pub fn step_continuous_into(
+        &mut self,
+        action: &[f32],
+        obs: &mut [f32],
+    ) -> Result<StepInfo, SimError> {
+        self.check_obs(obs)?;
+        let info = self.step_continuous_inner(action)?;
+        obs.copy_from_slice(&self.obs);
+        Ok(info)
+    }
+
+    fn step_continuous_inner(&mut self, action: &[f32]) -> Result<StepInfo, SimError> {
+        if self.config.rules().actions != Actions::Continuous {
+            return Err(SimError::ActionKind {
+                expected: "discrete",
+                hint: "step (an action index)",
+            });
+        }
+        let action: [f32; CONTINUOUS_ACTION_DIMS] =
+            action.try_into().map_err(|_| SimError::BufferSize {
+                name: "action",
+                expected: CONTINUOUS_ACTION_DIMS,
+                actual: action.len(),
+            })?;
+        Ok(self.step_order(Order::Unit(action)))
+    }
+
     fn step_inner(&mut self, action: u32) -> Result<StepInfo, SimError> {
+        if self.config.rules().actions == Actions::Continuous {
+            return Err(SimError::ActionKind {
+                expected: "continuous",
+                hint: "step_continuous (three set-points in [-1, 1])",
+            });
+        }
         let command = *self
             .commands
             .get(action as usize)
@@ -361,21 +390,26 @@ impl Env {
                 action,
                 count: self.commands.len(),
             })?;
+        Ok(self.step_order(Order::Command(command)))
+    }
+
+    /// One control step of `order`: the drone moves (the kinematic step, or the
+    /// quadrotor's physics steps), then the sensors read, the reward pays and the
+    /// observation is written.
+    fn step_order(&mut self, order: Order) -> StepInfo {
         let previous_position = self.drone.position;
-        self.drone.apply(command, &self.config.motion().kinematics);
+        let previous_distance = self.distance;
+        let contact = match order {
+            Order::Command(command) if self.config.quadrotor().is_none() => {
+                self.drone.apply(command, &self.config.motion().kinematics);
+                self.touch()
+            }
+            _ => self.fly(order),
+        };
         self.steps += 1;
         self.recent.push(self.drone.position);
         self.spread = self.recent.spread();
-
-        let previous_distance = self.distance;
-        self.world
-            .gather(self.drone.position, self.reach, &mut self.nearby);
-        let outcome = match contact(
-            &self.level,
-            &self.nearby,
-            self.drone.position,
-            self.config.object_size(),
-        ) {
+        let outcome = match contact {
             Outcome::Running if self.steps >= self.max_steps => Outcome::TimedOut,
             outcome => outcome,
         };
@@ -393,13 +427,52 @@ impl Env {
         });
         self.episode_return += terms.total();
         self.write_observation();
+        self.delayed.push(&mut self.obs);
         self.last_info = StepInfo {
             outcome,
             reward_terms: terms,
             episode_steps: self.steps,
             episode_return: self.episode_return,
         };
-        Ok(self.last_info)
+        self.last_info
+    }
+
+    /// Gathers the obstacles near the drone and tells whether it touches one, the world's
+    /// edge or the target.
+    fn touch(&mut self) -> Outcome {
+        self.world
+            .gather(self.drone.position, self.reach, &mut self.nearby);
+        contact(
+            &self.level,
+            &self.nearby,
+            self.drone.position,
+            self.config.object_size(),
+        )
+    }
+
+    /// The quadrotor's control step: the order that the action latency releases now, held
+    /// for `physics_hz / control_hz` physics steps with contact tested after each; the
+    /// first contact ends it.
+    fn fly(&mut self, order: Order) -> Outcome {
+        let q = self.config.motion().quadrotor;
+        let conditions = *self.config.conditions();
+        let rates = self.rates;
+        let setpoint = match self.orders.push(order) {
+            Order::Command(command) => Setpoint::from_command(command, &self.drone, &q),
+            Order::Unit(action) => Setpoint::from_unit(action, &q),
+        };
+        let mut outcome = Outcome::Running;
+        for _ in 0..q.substeps() {
+            let wind = self.wind.step(&conditions, &rates, &mut self.noise_rng);
+            let kick = quadrotor::kick(&conditions, &mut self.noise_rng);
+            quadrotor::physics_step(&mut self.drone, setpoint, wind, kick, &q, &rates);
+            outcome = self.touch();
+            if outcome != Outcome::Running {
+                break;
+            }
+        }
+        self.drone.speed = q.px_per_step(self.drone.velocity.length());
+        outcome
     }
 
     /// Gathers nearby obstacles at the current position and scans the lidar.
@@ -410,6 +483,7 @@ impl Env {
         self.distance = self.level.target_position().distance(self.drone.position);
     }
 
+    /// Scans the lidar, and makes of its exact readings the sensed ones.
     fn scan(&mut self) {
         let world = Vec2::new(self.level.width, self.level.height);
         self.lidar.scan(
@@ -419,6 +493,19 @@ impl Env {
             world,
             &self.nearby,
         );
+        let conditions = self.config.conditions();
+        if conditions.has_lidar_noise() {
+            let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
+            sensor_noise::perturb_readings(
+                self.lidar.readings(),
+                &mut self.sensed,
+                conditions,
+                range_m,
+                &mut self.noise_rng,
+            );
+        } else {
+            self.sensed.copy_from_slice(self.lidar.readings());
+        }
     }
 
     fn check_obs(&self, obs: &[f32]) -> Result<(), SimError> {
@@ -431,56 +518,6 @@ impl Env {
                 expected: self.obs.len(),
                 actual: obs.len(),
             })
-        }
-    }
-
-    fn write_observation(&mut self) {
-        let obs = &mut self.obs;
-        let d = &self.drone;
-        let speed = d.speed / self.config.motion().kinematics.max_speed;
-        match self.config.sensors().state {
-            StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => {
-                let rays = self.config.sensors().rays;
-                obs[..rays].copy_from_slice(self.lidar.readings());
-                let delta = self.level.target_position() - d.position;
-                let range = self.config.sensors().target_range;
-                let mut forward = (delta.x * d.cos - delta.y * d.sin) / range;
-                let mut lateral = (-delta.x * d.sin - delta.y * d.cos) / range;
-                let norm = (forward * forward + lateral * lateral).sqrt();
-                let (bearing_forward, bearing_lateral) = if norm > 0.0 {
-                    (forward / norm, lateral / norm)
-                } else {
-                    (0.0, 0.0)
-                };
-                // Beyond the sensor's range only the direction is known.
-                if norm > 1.0 {
-                    (forward, lateral) = (bearing_forward, bearing_lateral);
-                }
-                obs[rays] = speed;
-                obs[rays + 1] = forward;
-                obs[rays + 2] = lateral;
-                let mut next = rays + 3;
-                if self.config.sensors().state == StateType::LidarBearing {
-                    obs[next] = bearing_forward;
-                    obs[next + 1] = bearing_lateral;
-                    next += 2;
-                }
-                if self.config.sensors().state != StateType::Lidar {
-                    obs[next] = self.spread.map_or(1.0, |s| (s / SPREAD_SCALE).min(1.0));
-                }
-            }
-            StateType::Position => {
-                let (w, h) = (self.level.width, self.level.height);
-                obs.copy_from_slice(&[
-                    d.position.x / w,
-                    d.position.y / h,
-                    d.cos,
-                    d.sin,
-                    speed,
-                    self.level.target.x / w,
-                    self.level.target.y / h,
-                ]);
-            }
         }
     }
 
@@ -510,8 +547,31 @@ impl Env {
         self.obs.len()
     }
 
+    /// Discrete actions: the action set's size. Continuous ones have
+    /// [`CONTINUOUS_ACTION_DIMS`] dimensions instead.
     pub fn action_count(&self) -> usize {
         self.commands.len()
+    }
+
+    /// The wind at the drone now, m/s (zero in calm air and for the kinematic point).
+    pub fn wind(&self) -> Vec2 {
+        self.wind.now(self.config.conditions())
+    }
+
+    /// The lidar's readings as the drone senses them: [`Lidar::readings`] with the
+    /// conditions' noise, dropouts and spurious returns.
+    pub fn sensed_readings(&self) -> &[f32] {
+        &self.sensed
+    }
+
+    /// The commands on their way to the airframe (the action latency), oldest first, as
+    /// set-points at the drone's current velocity.
+    pub fn queued_setpoints(&self) -> impl Iterator<Item = Setpoint> + '_ {
+        let q = self.config.motion().quadrotor;
+        self.orders.queued().map(move |order| match *order {
+            Order::Command(command) => Setpoint::from_command(command, &self.drone, &q),
+            Order::Unit(action) => Setpoint::from_unit(action, &q),
+        })
     }
 
     pub fn max_steps(&self) -> u32 {
@@ -527,8 +587,8 @@ impl Env {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Choice;
     use crate::config::STUCK_WINDOW;
+    use crate::config::{Choice, StateType};
     use crate::level::Obstacle;
 
     fn open_level() -> Level {
@@ -577,7 +637,7 @@ mod tests {
             let config = SimConfig::default()
                 .edited(|d| d.sensors.state = state)
                 .unwrap();
-            let bounds = config.sensors().observation_bounds();
+            let bounds = config.observation_bounds();
             assert_eq!(bounds.len(), config.observation_size());
             let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
             let mut action = 7u32;

@@ -3,9 +3,10 @@
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-use super::{Draw, Drone, Env};
+use super::latency::{Delay, RowDelay};
+use super::{Draw, Drone, Env, Order, Wind};
 use crate::SimRng;
-use crate::config::SimConfig;
+use crate::config::{ConditionsConfig, SimConfig};
 use crate::error::{ConfigError, SimError};
 use crate::level::{DroneStart, Level};
 
@@ -43,6 +44,31 @@ pub struct EnvSnapshot {
     /// envs do, rather than drawing from the config.
     #[serde(default)]
     fixed: bool,
+    /// The quadrotor's motion and the conditions' state: only where the config flies a
+    /// quadrotor or any condition, so that the kinematic model's snapshots stay as they
+    /// were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    dynamic: Option<DynamicState>,
+}
+
+/// What evolves in a quadrotor or under conditions besides the kinematic state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct DynamicState {
+    velocity: Vec2,
+    yaw_rate: f32,
+    accel: Vec2,
+    noise_rng: SimRng,
+    wind: Wind,
+    orders: Delay<Order>,
+    delayed: RowDelay,
+    /// The observation and the sensed readings, as drawn (restoring draws nothing again).
+    observation: Vec<f32>,
+    sensed: Vec<f32>,
+}
+
+/// Whether an env of `config` keeps state beyond the kinematic model's.
+fn is_dynamic(config: &SimConfig) -> bool {
+    config.quadrotor().is_some() || *config.conditions() != ConditionsConfig::default()
 }
 
 impl Env {
@@ -61,6 +87,17 @@ impl Env {
             reward_state: self.reward_fn.state(),
             recent: self.recent.state(),
             fixed: matches!(self.draw, Draw::Fixed),
+            dynamic: is_dynamic(&self.config).then(|| DynamicState {
+                velocity: self.drone.velocity,
+                yaw_rate: self.drone.yaw_rate,
+                accel: self.drone.accel,
+                noise_rng: self.noise_rng.clone(),
+                wind: self.wind,
+                orders: self.orders.clone(),
+                delayed: self.delayed.clone(),
+                observation: self.obs.clone(),
+                sensed: self.sensed.clone(),
+            }),
         }
     }
 
@@ -75,6 +112,25 @@ impl Env {
             )
             .into());
         }
+        let dynamic = match &snapshot.dynamic {
+            Some(state)
+                if is_dynamic(&self.config)
+                    && self.orders.fits(&state.orders)
+                    && self.delayed.fits(&state.delayed)
+                    && state.observation.len() == self.obs.len()
+                    && state.sensed.len() == self.sensed.len() =>
+            {
+                Some(state)
+            }
+            None if !is_dynamic(&self.config) => None,
+            _ => {
+                return Err(ConfigError::new(
+                    "snapshot",
+                    "its quadrotor and conditions state does not fit this environment's config",
+                )
+                .into());
+            }
+        };
         snapshot.level.validate(self.config.object_size())?;
         self.level = snapshot.level.clone();
         self.install();
@@ -97,6 +153,19 @@ impl Env {
             self.recent.reset(self.drone.position);
         }
         self.read_sensors();
+        if let Some(state) = dynamic {
+            // After the sensors' first read, which drew from the noise stream: what was
+            // drawn before the snapshot stands, and the stream goes on from there.
+            self.drone.velocity = state.velocity;
+            self.drone.yaw_rate = state.yaw_rate;
+            self.drone.accel = state.accel;
+            self.noise_rng = state.noise_rng.clone();
+            self.wind = state.wind;
+            self.orders = state.orders.clone();
+            self.delayed = state.delayed.clone();
+            self.obs.copy_from_slice(&state.observation);
+            self.sensed.copy_from_slice(&state.sensed);
+        }
         Ok(())
     }
 }

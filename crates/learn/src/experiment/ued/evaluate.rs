@@ -138,6 +138,7 @@ fn evaluate_protagonist(
                 }
                 .build()?,
                 out: &out("suite_sampled"),
+                conditions: None,
             };
             evaluated(&sampled, |_| None, reuse)?.into_suite()
         }
@@ -189,6 +190,7 @@ fn grid_and_suite(
             levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
             options: options(experiment).build()?,
             out: &out("eval"),
+            conditions: None,
         },
         training,
         reuse,
@@ -202,6 +204,7 @@ fn grid_and_suite(
             levels: EvalLevels::Suite(suite),
             options: options(experiment).build()?,
             out: &out("suite"),
+            conditions: None,
         },
         training,
         reuse,

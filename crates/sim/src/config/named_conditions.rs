@@ -1,0 +1,224 @@
+//! Conditions to fly a config under, by name (`calm`, `breeze`, `gale`, `gusty`, `noisy`,
+//! `latent`) or from a file: a set of parameter values laid over a config, so that an
+//! evaluation flies the same levels and policy in other weather.
+//!
+//! The named ones are sized for the default airframe, which holds station in a wind up to
+//! its top airspeed of 2 m/s ([`super::Quadrotor::terminal_airspeed`]): a gale is three
+//! quarters of that, so the drone can still make way against it.
+
+use std::fmt;
+use std::path::Path;
+
+use super::params::Value;
+use super::{SimConfig, param};
+use crate::error::ConfigError;
+
+/// A named set of parameter values (the keys of `PARAMS`), laid over a config by
+/// [`Conditions::over`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Conditions {
+    name: String,
+    settings: Vec<(&'static str, Value)>,
+}
+
+/// The named conditions and what each sets.
+const NAMED: &[(&str, &[(&str, f64)])] = &[
+    ("calm", &[]),
+    ("breeze", &[("wind_mean_x", 0.5), ("wind_turbulence", 0.2)]),
+    ("gale", &[("wind_mean_x", 1.5), ("wind_turbulence", 0.3)]),
+    (
+        "gusty",
+        &[
+            ("wind_mean_x", 0.5),
+            ("wind_turbulence", 0.8),
+            ("wind_correlation", 1.0),
+            ("kick_probability", 0.02),
+            ("kick_force", 0.5),
+        ],
+    ),
+    (
+        "noisy",
+        &[
+            ("lidar_noise", 3.0),
+            ("lidar_dropout", 0.05),
+            ("lidar_spurious", 0.02),
+            ("position_noise", 0.05),
+            ("heading_noise_deg", 3.0),
+        ],
+    ),
+    (
+        "latent",
+        &[("action_latency", 1.0), ("observation_latency", 2.0)],
+    ),
+];
+
+impl Conditions {
+    /// The names [`Conditions::named`] knows.
+    pub fn names() -> impl Iterator<Item = &'static str> {
+        NAMED.iter().map(|(name, _)| *name)
+    }
+
+    /// The named conditions `name`, or an error listing the names.
+    pub fn named(name: &str) -> Result<Conditions, ConfigError> {
+        let (name, settings) = NAMED.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            ConfigError::new(
+                "conditions",
+                format!(
+                    "`{name}` is not a named condition: expected one of {} or a file",
+                    Conditions::names().collect::<Vec<_>>().join(", ")
+                ),
+            )
+        })?;
+        let settings = settings
+            .iter()
+            .map(|&(key, value)| {
+                let value = if key.ends_with("latency") {
+                    Value::Int(value as i64)
+                } else {
+                    Value::Float(value)
+                };
+                (
+                    param_key(key).expect("named conditions set parameters"),
+                    value,
+                )
+            })
+            .collect();
+        Ok(Conditions {
+            name: (*name).to_owned(),
+            settings,
+        })
+    }
+
+    /// A name of [`Conditions::names`], or a JSON or TOML file of parameter values
+    /// (`{"wind_mean_x": 1.0, "lidar_noise": 2}`), named for its file's stem.
+    pub fn parse(name_or_file: &str) -> Result<Conditions, ConfigError> {
+        let path = Path::new(name_or_file);
+        if Conditions::names().any(|n| n == name_or_file) || !path.exists() {
+            return Conditions::named(name_or_file);
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ConfigError::new("conditions", format!("cannot read {}: {e}", path.display()))
+        })?;
+        let bad = |e: String| ConfigError::new("conditions", format!("{}: {e}", path.display()));
+        let table: serde_json::Map<String, serde_json::Value> =
+            if path.extension().is_some_and(|e| e == "toml") {
+                toml::from_str(&text).map_err(|e| bad(e.to_string()))?
+            } else {
+                serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?
+            };
+        let mut settings = Vec::with_capacity(table.len());
+        for (key, value) in table {
+            let key = param_key(&key).ok_or_else(|| {
+                bad(format!(
+                    "`{key}` is not a simulation parameter (`quadseek train --help` lists them)"
+                ))
+            })?;
+            let value = match value {
+                serde_json::Value::Bool(b) => Value::Bool(b),
+                serde_json::Value::Number(n) if n.is_i64() => Value::Int(n.as_i64().unwrap_or(0)),
+                serde_json::Value::Number(n) => Value::Float(n.as_f64().unwrap_or(f64::NAN)),
+                serde_json::Value::String(s) => Value::Text(s),
+                serde_json::Value::Null => Value::None,
+                other => return Err(bad(format!("`{key}` = {other} is not a value"))),
+            };
+            settings.push((key, value));
+        }
+        let name = path.file_stem().map_or_else(
+            || name_or_file.to_owned(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        Ok(Conditions { name, settings })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// `config` under these conditions, checked again: the error names the parameter (a
+    /// wind for a kinematic drone, for one, asks for `--dynamics quadrotor`).
+    pub fn over(&self, config: &SimConfig) -> Result<SimConfig, ConfigError> {
+        let mut draft = config.draft();
+        for (key, value) in &self.settings {
+            param(key)
+                .expect("settings hold parameter keys")
+                .set(&mut draft, value)?;
+        }
+        draft.build().map_err(|e| {
+            ConfigError::new(
+                e.field,
+                format!("under the conditions `{}`: {}", self.name, e.message),
+            )
+        })
+    }
+}
+
+impl fmt::Display for Conditions {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.name)
+    }
+}
+
+/// The parameter key `key` as the list spells it (a `&'static str`).
+fn param_key(key: &str) -> Option<&'static str> {
+    param(key).map(|p| p.key)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Dynamics;
+
+    #[test]
+    fn every_named_condition_holds_over_the_quadrotor_and_winds_refuse_the_point() {
+        let quadrotor = SimConfig::default()
+            .edited(|d| d.motion.dynamics = Dynamics::Quadrotor)
+            .unwrap();
+        for name in Conditions::names() {
+            let c = Conditions::named(name).unwrap();
+            let flown = c.over(&quadrotor).unwrap();
+            assert_eq!(flown.generator(), quadrotor.generator(), "{name}");
+            assert_eq!(name == "calm", flown == quadrotor, "{name}");
+        }
+        let gale = Conditions::named("gale").unwrap().over(&quadrotor).unwrap();
+        assert_eq!(gale.conditions().wind_mean_x, 1.5);
+        assert!(gale.conditions().wind_mean_x < gale.motion().quadrotor.terminal_airspeed());
+        let latent = Conditions::parse("latent")
+            .unwrap()
+            .over(&quadrotor)
+            .unwrap();
+        assert_eq!(latent.motion().quadrotor.action_latency, 1);
+        assert_eq!(latent.conditions().observation_latency, 2);
+        let error = Conditions::named("gale")
+            .unwrap()
+            .over(&SimConfig::default())
+            .unwrap_err();
+        assert!(error.message.contains("quadrotor"), "{error}");
+        let error = Conditions::parse("hurricane").unwrap_err().to_string();
+        assert!(error.contains("calm, breeze"), "{error}");
+    }
+
+    #[test]
+    fn a_conditions_file_sets_its_parameters_and_names_a_wrong_one() {
+        let dir = std::env::temp_dir().join(format!("qs-conditions-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("windy.json");
+        std::fs::write(&file, r#"{"wind_mean_y": -1.0, "observation_latency": 3}"#).unwrap();
+        let windy = Conditions::parse(file.to_str().unwrap()).unwrap();
+        assert_eq!(windy.name(), "windy");
+        let quadrotor = SimConfig::default()
+            .edited(|d| d.motion.dynamics = Dynamics::Quadrotor)
+            .unwrap();
+        let flown = windy.over(&quadrotor).unwrap();
+        assert_eq!(flown.conditions().wind_mean_y, -1.0);
+        assert_eq!(flown.conditions().observation_latency, 3);
+        std::fs::write(&file, r#"{"wind": 1.0}"#).unwrap();
+        let error = Conditions::parse(file.to_str().unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("`wind` is not a simulation parameter"),
+            "{error}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
