@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use quadseek_learn::agent::checkpoint::{CONFIG_FILE, POLICY_FILE, load_policy};
 use quadseek_learn::agent::{ActionMode, Policy, Trainer};
 use quadseek_learn::eval::Trajectory;
+use quadseek_sim::config::Conditions;
 use quadseek_sim::level::{Feasibility, check};
-use quadseek_sim::{Env, Level, LevelSource, SimConfig};
+use quadseek_sim::{Actions, Dynamics, Env, Level, LevelSource, SimConfig};
 
 /// Steps flown on every level or config that loads: enough to reach collision and
 /// success handling.
@@ -51,6 +52,31 @@ pub fn sim_config(bytes: &[u8]) {
     }
 }
 
+/// A conditions file (`eval --conditions FILE`), as JSON and as TOML, laid over the
+/// quadrotor in both kinds of action, then flown.
+pub fn conditions(bytes: &[u8]) {
+    let dir = scratch_dir();
+    for name in ["conditions.json", "conditions.toml"] {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let Ok(conditions) = Conditions::parse(path.to_str().unwrap()) else {
+            continue;
+        };
+        for actions in [Actions::Discrete, Actions::Continuous] {
+            let quadrotor = SimConfig::default().edited(|d| {
+                d.motion.dynamics = Dynamics::Quadrotor;
+                d.rules.actions = actions;
+            });
+            let Ok(config) = quadrotor.and_then(|q| conditions.over(&q)) else {
+                continue;
+            };
+            if let Ok(mut env) = Env::new(config, LevelSource::Generated, 0) {
+                fly(&mut env);
+            }
+        }
+    }
+}
+
 /// A run folder's files, as eval, the app and `--resume` load them: `config.json`, then
 /// `policy.safetensors` (a policy acts once) or `checkpoint.safetensors` (the trainer
 /// resumes). The input is the config, a 0xFF byte, then the tensor file.
@@ -68,7 +94,11 @@ pub fn run_files(bytes: &[u8]) {
     write("checkpoint.safetensors", tensors);
     if let Ok((run, mut policy)) = load_policy(&dir, None, 0) {
         let observation = vec![0.0; run.observation_size()];
-        policy.act(&observation, ActionMode::Greedy, &mut [0]);
+        policy.act(
+            &observation,
+            ActionMode::Greedy,
+            &mut [quadseek_sim::Action::Index(0)],
+        );
     }
     let _ = Trainer::resume(&dir);
 }
@@ -83,10 +113,27 @@ pub fn trajectory(bytes: &[u8]) {
     }
 }
 
+/// Set-points a continuous env is flown with: inside, on and outside [−1, 1], and not
+/// numbers at all (the env clips them, and takes NaN as 0).
+const SET_POINTS: [[f32; 3]; 5] = [
+    [1.0, 0.0, 0.0],
+    [0.3, -0.8, 1.0],
+    [7.0, -7.0, 0.5],
+    [f32::NAN, f32::INFINITY, f32::NEG_INFINITY],
+    [-1.0, 1.0, -1.0],
+];
+
 fn fly(env: &mut Env) {
     let actions = env.config().rules().action_set.len() as u32;
+    let continuous = env.config().rules().actions == Actions::Continuous;
     for step in 0..STEPS {
-        if env.step(step as u32 % actions).is_err() {
+        let stepped = if continuous {
+            env.step_continuous(&SET_POINTS[step % SET_POINTS.len()])
+                .map(|_| ())
+        } else {
+            env.step(step as u32 % actions).map(|_| ())
+        };
+        if stepped.is_err() {
             return;
         }
     }

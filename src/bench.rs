@@ -16,7 +16,9 @@ use quadseek_learn::agent::{
 use quadseek_sim::level::generate;
 use quadseek_sim::lidar::{Lidar, reference_scan};
 use quadseek_sim::world::Nearby;
-use quadseek_sim::{LevelSource, SimConfig, VecBuffers, VecEnv, derive_seed};
+use quadseek_sim::{
+    Actions, CONTINUOUS_ACTION_DIMS, LevelSource, SimConfig, VecBuffers, VecEnv, derive_seed,
+};
 
 use super::sim_args::SimArgs;
 
@@ -194,19 +196,35 @@ fn bench_sim(args: &SimBench) -> Result<()> {
     Ok(())
 }
 
+/// Steps `env` with uniformly random actions (indices, or set-points in [−1, 1]³).
 fn run_worker(mut env: VecEnv, steps: u64, stream: u64) -> Result<Worker> {
     let mut buffers = VecBuffers::for_env(&env);
-    let actions_count = env.envs()[0].action_count() as u32;
+    let config = env.envs()[0].config();
+    let (kind, actions_count) = (
+        config.rules().actions,
+        config.rules().action_set.len() as u32,
+    );
     let mut rng = Pcg32::seed_from_u64(stream);
     let mut actions = vec![0u32; env.num_envs()];
+    let mut set_points = vec![0.0f32; env.num_envs() * CONTINUOUS_ACTION_DIMS];
     let n = env.num_envs() as u64;
     let iterations = steps.div_ceil(n);
     let mut episodes = 0;
     for _ in 0..iterations {
-        for a in &mut actions {
-            *a = rng.random_range(0..actions_count);
+        match kind {
+            Actions::Discrete => {
+                for a in &mut actions {
+                    *a = rng.random_range(0..actions_count);
+                }
+                env.step(&actions, buffers.step_buffers())?;
+            }
+            Actions::Continuous => {
+                for v in &mut set_points {
+                    *v = rng.random_range(-1.0..=1.0);
+                }
+                env.step_continuous(&set_points, buffers.step_buffers())?;
+            }
         }
-        env.step(&actions, buffers.step_buffers())?;
         episodes += buffers.infos.iter().filter(|i| i.outcome.done()).count() as u64;
     }
     Ok(Worker {
@@ -427,7 +445,7 @@ fn bench_frame(args: &FrameBench) -> Result<()> {
     let mut world_ms = Vec::with_capacity(args.frames);
     let mut scene_ms = Vec::with_capacity(args.frames);
     for _ in 0..args.frames {
-        app.sandbox.step(2)?; // thesis action 2: forward
+        app.sandbox.step(quadseek_sim::Action::Index(2))?; // thesis action 2: forward
         let start = Instant::now();
         let scene = Scene::of_env(
             app.sandbox.env(),

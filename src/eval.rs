@@ -22,6 +22,7 @@ use quadseek_sim::level::Family;
 use quadseek_telemetry::Telemetry;
 
 use super::rerun_args::RerunArgs;
+use super::sim_args::{FlightParams, ParamFlags};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum GridName {
@@ -82,6 +83,11 @@ pub struct EvalArgs {
     /// (`{"wind_mean_x": 1.0}`); the report names them.
     #[arg(long, value_name = "NAME|FILE")]
     pub conditions: Option<String>,
+    /// Simulation parameters laid over the policy's own config (the oracle's is the
+    /// default), before `--conditions`: `--dynamics quadrotor --actions continuous` flies
+    /// the oracle as a quadrotor. A trained policy must still fit them.
+    #[command(flatten)]
+    pub params: ParamFlags<FlightParams>,
     #[command(flatten)]
     pub rerun: RerunArgs,
 }
@@ -155,6 +161,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         levels,
         options,
         out: &out,
+        params: Some(args.params.overrides()),
         conditions: conditions.as_ref(),
     };
     let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;

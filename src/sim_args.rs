@@ -1,5 +1,6 @@
 //! The simulation flags every sim command takes: a grid preset plus overrides.
 
+use std::marker::PhantomData;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -94,17 +95,52 @@ impl SimArgs {
     }
 }
 
-/// A flag for every simulation parameter, made from the simulation's one list of them
-/// (`quadseek_sim::config::PARAMS`): `--lidar-range` for `lidar_range`, with its help.
-#[derive(Debug, Clone, Default)]
-pub struct ParamFlags {
-    overrides: Overrides,
+/// Which simulation parameters a command takes as flags.
+pub trait ParamSelection {
+    fn covers(p: &Param) -> bool;
 }
 
-impl ParamFlags {
+/// Every parameter: the commands that make levels as well as fly them.
+#[derive(Debug, Clone, Default)]
+pub struct AllParams;
+
+impl ParamSelection for AllParams {
+    fn covers(_: &Param) -> bool {
+        true
+    }
+}
+
+/// Everything but level generation: `eval`'s, whose levels come from the grid or files.
+#[derive(Debug, Clone, Default)]
+pub struct FlightParams;
+
+impl ParamSelection for FlightParams {
+    fn covers(p: &Param) -> bool {
+        p.section != Section::Generator
+    }
+}
+
+/// A flag for every simulation parameter of `S`, made from the simulation's one list of
+/// them (`quadseek_sim::config::PARAMS`): `--lidar-range` for `lidar_range`, with its help.
+#[derive(Debug, Clone, Default)]
+pub struct ParamFlags<S = AllParams> {
+    overrides: Overrides,
+    selection: PhantomData<S>,
+}
+
+impl<S: ParamSelection> ParamFlags<S> {
     /// Whether the parameter `key` was given.
     pub fn has(&self, key: &str) -> bool {
         self.overrides.has(key)
+    }
+
+    /// The values given.
+    pub fn overrides(&self) -> &Overrides {
+        &self.overrides
+    }
+
+    fn selected() -> impl Iterator<Item = &'static Param> {
+        PARAMS.iter().filter(|p| S::covers(p))
     }
 
     fn arg(p: &Param) -> Arg {
@@ -134,7 +170,7 @@ impl ParamFlags {
     }
 }
 
-impl FromArgMatches for ParamFlags {
+impl<S: ParamSelection + Default> FromArgMatches for ParamFlags<S> {
     fn from_arg_matches(matches: &ArgMatches) -> Result<Self, clap::Error> {
         let mut flags = ParamFlags::default();
         flags.update_from_arg_matches(matches)?;
@@ -142,7 +178,7 @@ impl FromArgMatches for ParamFlags {
     }
 
     fn update_from_arg_matches(&mut self, matches: &ArgMatches) -> Result<(), clap::Error> {
-        for p in PARAMS {
+        for p in Self::selected() {
             let value = match p.kind {
                 Kind::Switch { .. } => matches.get_flag(p.key).then_some(Value::Bool(true)),
                 _ => matches
@@ -159,13 +195,13 @@ impl FromArgMatches for ParamFlags {
     }
 }
 
-impl Args for ParamFlags {
+impl<S: ParamSelection + Default> Args for ParamFlags<S> {
     fn augment_args(cmd: clap::Command) -> clap::Command {
-        cmd.args(PARAMS.iter().map(ParamFlags::arg))
+        cmd.args(Self::selected().map(Self::arg))
     }
 
     fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
-        ParamFlags::augment_args(cmd)
+        Self::augment_args(cmd)
     }
 }
 

@@ -15,7 +15,7 @@ use quadseek_learn::agent::{
 use quadseek_learn::error::LearnError;
 use quadseek_learn::eval::evaluate_env;
 use quadseek_sim::level::{DroneStart, TargetSpec};
-use quadseek_sim::{Env, Level, LevelDraft, LevelSource, Reward, SimConfig};
+use quadseek_sim::{Action, Env, Level, LevelDraft, LevelSource, Reward, SimConfig};
 
 /// An empty 250×200 world: the target up and to the right of a drone facing +x.
 fn tiny_level() -> Level {
@@ -258,9 +258,9 @@ fn divergence_stops_the_run_and_keeps_the_last_good_checkpoint() {
     assert!(err.to_string().contains("non-finite loss at update"));
     // The checkpoint on disk still loads and acts.
     let (_, mut policy) = load_policy(&dir, Some(run.sim()), 0).unwrap();
-    let mut actions = [0u32];
+    let mut actions = [Action::Index(0)];
     policy.act(&[0.5; 12], ActionMode::Greedy, &mut actions);
-    assert!(actions[0] < 12);
+    assert!(matches!(actions[0], Action::Index(a) if a < 12));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -284,14 +284,14 @@ fn a_recurrent_policy_carries_its_memory_and_its_layout_is_checked() {
         policy.begin_episode(0, &env);
         assert_eq!(policy.memory_norm(), Some(0.0));
     }
-    let (mut a, mut b) = ([0], [0]);
+    let (mut a, mut b) = ([Action::Index(0)], [Action::Index(0)]);
     let mut probabilities = [[0.0; 12]; 2];
     for _ in 0..20 {
         live.probabilities(env.observation(), &mut probabilities[0]);
         live.act(env.observation(), ActionMode::Greedy, &mut a);
         loaded.act(env.observation(), ActionMode::Greedy, &mut b);
         assert_eq!(a, b);
-        if env.step(a[0]).unwrap().info.outcome.done() {
+        if env.step_action(a[0]).unwrap().info.outcome.done() {
             break;
         }
     }

@@ -5,7 +5,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{png_size, quadseek, read_json, scratch, stderr, stdout};
+use common::{eval_grid_once, png_size, quadseek, read_json, scratch, stderr, stdout};
 use quadseek_sim::Level;
 use quadseek_sim::level::feasible;
 
@@ -1103,6 +1103,61 @@ fn ued_cli_runs_and_resumes() {
 }
 
 #[test]
+fn ppo_trains_continuous_set_points_and_eval_flies_them() {
+    let dir = scratch("continuous");
+    let run = dir.join("run");
+    let run = run.to_str().unwrap();
+    let train = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "train",
+            "--env",
+            "1.1",
+            "--dynamics",
+            "quadrotor",
+            "--actions",
+            "continuous",
+            "--env-steps",
+            "3000",
+            "--eval-episodes",
+            "0",
+            "--out",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        quadseek(&args)
+    };
+    let o = train(run, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config = read_json(&dir.join("run").join("config.json"));
+    assert_eq!(config["action_count"], 3, "three set-points");
+    let o = quadseek(&["train", "--resume", run, "--env-steps", "6000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let grid = dir.join("grid");
+    let extra = ["--save-trajectories", "1", "--conditions", "gusty"];
+    let o = eval_grid_once(run, &grid, &extra);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let trajectory = read_json(&grid.join("trajectories").join("0000.json"));
+    let steps = trajectory["steps"].as_array().unwrap();
+    let set_points = steps[1]["action"]
+        .as_array()
+        .expect("set-points as an array");
+    assert_eq!(set_points.len(), 3);
+    // A discrete policy does not fly a continuous env, and DQN refuses set-points.
+    let extra = ["--dynamics", "quadrotor", "--actions", "continuous"];
+    let o = eval_grid_once("assets/policies/ppo_grid", &dir.join("mismatch"), &extra);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("was trained on observations"),
+        "{}",
+        stderr(&o)
+    );
+    let o = train(dir.join("dqn").to_str().unwrap(), &["--algo", "dqn"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("train.algorithm"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--algo ppo"), "{}", stderr(&o));
+}
+
+#[test]
 fn eval_flies_a_quadrotor_policy_under_named_conditions() {
     let dir = scratch("eval-conditions");
     let run = dir.join("run");
@@ -1125,19 +1180,7 @@ fn eval_flies_a_quadrotor_policy_under_named_conditions() {
     assert_eq!(config["sim"]["motion"]["dynamics"], "quadrotor");
     assert_eq!(config["observation_size"], 16, "13 + velocity and yaw rate");
     let grid = dir.join("gale");
-    let o = quadseek(&[
-        "eval",
-        "--policy",
-        run,
-        "--grid",
-        "thesis",
-        "--levels-per-cell",
-        "1",
-        "--conditions",
-        "gale",
-        "--out",
-        grid.to_str().unwrap(),
-    ]);
+    let o = eval_grid_once(run, &grid, &["--conditions", "gale"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(read_json(&grid.join("results.json"))["conditions"], "gale");
     let summary = std::fs::read_to_string(grid.join("summary.md")).unwrap();

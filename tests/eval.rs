@@ -13,7 +13,7 @@ use quadseek_learn::eval::{
     EvalOptions, EvalOptionsDraft, THESIS_GRID_SEED, evaluate_grid, evaluate_suite, thesis_grid,
 };
 use quadseek_sim::level::{DroneStart, TargetSpec};
-use quadseek_sim::{ActionSet, Level, LevelDraft, SimConfig, SimRng, rng_from_seed};
+use quadseek_sim::{Action, ActionSet, Level, LevelDraft, SimConfig, SimRng, rng_from_seed};
 use rand::RngExt;
 
 fn action(name: &str) -> u32 {
@@ -36,8 +36,8 @@ impl Policy for Constant {
         out.fill(0.0);
         out[self.0 as usize] = 1.0;
     }
-    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [u32]) {
-        actions.fill(self.0);
+    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [Action]) {
+        actions.fill(Action::Index(self.0));
     }
 }
 
@@ -54,9 +54,9 @@ impl Policy for Random {
     fn probabilities(&mut self, _obs: &[f32], out: &mut [f32]) {
         out.fill(1.0 / 12.0);
     }
-    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [u32]) {
+    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [Action]) {
         for a in actions {
-            *a = self.0.random_range(0..12);
+            *a = Action::Index(self.0.random_range(0..12));
         }
     }
 }

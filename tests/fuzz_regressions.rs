@@ -41,6 +41,11 @@ fn run_files_inputs() {
 }
 
 #[test]
+fn conditions_inputs() {
+    replay("conditions", harness::conditions);
+}
+
+#[test]
 fn trajectory_inputs() {
     replay("trajectory", harness::trajectory);
 }

@@ -24,6 +24,14 @@ def observation_space(setup: _native.Setup) -> spaces.Box:
     return spaces.Box(low=low, high=high, dtype=np.float32)
 
 
+def action_space(setup: _native.Setup) -> spaces.Space[Any]:
+    """One env's actions: an index of the action set, or the quadrotor's three set-points
+    in ``[-1, 1]`` (``actions="continuous"``)."""
+    if setup.continuous:
+        return spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+    return spaces.Discrete(setup.action_count)
+
+
 class SetupAttributes:
     """The attributes of ``Env`` and ``VectorEnv`` that their setup fixes."""
 

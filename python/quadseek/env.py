@@ -10,7 +10,13 @@ import numpy as np
 from gymnasium import spaces
 
 from quadseek import _native
-from quadseek._setup import SetupAttributes, config_json, observation_space, params_doc
+from quadseek._setup import (
+    SetupAttributes,
+    action_space,
+    config_json,
+    observation_space,
+    params_doc,
+)
 
 
 class Env(SetupAttributes, gymnasium.Env):
@@ -64,11 +70,7 @@ class Env(SetupAttributes, gymnasium.Env):
         self._setup = self._env.setup
         self.observation_space = observation_space(self._setup)
         self._continuous = self._setup.continuous
-        self.action_space: spaces.Space[Any] = (
-            spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-            if self._continuous
-            else spaces.Discrete(self._setup.action_count)
-        )
+        self.action_space: spaces.Space[Any] = action_space(self._setup)
         self.render_mode = render_mode
         self.render_size = render_size
 

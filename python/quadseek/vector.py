@@ -23,7 +23,13 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from quadseek import _native
-from quadseek._setup import SetupAttributes, config_json, observation_space, params_doc
+from quadseek._setup import (
+    SetupAttributes,
+    action_space,
+    config_json,
+    observation_space,
+    params_doc,
+)
 
 
 class VectorEnv(SetupAttributes, gymnasium.vector.VectorEnv):
@@ -45,14 +51,10 @@ class VectorEnv(SetupAttributes, gymnasium.vector.VectorEnv):
     ) -> None:
         self._env = _native.VecEnv(num_envs, env, config_json(config), params, level, seed)
         self._setup = self._env.setup
-        if self._setup.continuous:
-            raise _native.QuadseekError(
-                "actions='continuous': VectorEnv steps discrete actions only so far; vectorise "
-                "quadseek.Env with gymnasium.vector.SyncVectorEnv for continuous set-points"
-            )
+        self._continuous = self._setup.continuous
         self.num_envs = num_envs
         self.single_observation_space = observation_space(self._setup)
-        self.single_action_space = spaces.Discrete(self._setup.action_count)
+        self.single_action_space = action_space(self._setup)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         size = self._setup.observation_size
@@ -106,10 +108,16 @@ class VectorEnv(SetupAttributes, gymnasium.vector.VectorEnv):
     def step(
         self, actions: Any
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        if not (isinstance(actions, np.ndarray) and actions.dtype == np.int64 and actions.ndim == 1
-                and actions.flags.c_contiguous):
-            actions = np.ascontiguousarray(actions, dtype=np.int64).reshape(-1)
-        ended = self._env.step(actions)
+        if self._continuous:
+            if not (isinstance(actions, np.ndarray) and actions.dtype == np.float32
+                    and actions.ndim == 2 and actions.flags.c_contiguous):
+                actions = np.ascontiguousarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+            ended = self._env.step_continuous(actions)
+        else:
+            if not (isinstance(actions, np.ndarray) and actions.dtype == np.int64
+                    and actions.ndim == 1 and actions.flags.c_contiguous):
+                actions = np.ascontiguousarray(actions, dtype=np.int64).reshape(-1)
+            ended = self._env.step(actions)
         infos: dict[str, Any] = {}
         if ended:
             # A loop over the few rows that ended: twice as fast as fancy indexing.

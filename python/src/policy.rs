@@ -4,9 +4,10 @@
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-use numpy::{PyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy as _, RunConfig, load_policy};
+use quadseek_sim::{Action, Actions, CONTINUOUS_ACTION_DIMS};
 
 use crate::{py_err, to_py};
 
@@ -20,7 +21,7 @@ pub struct Policy {
 
 struct Acting {
     policy: NetworkPolicy,
-    actions: Vec<u32>,
+    actions: Vec<Action>,
 }
 
 #[pymethods]
@@ -40,14 +41,16 @@ impl Policy {
         })
     }
 
-    /// One action per row of `obs` (`rows × observation_size`): the most probable with
-    /// `greedy`, else sampled. A recurrent policy advances each row's memory.
+    /// One action per row of `obs` (`rows × observation_size`): the most probable (the
+    /// mean set-points) with `greedy`, else sampled. Discrete actions come as an `int64`
+    /// array of `rows`, continuous ones as `rows × 3` `float32` set-points. A recurrent
+    /// policy advances each row's memory.
     fn act<'py>(
         &self,
         py: Python<'py>,
         obs: PyReadonlyArray2<'py, f32>,
         greedy: bool,
-    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let mut acting = self.lock()?;
         let Acting { policy, actions } = &mut *acting;
         let [rows, width] = [obs.shape()[0], obs.shape()[1]];
@@ -61,17 +64,34 @@ impl Policy {
         let obs = obs
             .as_slice()
             .map_err(|_| py_err(anyhow::anyhow!("obs must be a contiguous array")))?;
-        actions.resize(rows, 0);
+        let kind = self.run.sim().rules().actions;
+        actions.resize(rows, Action::zero(kind));
         let mode = if greedy {
             ActionMode::Greedy
         } else {
             ActionMode::Sample
         };
         policy.act(obs, mode, actions);
-        Ok(PyArray1::from_iter(
-            py,
-            actions.iter().map(|&a| i64::from(a)),
-        ))
+        let flat = match kind {
+            Actions::Discrete => PyArray1::from_iter(
+                py,
+                actions.iter().filter_map(|a| match a {
+                    Action::Index(index) => Some(i64::from(*index)),
+                    Action::SetPoints(_) => None,
+                }),
+            )
+            .into_any(),
+            Actions::Continuous => PyArray1::from_iter(
+                py,
+                actions.iter().flat_map(|a| match a {
+                    Action::SetPoints(set_points) => set_points.to_vec(),
+                    Action::Index(_) => Vec::new(),
+                }),
+            )
+            .reshape([rows, CONTINUOUS_ACTION_DIMS])?
+            .into_any(),
+        };
+        Ok(flat)
     }
 
     /// The start of an episode in each of `rows`: a recurrent policy forgets their memory.

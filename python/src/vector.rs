@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use numpy::{Element, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods, npyffi};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadseek_sim::{StepBuffers, StepInfo};
+use quadseek_sim::{CONTINUOUS_ACTION_DIMS, StepBuffers, StepInfo};
 
 use crate::env::{checked_action, outcome_code};
 use crate::py_err;
@@ -213,81 +213,115 @@ impl VecEnv {
     /// into the bound arrays and returns how many episodes ended.
     fn step(&mut self, py: Python<'_>, actions: Bound<'_, PyArray1<i64>>) -> PyResult<usize> {
         let n = self.actions.len();
-        let Some(out) = &self.outputs else {
-            return Err(py_err(anyhow::anyhow!(
-                "bind the output arrays before stepping"
-            )));
-        };
-        if actions.len() != n {
-            return Err(py_err(anyhow::anyhow!(
-                "actions has {} entries for {n} environments",
-                actions.len()
-            )));
-        }
-        let (obs, rewards, terminated, truncated, final_obs) = (
-            out.obs.bind(py),
-            out.rewards.bind(py),
-            out.terminated.bind(py),
-            out.truncated.bind(py),
-            out.final_obs.bind(py),
-        );
-        let (outcomes, episode_steps, episode_returns, ended) = (
-            out.outcomes.bind(py),
-            out.episode_steps.bind(py),
-            out.episode_returns.bind(py),
-            out.ended.bind(py),
-        );
-        // Layout and overlap were checked by `bind` and cannot change while the arrays are
-        // held; only the writeable flag can, and the actions are new each step.
-        let mut lent = out.spans;
+        let mut lent = self.writeable_outputs(py)?;
         lent.check(&actions, "actions", n, false)?;
-        for (writeable, name) in [
-            (is_writeable(obs), "obs"),
-            (is_writeable(rewards), "rewards"),
-            (is_writeable(terminated), "terminated"),
-            (is_writeable(truncated), "truncated"),
-            (is_writeable(final_obs), "final_obs"),
-            (is_writeable(outcomes), "outcomes"),
-            (is_writeable(episode_steps), "episode_steps"),
-            (is_writeable(episode_returns), "episode_returns"),
-            (is_writeable(ended), "ended"),
-        ] {
-            if !writeable {
-                return Err(py_err(anyhow::anyhow!("{name} must be writeable")));
-            }
-        }
-        // SAFETY: the outputs passed `bind`'s checks, which hold while they are held, and
-        // `actions` passed `lent.check` against them (contiguous, of its length, sharing
-        // none of their memory), so each slice is the only one over its memory.
+        // SAFETY: `actions` passed `lent.check` against the outputs (contiguous, of its
+        // length, sharing none of their memory), so this slice is the only one over it.
         let given = unsafe { elements(&actions) };
         let count = self.envs.envs()[0].action_count();
         for (i, (&a, slot)) in given.iter().zip(&mut self.actions).enumerate() {
             *slot = checked_action(a, count, || format!("actions[{i}]"))?;
         }
-        // SAFETY: as above.
+        let actions = std::mem::take(&mut self.actions);
+        let ended = self.step_into_outputs(py, |envs, buffers| envs.step(&actions, buffers));
+        self.actions = actions;
+        ended
+    }
+
+    /// [`VecEnv::step`] for continuous actions: row `i` of `actions` (`num_envs × 3`
+    /// `float32`) is environment `i`'s set-points, clipped to [−1, 1] by the env.
+    fn step_continuous(
+        &mut self,
+        py: Python<'_>,
+        actions: Bound<'_, PyArray2<f32>>,
+    ) -> PyResult<usize> {
+        let n = self.actions.len() * CONTINUOUS_ACTION_DIMS;
+        let mut lent = self.writeable_outputs(py)?;
+        lent.check(&actions, "actions", n, false)?;
+        // SAFETY: as in `step`; nothing writes the actions during the step.
+        let given: &[f32] = unsafe { elements(&actions) };
+        self.step_into_outputs(py, |envs, buffers| envs.step_continuous(given, buffers))
+    }
+}
+
+impl VecEnv {
+    /// The bound outputs' memory, once each is known to be writeable still: layout and
+    /// overlap were checked by `bind` and cannot change while the arrays are held; only
+    /// the writeable flag can.
+    fn writeable_outputs(&self, py: Python<'_>) -> PyResult<Lent> {
+        let Some(out) = &self.outputs else {
+            return Err(py_err(anyhow::anyhow!(
+                "bind the output arrays before stepping"
+            )));
+        };
+        for (writeable, name) in [
+            (is_writeable(out.obs.bind(py)), "obs"),
+            (is_writeable(out.rewards.bind(py)), "rewards"),
+            (is_writeable(out.terminated.bind(py)), "terminated"),
+            (is_writeable(out.truncated.bind(py)), "truncated"),
+            (is_writeable(out.final_obs.bind(py)), "final_obs"),
+            (is_writeable(out.outcomes.bind(py)), "outcomes"),
+            (is_writeable(out.episode_steps.bind(py)), "episode_steps"),
+            (
+                is_writeable(out.episode_returns.bind(py)),
+                "episode_returns",
+            ),
+            (is_writeable(out.ended.bind(py)), "ended"),
+        ] {
+            if !writeable {
+                return Err(py_err(anyhow::anyhow!("{name} must be writeable")));
+            }
+        }
+        Ok(out.spans)
+    }
+
+    /// Runs `step` on the envs with the GIL released, writing into the bound outputs
+    /// (checked by [`VecEnv::writeable_outputs`]), then the per-env episode outputs;
+    /// returns how many episodes ended.
+    fn step_into_outputs(
+        &mut self,
+        py: Python<'_>,
+        step: impl Send
+        + FnOnce(
+            &mut quadseek_sim::VecEnv,
+            StepBuffers<'_>,
+        ) -> Result<(), quadseek_sim::SimError>,
+    ) -> PyResult<usize> {
+        let VecEnv {
+            envs,
+            infos,
+            outputs,
+            ..
+        } = self;
+        let Some(out) = outputs else {
+            return Err(py_err(anyhow::anyhow!(
+                "bind the output arrays before stepping"
+            )));
+        };
+        // SAFETY: the outputs passed `bind`'s checks, which hold while they are held, so
+        // each slice is the only one over its memory.
         let buffers = unsafe {
             StepBuffers {
-                obs: elements(obs),
-                rewards: elements(rewards),
-                terminated: elements(terminated),
-                truncated: elements(truncated),
-                final_obs: elements(final_obs),
-                infos: &mut self.infos,
+                obs: elements(out.obs.bind(py)),
+                rewards: elements(out.rewards.bind(py)),
+                terminated: elements(out.terminated.bind(py)),
+                truncated: elements(out.truncated.bind(py)),
+                final_obs: elements(out.final_obs.bind(py)),
+                infos,
             }
         };
-        let (envs, actions) = (&mut self.envs, &self.actions);
-        py.detach(|| envs.step(actions, buffers)).map_err(py_err)?;
+        py.detach(|| step(envs, buffers)).map_err(py_err)?;
         // SAFETY: as above.
         let (outcomes, steps, returns, ended) = unsafe {
             (
-                elements(outcomes),
-                elements(episode_steps),
-                elements(episode_returns),
-                elements(ended),
+                elements(out.outcomes.bind(py)),
+                elements(out.episode_steps.bind(py)),
+                elements(out.episode_returns.bind(py)),
+                elements(out.ended.bind(py)),
             )
         };
         let mut finished = 0;
-        for (i, info) in self.infos.iter().enumerate() {
+        for (i, info) in infos.iter().enumerate() {
             outcomes[i] = outcome_code(info.outcome);
             steps[i] = info.episode_steps;
             returns[i] = info.episode_return;

@@ -197,5 +197,3 @@ def test_info_holds_the_motion_and_the_wind_at_the_drone() -> None:
     assert kinematic.step(2)[4]["motion"]["vx"] == 0.0
     with pytest.raises(quadseek.QuadseekError, match="quadrotor"):
         quadseek.Env(actions="continuous")
-    with pytest.raises(quadseek.QuadseekError, match="VectorEnv steps discrete actions"):
-        quadseek.VectorEnv(2, dynamics="quadrotor", actions="continuous")

@@ -80,6 +80,33 @@ def test_same_step_autoreset_reports_the_ended_episode() -> None:
         assert quiet[4] == {}, "no infos on a step where no episode ends"
 
 
+def test_continuous_set_points_step_as_the_single_envs_do() -> None:
+    n, seed = 3, 8
+    setup = {"env": "2.2", "dynamics": "quadrotor", "actions": "continuous", "wind_turbulence": 0.4}
+    vec = quadseek.VectorEnv(n, seed=seed, **setup)
+    assert vec.single_action_space == gymnasium.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    assert vec.action_space.shape == (n, 3)
+    singles = [quadseek.Env(seed=quadseek.derive_seed(seed, i), **setup) for i in range(n)]
+    obs, _ = vec.reset()
+    np.testing.assert_array_equal(obs, np.stack([env.reset()[0] for env in singles]))
+    rng = np.random.default_rng(3)
+    ended = 0
+    for _ in range(300):
+        # Outside [-1, 1] too, as a Gaussian policy draws: the env clips.
+        actions = rng.normal(0.3, 0.8, size=(n, 3)).astype(np.float32)
+        obs, rewards, terminated, truncated, _ = vec.step(actions)
+        for i, env in enumerate(singles):
+            single_obs, reward, term, trunc, _ = env.step(actions[i])
+            assert rewards[i] == np.float32(reward) and (terminated[i], truncated[i]) == (term, trunc)
+            if term or trunc:
+                ended += 1
+                single_obs, _ = env.reset()
+            np.testing.assert_array_equal(obs[i], single_obs)
+    assert ended > 0, "autoreset was exercised"
+    with pytest.raises(quadseek.QuadseekError, match="actions"):
+        vec._env.step_continuous(np.zeros((n, 2), np.float32))
+
+
 def test_step_writes_into_the_same_arrays_and_allocates_nothing_in_rust() -> None:
     vec = quadseek.VectorEnv(64, env="2.2", seed=0)
     obs, _ = vec.reset(seed=0)
@@ -105,7 +132,7 @@ def test_bad_actions_are_refused_with_their_index() -> None:
         vec.step([0, 12, 0])
     with pytest.raises(quadseek.QuadseekError, match=r"actions\[2\] = -4"):
         vec.step([0, 1, -4])
-    with pytest.raises(quadseek.QuadseekError, match="2 entries for 3 environments"):
+    with pytest.raises(quadseek.QuadseekError, match="actions has 2 entries; this vector env needs 3"):
         vec.step([0, 1])
     with pytest.raises(quadseek.QuadseekError, match="num_envs"):
         quadseek.VectorEnv(0)

@@ -26,6 +26,24 @@ pub fn quadseek(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// `quadseek eval` of `policy` on the thesis grid, one level per cell, into `out`, with
+/// `extra` flags.
+pub fn eval_grid_once(policy: &str, out: &Path, extra: &[&str]) -> Output {
+    let out = out.to_str().expect("a UTF-8 path");
+    let mut args = vec![
+        "eval",
+        "--policy",
+        policy,
+        "--grid",
+        "thesis",
+        "--levels-per-cell",
+        "1",
+    ];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--out", out]);
+    quadseek(&args)
+}
+
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }

@@ -1,4 +1,5 @@
-//! Keyboard flight: held keys become the action of the env's action set that matches them.
+//! Keyboard flight: held keys become the action of the env's action set that matches them,
+//! or the set-points they point at when the env takes continuous actions.
 //!
 //! Keys name motions (forward, lateral, rotation, speed), not action indices, so the same
 //! mapping flies every action set: the chosen action is the one doing the most of what is
@@ -6,7 +7,8 @@
 
 use egui::{InputState, Key};
 
-use quadseek_sim::{ActionSet, action::Command};
+use quadseek_sim::config::RulesConfig;
+use quadseek_sim::{Action, ActionSet, Actions, action::Command};
 
 /// The mapping as the panel shows it: keys, then what they do.
 pub const KEY_HELP: [(&str, &str); 11] = [
@@ -43,9 +45,26 @@ pub fn held_command(input: &InputState) -> Command {
     }
 }
 
+/// The action the held keys ask for under `rules`; `None` when nothing is held or no
+/// action fits.
+pub fn action_for(rules: &RulesConfig, wanted: Command) -> Option<Action> {
+    match rules.actions {
+        Actions::Discrete => index_for(rules.action_set, wanted).map(Action::Index),
+        Actions::Continuous => set_points_for(wanted).map(Action::SetPoints),
+    }
+}
+
+/// Full set-points along the held motions (half of them while slowing down, as the
+/// discrete map's decelerate does); `None` when no motion is held.
+fn set_points_for(wanted: Command) -> Option<[f32; 3]> {
+    let scale = if wanted.accelerate < 0 { 0.5 } else { 1.0 };
+    let set_points = [wanted.forward, wanted.lateral, wanted.rotate].map(|v| scale * f32::from(v));
+    set_points.iter().any(|&v| v != 0.0).then_some(set_points)
+}
+
 /// The action of `set` that best matches `wanted`: the most components in common and none
 /// against it. `None` when nothing is held or no action fits.
-pub fn action_for(set: ActionSet, wanted: Command) -> Option<u32> {
+fn index_for(set: ActionSet, wanted: Command) -> Option<u32> {
     let parts = |c: &Command| [c.forward, c.lateral, c.rotate, c.accelerate];
     let want = parts(&wanted);
     let mut best: Option<(usize, u32)> = None;
@@ -80,7 +99,7 @@ mod tests {
     #[test]
     fn keys_pick_the_matching_thesis_action() {
         let set = ActionSet::Thesis12;
-        let name = |c| action_for(set, c).and_then(|a| set.action_name(a as usize));
+        let name = |c| index_for(set, c).and_then(|a| set.action_name(a as usize));
         assert_eq!(name(command(1, 0, 0, 0)), Some("forward"));
         assert_eq!(name(command(-1, 0, 0, 0)), Some("backward"));
         assert_eq!(name(command(0, 1, 0, 0)), Some("left"));
@@ -97,11 +116,18 @@ mod tests {
     #[test]
     fn smaller_sets_drop_what_they_cannot_do() {
         // Move4 cannot rotate or change speed.
-        assert_eq!(action_for(ActionSet::Move4, command(0, 0, 1, 0)), None);
-        let forward_and_faster = action_for(ActionSet::Move4, command(1, 0, 0, 1)).unwrap();
+        assert_eq!(index_for(ActionSet::Move4, command(0, 0, 1, 0)), None);
+        let forward_and_faster = index_for(ActionSet::Move4, command(1, 0, 0, 1)).unwrap();
         assert_eq!(
             ActionSet::Move4.action_name(forward_and_faster as usize),
             Some("forward")
         );
+    }
+
+    #[test]
+    fn keys_point_continuous_set_points() {
+        assert_eq!(set_points_for(command(1, -1, 0, 0)), Some([1.0, -1.0, 0.0]));
+        assert_eq!(set_points_for(command(0, 0, 1, -1)), Some([0.0, 0.0, 0.5]));
+        assert_eq!(set_points_for(command(0, 0, 0, 1)), None);
     }
 }

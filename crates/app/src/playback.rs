@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 
 use super::controls::action_for;
 use super::sandbox::{Pilot, Sandbox};
-use quadseek_sim::Command;
 use quadseek_sim::error::describe;
+use quadseek_sim::{Action, Command};
 
 /// Policy steps per second at 1× playback.
 pub const BASE_STEPS_PER_S: f32 = 30.0;
@@ -143,8 +143,7 @@ impl Playback {
         self.playing = false;
         match sandbox.pilot {
             Pilot::Policy(_) => self.policy_steps(sandbox, 1),
-            Pilot::Keyboard => match action_for(sandbox.env().config().rules().action_set, command)
-            {
+            Pilot::Keyboard => match action_for(sandbox.env().config().rules(), command) {
                 Some(action) => manual_step(sandbox, action),
                 None => Ok(()),
             },
@@ -165,7 +164,7 @@ impl Playback {
         if self.playing {
             return Ok(());
         }
-        let Some(action) = action_for(sandbox.env().config().rules().action_set, command) else {
+        let Some(action) = action_for(sandbox.env().config().rules(), command) else {
             self.step_budget = 0.0;
             return Ok(());
         };
@@ -185,7 +184,7 @@ impl Playback {
 
 /// One keyboard step with `action`, after a reset if the episode had ended. Under the keys
 /// an episode's end stays on screen: the next one starts with the next key.
-fn manual_step(sandbox: &mut Sandbox, action: u32) -> Result<(), Complaint> {
+fn manual_step(sandbox: &mut Sandbox, action: Action) -> Result<(), Complaint> {
     let mut result = Ok(());
     if sandbox.episode_over()
         && let Err(e) = sandbox.reset()

@@ -10,7 +10,7 @@ use glam::Vec2;
 
 use super::sandbox::EpisodeEnd;
 use quadseek_learn::agent::{ActionMode, Oracle, Policy, checkpoint};
-use quadseek_sim::{Env, Level, LevelSource, SimConfig};
+use quadseek_sim::{Action, Env, Level, LevelSource, SimConfig};
 
 /// Who flies a lane.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,10 +55,11 @@ impl Lane {
         if self.end.is_some() {
             return Ok(());
         }
-        let mut action = [0u32];
+        let mut action = [Action::zero(self.env.config().rules().actions)];
+        self.policy.before_step(0, &self.env);
         self.policy
             .act(self.env.observation(), ActionMode::Greedy, &mut action);
-        let result = self.env.step(action[0])?;
+        let result = self.env.step_action(action[0])?;
         let (done, info) = (result.terminated || result.truncated, result.info);
         self.trail.push(self.env.drone().position);
         if done {
@@ -107,7 +108,7 @@ impl Entrant {
         let env = Env::new(config, LevelSource::Level(level.clone()), seed)
             .map_err(|e| AppError::from(e).context(format!("{name} cannot fly this level")))?;
         if policy.observation_size() != env.observation_size()
-            || policy.action_count() != env.action_count()
+            || policy.action_count() != env.config().action_width()
         {
             return Err(AppError::Usage(format!(
                 "{name} does not fit its own env: its files disagree with its config"

@@ -11,7 +11,7 @@ use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy, RunConfig, checkp
 use quadseek_sim::FileError;
 use quadseek_sim::level::{Feasibility, shortest_path};
 use quadseek_sim::{
-    Env, GeneratorConfig, Level, LevelSource, Outcome, SimConfig, SimConfigDraft, StepInfo,
+    Action, Env, GeneratorConfig, Level, LevelSource, Outcome, SimConfig, SimConfigDraft, StepInfo,
 };
 
 /// Who picks the actions.
@@ -166,7 +166,7 @@ impl Sandbox {
             dir.display()
         );
         if run.observation_layout() != self.env.config().observation_layout()
-            || run.action_count() != self.env.action_count()
+            || run.action_count() != self.env.config().action_width()
         {
             // The policy's sensors and actions, in this world.
             let mut adopted = run.sim().draft();
@@ -206,7 +206,7 @@ impl Sandbox {
             Pilot::Keyboard => true,
             Pilot::Policy(p) => {
                 p.run.observation_layout() == self.env.config().observation_layout()
-                    && p.run.action_count() == self.env.action_count()
+                    && p.run.action_count() == self.env.config().action_width()
             }
         }
     }
@@ -225,8 +225,8 @@ impl Sandbox {
 
     /// One step with `action`; ends the episode (and starts the next with `auto_reset`)
     /// when it terminates or is truncated.
-    pub fn step(&mut self, action: u32) -> Result<StepInfo> {
-        let result = self.env.step(action)?;
+    pub fn step(&mut self, action: Action) -> Result<StepInfo> {
+        let result = self.env.step_action(action)?;
         let (reward, done, info) = (
             result.reward,
             result.terminated || result.truncated,
@@ -265,7 +265,7 @@ impl Sandbox {
         let Pilot::Policy(p) = &mut self.pilot else {
             return Ok(None);
         };
-        let mut action = [0u32];
+        let mut action = [Action::zero(self.env.config().rules().actions)];
         p.policy.act(self.env.observation(), p.mode, &mut action);
         self.step(action[0]).map(Some)
     }
@@ -293,7 +293,7 @@ mod tests {
         let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
         sandbox.load_level(open_level()).unwrap();
         sandbox.auto_reset = false;
-        let forward = 2; // thesis action 2
+        let forward = Action::Index(2); // thesis action 2
         let mut info = sandbox.step(forward).unwrap();
         assert_eq!(sandbox.env().drone().position, Vec2::new(44.0, 100.0));
         assert_eq!(sandbox.trail.len(), 2);

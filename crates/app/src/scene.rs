@@ -59,6 +59,10 @@ impl Quad {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Layers {
     pub rays: bool,
+    /// The rays as a noisy lidar read them, beside the true ones.
+    pub sensed: bool,
+    /// The wind's arrow at the drone and its streaks.
+    pub wind: bool,
     pub trail: bool,
     pub path: bool,
 }
@@ -67,11 +71,16 @@ impl Default for Layers {
     fn default() -> Self {
         Layers {
             rays: true,
+            sensed: true,
+            wind: true,
             trail: true,
             path: false,
         }
     }
 }
+
+/// Streaks of the wind in a cell this many object sides wide.
+const STREAK_CELL_SIDES: f32 = 4.0;
 
 /// A frame of the world: quads under the lines (floor, walls, obstacles, target), the lines
 /// (A* path, trail, rays) and quads over them (hit marks, the drone).
@@ -145,6 +154,19 @@ impl Scene {
                 color: palette::TRAIL,
             }));
         }
+        if layers.wind {
+            wind_lines(env, &mut lines);
+        }
+        if layers.sensed && env.config().conditions().has_lidar_noise() {
+            let lidar = env.lidar();
+            let ends = lidar.ends_at(drone.position, env.sensed_readings());
+            lines.extend(ends.map(|end| Line {
+                start: drone.position.to_array(),
+                end: end.to_array(),
+                width_px: 1.5,
+                color: palette::RAY_SENSED,
+            }));
+        }
         if layers.rays {
             let lidar = env.lidar();
             for (hit, reading) in lidar.hits().iter().zip(lidar.readings()) {
@@ -216,6 +238,52 @@ impl Scene {
                 palette::RIVAL,
             )
         });
+    }
+}
+
+/// The wind at the drone as an arrow (a side long per m/s), and streaks the air carries
+/// across the world, moved by the wind of now over the episode's time: a picture of the
+/// flow, not a record of it. Nothing in calm air or for the kinematic point.
+fn wind_lines(env: &Env, lines: &mut Vec<Line>) {
+    let (Some(q), wind) = (env.config().quadrotor(), env.wind()) else {
+        return;
+    };
+    let speed = wind.length();
+    if speed < 1e-3 {
+        return;
+    }
+    let side = env.config().object_size();
+    let along = wind / speed;
+    let line = |start: Vec2, end: Vec2, width_px: f32| Line {
+        start: start.to_array(),
+        end: end.to_array(),
+        width_px,
+        color: palette::WIND,
+    };
+    let from = env.drone().position;
+    let tip = from + wind * side;
+    let head = side * 0.3;
+    lines.push(line(from, tip, 2.5));
+    for turn in [2.6f32, -2.6] {
+        let back = Vec2::from_angle(turn).rotate(along);
+        lines.push(line(tip, tip + back * head, 2.5));
+    }
+    let level = env.level();
+    let world = Vec2::new(level.width(), level.height());
+    let seconds = env.last_info().episode_steps as f32 / q.control_hz as f32;
+    let travel = wind * seconds / q.metres_per_px;
+    let cell = STREAK_CELL_SIDES * side;
+    let half = along * side * (0.25 + 0.25 * speed);
+    let (columns, rows) = (
+        (world.x / cell).ceil() as u32,
+        (world.y / cell).ceil() as u32,
+    );
+    for (i, j) in (0..columns).flat_map(|i| (0..rows).map(move |j| (i, j))) {
+        // Every other row shifted by half a cell, so the streaks do not line up.
+        let shift = if j % 2 == 0 { 0.25 } else { 0.75 };
+        let base = Vec2::new((i as f32 + shift) * cell, (j as f32 + 0.5) * cell);
+        let at = (base + travel).rem_euclid(world);
+        lines.push(line(at - half, at + half, 1.5));
     }
 }
 
@@ -306,6 +374,8 @@ mod tests {
         let path = [Vec2::new(40.0, 100.0), Vec2::new(210.0, 40.0)];
         let none = Layers {
             rays: false,
+            sensed: false,
+            wind: false,
             trail: false,
             path: false,
         };
@@ -314,6 +384,8 @@ mod tests {
         assert_eq!(bare.over.len(), 1, "only the drone");
         let all = Layers {
             rays: true,
+            sensed: true,
+            wind: true,
             trail: true,
             path: true,
         };
@@ -321,5 +393,60 @@ mod tests {
         assert_eq!(full.lines.len(), 1 + 2 + 9);
         assert_eq!(full.lines[0].color, palette::PATH);
         assert_eq!(full.lines[1].color, palette::TRAIL);
+    }
+
+    /// A windy, noisy quadrotor's scene: the wind's arrow and streaks, and each ray twice,
+    /// as sensed and as it is.
+    #[test]
+    fn the_wind_and_the_sensed_rays_are_drawn_when_on() {
+        let env = env();
+        let windy = env
+            .config()
+            .edited(|d| {
+                d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor;
+                d.conditions.wind_mean_x = 1.0;
+                d.conditions.lidar_noise = 20.0;
+            })
+            .unwrap();
+        let mut env = Env::from_level(windy, env.level().clone()).unwrap();
+        env.step(2).unwrap();
+        let scene = Scene::of_env(&env, &[], None, Layers::default());
+        let colored = |c| scene.lines.iter().filter(move |l| l.color == c);
+        let wind: Vec<&Line> = colored(palette::WIND).collect();
+        assert_eq!(
+            wind[0].start,
+            env.drone().position.to_array(),
+            "the arrow at the drone"
+        );
+        let arrow = Vec2::from(wind[0].end) - Vec2::from(wind[0].start);
+        assert!(
+            (arrow - Vec2::new(32.0, 0.0)).length() < 1e-3,
+            "one side per m/s: {arrow}"
+        );
+        assert_eq!(
+            wind.len(),
+            3 + 2 * 2,
+            "the arrow, its head and a streak per cell"
+        );
+        let sensed: Vec<Vec2> = colored(palette::RAY_SENSED)
+            .map(|l| Vec2::from(l.end))
+            .collect();
+        let true_ends: Vec<Vec2> = colored(palette::RAY).map(|l| Vec2::from(l.end)).collect();
+        assert_eq!(sensed.len(), 9);
+        assert_eq!(true_ends.len(), 9);
+        assert!(
+            sensed
+                .iter()
+                .zip(&true_ends)
+                .any(|(s, t)| s.distance(*t) > 0.5),
+            "noise moves the ends"
+        );
+        let off = Layers {
+            sensed: false,
+            wind: false,
+            ..Layers::default()
+        };
+        let plain = Scene::of_env(&env, &[], None, off);
+        assert_eq!(plain.lines.len(), 9, "only the true rays");
     }
 }

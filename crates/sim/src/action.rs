@@ -35,7 +35,8 @@ const LEFT: Command = cmd(0, 1, 0, 0);
 const FORWARD: Command = cmd(1, 0, 0, 0);
 const BACKWARD: Command = cmd(-1, 0, 0, 0);
 const ACCELERATE: Command = cmd(0, 0, 0, 1);
-const DECELERATE: Command = cmd(0, 0, 0, -1);
+/// Slow down: the quadrotor's brake ([`crate::env::Setpoint::from_command`]).
+pub const DECELERATE: Command = cmd(0, 0, 0, -1);
 const ROTATE_CW: Command = cmd(0, 0, -1, 0);
 const ROTATE_CCW: Command = cmd(0, 0, 1, 0);
 
@@ -103,6 +104,28 @@ named_choice!(Actions);
 
 /// The size of a continuous action.
 pub const CONTINUOUS_ACTION_DIMS: usize = 3;
+
+/// One action of either kind, as a policy gives it and [`crate::Env::step_action`] takes
+/// it. In JSON (an evaluation's trajectories) an index is a number and set-points are an
+/// array.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Action {
+    /// An index into the action set (`--actions discrete`).
+    Index(u32),
+    /// A point of [−1, 1]³ (`--actions continuous`), clipped there by the env.
+    SetPoints([f32; CONTINUOUS_ACTION_DIMS]),
+}
+
+impl Action {
+    /// The placeholder an action buffer of `kind` starts with.
+    pub fn zero(kind: Actions) -> Action {
+        match kind {
+            Actions::Discrete => Action::Index(0),
+            Actions::Continuous => Action::SetPoints([0.0; CONTINUOUS_ACTION_DIMS]),
+        }
+    }
+}
 
 /// The action sets of sections 3.2.3 and 4.2.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

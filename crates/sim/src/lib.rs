@@ -21,13 +21,13 @@ pub mod world;
 
 use rand::SeedableRng;
 
-pub use action::{ActionSet, Actions, CONTINUOUS_ACTION_DIMS, Command};
+pub use action::{Action, ActionSet, Actions, CONTINUOUS_ACTION_DIMS, Command};
 pub use config::{
     Choice, ConditionsConfig, Dynamics, EnvPreset, GeneratorConfig, Kinematics, LevelSize,
     LidarMode, MotionConfig, Quadrotor, Reward, RulesConfig, SensorConfig, SimConfig,
     SimConfigDraft, Spawn, StateType,
 };
-pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult};
+pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult, normal as standard_normal};
 pub use error::{ConfigError, FileError, LevelError, PlacementError, SimError};
 pub use level::{Level, LevelDraft, LevelSource};
 pub use reward::{Outcome, RewardTerms};

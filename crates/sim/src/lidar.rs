@@ -92,6 +92,18 @@ impl Lidar {
         &self.hits
     }
 
+    /// Where the last scan's rays end if they read `readings` (fractions of the range,
+    /// such as a noisy lidar's), from the scan's `origin`: the hits for its own readings.
+    pub fn ends_at<'a>(
+        &'a self,
+        origin: Vec2,
+        readings: &'a [f32],
+    ) -> impl Iterator<Item = Vec2> + 'a {
+        let range = self.range;
+        (self.dirs.iter().zip(readings))
+            .map(move |(dir, reading)| origin + *dir * (reading * range))
+    }
+
     /// Scans from `origin` with the heading's cos/sin (of the angle in degrees, y up),
     /// against the walls of a `world`-sized box and the `nearby` obstacles.
     pub fn scan(&mut self, origin: Vec2, cos: f32, sin: f32, world: Vec2, nearby: &Nearby) {

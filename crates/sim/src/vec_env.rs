@@ -5,6 +5,7 @@
 //! reset): its row of `obs` then holds the next episode's first observation, and its last
 //! observation goes to `final_obs` so a learner can bootstrap truncated episodes.
 
+use super::action::CONTINUOUS_ACTION_DIMS;
 use super::config::SimConfig;
 use super::derive_seed;
 use super::env::{Env, StepInfo};
@@ -85,8 +86,32 @@ impl VecEnv {
 
     /// Steps environment `i` with `actions[i]`, auto-resetting finished episodes.
     pub fn step(&mut self, actions: &[u32], out: StepBuffers<'_>) -> Result<(), SimError> {
+        check("actions", self.envs.len(), actions.len())?;
+        self.step_each(out, |env, i, row| env.step_into(actions[i], row))
+    }
+
+    /// Steps environment `i` with the continuous set-points of row `i` of `actions`
+    /// ([`CONTINUOUS_ACTION_DIMS`] per env, clipped to [−1, 1] by the env), auto-resetting
+    /// finished episodes.
+    pub fn step_continuous(
+        &mut self,
+        actions: &[f32],
+        out: StepBuffers<'_>,
+    ) -> Result<(), SimError> {
+        let width = CONTINUOUS_ACTION_DIMS;
+        check("actions", self.envs.len() * width, actions.len())?;
+        self.step_each(out, |env, i, row| {
+            env.step_continuous_into(&actions[i * width..(i + 1) * width], row)
+        })
+    }
+
+    /// Steps every environment with `step_one(env, i, obs row)`, then books and resets.
+    fn step_each(
+        &mut self,
+        out: StepBuffers<'_>,
+        mut step_one: impl FnMut(&mut Env, usize, &mut [f32]) -> Result<StepInfo, SimError>,
+    ) -> Result<(), SimError> {
         let n = self.envs.len();
-        check("actions", n, actions.len())?;
         check("obs", n * self.obs_size, out.obs.len())?;
         check("final_obs", n * self.obs_size, out.final_obs.len())?;
         check("rewards", n, out.rewards.len())?;
@@ -98,7 +123,7 @@ impl VecEnv {
             .chunks_exact_mut(self.obs_size)
             .zip(out.final_obs.chunks_exact_mut(self.obs_size));
         for (i, (env, (row, final_row))) in self.envs.iter_mut().zip(rows).enumerate() {
-            let info = env.step_into(actions[i], row)?;
+            let info = step_one(env, i, row)?;
             out.rewards[i] = info.reward_terms.total();
             out.terminated[i] = info.outcome.terminated();
             out.truncated[i] = info.outcome.truncated();

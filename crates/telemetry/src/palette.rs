@@ -19,6 +19,10 @@ pub const DRONE: [f32; 4] = [0.16, 0.40, 0.85, 1.0];
 pub const RAY: [f32; 4] = [0.95, 0.45, 0.10, 1.0];
 /// The mark of a ray that hit something.
 pub const RAY_HIT: [f32; 4] = [0.85, 0.10, 0.10, 1.0];
+/// A lidar ray as the noisy sensor read it, beside the true one.
+pub const RAY_SENSED: [f32; 4] = [0.60, 0.15, 0.75, 0.9];
+/// The wind: its arrow at the drone and the streaks it carries across the world.
+pub const WIND: [f32; 4] = [0.25, 0.55, 0.75, 0.7];
 /// The path flown so far (the drone's colour, translucent).
 pub const TRAIL: [f32; 4] = [0.16, 0.40, 0.85, 0.55];
 /// The A* path to the target.

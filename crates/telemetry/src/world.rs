@@ -43,6 +43,7 @@ impl Telemetry {
         self.level(&trajectory.level, object_size)?;
         let drone = rgb(palette::DRONE);
         let ray = rgb(palette::RAY);
+        let (sensed, wind) = (rgb(palette::RAY_SENSED), rgb(palette::WIND));
         let mut trail: Vec<[f32; 2]> = Vec::with_capacity(trajectory.steps.len());
         for (i, step) in trajectory.steps.iter().enumerate() {
             self.rec.set_time_sequence("episode_step", i as i64);
@@ -71,6 +72,27 @@ impl Telemetry {
                 &rerun::LineStrips2D::new(step.lidar_hits.iter().map(|hit| vec![at, *hit]))
                     .with_colors([ray]),
             )?;
+            if !step.sensed_hits.is_empty() {
+                self.rec.log(
+                    "world/drone/lidar_sensed",
+                    &rerun::LineStrips2D::new(step.sensed_hits.iter().map(|hit| vec![at, *hit]))
+                        .with_colors([sensed]),
+                )?;
+            }
+            // m/s drawn a drone's side per m/s, as the app draws the wind.
+            for (path, vector, color) in [
+                ("world/drone/velocity", step.velocity, drone),
+                ("world/drone/wind", step.wind, wind),
+            ] {
+                if let Some([x, y]) = vector {
+                    self.rec.log(
+                        path,
+                        &rerun::Arrows2D::from_vectors([[x * object_size, y * object_size]])
+                            .with_origins([at])
+                            .with_colors([color]),
+                    )?;
+                }
+            }
         }
         self.rec.disable_timeline("episode_step");
         self.maybe_flush();

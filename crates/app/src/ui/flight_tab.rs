@@ -81,6 +81,18 @@ impl SandboxApp {
         ui.separator();
         ui.label(RichText::new("Show").strong());
         ui.checkbox(&mut self.layers.rays, "Lidar rays");
+        let conditions = self.sandbox.env().config().conditions();
+        ui.add_enabled_ui(conditions.has_lidar_noise(), |ui| {
+            ui.checkbox(&mut self.layers.sensed, "Rays as sensed")
+                .on_hover_text(
+                    "The noisy lidar's readings beside the true rays (with lidar noise on)",
+                );
+        });
+        ui.add_enabled_ui(self.sandbox.env().config().quadrotor().is_some(), |ui| {
+            ui.checkbox(&mut self.layers.wind, "Wind").on_hover_text(
+                "An arrow at the drone (a drone's side per m/s) and streaks the air carries",
+            );
+        });
         ui.checkbox(&mut self.layers.trail, "Trail");
         ui.checkbox(&mut self.layers.path, "A* path");
         if ui.button("Fit view").clicked() {

@@ -5,7 +5,11 @@ use egui::{RichText, Ui};
 use super::{SandboxApp, color32, outcome_text};
 use crate::sandbox::Pilot;
 use quadseek_learn::agent::Policy;
+use quadseek_sim::Actions;
 use quadseek_telemetry::palette;
+
+/// The continuous action's entries, in order ([`quadseek_sim::env::Setpoint::from_unit`]).
+const SET_POINT_NAMES: [&str; 3] = ["forward accel", "left accel", "yaw rate"];
 
 impl SandboxApp {
     /// The observation, the last step's reward terms, the episode so far, how the last one
@@ -94,15 +98,33 @@ impl SandboxApp {
         ui.label(format!("episodes flown: {}", self.sandbox.episodes));
         if let Pilot::Policy(p) = &self.sandbox.pilot {
             ui.separator();
-            ui.label(RichText::new("Action probabilities").strong());
-            let set = config.rules().action_set;
-            for (i, prob) in p.probabilities.iter().enumerate() {
-                let name = set.action_name(i).unwrap_or("?");
-                ui.add(
-                    egui::ProgressBar::new(*prob)
-                        .desired_height(14.0)
-                        .text(format!("{name} {:.0}%", prob * 100.0)),
-                );
+            match config.rules().actions {
+                Actions::Discrete => {
+                    ui.label(RichText::new("Action probabilities").strong());
+                    let set = config.rules().action_set;
+                    for (i, prob) in p.probabilities.iter().enumerate() {
+                        let name = set.action_name(i).unwrap_or("?");
+                        ui.add(
+                            egui::ProgressBar::new(*prob)
+                                .desired_height(14.0)
+                                .text(format!("{name} {:.0}%", prob * 100.0)),
+                        );
+                    }
+                }
+                Actions::Continuous => {
+                    ui.label(RichText::new("Mean set-points").strong())
+                        .on_hover_text(
+                            "The Gaussian policy's means, before the env clips them to [-1, 1]",
+                        );
+                    egui::Grid::new("set_points").num_columns(3).show(ui, |ui| {
+                        for (name, value) in SET_POINT_NAMES.iter().zip(&p.probabilities) {
+                            ui.monospace(*name);
+                            ui.monospace(format!("{value:+.3}"));
+                            signed_bar(ui, *value);
+                            ui.end_row();
+                        }
+                    });
+                }
             }
             if let Some(norm) = p.policy.memory_norm() {
                 ui.label(format!("memory |h|: {norm:.2} (resets each episode)"))

@@ -14,6 +14,7 @@ use super::config::{Algorithm, RunConfig};
 use super::learner::ActingNet;
 use super::mlp::Mlp;
 use super::policy::{NetworkPolicy, OutputKind};
+use super::policy_head::PolicyHead;
 use super::recurrent_core::RecurrentCore;
 use super::tensors::load_tensors;
 use quadseek_sim::SimConfig;
@@ -42,10 +43,7 @@ pub fn read_config(dir: &Path) -> Result<RunConfig> {
         .map_err(|e| LearnError::malformed(&path, format!(" at `{}`: {}", e.path(), e.inner())))?;
     // Reading `sim` and `train` checked them as a new run's flags are: a hand-edited file
     // sizes the networks.
-    let (observations, actions) = (
-        run.sim().observation_size(),
-        run.sim().rules().action_set.len(),
-    );
+    let (observations, actions) = (run.sim().observation_size(), run.sim().action_width());
     if (run.observation_size(), run.action_count()) != (observations, actions) {
         return Err(LearnError::Checkpoint(format!(
             "{}: `observation_size` {} and `action_count` {} do not match `sim`, which gives {observations} and {actions}",
@@ -83,12 +81,13 @@ pub fn load_policy(
                 layout
             )));
         }
-        if sim.rules().action_set.len() != run.action_count() {
+        let (trained, flown) = (run.sim().rules().actions, sim.rules().actions);
+        if (trained, run.action_count()) != (flown, sim.action_width()) {
             return Err(LearnError::Checkpoint(format!(
-                "the policy in {} has {} actions, but this environment's action set has {}",
+                "the policy in {} gives {} {trained} actions, but this environment takes {} {flown} ones",
                 dir.display(),
                 run.action_count(),
-                sim.rules().action_set.len()
+                sim.action_width()
             )));
         }
     }
@@ -98,12 +97,17 @@ pub fn load_policy(
     let mut rng = quadseek_sim::rng_from_seed(0);
     let core = RecurrentCore::for_config(run.train(), o, &mut rng)?;
     let head = Mlp::init(&run.train().head_widths(o, a), 1.0, &mut rng)?;
+    let actions = run.sim().rules().actions;
+    let distribution = PolicyHead::new(actions, a)?;
     let net = ActingNet {
         core: core.as_ref(),
         head: &head,
+        kind: OutputKind::of(run.train().algorithm, actions),
+        log_std: distribution.log_std(),
     };
     let prefix = policy_prefix(run.train().algorithm);
     head.load_named(prefix, &tensors)
+        .and_then(|()| distribution.load_named(prefix, &tensors))
         .and_then(|()| core.iter().try_for_each(|core| core.load_named(&tensors)))
         .with_context(|| {
             format!(
@@ -113,6 +117,6 @@ pub fn load_policy(
                 run.train().recurrent.map_or("none".to_owned(), |r| r.to_string())
             )
         })?;
-    let policy = net.policy(OutputKind::of(run.train().algorithm), seed)?;
+    let policy = net.policy(seed)?;
     Ok((run, policy))
 }

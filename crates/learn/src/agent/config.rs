@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::checked::{Check, Checked};
 use quadseek_sim::config::ObservationLayout;
-use quadseek_sim::{ConfigError, LevelSource, SimConfig};
+use quadseek_sim::{Actions, ConfigError, LevelSource, SimConfig};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -402,13 +402,16 @@ impl RunConfig {
         train: TrainConfig,
     ) -> Result<RunConfig, ConfigError> {
         let sim = sim.edited(|d| d.rules.shaping_discount = train.gamma)?;
+        if train.algorithm == Algorithm::Dqn && sim.rules().actions == Actions::Continuous {
+            return Err(dqn_is_discrete());
+        }
         Ok(RunConfig {
             quadseek_version: env!("CARGO_PKG_VERSION").to_owned(),
             seed,
             env,
             observation_layout: sim.observation_layout(),
             observation_size: sim.observation_size(),
-            action_count: sim.rules().action_set.len(),
+            action_count: sim.action_width(),
             sim,
             train,
             eval_episodes: None,
@@ -464,6 +467,8 @@ impl RunConfig {
         self.observation_size
     }
 
+    /// How many outputs the acting network has: one per discrete action, or the
+    /// continuous set-points' dims ([`SimConfig::action_width`]).
     pub fn action_count(&self) -> usize {
         self.action_count
     }
@@ -472,6 +477,15 @@ impl RunConfig {
     pub fn eval_episodes(&self) -> Option<u32> {
         self.eval_episodes
     }
+}
+
+/// Why DQN cannot train continuous actions, and what to do instead.
+pub fn dqn_is_discrete() -> ConfigError {
+    ConfigError::new(
+        "train.algorithm",
+        "DQN picks among discrete actions and cannot learn continuous set-points; train \
+         `--algo ppo` or `--algo a2c` with `--actions continuous`, or DQN with `--actions discrete`",
+    )
 }
 
 #[cfg(test)]

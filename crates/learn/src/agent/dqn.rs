@@ -14,7 +14,7 @@ use super::config::TrainConfig;
 use super::experience::Experience;
 use super::learner::{ActingNet, Learner, LearnerState, Losses};
 use super::mlp::Mlp;
-use super::policy::argmax;
+use super::policy::{OutputKind, argmax};
 use quadseek_sim::SimRng;
 
 /// A ring buffer of transitions, struct-of-arrays.
@@ -227,6 +227,8 @@ impl Learner for Dqn {
         ActingNet {
             core: None,
             head: &self.q,
+            kind: OutputKind::QValues,
+            log_std: None,
         }
     }
 

@@ -4,25 +4,27 @@
 use crate::error::Result;
 
 use super::a2c::A2c;
-use super::config::{Algorithm, TrainConfig};
+use super::config::{Algorithm, TrainConfig, dqn_is_discrete};
 use super::dqn::Dqn;
 use super::learner::Learner;
 use super::on_policy::OnPolicy;
 use super::ppo::Ppo;
-use quadseek_sim::SimRng;
+use quadseek_sim::{Actions, SimRng};
 
-/// A fresh learner of `train.algorithm`, its weights drawn from `rng`.
+/// A fresh learner of `train.algorithm` for `kind` actions of `width` outputs (the
+/// action count or the set-points' dims), its weights drawn from `rng`.
 pub fn new_learner(
     train: &TrainConfig,
     observation_size: usize,
-    action_count: usize,
+    (kind, width): (Actions, usize),
     envs: usize,
     rng: &mut SimRng,
 ) -> Result<Box<dyn Learner>> {
-    let (o, a) = (observation_size, action_count);
-    Ok(match train.algorithm {
-        Algorithm::A2c => Box::new(OnPolicy::new(A2c, train, o, a, envs, rng)?),
-        Algorithm::Ppo => Box::new(OnPolicy::new(Ppo, train, o, a, envs, rng)?),
-        Algorithm::Dqn => Box::new(Dqn::new(train, o, a, rng)?),
+    let o = observation_size;
+    Ok(match (train.algorithm, kind) {
+        (Algorithm::A2c, _) => Box::new(OnPolicy::new(A2c, train, o, (kind, width), envs, rng)?),
+        (Algorithm::Ppo, _) => Box::new(OnPolicy::new(Ppo, train, o, (kind, width), envs, rng)?),
+        (Algorithm::Dqn, Actions::Discrete) => Box::new(Dqn::new(train, o, width, rng)?),
+        (Algorithm::Dqn, Actions::Continuous) => return Err(dqn_is_discrete().into()),
     })
 }

@@ -5,13 +5,14 @@
 use std::collections::HashMap;
 
 use crate::error::Result;
-use candle_core::Tensor;
+use candle_core::{Tensor, Var};
 use serde::{Deserialize, Serialize};
 
 use super::config::TrainConfig;
 use super::experience::Experience;
 use super::mlp::Mlp;
 use super::policy::{NetworkPolicy, OutputKind};
+use super::policy_head::log_std_name;
 use super::recurrent_core::RecurrentCore;
 use super::rollout::Rollout;
 
@@ -59,24 +60,35 @@ pub trait Learner {
 }
 
 /// The network that acts: a recurrent agent's core, if any, and the head (or whole MLP)
-/// that turns its features into action logits or values.
+/// that turns its features into action logits, values or set-point means.
 pub struct ActingNet<'a> {
     pub core: Option<&'a RecurrentCore>,
     pub head: &'a Mlp,
+    pub kind: OutputKind,
+    /// A Gaussian policy's log-std (`actor.log_std`).
+    pub log_std: Option<&'a Var>,
 }
 
 impl ActingNet<'_> {
     /// The tensors of `policy.safetensors`: the core's (`encoder.*`, `gru.*`) and the
-    /// head's under `prefix` (`actor` or `q`).
+    /// head's under `prefix` (`actor` or `q`), with a Gaussian's `actor.log_std`.
     pub fn named_tensors(&self, prefix: &str) -> Vec<(String, Tensor)> {
         let mut tensors = self.head.named_tensors(prefix);
         tensors.extend(self.core.iter().flat_map(|core| core.named_tensors()));
+        tensors.extend(
+            self.log_std
+                .map(|v| (log_std_name(prefix), v.as_tensor().clone())),
+        );
         tensors
     }
 
     /// A plain copy to act with, one observation at a time.
-    pub fn policy(&self, kind: OutputKind, seed: u64) -> candle_core::Result<NetworkPolicy> {
+    pub fn policy(&self, seed: u64) -> candle_core::Result<NetworkPolicy> {
         let core = self.core.map(RecurrentCore::weights).transpose()?;
-        Ok(NetworkPolicy::new(self.head.weights()?, core, kind, seed))
+        let log_std = match self.log_std {
+            Some(v) => v.as_tensor().flatten_all()?.to_vec1::<f32>()?,
+            None => Vec::new(),
+        };
+        Ok(NetworkPolicy::new(self.head.weights()?, core, self.kind, seed).with_log_std(log_std))
     }
 }

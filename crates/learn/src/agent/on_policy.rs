@@ -7,19 +7,18 @@
 use std::collections::HashMap;
 
 use crate::error::Result;
-use candle_core::{D, Device, Tensor};
-use candle_nn::ops::log_softmax;
+use candle_core::{Device, Tensor};
 
 use super::adam::Adam;
 use super::config::TrainConfig;
 use super::experience::Experience;
 use super::learner::{ActingNet, Learner, LearnerState, Losses};
 use super::mlp::Mlp;
-use super::policy::sample_log_probs;
+use super::policy_head::PolicyHead;
 use super::recurrent_core::{RecurrentCore, Sequence};
 use super::rollout::Rollout;
 use super::tensors::{check_shape, named};
-use quadseek_sim::{SimRng, StepBuffers};
+use quadseek_sim::{Actions, SimRng, StepBuffers};
 
 /// Name of the checkpoint tensor holding a recurrent agent's in-flight hidden states.
 const HIDDEN_TENSOR: &str = "memory.hidden";
@@ -29,6 +28,8 @@ pub struct ActorCritic {
     /// A recurrent agent's memory; the heads below read its hidden state.
     pub core: Option<RecurrentCore>,
     pub actor: Mlp,
+    /// What the actor's outputs are a distribution over.
+    pub head: PolicyHead,
     pub critic: Mlp,
     pub adam: Adam,
 }
@@ -46,6 +47,7 @@ pub struct Evaluation {
 /// A minibatch of rollout rows, copied out for candle.
 pub struct Batch {
     pub obs: Tensor,
+    /// `[rows, 1]` action indices, or `[rows, dims]` set-points.
     pub actions: Tensor,
     pub old_log_probs: Vec<f32>,
     pub advantages: Vec<f32>,
@@ -55,21 +57,26 @@ pub struct Batch {
 }
 
 impl ActorCritic {
+    /// The actor-critic of `kind` actions, `width` actor outputs.
     pub fn new(
         config: &TrainConfig,
         obs: usize,
-        actions: usize,
+        kind: Actions,
+        width: usize,
         rng: &mut SimRng,
     ) -> candle_core::Result<ActorCritic> {
         let core = RecurrentCore::for_config(config, obs, rng)?;
-        let actor = Mlp::init(&config.head_widths(obs, actions), 0.01, rng)?;
+        let actor = Mlp::init(&config.head_widths(obs, width), 0.01, rng)?;
         let critic = Mlp::init(&config.head_widths(obs, 1), 1.0, rng)?;
+        let head = PolicyHead::new(kind, width)?;
         let mut vars: Vec<_> = actor.vars().into_iter().chain(critic.vars()).collect();
         vars.extend(core.iter().flat_map(RecurrentCore::vars));
+        vars.extend(head.vars());
         let adam = Adam::new(vars, config.learning_rate)?;
         Ok(ActorCritic {
             core,
             actor,
+            head,
             critic,
             adam,
         })
@@ -88,6 +95,8 @@ impl ActorCritic {
         ActingNet {
             core: self.core.as_ref(),
             head: &self.actor,
+            kind: self.head.kind(),
+            log_std: self.head.log_std(),
         }
     }
 
@@ -108,43 +117,43 @@ impl ActorCritic {
         rollout.obs[..envs * o].copy_from_slice(&exp.current);
         rollout.initial_hidden.copy_from_slice(hidden);
         for t in 0..rollout.steps {
-            let (done_rows, next_rows) = rollout.obs.split_at_mut((t + 1) * envs * o);
-            let rows = &done_rows[t * envs * o..];
             // All environments in one candle forward each for actor and critic: at 64
             // rows that is 2.5× faster per observation than the hand-written pass
             // (`quadseek bench policy`), which only wins one observation at a time.
-            let x = Tensor::from_slice(rows, (envs, o), &Device::Cpu)?;
+            let x = Tensor::from_slice(rollout.obs_at(t), (envs, o), &Device::Cpu)?;
             let features = self.features(x, hidden)?;
             if self.core.is_some() {
                 hidden.copy_from_slice(&features.flatten_all()?.to_vec1::<f32>()?);
             }
-            let log_probs =
-                log_softmax(&self.actor.forward(&features)?, D::Minus1)?.to_vec2::<f32>()?;
+            let outputs = self.actor.forward(&features)?;
             let values = self
                 .critic
                 .forward(&features)?
                 .flatten_all()?
                 .to_vec1::<f32>()?;
-            for (i, row) in log_probs.iter().enumerate() {
-                let action = sample_log_probs(row, &mut exp.sample_rng);
-                let k = t * envs + i;
-                rollout.actions[k] = action;
-                rollout.log_probs[k] = row[action as usize];
-                rollout.values[k] = values[i];
-            }
-            let actions = &rollout.actions[t * envs..(t + 1) * envs];
+            self.head
+                .sample(&outputs, rollout, t, &mut exp.sample_rng)?;
+            rollout.values[t * envs..(t + 1) * envs].copy_from_slice(&values);
+            let next_obs = &mut rollout.obs[(t + 1) * envs * o..(t + 2) * envs * o];
             let step = &mut exp.step;
-            exp.venv.step(
-                actions,
-                StepBuffers {
-                    obs: &mut next_rows[..envs * o],
-                    rewards: &mut step.rewards,
-                    terminated: &mut step.terminated,
-                    truncated: &mut step.truncated,
-                    final_obs: &mut step.final_obs,
-                    infos: &mut step.infos,
-                },
-            )?;
+            let buffers = StepBuffers {
+                obs: next_obs,
+                rewards: &mut step.rewards,
+                terminated: &mut step.terminated,
+                truncated: &mut step.truncated,
+                final_obs: &mut step.final_obs,
+                infos: &mut step.infos,
+            };
+            match self.head {
+                PolicyHead::Categorical => exp
+                    .venv
+                    .step(&rollout.actions[t * envs..(t + 1) * envs], buffers)?,
+                PolicyHead::Gaussian { .. } => {
+                    let row = envs * rollout.action_dims;
+                    exp.venv
+                        .step_continuous(&rollout.set_points[t * row..(t + 1) * row], buffers)?
+                }
+            }
             for i in 0..envs {
                 let k = t * envs + i;
                 rollout.rewards[k] = exp.step.rewards[i] * train.reward_scale;
@@ -201,12 +210,9 @@ impl ActorCritic {
             (None, None) => batch.obs.clone(),
             _ => candle_core::bail!("a recurrent agent learns from whole env sequences"),
         };
-        let log_probs_all = log_softmax(&self.actor.forward(&features)?, D::Minus1)?;
-        let log_probs = log_probs_all.gather(&batch.actions, 1)?.squeeze(1)?;
-        let entropy = (log_probs_all.exp()? * &log_probs_all)?
-            .sum(1)?
-            .neg()?
-            .mean_all()?;
+        let (log_probs, entropy) = self
+            .head
+            .evaluate(&self.actor.forward(&features)?, &batch.actions)?;
         let values = self.critic.forward(&features)?.squeeze(1)?;
         let value_loss = (values - &batch.returns)?.sqr()?.mean_all()?;
         Ok(Evaluation {
@@ -260,6 +266,7 @@ impl ActorCritic {
     /// The actor, critic and optimiser tensors of a checkpoint.
     pub fn tensors(&self) -> candle_core::Result<Vec<(String, Tensor)>> {
         let mut tensors = self.actor.named_tensors("actor");
+        tensors.extend(self.head.named_tensors("actor"));
         tensors.extend(self.critic.named_tensors("critic"));
         tensors.extend(self.core.iter().flat_map(RecurrentCore::named_tensors));
         tensors.extend(self.adam.state("adam")?);
@@ -272,6 +279,7 @@ impl ActorCritic {
         tensors: &std::collections::HashMap<String, Tensor>,
     ) -> crate::error::Result<()> {
         self.actor.load_named("actor", tensors)?;
+        self.head.load_named("actor", tensors)?;
         self.critic.load_named("critic", tensors)?;
         if let Some(core) = &self.core {
             core.load_named(tensors)?;
@@ -299,6 +307,7 @@ impl Batch {
     pub fn gather(r: &Rollout, rows: &[usize]) -> candle_core::Result<Batch> {
         let m = rows.len();
         let o = r.obs_size;
+        let (d, mut set_points) = (r.action_dims, Vec::with_capacity(m * r.action_dims));
         let mut obs = Vec::with_capacity(m * o);
         let (mut actions, mut old_log_probs, mut advantages, mut returns) = (
             Vec::with_capacity(m),
@@ -308,7 +317,11 @@ impl Batch {
         );
         for &k in rows {
             obs.extend_from_slice(&r.obs[k * o..(k + 1) * o]);
-            actions.push(r.actions[k]);
+            if d == 0 {
+                actions.push(r.actions[k]);
+            } else {
+                set_points.extend_from_slice(&r.set_points[k * d..(k + 1) * d]);
+            }
             old_log_probs.push(r.log_probs[k]);
             advantages.push(r.advantages[k]);
             returns.push(r.returns[k]);
@@ -316,7 +329,11 @@ impl Batch {
         let dev = &Device::Cpu;
         Ok(Batch {
             obs: Tensor::from_vec(obs, (m, o), dev)?,
-            actions: Tensor::from_vec(actions, (m, 1), dev)?,
+            actions: if d == 0 {
+                Tensor::from_vec(actions, (m, 1), dev)?
+            } else {
+                Tensor::from_vec(set_points, (m, d), dev)?
+            },
             old_log_probs,
             advantages,
             returns: Tensor::from_vec(returns, m, dev)?,
@@ -349,18 +366,23 @@ pub struct OnPolicy<U> {
 }
 
 impl<U: RolloutUpdate> OnPolicy<U> {
+    /// The learner of `kind` actions, `width` actor outputs, on `envs` envs.
     pub fn new(
         update: U,
         train: &TrainConfig,
         obs: usize,
-        actions: usize,
+        (kind, width): (Actions, usize),
         envs: usize,
         rng: &mut SimRng,
     ) -> Result<OnPolicy<U>> {
         let units = train.recurrent.map_or(0, |r| r.units());
+        let rollout = Rollout::new(train.rollout_steps, envs, obs).with_memory(units);
         Ok(OnPolicy {
-            net: ActorCritic::new(train, obs, actions, rng)?,
-            rollout: Rollout::new(train.rollout_steps, envs, obs).with_memory(units),
+            net: ActorCritic::new(train, obs, kind, width, rng)?,
+            rollout: match kind {
+                Actions::Discrete => rollout,
+                Actions::Continuous => rollout.with_set_points(width),
+            },
             hidden: vec![0.0; envs * units],
             update,
         })

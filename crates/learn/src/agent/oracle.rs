@@ -2,77 +2,27 @@
 //! lattice (the geodesic [`DistanceField`] from the target) and flies the plan with the
 //! environment's own actions. No learned agent can be asked to beat its success factor.
 //!
-//! At each step it tries every action, and every action after that, on its own copy of the
-//! drone (the simulator's kinematics and contact test, so the copy moves exactly as the
-//! environment's drone does) and takes the first action of the pair that ends nearest the
-//! target along the field without a collision. It reads no observation: it keeps the pose
-//! by flying its copy with the actions it chose, which is why it needs
-//! [`Policy::begin_episode`] before each episode.
+//! For the kinematic point, at each step it tries every action, and every action after
+//! that, on its own copy of the drone (the simulator's kinematics and contact test, so the
+//! copy moves exactly as the environment's drone does) and takes the first action of the
+//! pair that ends nearest the target along the field without a collision. It reads no
+//! observation: it keeps the pose by flying its copy with the actions it chose, which is
+//! why it needs [`Policy::begin_episode`] before each episode. The quadrotor is flown by
+//! [`super::tracking`], which also reads the drone's true state before each step.
 
+use super::oracle_flight::{Cost, Flight};
 use super::policy::{ActionMode, Policy};
-use quadseek_sim::env::contact;
-use quadseek_sim::level::{DistanceField, Feasibility};
-use quadseek_sim::world::{Nearby, World};
-use quadseek_sim::{Command, Drone, Env, Kinematics, Level, Outcome, SimConfig};
-
-/// One row's episode: the level, indexed and flooded, and the drone's pose.
-struct Flight {
-    level: Level,
-    world: World,
-    nearby: Nearby,
-    field: DistanceField,
-    drone: Drone,
-}
-
-impl Flight {
-    fn new(level: &Level, drone: Drone, object_size: f32) -> Flight {
-        let mut world = World::default();
-        world.index_level(level, object_size);
-        Flight {
-            level: level.clone(),
-            world,
-            nearby: Nearby::default(),
-            field: DistanceField::new(level, &Feasibility::for_object_size(object_size)),
-            drone,
-        }
-    }
-
-    /// How good ending a step at `drone` is: lower is better, a collision worst.
-    fn cost(&mut self, drone: &Drone, object_size: f32) -> Cost {
-        let p = drone.position;
-        self.world.gather(p, object_size, &mut self.nearby);
-        match contact(&self.level, &self.nearby, p, object_size) {
-            Outcome::Collided => Cost::Collides,
-            Outcome::ReachedTarget => Cost::Reaches,
-            // Cut off from the target (or too close to a wall for the lattice): better
-            // than a crash, worse than anywhere on the plan.
-            _ => Cost::Flies(self.field.distance(p).unwrap_or(f32::MAX)),
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Cost {
-    Reaches,
-    Flies(f32),
-    Collides,
-}
-
-impl Cost {
-    /// Lower is better; reaching the target a step later ranks below reaching it now.
-    fn rank(self, later: bool) -> f32 {
-        match self {
-            Cost::Reaches if later => f32::MIN,
-            Cost::Reaches => f32::NEG_INFINITY,
-            Cost::Flies(d) => d,
-            Cost::Collides => f32::INFINITY,
-        }
-    }
-}
+use super::tracking::Tracker;
+use glam::Vec2;
+use quadseek_sim::{Action, Actions, Command, Env, Kinematics, SimConfig};
 
 pub struct Oracle {
     commands: &'static [Command],
     kinematics: Kinematics,
+    /// The quadrotor's pilot, when the env flies one.
+    tracker: Option<Tracker>,
+    actions: Actions,
+    action_width: usize,
     object_size: f32,
     observation_size: usize,
     /// Per observation row, from its last [`Policy::begin_episode`].
@@ -80,42 +30,59 @@ pub struct Oracle {
 }
 
 impl Oracle {
-    /// The oracle for environments of `config` (its actions, kinematics and sizes).
+    /// The oracle for environments of `config` (its actions, dynamics and sizes).
     pub fn new(config: &SimConfig) -> Oracle {
         Oracle {
             commands: config.rules().action_set.commands(),
             kinematics: config.motion().kinematics,
+            tracker: config.quadrotor().map(|q| Tracker::new(q, config.rules())),
+            actions: config.rules().actions,
+            action_width: config.action_width(),
             object_size: config.object_size(),
             observation_size: config.observation_size(),
             flights: Vec::new(),
         }
     }
 
-    /// The action of row `row` from where its drone is, or 0 for a row that was never
-    /// told its episode.
-    fn choose(&mut self, row: usize) -> u32 {
-        let (commands, k, size) = (self.commands, self.kinematics, self.object_size);
+    /// The action of row `row` from where its drone is (the first of the kind for a row
+    /// that was never told its episode); its copy of the drone flies it, as the
+    /// environment is about to.
+    fn choose(&mut self, row: usize) -> Action {
         let Some(Some(flight)) = self.flights.get_mut(row) else {
-            return 0;
+            return Action::zero(self.actions);
         };
-        let mut best = (f32::INFINITY, 0u32);
-        for (action, &first) in commands.iter().enumerate() {
-            let mut after = flight.drone;
-            after.apply(first, &k);
-            let score = match flight.cost(&after, size) {
-                Cost::Flies(d) => commands.iter().fold(d, |score, &second| {
-                    let mut next = after;
-                    next.apply(second, &k);
-                    score.min(flight.cost(&next, size).rank(true))
-                }),
-                cost => cost.rank(false),
-            };
-            if score < best.0 {
-                best = (score, action as u32);
-            }
+        if let Some(tracker) = &mut self.tracker {
+            let action = tracker.choose(flight, self.object_size);
+            tracker.predict(flight, action);
+            return action;
         }
-        best.1
+        let index = choose_kinematic(flight, self.commands, &self.kinematics, self.object_size);
+        flight
+            .drone
+            .apply(self.commands[index as usize], &self.kinematics);
+        Action::Index(index)
     }
+}
+
+/// The kinematic point's action from `flight`'s drone: the first of the best pair.
+fn choose_kinematic(flight: &mut Flight, commands: &[Command], k: &Kinematics, size: f32) -> u32 {
+    let mut best = (f32::INFINITY, 0u32);
+    for (action, &first) in commands.iter().enumerate() {
+        let mut after = flight.drone;
+        after.apply(first, k);
+        let score = match flight.cost(&after, size) {
+            Cost::Flies(d) => commands.iter().fold(d, |score, &second| {
+                let mut next = after;
+                next.apply(second, k);
+                score.min(flight.cost(&next, size).rank(true))
+            }),
+            cost => cost.rank(false),
+        };
+        if score < best.0 {
+            best = (score, action as u32);
+        }
+    }
+    best.1
 }
 
 impl Policy for Oracle {
@@ -124,7 +91,7 @@ impl Policy for Oracle {
     }
 
     fn action_count(&self) -> usize {
-        self.commands.len()
+        self.action_width
     }
 
     fn begin_episode(&mut self, row: usize, env: &Env) {
@@ -134,30 +101,54 @@ impl Policy for Oracle {
         let drone = *env.drone();
         match &mut self.flights[row] {
             // A fixed level is indexed and flooded once.
-            Some(flight) if flight.level == *env.level() => flight.drone = drone,
+            Some(flight) if flight.is_on(env.level()) => {
+                flight.drone = drone;
+                flight.disturbance = Vec2::ZERO;
+                flight.predicted = None;
+            }
             slot => *slot = Some(Flight::new(env.level(), drone, self.object_size)),
         }
     }
 
-    /// All on the chosen action: the oracle does not sample.
-    fn probabilities(&mut self, _obs: &[f32], out: &mut [f32]) {
-        out.fill(0.0);
-        let action = self.choose(0) as usize;
-        if let Some(p) = out.get_mut(action) {
-            *p = 1.0;
+    /// The quadrotor's true state, which wind and kicks move away from the prediction;
+    /// the kinematic copy already is the drone.
+    fn before_step(&mut self, row: usize, env: &Env) {
+        if let Some(tracker) = &self.tracker
+            && let Some(Some(flight)) = self.flights.get_mut(row)
+        {
+            tracker.observe(flight, *env.drone());
         }
     }
 
-    /// The same plan in either mode. Each row's copy of the drone flies the chosen action,
-    /// as the environment is about to.
-    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [u32]) {
+    /// All on the chosen action (the oracle does not sample), or the chosen set-points.
+    fn probabilities(&mut self, _obs: &[f32], out: &mut [f32]) {
+        out.fill(0.0);
+        let Some(Some(flight)) = self.flights.first() else {
+            return;
+        };
+        let (drone, predicted) = (flight.drone, flight.predicted);
+        let action = self.choose(0);
+        if let Some(Some(flight)) = self.flights.get_mut(0) {
+            (flight.drone, flight.predicted) = (drone, predicted);
+        }
+        match action {
+            Action::Index(index) => {
+                if let Some(p) = out.get_mut(index as usize) {
+                    *p = 1.0;
+                }
+            }
+            Action::SetPoints(set_points) => {
+                for (o, v) in out.iter_mut().zip(set_points) {
+                    *o = v;
+                }
+            }
+        }
+    }
+
+    /// The same plan in either mode.
+    fn act(&mut self, _obs: &[f32], _mode: ActionMode, actions: &mut [Action]) {
         for (row, action) in actions.iter_mut().enumerate() {
             *action = self.choose(row);
-            if let Some(Some(flight)) = self.flights.get_mut(row) {
-                flight
-                    .drone
-                    .apply(self.commands[*action as usize], &self.kinematics);
-            }
         }
     }
 }
@@ -165,37 +156,74 @@ impl Policy for Oracle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use quadseek_sim::{Level, Outcome};
 
-    /// The oracle's outcome on a level of `assets/levels`.
-    fn fly(name: &str) -> (Outcome, u32) {
+    /// The oracle's outcome on a level of `assets/levels` under `config`. In calm air its
+    /// copy of the drone flies as the env's does, step for step.
+    fn fly_in(config: &SimConfig, name: &str) -> (Outcome, u32) {
         let path = format!(
             "{}/../../assets/levels/{name}.json",
             env!("CARGO_MANIFEST_DIR")
         );
         let level = Level::load(std::path::Path::new(&path), 32.0).unwrap();
-        let config = SimConfig::default();
         let mut env = Env::from_level(config.clone(), level).unwrap();
-        let mut oracle = Oracle::new(&config);
+        let calm = config.conditions() == &quadseek_sim::ConditionsConfig::default();
+        let mut oracle = Oracle::new(config);
         oracle.begin_episode(0, &env);
-        let mut action = [0];
+        let mut action = [Action::zero(config.rules().actions)];
         loop {
+            oracle.before_step(0, &env);
             oracle.act(env.observation(), ActionMode::Greedy, &mut action);
-            let info = env.step(action[0]).unwrap().info;
-            assert_eq!(
-                oracle.flights[0].as_ref().unwrap().drone,
-                *env.drone(),
-                "the copy flies as the drone does"
-            );
+            let info = env.step_action(action[0]).unwrap().info;
             if info.outcome.done() {
                 return (info.outcome, info.episode_steps);
             }
+            if calm {
+                let copy = oracle.flights[0].as_ref().unwrap().drone;
+                assert_eq!(
+                    copy.position,
+                    env.drone().position,
+                    "{name}: the copy flies as the drone does"
+                );
+            }
         }
+    }
+
+    fn fly(name: &str) -> (Outcome, u32) {
+        fly_in(&SimConfig::default(), name)
     }
 
     #[test]
     fn the_oracle_flies_out_of_a_dead_end() {
         for name in ["u_trap", "zigzag", "dense_small", "behind_wall"] {
             assert_eq!(fly(name).0, Outcome::ReachedTarget, "{name}");
+        }
+    }
+
+    /// The quadrotor's oracle, with either kind of action, in calm air and in a gusty
+    /// breeze it only meets as surprises.
+    #[test]
+    fn the_oracle_flies_the_quadrotor_through_calm_and_gusts() {
+        use quadseek_sim::config::Conditions;
+        for actions in [Actions::Discrete, Actions::Continuous] {
+            let calm = SimConfig::default()
+                .edited(|d| {
+                    d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor;
+                    d.rules.actions = actions;
+                    d.rules.max_steps = Some(400);
+                })
+                .unwrap();
+            let breeze = Conditions::named("breeze").unwrap().over(&calm).unwrap();
+            for config in [&calm, &breeze] {
+                for name in ["u_trap", "zigzag", "doorway", "behind_wall"] {
+                    let (outcome, steps) = fly_in(config, name);
+                    assert_eq!(
+                        outcome,
+                        Outcome::ReachedTarget,
+                        "{actions:?} {name} after {steps} steps"
+                    );
+                }
+            }
         }
     }
 }

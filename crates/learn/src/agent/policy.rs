@@ -5,9 +5,10 @@ use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
 use super::config::Algorithm;
+use super::gaussian;
 use super::mlp::MlpWeights;
 use super::recurrent_core::CoreWeights;
-use quadseek_sim::{Env, SimRng};
+use quadseek_sim::{Action, Actions, CONTINUOUS_ACTION_DIMS, Env, SimRng};
 
 /// How a policy turns its output into an action (eq. 4.5 of the thesis).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -41,12 +42,16 @@ pub trait Policy: Send {
     /// recurrent one forgets that row's hidden state; a privileged one
     /// ([`super::Oracle`]) reads the level there.
     fn begin_episode(&mut self, _row: usize, _env: &Env) {}
-    /// The action distribution for one observation (`action_count` probabilities), of row
-    /// 0; a recurrent policy reads its memory without advancing it.
+    /// Told before each action of row `row`, with that row's environment as it stands. Only
+    /// a privileged policy reads it (the quadrotor's oracle takes the true state there).
+    fn before_step(&mut self, _row: usize, _env: &Env) {}
+    /// The action distribution for one observation, of row 0: `action_count`
+    /// probabilities of discrete actions, or the mean set-points of continuous ones (before
+    /// the env's clip to [−1, 1]). A recurrent policy reads its memory without advancing it.
     fn probabilities(&mut self, obs: &[f32], out: &mut [f32]);
     /// One action per observation row of `obs`; a recurrent policy advances each row's
     /// memory by its observation.
-    fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [u32]);
+    fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [Action]);
     /// The Euclidean norm of row 0's hidden state, for a policy that has one.
     fn memory_norm(&self) -> Option<f32> {
         None
@@ -61,14 +66,18 @@ pub enum OutputKind {
     Logits,
     /// Action values (DQN): greedy takes the best; sampling is ε-greedy.
     QValues,
+    /// Means of continuous set-points (A2C, PPO): greedy takes the mean; sampling draws
+    /// around it with the trained log-std.
+    Gaussian,
 }
 
 impl OutputKind {
-    /// What the acting network of `algorithm` outputs.
-    pub fn of(algorithm: Algorithm) -> OutputKind {
-        match algorithm {
-            Algorithm::Dqn => OutputKind::QValues,
-            Algorithm::A2c | Algorithm::Ppo => OutputKind::Logits,
+    /// What the acting network of `algorithm` outputs for `actions`.
+    pub fn of(algorithm: Algorithm, actions: Actions) -> OutputKind {
+        match (algorithm, actions) {
+            (Algorithm::Dqn, _) => OutputKind::QValues,
+            (Algorithm::A2c | Algorithm::Ppo, Actions::Discrete) => OutputKind::Logits,
+            (Algorithm::A2c | Algorithm::Ppo, Actions::Continuous) => OutputKind::Gaussian,
         }
     }
 }
@@ -85,6 +94,8 @@ pub struct NetworkPolicy {
     kind: OutputKind,
     /// Exploration rate of sampled Q-value actions (DQN's final ε).
     epsilon: f32,
+    /// A Gaussian policy's log-std per set-point (empty otherwise).
+    log_std: Vec<f32>,
     rng: SimRng,
     outputs: Vec<f32>,
     probs: Vec<f32>,
@@ -130,13 +141,18 @@ impl NetworkPolicy {
             memory,
             kind,
             epsilon: 0.05,
+            log_std: Vec::new(),
             rng: quadseek_sim::rng_from_seed(seed),
             outputs: vec![0.0; n],
             probs: vec![0.0; n],
         }
     }
 
-    /// The same network with its own sampling stream (one per evaluation episode).
+    /// This policy with a Gaussian's log-std per set-point.
+    pub fn with_log_std(self, log_std: Vec<f32>) -> NetworkPolicy {
+        NetworkPolicy { log_std, ..self }
+    }
+
     /// Zeroes row `row`'s hidden state (nothing for a feedforward policy): the start of
     /// that row's episode, for callers without an [`Env`] (the Python package).
     pub fn forget(&mut self, row: usize) {
@@ -146,6 +162,7 @@ impl NetworkPolicy {
         }
     }
 
+    /// The same network with its own sampling stream (one per evaluation episode).
     pub fn with_seed(&self, seed: u64) -> NetworkPolicy {
         NetworkPolicy {
             rng: quadseek_sim::rng_from_seed(seed),
@@ -173,9 +190,24 @@ impl NetworkPolicy {
     }
 
     /// Acts on observation row `row`.
-    fn act_row(&mut self, row: usize, obs: &[f32], mode: ActionMode) -> u32 {
+    fn act_row(&mut self, row: usize, obs: &[f32], mode: ActionMode) -> Action {
         self.forward(row, obs, true);
-        match (self.kind, mode) {
+        let index = match (self.kind, mode) {
+            (OutputKind::Gaussian, mode) => {
+                let mut set_points = [0.0; CONTINUOUS_ACTION_DIMS];
+                match mode {
+                    ActionMode::Greedy => set_points.copy_from_slice(&self.outputs),
+                    ActionMode::Sample => {
+                        gaussian::sample(
+                            &self.outputs,
+                            &self.log_std,
+                            &mut self.rng,
+                            &mut set_points,
+                        );
+                    }
+                }
+                return Action::SetPoints(set_points);
+            }
             (_, ActionMode::Greedy) => argmax(&self.outputs),
             (OutputKind::Logits, ActionMode::Sample) => {
                 softmax(&self.outputs, &mut self.probs);
@@ -188,7 +220,8 @@ impl NetworkPolicy {
                     argmax(&self.outputs)
                 }
             }
-        }
+        };
+        Action::Index(index)
     }
 }
 
@@ -220,10 +253,11 @@ impl Policy for NetworkPolicy {
                 out.fill(self.epsilon / n);
                 out[argmax(&self.outputs) as usize] += 1.0 - self.epsilon;
             }
+            OutputKind::Gaussian => out.copy_from_slice(&self.outputs),
         }
     }
 
-    fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [u32]) {
+    fn act(&mut self, obs: &[f32], mode: ActionMode, actions: &mut [Action]) {
         let size = self.observation_size();
         for (row, (obs, action)) in obs.chunks_exact(size).zip(actions).enumerate() {
             *action = self.act_row(row, obs, mode);

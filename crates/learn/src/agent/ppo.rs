@@ -112,6 +112,7 @@ fn normalise(v: &mut [f32]) {
 mod tests {
     use super::*;
     use crate::agent::config::{Algorithm, TrainConfigDraft};
+    use quadseek_sim::Actions;
 
     #[test]
     fn shuffle_is_a_seeded_permutation() {
@@ -136,7 +137,7 @@ mod tests {
         .build()
         .unwrap();
         let mut rng = quadseek_sim::rng_from_seed(5);
-        let net = ActorCritic::new(&config, 4, 3, &mut rng).unwrap();
+        let net = ActorCritic::new(&config, 4, Actions::Discrete, 3, &mut rng).unwrap();
         let mut rollout = Rollout::new(6, 2, 4);
         for (i, v) in rollout.obs.iter_mut().enumerate() {
             *v = ((i * 37 % 11) as f32 / 11.0) - 0.4;
@@ -211,7 +212,7 @@ mod tests {
     /// half its greedy episodes can succeed; a GRU agent learns to carry the cue.
     fn cue_task_success(recurrent: Option<crate::agent::Recurrent>) -> f64 {
         use crate::agent::Policy;
-        use crate::agent::policy::{OutputKind, sample_log_probs};
+        use crate::agent::policy::sample_log_probs;
         use candle_core::D;
         use candle_nn::ops::log_softmax;
         const LENGTH: usize = 4;
@@ -235,7 +236,7 @@ mod tests {
         .build()
         .unwrap();
         let mut rng = quadseek_sim::rng_from_seed(21);
-        let mut net = ActorCritic::new(&config, 3, 2, &mut rng).unwrap();
+        let mut net = ActorCritic::new(&config, 3, Actions::Discrete, 2, &mut rng).unwrap();
         let (envs, steps) = (config.envs, config.rollout_steps);
         let units = recurrent.map_or(0, |r| r.units());
         let mut rollout = Rollout::new(steps, envs, 3).with_memory(units);
@@ -293,7 +294,7 @@ mod tests {
             assert!(!losses.non_finite);
         }
         // Greedy episodes of the plain policy, as evaluation flies them.
-        let mut policy = net.acting_net().policy(OutputKind::Logits, 0).unwrap();
+        let mut policy = net.acting_net().policy(0).unwrap();
         let env = quadseek_sim::Env::new(
             quadseek_sim::SimConfig::default(),
             quadseek_sim::LevelSource::Generated,
@@ -304,7 +305,7 @@ mod tests {
         for episode in 0..200 {
             let cue = episode % 2;
             policy.begin_episode(0, &env);
-            let mut action = [0];
+            let mut action = [quadseek_sim::Action::Index(0)];
             for t in 0..LENGTH {
                 policy.act(
                     &observe(cue, t),
@@ -312,7 +313,7 @@ mod tests {
                     &mut action,
                 );
             }
-            successes += usize::from(action[0] as usize == cue);
+            successes += usize::from(action[0] == quadseek_sim::Action::Index(cue as u32));
         }
         successes as f64 / 200.0
     }
@@ -323,5 +324,55 @@ mod tests {
         assert!(feedforward <= 0.5, "feedforward: {feedforward}");
         let gru = cue_task_success(Some(crate::agent::Recurrent::Gru { units: 16 }));
         assert!(gru >= 0.95, "GRU: {gru}");
+    }
+
+    /// A one-step task whose reward is −(a₀ − 0.5)² − a₁² for set-points a: PPO's Gaussian
+    /// head moves its means to (0.5, 0) and narrows its spread.
+    #[test]
+    fn a_gaussian_head_learns_the_best_set_point() {
+        let config = TrainConfigDraft {
+            envs: 16,
+            rollout_steps: 8,
+            learning_rate: 1e-2,
+            entropy_coef: 0.0,
+            ..TrainConfigDraft::defaults(Algorithm::Ppo)
+        }
+        .build()
+        .unwrap();
+        let mut rng = quadseek_sim::rng_from_seed(8);
+        let mut net = ActorCritic::new(&config, 2, Actions::Continuous, 2, &mut rng).unwrap();
+        let (envs, steps) = (config.envs, config.rollout_steps);
+        let mut rollout = Rollout::new(steps, envs, 2).with_set_points(2);
+        rollout.obs.fill(1.0);
+        rollout.dones.fill(true);
+        let x = Tensor::ones((envs, 2), candle_core::DType::F32, &Device::Cpu).unwrap();
+        for _ in 0..150 {
+            for t in 0..steps {
+                let outputs = net.actor.forward(&x).unwrap();
+                net.head
+                    .sample(&outputs, &mut rollout, t, &mut rng)
+                    .unwrap();
+            }
+            for (k, a) in rollout.set_points.chunks_exact(2).enumerate() {
+                rollout.rewards[k] = -(a[0] - 0.5).powi(2) - a[1].powi(2);
+            }
+            rollout.compute_advantages(config.gamma, config.gae_lambda);
+            assert!(
+                !Ppo.learn(&mut net, &rollout, &config, &mut rng)
+                    .unwrap()
+                    .non_finite
+            );
+        }
+        let means = net.actor.forward(&x).unwrap().to_vec2::<f32>().unwrap();
+        assert!((means[0][0] - 0.5).abs() < 0.1, "means {:?}", means[0]);
+        assert!(means[0][1].abs() < 0.1, "means {:?}", means[0]);
+        let log_std = net
+            .head
+            .log_std()
+            .unwrap()
+            .as_tensor()
+            .to_vec2::<f32>()
+            .unwrap();
+        assert!(log_std[0].iter().all(|&l| l < -0.3), "log-std {log_std:?}");
     }
 }

@@ -9,7 +9,12 @@ pub struct Rollout {
     pub obs_size: usize,
     /// `steps + 1` rows of observations: the last is where the next rollout starts.
     pub obs: Vec<f32>,
+    /// Discrete actions: each row's index (unused for continuous ones).
     pub actions: Vec<u32>,
+    /// Continuous actions: `action_dims` set-points per row, as drawn (the env clips
+    /// them); empty for discrete ones.
+    pub set_points: Vec<f32>,
+    pub action_dims: usize,
     /// Log-probability of each action under the policy that chose it.
     pub log_probs: Vec<f32>,
     /// Critic values of `obs`, `steps + 1` rows.
@@ -35,6 +40,8 @@ impl Rollout {
             obs_size,
             obs: vec![0.0; (steps + 1) * envs * obs_size],
             actions: vec![0; n],
+            set_points: Vec::new(),
+            action_dims: 0,
             log_probs: vec![0.0; n],
             values: vec![0.0; (steps + 1) * envs],
             rewards: vec![0.0; n],
@@ -51,6 +58,15 @@ impl Rollout {
         Rollout {
             hidden_size: units,
             initial_hidden: vec![0.0; self.envs * units],
+            ..self
+        }
+    }
+
+    /// The rollout of continuous actions of `dims` set-points.
+    pub fn with_set_points(self, dims: usize) -> Rollout {
+        Rollout {
+            action_dims: dims,
+            set_points: vec![0.0; self.steps * self.envs * dims],
             ..self
         }
     }

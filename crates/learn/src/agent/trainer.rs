@@ -15,7 +15,7 @@ use super::experience::{EpisodeStats, Experience};
 use super::factory::new_learner;
 use super::learner::{Learner, LearnerState, Losses};
 use super::metrics::{EpisodeRecord, EpisodeTracker, EpisodeWindow, MetricsRow, MetricsWriter};
-use super::policy::{NetworkPolicy, OutputKind};
+use super::policy::NetworkPolicy;
 use super::rollout::Rollout;
 use super::tensors::{json_tensor, load_tensors, save_tensors, tensor_json};
 use quadseek_sim::FileError;
@@ -183,7 +183,8 @@ impl Trainer {
     fn build(run: RunConfig, dir: &Path, resume_at: Option<u64>) -> Result<Trainer> {
         let t = &run.train();
         let venv = VecEnv::for_source(run.sim(), run.env(), t.envs, run.seed())?;
-        let (obs_size, actions) = (run.observation_size(), run.action_count());
+        let obs_size = run.observation_size();
+        let actions = (run.sim().rules().actions, run.action_count());
         if venv.observation_size() != obs_size {
             return Err(LearnError::Checkpoint(format!(
                 "config.json's observation size {obs_size} does not match the simulation's"
@@ -286,8 +287,7 @@ impl Trainer {
 
     /// The trained policy as it is now, for evaluation.
     pub fn policy(&self) -> Result<NetworkPolicy> {
-        let kind = OutputKind::of(self.run.train().algorithm);
-        Ok(self.learner.acting_net().policy(kind, self.run.seed())?)
+        Ok(self.learner.acting_net().policy(self.run.seed())?)
     }
 
     /// Trains until `budget` is spent, `observer` says stop or Ctrl-C asks to

@@ -13,7 +13,7 @@ use super::training::Training;
 use super::trajectory::Trajectory;
 use super::{evaluate_grid, evaluate_suite};
 use crate::agent::{Algorithm, Oracle, Policy, RunConfig, TrainConfig, load_policy};
-use quadseek_sim::config::Conditions;
+use quadseek_sim::config::{Base, Conditions, Overrides};
 use quadseek_sim::level::Family;
 use quadseek_sim::{ConfigError, LevelSource, SimConfig};
 
@@ -72,6 +72,9 @@ pub struct RunEval<'a> {
     pub options: EvalOptions,
     /// The folder the results go to (created).
     pub out: &'a Path,
+    /// Simulation parameters laid over the policy's own config (`eval`'s flags such as
+    /// `--dynamics quadrotor`); a trained policy must still fit the result.
+    pub params: Option<&'a Overrides>,
     /// Conditions laid over the policy's own simulation config (`eval --conditions`).
     pub conditions: Option<&'a Conditions>,
 }
@@ -96,15 +99,33 @@ pub fn evaluate_run(
     match eval.policy {
         PolicySource::Run(dir) => {
             let (run, policy) = load_policy(dir, None, eval.options.seed)?;
+            if let Some(params) = eval.params {
+                let sim = params.over(Base::Config(run.sim().draft()))?;
+                // Refused, with both layouts in the message, unless the policy fits.
+                load_policy(dir, Some(&sim), eval.options.seed)?;
+            }
             let training = training(&run);
             fly_and_report(eval, run, training, |s| policy.with_seed(s))
         }
         PolicySource::Oracle => {
             let run = oracle_run()?;
-            let sim = run.sim().clone();
+            let sim = flown_sim(eval, &run)?;
             fly_and_report(eval, run, None, |_| Oracle::new(&sim))
         }
     }
+}
+
+/// The simulation `run`'s policy flies in `eval`: its own, with `eval`'s parameters and
+/// then its conditions laid over it.
+fn flown_sim(eval: &RunEval<'_>, run: &RunConfig) -> Result<SimConfig> {
+    let sim = match eval.params {
+        Some(params) => params.over(Base::Config(run.sim().draft()))?,
+        None => run.sim().clone(),
+    };
+    Ok(match eval.conditions {
+        Some(conditions) => conditions.over(&sim)?,
+        None => sim,
+    })
 }
 
 /// What the oracle's results record as its run: the default simulation, which every
@@ -127,10 +148,7 @@ fn fly_and_report<P: Policy>(
     make_policy: impl Fn(u64) -> P + Sync,
 ) -> Result<RunEvaluation> {
     let options = eval.options.edited(|o| o.gamma = run.train().gamma)?;
-    let sim = match eval.conditions {
-        Some(conditions) => conditions.over(run.sim())?,
-        None => run.sim().clone(),
-    };
+    let sim = flown_sim(eval, &run)?;
     let conditions = eval.conditions.map(|c| c.name().to_owned());
     let (results, trajectories) = match eval.levels {
         EvalLevels::Grid {

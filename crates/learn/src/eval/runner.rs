@@ -11,7 +11,7 @@ use super::stats::EpisodeSummary;
 use super::trajectory::{Trajectory, TrajectoryStep};
 use crate::agent::{ActionMode, Policy};
 use crate::checked::{Check, Checked};
-use quadseek_sim::{ConfigError, Env, Level, SimConfig, SimError, derive_seed};
+use quadseek_sim::{Action, ConfigError, Env, Level, SimConfig, SimError, derive_seed};
 
 /// How to fly a set of levels, checked ([`EvalOptionsDraft`] is what is checked).
 pub type EvalOptions = Checked<EvalOptionsDraft>;
@@ -213,11 +213,12 @@ pub(crate) fn fly_episode(
         steps.push(TrajectoryStep::of(env, None, 0.0));
     }
     policy.begin_episode(0, env);
-    let mut action = [0u32];
+    let mut action = [Action::zero(env.config().rules().actions)];
     let (mut discounted, mut discount) = (0.0f32, 1.0f32);
     loop {
+        policy.before_step(0, env);
         policy.act(env.observation(), mode, &mut action);
-        let step = env.step(action[0])?;
+        let step = env.step_action(action[0])?;
         let (reward, info) = (step.reward, step.info);
         discounted += discount * reward;
         discount *= gamma;

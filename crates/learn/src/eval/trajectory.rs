@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use quadseek_sim::{Env, Level, Outcome};
+use quadseek_sim::{Action, Env, Level, Outcome};
 
 /// The drone after one step (or at the start, with no action).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -15,15 +15,31 @@ pub struct TrajectoryStep {
     pub angle_deg: f32,
     pub speed: f32,
     /// The action that led here; `None` for the starting pose.
-    pub action: Option<u32>,
+    pub action: Option<Action>,
     pub reward: f32,
     /// Where each lidar ray stopped, in world pixels.
     pub lidar_hits: Vec<[f32; 2]>,
+    /// Where each ray ended as the noisy lidar read it (with lidar noise only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sensed_hits: Vec<[f32; 2]>,
+    /// The quadrotor's velocity and the wind at it, m/s (none for the kinematic point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f32; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<[f32; 2]>,
 }
 
 impl TrajectoryStep {
-    pub fn of(env: &Env, action: Option<u32>, reward: f32) -> TrajectoryStep {
+    pub fn of(env: &Env, action: Option<Action>, reward: f32) -> TrajectoryStep {
         let drone = env.drone();
+        let config = env.config();
+        let sensed_hits = match config.conditions().has_lidar_noise() {
+            true => (env.lidar().ends_at(drone.position, env.sensed_readings()))
+                .map(|p| p.to_array())
+                .collect(),
+            false => Vec::new(),
+        };
+        let quadrotor = config.quadrotor().is_some();
         TrajectoryStep {
             x: drone.position.x,
             y: drone.position.y,
@@ -32,6 +48,9 @@ impl TrajectoryStep {
             action,
             reward,
             lidar_hits: env.lidar().hits().iter().map(|p| [p.x, p.y]).collect(),
+            sensed_hits,
+            velocity: quadrotor.then(|| drone.velocity.to_array()),
+            wind: quadrotor.then(|| env.wind().to_array()),
         }
     }
 }

@@ -247,6 +247,7 @@ fn evaluate_on_grid(
         }
         .build()?,
         out: &experiment.out.join("eval").join(name),
+        params: None,
         conditions: None,
     };
     Ok(evaluate_run(&eval, training)?

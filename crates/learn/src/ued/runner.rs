@@ -104,7 +104,7 @@ impl UedRun {
                 let pre = read_config(from)
                     .with_context(|| format!("cannot load the antagonist in {}", from.display()))?;
                 if pre.observation_layout() != config.sim.observation_layout()
-                    || pre.action_count() != config.sim.rules().action_set.len()
+                    || pre.action_count() != config.sim.action_width()
                 {
                     return Err(LearnError::Checkpoint(format!(
                         "the antagonist in {} observes `{}` with {} actions, but this run's agents observe `{}` with {}",
@@ -112,7 +112,7 @@ impl UedRun {
                         pre.observation_layout(),
                         pre.action_count(),
                         config.sim.observation_layout(),
-                        config.sim.rules().action_set.len()
+                        config.sim.action_width()
                     )));
                 }
                 // The thesis's antagonist joins the run as a copy of its training run.

@@ -27,7 +27,7 @@ mod structure;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::action::Actions;
+use crate::action::{Actions, CONTINUOUS_ACTION_DIMS};
 use crate::bounds::MAX_STEPS;
 use crate::error::ConfigError;
 pub use choice::Choice;
@@ -267,6 +267,15 @@ impl SimConfig {
             .blocks(self.quadrotor().is_some())
             .map(|b| b.len(rays))
             .sum()
+    }
+
+    /// How many numbers a policy outputs for one action: a logit (or value) per action of
+    /// the set, or the continuous set-points' [`CONTINUOUS_ACTION_DIMS`].
+    pub fn action_width(&self) -> usize {
+        match self.rules().actions {
+            Actions::Discrete => self.rules().action_set.len(),
+            Actions::Continuous => CONTINUOUS_ACTION_DIMS,
+        }
     }
 
     /// Names of the observation's entries, in the order the env writes them.

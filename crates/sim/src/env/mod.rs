@@ -16,10 +16,11 @@ use glam::Vec2;
 use rand::RngExt;
 
 pub use drone::{Drone, contact};
-pub use quadrotor::{Setpoint, Wind};
+pub use quadrotor::{CalmAir, Setpoint, Wind};
+pub use sensor_noise::normal;
 pub use snapshot::EnvSnapshot;
 
-use super::action::{Actions, CONTINUOUS_ACTION_DIMS, Command};
+use super::action::{Action, Actions, CONTINUOUS_ACTION_DIMS, Command};
 use super::config::{EnvPreset, SimConfig};
 use super::error::SimError;
 use super::level::{
@@ -339,6 +340,14 @@ impl Env {
         let info = self.step_inner(action)?;
         obs.copy_from_slice(&self.obs);
         Ok(info)
+    }
+
+    /// [`Env::step`] or [`Env::step_continuous`], whichever `action` is for.
+    pub fn step_action(&mut self, action: Action) -> Result<StepResult<'_>, SimError> {
+        match action {
+            Action::Index(index) => self.step(index),
+            Action::SetPoints(set_points) => self.step_continuous(&set_points),
+        }
     }
 
     /// [`Env::step`] for continuous actions (`--actions continuous`): a point of [−1, 1]³

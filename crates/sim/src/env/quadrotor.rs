@@ -150,6 +150,35 @@ pub(crate) fn physics_step(
     drone.position += h * drone.velocity / r.metres_per_px;
 }
 
+/// The airframe in calm air and without kicks: what a controller that knows the model
+/// but not the wind predicts (the oracle's). Its steps are the env's in calm air, exactly,
+/// plus any disturbance the caller estimates.
+#[derive(Clone, Copy, Debug)]
+pub struct CalmAir {
+    q: Quadrotor,
+    rates: Rates,
+}
+
+impl CalmAir {
+    pub fn new(q: &Quadrotor) -> CalmAir {
+        CalmAir {
+            q: *q,
+            rates: Rates::new(q, &ConditionsConfig::default()),
+        }
+    }
+
+    pub fn quadrotor(&self) -> &Quadrotor {
+        &self.q
+    }
+
+    /// One physics step of `drone` holding `u`, pushed by an extra acceleration `push`
+    /// (m/s², world frame).
+    pub fn physics_step(&self, drone: &mut Drone, u: Setpoint, push: Vec2) {
+        let force = push * self.q.mass;
+        physics_step(drone, u, Vec2::ZERO, force, &self.q, &self.rates);
+    }
+}
+
 /// The wind: the mean plus an Ornstein–Uhlenbeck gust on each axis,
 /// g ← g·exp(−h/T) + σ·√(1 − exp(−2h/T))·ξ, with T = `wind_correlation` and σ =
 /// `wind_turbulence`. The air moves as one over the level.

@@ -14,7 +14,7 @@ use crate::config::ConditionsConfig;
 /// (`bench sim --dynamics quadrotor --wind-turbulence 0.5 --lidar-noise 1` ran at 30 % of
 /// the kinematic rate with Box–Muller pairs, BENCHMARKS.md).
 #[inline]
-pub(crate) fn normal(rng: &mut SimRng) -> f32 {
+pub fn normal(rng: &mut SimRng) -> f32 {
     rng.sample(StandardNormal)
 }
 

@@ -138,6 +138,7 @@ fn evaluate_protagonist(
                 }
                 .build()?,
                 out: &out("suite_sampled"),
+                params: None,
                 conditions: None,
             };
             evaluated(&sampled, |_| None, reuse)?.into_suite()
@@ -190,6 +191,7 @@ fn grid_and_suite(
             levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
             options: options(experiment).build()?,
             out: &out("eval"),
+            params: None,
             conditions: None,
         },
         training,
@@ -204,6 +206,7 @@ fn grid_and_suite(
             levels: EvalLevels::Suite(suite),
             options: options(experiment).build()?,
             out: &out("suite"),
+            params: None,
             conditions: None,
         },
         training,

@@ -1,0 +1,207 @@
+//! The oracle's pilot for the quadrotor (`--dynamics quadrotor`): the same plan as the
+//! kinematic oracle's (the geodesic field from the target), tracked by a receding-horizon
+//! search on the airframe's model in calm air ([`CalmAir`]).
+//!
+//! Each control step it tries every candidate action for one step, then every candidate
+//! held for [`LOOKAHEAD_STEPS`] more, then the brake until the drone stops, and takes the
+//! first action of the plan that ends nearest the target along the field and can still
+//! stop without a collision. The candidates are the action set's commands, or for
+//! continuous actions full acceleration towards [`DIRECTIONS`] headings and coasting.
+//!
+//! It knows the model, not the wind: it predicts in calm air and is told the drone's true
+//! state before each step ([`super::Policy::before_step`]). What its prediction missed is
+//! the wind's push, which it learns as a disturbance observer does: each step's miss
+//! moves a constant-acceleration estimate by [`OBSERVER_GAIN`] of it, and the search
+//! predicts with that estimate. Kicks stay surprises. What it cannot fly is a wind the
+//! airframe cannot hold against: above the
+//! top airspeed ([`quadseek_sim::Quadrotor::terminal_airspeed`], 2 m/s by default: full
+//! `max_accel` then only balances the drag), the drone drifts downwind whatever it asks.
+
+use std::f32::consts::TAU;
+
+use glam::Vec2;
+
+use super::oracle_flight::{Cost, Flight};
+use quadseek_sim::action::DECELERATE;
+use quadseek_sim::config::RulesConfig;
+use quadseek_sim::env::{CalmAir, Setpoint};
+use quadseek_sim::{Action, Actions, Command, Drone, Quadrotor};
+
+/// Control steps a candidate is held after the first, before the brake.
+const LOOKAHEAD_STEPS: u32 = 3;
+/// Control steps the brake gets to stop the drone.
+const BRAKE_STEPS: u32 = 10;
+/// Headings of full acceleration among the continuous candidates.
+const DIRECTIONS: usize = 16;
+/// Below this ground speed (m/s) a braking drone counts as stopped.
+const STOPPED: f32 = 0.05;
+/// The share of a step's unexplained acceleration the disturbance estimate takes in.
+const OBSERVER_GAIN: f32 = 0.5;
+
+pub(super) struct Tracker {
+    model: CalmAir,
+    /// The env's action set, or `None` for continuous set-points.
+    commands: Option<&'static [Command]>,
+    /// The candidate actions, reused.
+    candidates: Vec<Action>,
+}
+
+impl Tracker {
+    pub(super) fn new(q: &Quadrotor, rules: &RulesConfig) -> Tracker {
+        Tracker {
+            model: CalmAir::new(q),
+            commands: match rules.actions {
+                Actions::Discrete => Some(rules.action_set.commands()),
+                Actions::Continuous => None,
+            },
+            candidates: Vec::new(),
+        }
+    }
+
+    /// The action to take from `flight`'s drone: the first of the best plan, or the brake
+    /// when every plan ends in a collision.
+    pub(super) fn choose(&mut self, flight: &mut Flight, object_size: f32) -> Action {
+        let mut candidates = std::mem::take(&mut self.candidates);
+        let action = self.best_of(&mut candidates, flight, object_size);
+        self.candidates = candidates;
+        action
+    }
+
+    fn best_of(&self, candidates: &mut Vec<Action>, flight: &mut Flight, size: f32) -> Action {
+        self.fill_candidates(&flight.drone, candidates);
+        let repeat = |action| move |drone: &Drone| self.setpoint(drone, action);
+        let mut best = (f32::INFINITY, None);
+        for &action in candidates.iter() {
+            let mut after = flight.drone;
+            let score = match self.hold(flight, &mut after, 1, size, repeat(action)) {
+                Cost::Flies(_) => candidates.iter().fold(f32::INFINITY, |score, &next| {
+                    let mut ahead = after;
+                    let cost =
+                        match self.hold(flight, &mut ahead, LOOKAHEAD_STEPS, size, repeat(next)) {
+                            Cost::Flies(_) if !self.stops(flight, ahead, size) => Cost::Collides,
+                            cost => cost,
+                        };
+                    score.min(cost.rank(true))
+                }),
+                cost => cost.rank(false),
+            };
+            if score < best.0 {
+                best = (score, Some(action));
+            }
+        }
+        best.1
+            .unwrap_or_else(|| self.closest_to_brake(&flight.drone, candidates))
+    }
+
+    /// Advances `flight`'s drone by a control step of `action` as the model predicts it.
+    pub(super) fn predict(&self, flight: &mut Flight, action: Action) {
+        let u = self.setpoint(&flight.drone, action);
+        for _ in 0..self.model.quadrotor().substeps() {
+            self.model
+                .physics_step(&mut flight.drone, u, flight.disturbance);
+        }
+        flight.predicted = Some(flight.drone);
+    }
+
+    /// Takes in the drone's true state `now`, and what the last prediction missed.
+    pub(super) fn observe(&self, flight: &mut Flight, now: Drone) {
+        if let Some(predicted) = flight.predicted.take() {
+            let control_hz = self.model.quadrotor().control_hz as f32;
+            let miss = (now.velocity - predicted.velocity) * control_hz;
+            flight.disturbance += OBSERVER_GAIN * miss;
+        }
+        flight.drone = now;
+    }
+
+    /// What the env makes of `action` from `drone`.
+    fn setpoint(&self, drone: &Drone, action: Action) -> Setpoint {
+        let q = self.model.quadrotor();
+        match (action, self.commands) {
+            (Action::Index(i), Some(commands)) => {
+                Setpoint::from_command(commands[i as usize], drone, q)
+            }
+            (Action::SetPoints(unit), _) => Setpoint::from_unit(unit, q),
+            (Action::Index(_), None) => Setpoint::default(),
+        }
+    }
+
+    /// The set-point that stops `drone` within a control step (clipped).
+    fn brake(&self, drone: &Drone) -> Setpoint {
+        Setpoint::from_command(DECELERATE, drone, self.model.quadrotor())
+    }
+
+    /// The action whose set-point is nearest the brake: the last resort when every plan
+    /// ends in a collision. Continuous set-points express the brake itself.
+    fn closest_to_brake(&self, drone: &Drone, candidates: &[Action]) -> Action {
+        let brake = self.brake(drone);
+        if self.commands.is_none() {
+            let max = self.model.quadrotor().max_accel;
+            return Action::SetPoints([brake.forward / max, brake.left / max, 0.0]);
+        }
+        let gap = |action: &Action| {
+            let u = self.setpoint(drone, *action);
+            (u.forward - brake.forward).hypot(u.left - brake.left)
+        };
+        let nearest = candidates.iter().min_by(|a, b| gap(a).total_cmp(&gap(b)));
+        nearest.copied().unwrap_or(Action::Index(0))
+    }
+
+    /// The candidate actions from `drone` into `out`.
+    fn fill_candidates(&self, drone: &Drone, out: &mut Vec<Action>) {
+        out.clear();
+        match self.commands {
+            Some(commands) => out.extend((0..commands.len() as u32).map(Action::Index)),
+            None => {
+                out.push(Action::SetPoints([0.0; 3]));
+                for k in 0..DIRECTIONS {
+                    let (sin, cos) = (TAU * k as f32 / DIRECTIONS as f32).sin_cos();
+                    let towards = Vec2::new(cos, sin);
+                    out.push(Action::SetPoints([
+                        towards.dot(drone.forward()),
+                        towards.dot(drone.left()),
+                        0.0,
+                    ]));
+                }
+            }
+        }
+    }
+
+    /// Flies `drone` for `steps` control steps, each holding the set-point `order` gives
+    /// at its start, testing contact after every physics step as the env does; the cost
+    /// where it ends (or where it hit something or reached the target).
+    fn hold(
+        &self,
+        flight: &mut Flight,
+        drone: &mut Drone,
+        steps: u32,
+        object_size: f32,
+        order: impl Fn(&Drone) -> Setpoint,
+    ) -> Cost {
+        let mut cost = flight.cost(drone, object_size);
+        for _ in 0..steps {
+            let u = order(drone);
+            for _ in 0..self.model.quadrotor().substeps() {
+                self.model.physics_step(drone, u, flight.disturbance);
+                cost = flight.cost(drone, object_size);
+                if !matches!(cost, Cost::Flies(_)) {
+                    return cost;
+                }
+            }
+        }
+        cost
+    }
+
+    /// Whether the brake stops `drone` within [`BRAKE_STEPS`] without a collision.
+    fn stops(&self, flight: &mut Flight, mut drone: Drone, object_size: f32) -> bool {
+        for _ in 0..BRAKE_STEPS {
+            if drone.velocity.length() < STOPPED {
+                return true;
+            }
+            let brake = |drone: &Drone| self.brake(drone);
+            if self.hold(flight, &mut drone, 1, object_size, brake) == Cost::Collides {
+                return false;
+            }
+        }
+        true
+    }
+}
