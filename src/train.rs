@@ -14,7 +14,7 @@ use quadseek_learn::agent::{
 use quadseek_learn::eval::report::{LEARNING_CURVE_FILE, draw_learning_curve};
 use quadseek_learn::eval::{EvalOptions, evaluate_fresh, evaluate_grid, thesis_grid};
 use quadseek_learn::run_dir::Sharing;
-use quadseek_sim::{Level, LevelSource};
+use quadseek_sim::{Actions, Level, LevelSource};
 
 use quadseek_telemetry::{Logged, TrainLog};
 
@@ -60,8 +60,9 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    fn train_config(&self) -> Result<TrainConfig> {
-        let mut t = quadseek_learn::agent::TrainConfigDraft::defaults(self.algo);
+    /// The training flags over the defaults for the env's `actions`.
+    fn train_config(&self, actions: Actions) -> Result<TrainConfig> {
+        let mut t = quadseek_learn::agent::TrainConfigDraft::defaults_for(self.algo, actions);
         self.agent.apply(&mut t);
         set(&mut t.checkpoint_every, self.checkpoint_every);
         Ok(t.build()?)
@@ -90,7 +91,7 @@ pub fn run(args: TrainArgs, on_update: &mut dyn FnMut(&MetricsRow) -> Control) -
                 Some(path) => LevelSource::Level(Level::load(path, sim.object_size())?),
                 None => args.sim.env.source(),
             };
-            let train = args.train_config()?;
+            let train = args.train_config(sim.rules().actions)?;
             Some(RunConfig::new(args.seed, env, sim, train)?.with_eval_episodes(args.eval_episodes))
         }
     };

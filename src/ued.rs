@@ -151,7 +151,7 @@ impl UedArgs {
     fn config(&self, method: Method) -> Result<UedConfig> {
         let mut c = UedConfigDraft::new(method, self.seed);
         c.sim = self.sim.config()?;
-        let mut train = TrainConfigDraft::defaults(self.algo);
+        let mut train = TrainConfigDraft::defaults_for(self.algo, c.sim.rules().actions);
         self.agent.apply(&mut train);
         c.train = train.build()?;
         c.cycle_steps = self.cycle_steps;

@@ -102,7 +102,7 @@ impl JobForm {
             recurrent: self.recurrent.then_some(Recurrent::Gru {
                 units: self.gru_units,
             }),
-            ..TrainConfigDraft::defaults(self.algorithm)
+            ..TrainConfigDraft::defaults_for(self.algorithm, draft.rules.actions)
         }
         .build()?;
         let rerun = self

@@ -195,6 +195,18 @@ impl TrainConfigDraft {
     /// (64 envs × 64 steps) that suits candle's per-op cost; A2C's follow the thesis (small
     /// batches, one update per batch) and SB3; DQN's follow CleanRL's `dqn.py`.
     pub fn defaults(algorithm: Algorithm) -> TrainConfigDraft {
+        TrainConfigDraft::defaults_for(algorithm, Actions::Discrete)
+    }
+
+    /// The defaults of `algorithm` for `actions`. Continuous ones get no entropy bonus, as
+    /// in CleanRL's `ppo_continuous_action`: a Gaussian's entropy grows without bound while
+    /// the env clips its draws to [−1, 1], so a bonus only widens it (at 0.01 its σ reached
+    /// 12 in 20 M steps of PPO on the quadrotor, BENCHMARKS.md).
+    pub fn defaults_for(algorithm: Algorithm, actions: Actions) -> TrainConfigDraft {
+        let entropy_coef = match actions {
+            Actions::Discrete => 0.01,
+            Actions::Continuous => 0.0,
+        };
         let base = TrainConfigDraft {
             algorithm,
             envs: 64,
@@ -210,8 +222,8 @@ impl TrainConfigDraft {
             epochs: 4,
             minibatches: 4,
             clip: 0.2,
-            entropy_coef: 0.01,
-            entropy_coef_end: default_entropy_coef_end(),
+            entropy_coef,
+            entropy_coef_end: entropy_coef,
             entropy_decay_steps: 0,
             value_coef: 0.5,
             max_grad_norm: 0.5,
