@@ -105,6 +105,7 @@ impl Policy for Oracle {
                 flight.drone = drone;
                 flight.disturbance = Vec2::ZERO;
                 flight.predicted = None;
+                flight.queued.clear();
             }
             slot => *slot = Some(Flight::new(env.level(), drone, self.object_size)),
         }
@@ -116,7 +117,7 @@ impl Policy for Oracle {
         if let Some(tracker) = &self.tracker
             && let Some(Some(flight)) = self.flights.get_mut(row)
         {
-            tracker.observe(flight, *env.drone());
+            tracker.observe(flight, env);
         }
     }
 
@@ -200,8 +201,8 @@ mod tests {
         }
     }
 
-    /// The quadrotor's oracle, with either kind of action, in calm air and in a gusty
-    /// breeze it only meets as surprises.
+    /// The quadrotor's oracle, with either kind of action, in calm air, in a gusty breeze it
+    /// only meets as surprises, and with its commands landing late.
     #[test]
     fn the_oracle_flies_the_quadrotor_through_calm_and_gusts() {
         use quadseek_sim::config::Conditions;
@@ -214,7 +215,8 @@ mod tests {
                 })
                 .unwrap();
             let breeze = Conditions::named("breeze").unwrap().over(&calm).unwrap();
-            for config in [&calm, &breeze] {
+            let latent = Conditions::named("latent").unwrap().over(&calm).unwrap();
+            for config in [&calm, &breeze, &latent] {
                 for name in ["u_trap", "zigzag", "doorway", "behind_wall"] {
                     let (outcome, steps) = fly_in(config, name);
                     assert_eq!(

@@ -4,7 +4,7 @@
 
 use glam::Vec2;
 
-use quadseek_sim::env::contact;
+use quadseek_sim::env::{Setpoint, contact};
 use quadseek_sim::level::{DistanceField, Feasibility};
 use quadseek_sim::world::{Nearby, World};
 use quadseek_sim::{Drone, Level, Outcome};
@@ -20,6 +20,8 @@ pub struct Flight {
     /// the drag in calm air (the wind, m/s²), and the state it predicted for now.
     pub disturbance: Vec2,
     pub predicted: Option<Drone>,
+    /// The set-points on their way to the airframe (the action latency), oldest first.
+    pub queued: Vec<Setpoint>,
 }
 
 impl Flight {
@@ -34,6 +36,7 @@ impl Flight {
             drone,
             disturbance: Vec2::ZERO,
             predicted: None,
+            queued: Vec::new(),
         }
     }
 

@@ -25,7 +25,7 @@ use super::oracle_flight::{Cost, Flight};
 use quadseek_sim::action::DECELERATE;
 use quadseek_sim::config::RulesConfig;
 use quadseek_sim::env::{CalmAir, Setpoint};
-use quadseek_sim::{Action, Actions, Command, Drone, Quadrotor};
+use quadseek_sim::{Action, Actions, Command, Drone, Env, Quadrotor};
 
 /// Control steps a candidate is held after the first, before the brake.
 const LOOKAHEAD_STEPS: u32 = 3;
@@ -68,11 +68,18 @@ impl Tracker {
     }
 
     fn best_of(&self, candidates: &mut Vec<Action>, flight: &mut Flight, size: f32) -> Action {
-        self.fill_candidates(&flight.drone, candidates);
+        // Under action latency this step's action lands after the queued ones: plan from
+        // where they will have flown the drone.
+        let mut start = flight.drone;
+        for k in 0..flight.queued.len() {
+            let queued = flight.queued[k];
+            self.hold(flight, &mut start, 1, size, |_| queued);
+        }
+        self.fill_candidates(&start, candidates);
         let repeat = |action| move |drone: &Drone| self.setpoint(drone, action);
         let mut best = (f32::INFINITY, None);
         for &action in candidates.iter() {
-            let mut after = flight.drone;
+            let mut after = start;
             let score = match self.hold(flight, &mut after, 1, size, repeat(action)) {
                 Cost::Flies(_) => candidates.iter().fold(f32::INFINITY, |score, &next| {
                     let mut ahead = after;
@@ -90,12 +97,16 @@ impl Tracker {
             }
         }
         best.1
-            .unwrap_or_else(|| self.closest_to_brake(&flight.drone, candidates))
+            .unwrap_or_else(|| self.closest_to_brake(&start, candidates))
     }
 
-    /// Advances `flight`'s drone by a control step of `action` as the model predicts it.
+    /// Advances `flight`'s drone by a control step as the model predicts it: of `action`,
+    /// or under action latency of the oldest queued set-point, which lands now.
     pub(super) fn predict(&self, flight: &mut Flight, action: Action) {
-        let u = self.setpoint(&flight.drone, action);
+        let u = match flight.queued.first() {
+            Some(&queued) => queued,
+            None => self.setpoint(&flight.drone, action),
+        };
         for _ in 0..self.model.quadrotor().substeps() {
             self.model
                 .physics_step(&mut flight.drone, u, flight.disturbance);
@@ -103,8 +114,12 @@ impl Tracker {
         flight.predicted = Some(flight.drone);
     }
 
-    /// Takes in the drone's true state `now`, and what the last prediction missed.
-    pub(super) fn observe(&self, flight: &mut Flight, now: Drone) {
+    /// Takes in the drone's true state and the set-points on their way in `env`, and what
+    /// the last prediction missed.
+    pub(super) fn observe(&self, flight: &mut Flight, env: &Env) {
+        let now = *env.drone();
+        flight.queued.clear();
+        flight.queued.extend(env.queued_setpoints());
         if let Some(predicted) = flight.predicted.take() {
             let control_hz = self.model.quadrotor().control_hz as f32;
             let miss = (now.velocity - predicted.velocity) * control_hz;
