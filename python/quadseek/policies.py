@@ -32,11 +32,19 @@ class Policy:
     def recurrent(self) -> bool:
         return self._policy.recurrent
 
+    @property
+    def continuous(self) -> bool:
+        """Whether it gives set-points (``actions="continuous"``) rather than indices."""
+        return self.config["sim"]["rules"]["actions"] == "continuous"
+
     def act(self, obs: np.ndarray, greedy: bool = True) -> int | np.ndarray:
-        """An action for one observation (an ``int``), or one per row of a batch."""
+        """An action for one observation (an ``int``, or for continuous actions its three
+        set-points), or one per row of a batch (``rows`` ints, or ``rows × 3`` set-points).
+        Greedy continuous actions are the Gaussian's means, before the env's clip."""
         obs = np.asarray(obs, dtype=np.float32)
         if obs.ndim == 1:
-            return int(self._policy.act(np.ascontiguousarray(obs[None, :]), greedy)[0])
+            action = self._policy.act(np.ascontiguousarray(obs[None, :]), greedy)[0]
+            return action if self.continuous else int(action)
         if obs.ndim != 2:
             raise _native.QuadseekError(
                 f"obs must be one observation or a batch of rows, got shape {obs.shape}"

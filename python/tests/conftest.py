@@ -47,3 +47,11 @@ def recurrent_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("runs") / "gru"
     quadseek.train(out=out, recurrent="gru:8", minibatches=2, **SMALL_PPO)
     return out
+
+
+@pytest.fixture(scope="session")
+def continuous_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A tiny PPO run of the quadrotor's continuous set-points."""
+    out = tmp_path_factory.mktemp("runs") / "continuous"
+    quadseek.train(out=out, dynamics="quadrotor", actions="continuous", **SMALL_PPO)
+    return out

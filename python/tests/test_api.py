@@ -80,6 +80,24 @@ def test_a_loaded_policy_acts_on_one_observation_or_a_batch(trained_run: Path) -
         quadseek.load_policy(trained_run.parent / "missing")
 
 
+def test_a_continuous_policy_gives_set_points_the_env_takes(continuous_run: Path) -> None:
+    policy = quadseek.load_policy(continuous_run)
+    assert policy.continuous and policy.action_count == 3
+    env = quadseek.Env(env="1.1", dynamics="quadrotor", actions="continuous")
+    obs, _ = env.reset(seed=0)
+    action = policy.act(obs)
+    assert action.shape == (3,) and action.dtype == np.float32
+    batch = policy.act(np.stack([obs, obs]), greedy=True)
+    assert batch.shape == (2, 3)
+    np.testing.assert_array_equal(batch[0], action)
+    sampled = policy.act(np.stack([obs, obs]), greedy=False)
+    assert not np.array_equal(sampled[0], sampled[1]), "each row draws its own set-points"
+    env.step(action)
+    with pytest.raises(quadseek.QuadseekError, match="train.algorithm"):
+        quadseek.train(out=continuous_run.parent / "dqn", algo="dqn", dynamics="quadrotor",
+                       actions="continuous", env_steps=100)
+
+
 def test_a_recurrent_policy_remembers_per_row_until_its_episode_begins(recurrent_run: Path) -> None:
     policy = quadseek.load_policy(recurrent_run)
     assert policy.recurrent
