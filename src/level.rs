@@ -93,8 +93,8 @@ pub fn run(command: LevelCommand) -> Result<ExitCode> {
                     println!("infeasible");
                     Ok(ExitCode::from(3))
                 }
-                Verdict::Undecided => {
-                    println!("undecided: the level's lattice is too large to search");
+                Verdict::Undecided(why) => {
+                    println!("undecided: {}", why.reason());
                     Ok(ExitCode::from(4))
                 }
             }

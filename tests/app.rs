@@ -40,7 +40,9 @@ fn level() -> Level {
             y: 100.0,
             w: 32.0,
             h: 32.0,
+            motion: None,
         }],
+        conditions: None,
     }
     .build()
     .unwrap()

@@ -48,6 +48,7 @@ fn arb_level() -> impl Strategy<Value = Level> {
                         y: place(v, h, oh),
                         w: ow,
                         h: oh,
+                        motion: None,
                     })
                     .filter(|o| !o.aabb().overlaps(&drone_box) && !o.aabb().overlaps(&target_box))
                     .collect();
@@ -57,6 +58,7 @@ fn arb_level() -> impl Strategy<Value = Level> {
                     drone,
                     target,
                     obstacles,
+                    conditions: None,
                 };
                 level.build_for(SIZE).ok()
             })

@@ -34,23 +34,22 @@ impl Level {
         Ok(Level { level, object_size })
     }
 
-    /// `feasible`, `infeasible`, or `undecided` where the lattice is too large to search.
+    /// `feasible`, `infeasible`, or `undecided` where the lattice is too large to search or
+    /// moving obstacles may block the way the still ones leave.
     fn check(&self) -> &'static str {
         match check(&self.level, &Feasibility::for_object_size(self.object_size)) {
             Verdict::Feasible(_) => "feasible",
             Verdict::Infeasible => "infeasible",
-            Verdict::Undecided => "undecided",
+            Verdict::Undecided(_) => "undecided",
         }
     }
 
     /// Whether a drone can fly from its start to the target (the A* check); an error
-    /// where the level's lattice is too large to search.
+    /// where the check cannot tell (a lattice too large to search, or moving obstacles).
     fn feasible(&self) -> PyResult<bool> {
-        match self.check() {
-            "undecided" => Err(py_err(anyhow::anyhow!(
-                "undecided: the level's lattice is too large to search"
-            ))),
-            verdict => Ok(verdict == "feasible"),
+        match check(&self.level, &Feasibility::for_object_size(self.object_size)) {
+            Verdict::Undecided(why) => Err(py_err(anyhow::anyhow!("undecided: {}", why.reason()))),
+            verdict => Ok(verdict.is_feasible()),
         }
     }
 

@@ -291,6 +291,7 @@ impl Editor {
             y: (top + bottom) / 2.0,
             w: right - left,
             h: bottom - top,
+            motion: o.motion,
         }
     }
 
@@ -311,6 +312,7 @@ impl Editor {
             y: 0.0,
             w: self.object_size,
             h: self.object_size,
+            motion: None,
         };
         let mut candidate = self.level.to_draft();
         candidate.obstacles.push(self.moved(&square, p));
@@ -445,7 +447,8 @@ mod tests {
                 x: 208.0,
                 y: 80.0,
                 w: 32.0,
-                h: 32.0
+                h: 32.0,
+                motion: None,
             }
         );
         assert_eq!(e.selected, Some(0));
@@ -467,7 +470,8 @@ mod tests {
                 x: 208.0,
                 y: 160.0,
                 w: 32.0,
-                h: 192.0
+                h: 192.0,
+                motion: None,
             }
         );
         // The top-left corner moves both edges.
@@ -480,7 +484,8 @@ mod tests {
                 x: 216.0,
                 y: 144.0,
                 w: 16.0,
-                h: 224.0
+                h: 224.0,
+                motion: None,
             }
         );
         assert_eq!(e.refusal, None);

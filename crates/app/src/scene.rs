@@ -239,7 +239,9 @@ mod tests {
                 y: 100.0,
                 w: 32.0,
                 h: 32.0,
+                motion: None,
             }],
+            conditions: None,
         }
         .build()
         .unwrap();

@@ -219,6 +219,7 @@ mod tests {
             y: obstacle.y,
             w: 32.0,
             h: 32.0,
+            motion: None,
         }]);
         let (sin, cos) = angle_deg.to_radians().sin_cos();
         let read = |margin| {

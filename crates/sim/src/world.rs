@@ -292,7 +292,7 @@ mod tests {
     use super::*;
 
     fn obstacle(x: f32, y: f32, w: f32, h: f32) -> Obstacle {
-        Obstacle { x, y, w, h }
+        Obstacle::still(Vec2::new(x, y), Vec2::new(w, h))
     }
 
     #[test]

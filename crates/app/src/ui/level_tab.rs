@@ -119,10 +119,9 @@ impl SandboxApp {
                         format!("infeasible: no way from the drone to the target{stale}"),
                         false,
                     ),
-                    Verdict::Undecided => (
-                        format!("undecided: the lattice is too large to search{stale}"),
-                        false,
-                    ),
+                    Verdict::Undecided(why) => {
+                        (format!("undecided: {}{stale}", why.reason()), false)
+                    }
                 }
             }
         };

@@ -124,6 +124,7 @@ fn apply_edit(level: &mut LevelDraft, ranges: &ParamRanges, object_size: f32, rn
                 y,
                 w: object_size,
                 h: object_size,
+                motion: None,
             });
         }
         2 if !level.obstacles.is_empty() => {

@@ -188,6 +188,29 @@ pub struct MotionConfig {
 }
 
 impl MotionConfig {
+    /// Contact tests a second, the rate at which moving obstacles move: the quadrotor's
+    /// physics rate, or the kinematic point's control rate (a kinematic step lasts
+    /// 1/`control_hz` s, as [`Quadrotor::px_per_step`] reads its speeds).
+    pub fn contact_hz(&self) -> u32 {
+        match self.dynamics {
+            Dynamics::Kinematic => self.quadrotor.control_hz,
+            Dynamics::Quadrotor => self.quadrotor.physics_hz,
+        }
+    }
+
+    /// The parameter that sets [`MotionConfig::contact_hz`].
+    pub fn contact_rate_key(&self) -> &'static str {
+        match self.dynamics {
+            Dynamics::Kinematic => "control_hz",
+            Dynamics::Quadrotor => "physics_hz",
+        }
+    }
+
+    /// Pixels covered between two contact tests at `metres_per_second`.
+    pub fn px_per_contact(&self, metres_per_second: f32) -> f32 {
+        metres_per_second / self.quadrotor.metres_per_px / self.contact_hz() as f32
+    }
+
     /// The checks that need more than one field; `object_size` is the drone's side.
     pub fn validate(&self, object_size: f32) -> Result<(), ConfigError> {
         let k = &self.kinematics;

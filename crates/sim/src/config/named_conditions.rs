@@ -9,8 +9,8 @@
 use std::fmt;
 use std::path::Path;
 
-use super::params::Value;
-use super::{SimConfig, param};
+use super::params::{Param, Value};
+use super::{SimConfig, SimConfigDraft, param};
 use crate::error::ConfigError;
 
 /// A named set of parameter values (the keys of `PARAMS`), laid over a config by
@@ -106,28 +106,45 @@ impl Conditions {
             } else {
                 serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?
             };
+        let name = path.file_stem().map_or_else(
+            || name_or_file.to_owned(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        Conditions::from_table(&name, &table).map_err(|(_, message)| bad(message))
+    }
+
+    /// The conditions `name` of a table of parameter values (a conditions file's, or a level
+    /// file's own), each within its bounds; else the key at fault and why.
+    pub(crate) fn from_table(
+        name: &str,
+        table: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<Conditions, (String, String)> {
         let mut settings = Vec::with_capacity(table.len());
+        let mut scratch = SimConfigDraft::default();
         for (key, value) in table {
-            let key = param_key(&key).ok_or_else(|| {
+            let bad = |message: String| (key.clone(), message);
+            let p = param(key).ok_or_else(|| {
                 bad(format!(
                     "`{key}` is not a simulation parameter (`quadseek train --help` lists them)"
                 ))
             })?;
             let value = match value {
-                serde_json::Value::Bool(b) => Value::Bool(b),
+                serde_json::Value::Bool(b) => Value::Bool(*b),
                 serde_json::Value::Number(n) if n.is_i64() => Value::Int(n.as_i64().unwrap_or(0)),
                 serde_json::Value::Number(n) => Value::Float(n.as_f64().unwrap_or(f64::NAN)),
-                serde_json::Value::String(s) => Value::Text(s),
+                serde_json::Value::String(s) => Value::Text(s.clone()),
                 serde_json::Value::Null => Value::None,
                 other => return Err(bad(format!("`{key}` = {other} is not a value"))),
             };
-            settings.push((key, value));
+            p.set(&mut scratch, &value)
+                .and_then(|()| p.check(&scratch))
+                .map_err(|e| bad(e.to_string()))?;
+            settings.push((p.key, value));
         }
-        let name = path.file_stem().map_or_else(
-            || name_or_file.to_owned(),
-            |s| s.to_string_lossy().into_owned(),
-        );
-        Ok(Conditions { name, settings })
+        Ok(Conditions {
+            name: name.to_owned(),
+            settings,
+        })
     }
 
     pub fn name(&self) -> &str {
@@ -137,11 +154,29 @@ impl Conditions {
     /// `config` under these conditions, checked again: the error names the parameter (a
     /// wind for a kinematic drone, for one, asks for `--dynamics quadrotor`).
     pub fn over(&self, config: &SimConfig) -> Result<SimConfig, ConfigError> {
+        self.lay(config, |_, _| true)
+    }
+
+    /// `config` with these values standing in for the parameters it leaves at their
+    /// defaults, as a level file's own conditions are laid: a flag, a run's config or
+    /// `eval --conditions` that sets one of them wins.
+    pub fn under(&self, config: &SimConfig) -> Result<SimConfig, ConfigError> {
+        let defaults = SimConfigDraft::default();
+        self.lay(config, |p, draft| p.get(draft) == p.get(&defaults))
+    }
+
+    /// `config` with the values set whose parameters `open` leaves open, checked again.
+    fn lay(
+        &self,
+        config: &SimConfig,
+        open: impl Fn(&Param, &SimConfigDraft) -> bool,
+    ) -> Result<SimConfig, ConfigError> {
         let mut draft = config.draft();
         for (key, value) in &self.settings {
-            param(key)
-                .expect("settings hold parameter keys")
-                .set(&mut draft, value)?;
+            let p = param(key).expect("settings hold parameter keys");
+            if open(p, &draft) {
+                p.set(&mut draft, value)?;
+            }
         }
         draft.build().map_err(|e| {
             ConfigError::new(

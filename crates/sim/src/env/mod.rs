@@ -797,6 +797,7 @@ mod tests {
             y: 160.0,
             w: 32.0,
             h: 320.0,
+            motion: None,
         });
         let config = SimConfig::default()
             .edited(|d| d.sensors.lidar_range = 160.0)

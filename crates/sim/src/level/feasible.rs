@@ -7,6 +7,11 @@
 //! are free there too, so a coarse path is a fine path and settles "feasible" fast; only
 //! when none is found does the fine lattice decide. A lattice too large to search (a pitch
 //! set finer than the bounds allow for) gives [`Verdict::Undecided`], never a guess.
+//!
+//! Moving obstacles are decided around: a path round the whole box each one sweeps is
+//! feasible at any instant; with none, the still obstacles alone decide "infeasible", and
+//! where only they leave a way, the motion might block it at every instant or never, which
+//! the check does not tell apart ([`Undecided::Motion`]).
 
 use glam::Vec2;
 use pathfinding::prelude::astar;
@@ -58,8 +63,28 @@ pub enum Verdict {
     /// A collision-free path, as drone centres in px (the app draws it as an overlay).
     Feasible(Vec<Vec2>),
     Infeasible,
+    Undecided(Undecided),
+}
+
+/// Why the check does not decide.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Undecided {
     /// The lattice would be too large to search.
-    Undecided,
+    TooLarge,
+    /// The still obstacles leave a way, which moving ones may block.
+    Motion,
+}
+
+impl Undecided {
+    /// Why, in words.
+    pub fn reason(self) -> &'static str {
+        match self {
+            Undecided::TooLarge => "the lattice is too large to search",
+            Undecided::Motion => {
+                "the still obstacles leave a way, but moving ones sweep across every one"
+            }
+        }
+    }
 }
 
 impl Verdict {
@@ -70,6 +95,21 @@ impl Verdict {
 
 /// Decides whether the drone can fly from its start to the target.
 pub fn check(level: &Level, params: &Feasibility) -> Verdict {
+    let Some([still, swept]) = level.still_and_swept() else {
+        return check_still(level, params);
+    };
+    // The swept boxes hold the still ones, so a way round them is a way round the rest.
+    match check_still(&swept, params) {
+        Verdict::Feasible(path) => Verdict::Feasible(path),
+        _ => match check_still(&still, params) {
+            Verdict::Feasible(_) => Verdict::Undecided(Undecided::Motion),
+            verdict => verdict,
+        },
+    }
+}
+
+/// [`check`] of a level whose obstacles stand still (any motion is ignored).
+fn check_still(level: &Level, params: &Feasibility) -> Verdict {
     let pitch = params.resolution.unwrap_or(PITCH);
     let nodes = Lattice::node_count(level, params.drone_size, pitch);
     if nodes > COARSE_NODES {
@@ -79,7 +119,7 @@ pub fn check(level: &Level, params: &Feasibility) -> Verdict {
         }
     }
     if nodes > MAX_NODES {
-        return Verdict::Undecided;
+        return Verdict::Undecided(Undecided::TooLarge);
     }
     search(level, params, pitch).map_or(Verdict::Infeasible, Verdict::Feasible)
 }
@@ -98,7 +138,7 @@ pub fn feasible_with(level: &Level, params: &Feasibility) -> bool {
 pub fn shortest_path(level: &Level, params: &Feasibility) -> Option<Vec<Vec2>> {
     match check(level, params) {
         Verdict::Feasible(path) => Some(path),
-        Verdict::Infeasible | Verdict::Undecided => None,
+        Verdict::Infeasible | Verdict::Undecided(_) => None,
     }
 }
 
@@ -136,7 +176,8 @@ fn search(level: &Level, params: &Feasibility, pitch: f32) -> Option<Vec<Vec2>> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::level::{DroneStart, Obstacle, TargetSpec, walled_test_level};
+    use crate::geometry::Aabb;
+    use crate::level::{DroneStart, Motion, Obstacle, PathEnd, TargetSpec, walled_test_level};
 
     /// The wall with a 48 px gap at the top, or closed.
     fn walled(gap: bool) -> Level {
@@ -174,12 +215,10 @@ mod tests {
             let (below, above) = (gap_y, side - gap_y - gap);
             for (y0, h) in [(0.0, below), (gap_y + gap, above)] {
                 if h > 0.0 {
-                    obstacles.push(Obstacle {
-                        x,
-                        y: y0 + h / 2.0,
-                        w: 16.0,
-                        h,
-                    });
+                    obstacles.push(Obstacle::still(
+                        Vec2::new(x, y0 + h / 2.0),
+                        Vec2::new(16.0, h),
+                    ));
                 }
             }
         }
@@ -196,6 +235,7 @@ mod tests {
                 y: side / 2.0,
             },
             obstacles,
+            conditions: None,
         }
     }
 
@@ -236,10 +276,45 @@ mod tests {
             resolution: Some(0.25),
             ..Feasibility::default()
         };
-        assert_eq!(check(&closed, &fine), Verdict::Undecided);
+        assert_eq!(
+            check(&closed, &fine),
+            Verdict::Undecided(Undecided::TooLarge)
+        );
         // Open, the coarse pass still finds the way.
         let open = wide(4000.0, &[(2000.0, 100.0, 64.0)]);
         assert!(check(&open, &fine).is_feasible());
+    }
+
+    /// `level` with an 8×8 obstacle at `(x, y)` sliding to `to`.
+    fn with_mover(mut level: Level, (x, y): (f32, f32), to: (f32, f32)) -> Level {
+        level.obstacles.push(Obstacle {
+            motion: Some(Motion {
+                to: PathEnd { x: to.0, y: to.1 },
+                speed: 0.3,
+            }),
+            ..Obstacle::still(Vec2::new(x, y), Vec2::splat(8.0))
+        });
+        level.to_draft().build_for(32.0).unwrap()
+    }
+
+    #[test]
+    fn moving_obstacles_are_decided_round_or_left_undecided() {
+        let params = Feasibility::default();
+        // A door sliding across the wall's only gap: the still part has a way, which the
+        // door may block at any instant.
+        let door = with_mover(walled(true), (200.0, 4.0), (200.0, 44.0));
+        assert_eq!(check(&door, &params), Verdict::Undecided(Undecided::Motion));
+        // A patrol in the open far from the gap: the way round its path is feasible.
+        let patrol = with_mover(walled(true), (300.0, 280.0), (380.0, 280.0));
+        let path = shortest_path(&patrol, &params).unwrap();
+        let swept = patrol.obstacles[1].swept();
+        assert!(
+            path.iter()
+                .all(|&p| !Aabb::square(p, 32.0).overlaps(&swept))
+        );
+        // The still part alone is closed: nothing that moves can open it.
+        let closed = with_mover(walled(false), (300.0, 280.0), (380.0, 280.0));
+        assert_eq!(check(&closed, &params), Verdict::Infeasible);
     }
 
     proptest::proptest! {
@@ -260,7 +335,7 @@ mod tests {
             let params = Feasibility::default();
             let fine = search(&level, &params, PITCH).is_some();
             proptest::prop_assert_eq!(check(&level, &params).is_feasible(), fine);
-            proptest::prop_assert_ne!(check(&level, &params), Verdict::Undecided);
+            proptest::prop_assert!(!matches!(check(&level, &params), Verdict::Undecided(_)));
         }
     }
 }

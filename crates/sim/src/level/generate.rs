@@ -106,6 +106,7 @@ pub(crate) fn generate_into(
                     y: p.y,
                     w: side,
                     h: side,
+                    motion: None,
                 };
                 level.obstacles.push(obstacle);
                 world.insert(&obstacle);

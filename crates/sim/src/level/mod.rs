@@ -3,7 +3,9 @@
 //! All coordinates are object centres in pixels, y pointing down; `angle_deg` 0 = +x and
 //! 90 = up on screen. The JSON form is exactly the struct's shape; `w`/`h` of an obstacle
 //! may be left out and default to the object size (32), so a hand-written level can hold
-//! walls and corridors.
+//! walls and corridors. An obstacle may carry a `motion` ([`motion`]) and a level its own
+//! `conditions` ([`conditions`]); both are left out of the JSON when absent, so a level
+//! without them reads and writes as before.
 //!
 //! A [`Level`] holds its invariants: finite numbers, a world within bounds, obstacles of
 //! positive size inside it. Only [`LevelDraft::build`] makes one from free numbers (a file,
@@ -12,10 +14,12 @@
 //! of every obstacle) is [`Level::validate`]'s, which the environment runs as it installs
 //! a level: generated levels ([`generate`]) and file levels alike.
 
+mod conditions;
 mod distance_field;
 mod feasible;
 mod generate;
 mod lattice;
+mod motion;
 mod source;
 mod structure;
 
@@ -24,10 +28,14 @@ use std::path::Path;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
+pub use conditions::LevelConditions;
 pub use distance_field::DistanceField;
-pub use feasible::{Feasibility, PITCH, Verdict, check, feasible, feasible_with, shortest_path};
+pub use feasible::{
+    Feasibility, PITCH, Undecided, Verdict, check, feasible, feasible_with, shortest_path,
+};
 pub use generate::generate;
 pub(crate) use generate::generate_into;
+pub use motion::{MAX_OBSTACLE_SPEED, Motion, PathEnd};
 pub use source::LevelSource;
 // The family and its knobs are the generator's parameters; the level module builds them.
 pub use super::config::{Family, MAX_WALLS, Structure};
@@ -59,7 +67,7 @@ fn default_side() -> f32 {
     DEFAULT_OBJECT_SIZE
 }
 
-/// An obstacle: centre and size.
+/// An obstacle: centre, size and, for one that moves, its [`Motion`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
@@ -69,16 +77,33 @@ pub struct Obstacle {
     pub w: f32,
     #[serde(default = "default_side")]
     pub h: f32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<Motion>,
 }
 
 impl Obstacle {
+    /// A still obstacle of `size` centred at `center`.
+    pub fn still(center: Vec2, size: Vec2) -> Obstacle {
+        Obstacle {
+            x: center.x,
+            y: center.y,
+            w: size.x,
+            h: size.y,
+            motion: None,
+        }
+    }
+
     /// Longer than wide: a wall segment ([`structure`]) rather than a square.
     pub fn is_wall(&self) -> bool {
         self.w != self.h
     }
 
+    pub fn center(&self) -> Vec2 {
+        Vec2::new(self.x, self.y)
+    }
+
     pub fn aabb(&self) -> Aabb {
-        Aabb::from_center(Vec2::new(self.x, self.y), Vec2::new(self.w, self.h))
+        Aabb::from_center(self.center(), Vec2::new(self.w, self.h))
     }
 }
 
@@ -91,6 +116,8 @@ pub struct Level {
     pub(crate) drone: DroneStart,
     pub(crate) target: TargetSpec,
     pub(crate) obstacles: Vec<Obstacle>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) conditions: Option<LevelConditions>,
 }
 
 /// A level as written in a file or being edited: free numbers, checked by
@@ -104,6 +131,9 @@ pub struct LevelDraft {
     pub target: TargetSpec,
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
+    /// The conditions this level is flown in ([`Level::config_for`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<LevelConditions>,
 }
 
 impl LevelDraft {
@@ -115,12 +145,14 @@ impl LevelDraft {
             drone,
             target,
             obstacles: Vec::new(),
+            conditions: None,
         }
     }
 
     /// The level, once its numbers are finite, its world within bounds and its obstacles
-    /// of positive size inside it; else the error naming the field (`width`, `drone.x`,
-    /// `obstacles[3].w`).
+    /// of positive size inside it, every motion's path inside it too and its own conditions
+    /// parameters; else the error naming the field (`width`, `drone.x`, `obstacles[3].w`,
+    /// `obstacles[1].motion.speed`, `conditions.wind_mean_x`).
     pub fn build(self) -> Result<Level, LevelError> {
         let finite = |field: &'static str, v: f32| {
             if v.is_finite() {
@@ -169,12 +201,21 @@ impl LevelDraft {
         {
             return Err(misfit_error(i, &self.obstacles[i]));
         }
+        if let Some(error) = (self.obstacles.iter().enumerate())
+            .find_map(|(i, o)| motion::motion_error(i, o, &world))
+        {
+            return Err(error);
+        }
+        if let Some(conditions) = &self.conditions {
+            conditions.validate()?;
+        }
         Ok(Level {
             width: self.width,
             height: self.height,
             drone: self.drone,
             target: self.target,
             obstacles: self.obstacles,
+            conditions: self.conditions,
         })
     }
 }
@@ -195,6 +236,7 @@ impl PartialEq<Level> for LevelDraft {
         (self.width, self.height, self.drone, self.target)
             == (level.width, level.height, level.drone, level.target)
             && self.obstacles == level.obstacles
+            && self.conditions == level.conditions
     }
 }
 
@@ -242,6 +284,7 @@ impl Level {
             drone,
             target,
             obstacles: Vec::new(),
+            conditions: None,
         }
     }
 
@@ -293,6 +336,7 @@ impl Level {
             drone: self.drone,
             target: self.target,
             obstacles: self.obstacles.clone(),
+            conditions: self.conditions.clone(),
         }
     }
 
@@ -456,7 +500,9 @@ pub fn walled_test_level(top: f32) -> Level {
             y: (top + 320.0) / 2.0,
             w: 16.0,
             h: 320.0 - top,
+            motion: None,
         }],
+        conditions: None,
     }
 }
 
@@ -479,7 +525,9 @@ mod tests {
                 y: 160.0,
                 w: 32.0,
                 h: 100.0,
+                motion: None,
             }],
+            conditions: None,
         }
     }
 
@@ -535,6 +583,7 @@ mod tests {
                         y: 250.0,
                         w: 32.0,
                         h: 32.0,
+                        motion: None,
                     })
                 }),
             ),

@@ -24,10 +24,10 @@ pub enum LevelSource {
 
 impl LevelSource {
     /// Rejects what no environment of `config` could fly: a fixed level that does not fit
-    /// its objects (naming the field at fault).
+    /// its objects or moves an obstacle too fast (naming the field at fault).
     pub fn validate(&self, config: &SimConfig) -> Result<(), SimError> {
         if let LevelSource::Level(level) = self {
-            level.validate(config.object_size())?;
+            level.validate_for(config)?;
         }
         Ok(())
     }

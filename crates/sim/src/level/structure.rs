@@ -68,7 +68,7 @@ fn build_walls_and_cups(
                 };
                 let size = size.min(Vec2::new(width, height));
                 let c = place(size, rng);
-                out.push(rect(c, size));
+                out.push(Obstacle::still(c, size));
             }
         }
         Family::Rooms => {
@@ -108,7 +108,7 @@ fn build_walls_and_cups(
                 ];
                 let turned = |v: Vec2| if turn < 2 { v } else { v.yx() };
                 for (offset, size) in pieces {
-                    out.push(rect(c + turned(offset), turned(size)));
+                    out.push(Obstacle::still(c + turned(offset), turned(size)));
                 }
                 let opens = turned(Vec2::new(sign, 0.0));
                 first_cup.get_or_insert(Cup {
@@ -137,22 +137,13 @@ fn between(rng: &mut SimRng, lo: f32, hi: f32) -> f32 {
     }
 }
 
-fn rect(centre: Vec2, size: Vec2) -> Obstacle {
-    Obstacle {
-        x: centre.x,
-        y: centre.y,
-        w: size.x,
-        h: size.y,
-    }
-}
-
 /// Shrinks `o` to the part inside the world, a thousandth of a px clear of its edges so
 /// that rounding the centre and size back into a box cannot make the level invalid.
 fn clamp_inside(o: &mut Obstacle, width: f32, height: f32) {
     const MARGIN: f32 = 1e-3;
     let lo = Vec2::new(o.x - o.w / 2.0, o.y - o.h / 2.0).max(Vec2::splat(MARGIN));
     let hi = Vec2::new(o.x + o.w / 2.0, o.y + o.h / 2.0).min(Vec2::new(width, height) - MARGIN);
-    *o = rect((lo + hi) / 2.0, (hi - lo).max(Vec2::ZERO));
+    *o = Obstacle::still((lo + hi) / 2.0, (hi - lo).max(Vec2::ZERO));
 }
 
 /// A wall at `at` from `from` to `to` (vertical, at x = `at`, when `vertical`), with a
@@ -170,9 +161,9 @@ fn wall_with_door(
     let piece = |a: f32, b: f32| {
         let (c, len) = ((a + b) / 2.0, b - a);
         if vertical {
-            rect(Vec2::new(at, c), Vec2::new(WALL_THICKNESS, len))
+            Obstacle::still(Vec2::new(at, c), Vec2::new(WALL_THICKNESS, len))
         } else {
-            rect(Vec2::new(c, at), Vec2::new(len, WALL_THICKNESS))
+            Obstacle::still(Vec2::new(c, at), Vec2::new(len, WALL_THICKNESS))
         }
     };
     [piece(from, start), piece(start + door, to)]
@@ -225,11 +216,11 @@ fn maze(width: f32, height: f32, door: f32, rng: &mut SimRng, out: &mut Vec<Obst
             let cell = j * cols + i;
             if i + 1 < cols && !open_east[cell] {
                 let c = Vec2::new((i + 1) as f32 * cw, (j as f32 + 0.5) * ch);
-                out.push(rect(c, Vec2::new(t, ch + t)));
+                out.push(Obstacle::still(c, Vec2::new(t, ch + t)));
             }
             if j + 1 < rows && !open_south[cell] {
                 let c = Vec2::new((i as f32 + 0.5) * cw, (j + 1) as f32 * ch);
-                out.push(rect(c, Vec2::new(cw + t, t)));
+                out.push(Obstacle::still(c, Vec2::new(cw + t, t)));
             }
         }
     }
