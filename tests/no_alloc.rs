@@ -1,7 +1,12 @@
 //! Stepping a `VecEnv`, auto-resets and level regeneration included, allocates nothing once
 //! its buffers have grown to size. A counting global allocator checks it.
 
+mod common;
+
+use common::moving::{moving, room};
+use glam::Vec2;
 use quadseek_sim::alloc_count::{Counting, allocations};
+use quadseek_sim::level::Obstacle;
 use quadseek_sim::{LevelSource, SimConfig, VecBuffers, VecEnv};
 
 #[global_allocator]
@@ -9,7 +14,20 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn stepping_allocates_nothing() {
-    for config in [
+    // A level whose door slides across the room, and a pillar the condition may set moving.
+    let door = moving(
+        Obstacle::still(Vec2::new(200.0, 40.0), Vec2::new(16.0, 80.0)),
+        Vec2::new(200.0, 280.0),
+        0.3,
+    );
+    let moving_level = LevelSource::Level(room(&[
+        door,
+        Obstacle::still(Vec2::new(300.0, 250.0), Vec2::splat(32.0)),
+    ]));
+    let moving_obstacles = SimConfig::default()
+        .edited(|d| d.conditions.obstacle_motion = 0.5)
+        .unwrap();
+    let cases = [
         SimConfig::default(),
         SimConfig::default()
             .edited(|d| d.generator.replace_obstacles = false)
@@ -27,8 +45,15 @@ fn stepping_allocates_nothing() {
                 c.observation_latency = 3;
             })
             .unwrap(),
-    ] {
-        let mut env = VecEnv::for_source(&config, &LevelSource::Generated, 32, 9).unwrap();
+    ]
+    .map(|config| (config, LevelSource::Generated));
+    // Obstacles moving: drawn on generated levels at every reset, and a level's own.
+    let moving_cases = [
+        (moving_obstacles.clone(), LevelSource::Generated),
+        (moving_obstacles, moving_level),
+    ];
+    for (config, source) in cases.into_iter().chain(moving_cases) {
+        let mut env = VecEnv::for_source(&config, &source, 32, 9).unwrap();
         let mut buffers = VecBuffers::for_env(&env);
         let mut actions = vec![0u32; 32];
         let mut step = |t: u32, env: &mut VecEnv, buffers: &mut VecBuffers| {

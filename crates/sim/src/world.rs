@@ -13,6 +13,9 @@
 //! The lidar asks for the obstacles around the drone as [`Nearby`]; that set only changes
 //! when the drone crosses a cell border, so it is cached and rebuilt every ~16 steps, not
 //! every step. A 1,000-obstacle world then steps at a small factor of a 10-obstacle one.
+//!
+//! A moving obstacle is moved in place ([`World::move_obstacle`]): its box is rewritten and,
+//! when its centre crosses into another cell, it is relinked there, which allocates nothing.
 
 use glam::Vec2;
 
@@ -39,6 +42,8 @@ pub struct World {
     /// First obstacle of each cell's bucket, or [`NONE`]; `next` links the rest.
     head: Vec<u32>,
     next: Vec<u32>,
+    /// The cell each obstacle is bucketed in, or [`NONE`] for the big ones.
+    bucket: Vec<u32>,
     /// Obstacles with a half-size over one cell, included in every query.
     big: Vec<u32>,
     /// Largest half-size of the bucketed obstacles.
@@ -141,6 +146,7 @@ impl World {
             v.clear();
         }
         self.next.clear();
+        self.bucket.clear();
         self.big.clear();
         self.reach = Vec2::ZERO;
         self.all_fit = true;
@@ -177,15 +183,48 @@ impl World {
         self.max_y.push(b.max.y);
         let half = Vec2::new(o.w, o.h) * 0.5;
         if sound && half.x <= self.cell && half.y <= self.cell {
-            let cell = self.row(o.y) * self.cols + self.col(o.x);
+            let cell = self.cell_of(o.center());
             self.next.push(self.head[cell]);
             self.head[cell] = j;
+            self.bucket.push(cell as u32);
             self.reach = self.reach.max(half);
         } else {
             self.next.push(NONE);
+            self.bucket.push(NONE);
             self.big.push(j);
         }
         self.generation += 1;
+    }
+
+    /// Moves obstacle `j` to centre `center`, its size `size` as inserted; the caller keeps
+    /// it inside the world. Allocates nothing.
+    pub(crate) fn move_obstacle(&mut self, j: usize, center: Vec2, size: Vec2) {
+        let b = Aabb::from_center(center, size);
+        (self.min_x[j], self.min_y[j]) = (b.min.x, b.min.y);
+        (self.max_x[j], self.max_y[j]) = (b.max.x, b.max.y);
+        let (old, new) = (self.bucket[j], self.cell_of(center) as u32);
+        if old != NONE && old != new {
+            // Unlink from the old bucket's list, then link at the head of the new one's.
+            let j = j as u32;
+            if self.head[old as usize] == j {
+                self.head[old as usize] = self.next[j as usize];
+            } else {
+                let mut before = self.head[old as usize];
+                while self.next[before as usize] != j {
+                    before = self.next[before as usize];
+                }
+                self.next[before as usize] = self.next[j as usize];
+            }
+            self.next[j as usize] = self.head[new as usize];
+            self.head[new as usize] = j;
+            self.bucket[j as usize] = new;
+        }
+        self.generation += 1;
+    }
+
+    /// Every obstacle's box where it is now, in the order inserted (the level's).
+    pub fn boxes(&self) -> impl ExactSizeIterator<Item = Aabb> + '_ {
+        (0..self.len()).map(|j| self.aabb(j))
     }
 
     /// Whether every inserted obstacle fits (positive finite size, inside the world).
@@ -206,6 +245,11 @@ impl World {
             }
             _ => true,
         }
+    }
+
+    #[inline]
+    fn cell_of(&self, center: Vec2) -> usize {
+        self.row(center.y) * self.cols + self.col(center.x)
     }
 
     #[inline]
@@ -340,6 +384,39 @@ mod tests {
             let probe = Aabb::square(Vec2::new(cx, cy), 30.0);
             let brute = obstacles.iter().any(|o| o.aabb().overlaps(&probe));
             assert_eq!(world.overlaps(&probe), brute, "overlap at ({cx}, {cy})");
+        }
+    }
+
+    #[test]
+    fn a_moved_obstacle_is_found_where_it_is_and_nowhere_else() {
+        let mut world = World::default();
+        world.clear(1000.0, 800.0, 10.0);
+        // Three in one bucket, so the mover is unlinked from the middle of its list.
+        for x in [105.0, 106.0, 107.0] {
+            world.insert(&obstacle(x, 105.0, 2.0, 2.0));
+        }
+        let probe =
+            |world: &World, x: f32, y: f32| world.overlaps(&Aabb::square(Vec2::new(x, y), 4.0));
+        for (x, y) in [
+            (500.0, 400.0),
+            (501.0, 401.0),
+            (990.0, 10.0),
+            (106.0, 105.0),
+        ] {
+            world.move_obstacle(1, Vec2::new(x, y), Vec2::splat(2.0));
+            assert!(probe(&world, x, y), "at ({x}, {y})");
+            let mut nearby = Nearby::default();
+            world.gather(Vec2::new(x, y), 30.0, &mut nearby);
+            assert!(
+                nearby.overlaps_square(Vec2::new(x, y), 2.0),
+                "gathered at ({x}, {y})"
+            );
+        }
+        assert!(!probe(&world, 500.0, 400.0), "gone from where it was");
+        let boxes: Vec<Aabb> = world.boxes().collect();
+        assert_eq!(boxes[1], Aabb::square(Vec2::new(106.0, 105.0), 2.0));
+        for x in [105.0, 107.0] {
+            assert!(probe(&world, x, 105.0), "the others stay linked");
         }
     }
 }

@@ -1,11 +1,13 @@
-//! The conditions a drone flies in: wind, force kicks, sensor noise and observation latency.
-//! Every one defaults to off (calm air, no kicks, exact sensors, no latency), and each is
-//! drawn from the env's own seeded noise stream, so a run under them stays bit-exact.
+//! The conditions a drone flies in: wind, force kicks, sensor noise, observation latency and
+//! obstacle motion. Every one defaults to off (calm air, no kicks, exact sensors, no latency,
+//! still obstacles), and each is drawn from the env's own seeded noise stream, so a run
+//! under them stays bit-exact.
 
 use serde::{Deserialize, Serialize};
 
 use super::motion::{Dynamics, MotionConfig};
 use crate::error::ConfigError;
+use crate::level::check_speed;
 
 /// Aerial Gym's lidar range noise, σ(r) = a·r² + b·r + c in metres for r in metres: the
 /// reference that `lidar_noise = 1` flies.
@@ -44,6 +46,10 @@ pub struct ConditionsConfig {
     pub heading_noise_deg: f32,
     /// Control steps between the world being sensed and the policy reading it.
     pub observation_latency: u32,
+    /// Chance of each still obstacle to be given a back-and-forth path at every reset.
+    pub obstacle_motion: f32,
+    /// The speed of those paths, m/s.
+    pub obstacle_speed: f32,
 }
 
 impl Default for ConditionsConfig {
@@ -65,6 +71,8 @@ impl Default for ConditionsConfig {
             position_noise: 0.0,
             heading_noise_deg: 0.0,
             observation_latency: 0,
+            obstacle_motion: 0.0,
+            obstacle_speed: 0.3,
         }
     }
 }
@@ -98,6 +106,16 @@ impl ConditionsConfig {
 
     /// The checks that tie the conditions to the motion model.
     pub fn validate(&self, motion: &MotionConfig, object_size: f32) -> Result<(), ConfigError> {
+        if self.obstacle_motion > 0.0 {
+            if self.obstacle_speed <= 0.0 {
+                return Err(ConfigError::new(
+                    "obstacle_speed",
+                    "must be above 0 when obstacle_motion sets obstacles moving",
+                ));
+            }
+            check_speed(motion, self.obstacle_speed, object_size)
+                .map_err(|why| ConfigError::new("obstacle_speed", why))?;
+        }
         if self.has_forces() && motion.dynamics == Dynamics::Kinematic {
             let field = if self.wind_mean_x != 0.0 || self.wind_mean_y != 0.0 {
                 "wind_mean_x"

@@ -1,10 +1,12 @@
 //! Conditions to fly a config under, by name (`calm`, `breeze`, `gale`, `gusty`, `noisy`,
-//! `latent`) or from a file: a set of parameter values laid over a config, so that an
-//! evaluation flies the same levels and policy in other weather.
+//! `latent`, `moving`) or from a file: a set of parameter values laid over a config, so
+//! that an evaluation flies the same levels and policy in other weather.
 //!
 //! The named ones are sized for the default airframe, which holds station in a wind up to
 //! its top airspeed of 2 m/s ([`super::Quadrotor::terminal_airspeed`]): a gale is three
-//! quarters of that, so the drone can still make way against it.
+//! quarters of that, so the drone can still make way against it. `moving` sets a quarter of
+//! the obstacles going at 0.3 m/s, slower than either drone (the kinematic point's 4 px per
+//! step is 0.4 m/s at 1 cm/px and 10 Hz), so it can keep out of their way.
 
 use std::fmt;
 use std::path::Path;
@@ -49,6 +51,10 @@ const NAMED: &[(&str, &[(&str, f64)])] = &[
     (
         "latent",
         &[("action_latency", 1.0), ("observation_latency", 2.0)],
+    ),
+    (
+        "moving",
+        &[("obstacle_motion", 0.25), ("obstacle_speed", 0.3)],
     ),
 ];
 

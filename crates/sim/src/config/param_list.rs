@@ -8,6 +8,7 @@ use crate::bounds::{
     MAX_OBSTACLES, MAX_PLACEMENT_TRIES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE,
     MIN_OBJECT_SIZE,
 };
+use crate::level::MAX_OBSTACLE_SPEED;
 
 /// Every parameter, in the order help and the app list them.
 pub const PARAMS: &[Param] = &[
@@ -562,6 +563,26 @@ pub const PARAMS: &[Param] = &[
         MAX_LATENCY as u64,
         "Control steps between sensing the world and the policy reading it",
         |d| d.conditions.observation_latency
+    ),
+    float!(
+        "obstacle_motion",
+        Conditions,
+        "Moving obstacles",
+        "",
+        Lower::AtLeast(0.0),
+        1.0,
+        "Chance of each still obstacle to move back and forth on a random path, drawn at every reset",
+        |d| d.conditions.obstacle_motion
+    ),
+    float!(
+        "obstacle_speed",
+        Conditions,
+        "Obstacle speed",
+        " m/s",
+        Lower::AtLeast(0.0),
+        MAX_OBSTACLE_SPEED,
+        "The speed of the paths obstacle_motion draws, in m/s",
+        |d| d.conditions.obstacle_speed
     ),
 ];
 

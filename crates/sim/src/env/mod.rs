@@ -7,6 +7,7 @@
 
 mod drone;
 mod latency;
+mod moving_obstacles;
 mod observation;
 mod quadrotor;
 mod sensor_noise;
@@ -30,6 +31,7 @@ use super::reward::{self, Outcome, PositionWindow, RewardContext, RewardFunction
 use super::world::{Nearby, World};
 use super::{SimRng, derive_seed, rng_from_seed};
 use latency::{Delay, RowDelay};
+use moving_obstacles::MovingObstacles;
 use quadrotor::Rates;
 
 /// The stream of [`derive_seed`] that an env's noise (wind, kicks, sensors) is drawn from,
@@ -87,6 +89,8 @@ pub struct Env {
     level: Level,
     rng: SimRng,
     world: World,
+    /// The obstacles that move this episode, moved in `world` before each contact test.
+    moving: MovingObstacles,
     nearby: Nearby,
     reach: f32,
     lidar: Lidar,
@@ -180,6 +184,7 @@ impl Env {
             level: empty,
             rng: rng_from_seed(0),
             world: World::default(),
+            moving: MovingObstacles::default(),
             nearby: Nearby::default(),
             reach: config.sensors().lidar_range.max(config.object_size() / 2.0),
             lidar: Lidar::new(
@@ -203,7 +208,7 @@ impl Env {
     /// Switches to flying `level` from now on and resets onto it. The level is validated
     /// first; on error the environment keeps what it had.
     pub fn load_level(&mut self, level: Level) -> Result<&[f32], SimError> {
-        level.validate(self.config.object_size())?;
+        level.validate_for(&self.config)?;
         self.level = level;
         self.draw = Draw::Fixed;
         self.fresh = true;
@@ -230,6 +235,8 @@ impl Env {
             self.rng = rng_from_seed(seed);
             self.noise_rng = rng_from_seed(derive_seed(seed, NOISE_STREAM));
         }
+        self.moving
+            .rewind(&mut self.world, self.draw == Draw::Fixed);
         let generator = self.config.generator();
         let drawn = match self.draw {
             Draw::Generated => Some(*generator),
@@ -253,6 +260,8 @@ impl Env {
             None if self.fresh => self.install(),
             None => {}
         }
+        self.moving
+            .draw(&self.level, &self.config, &mut self.noise_rng);
         let drone = Drone::new(self.level.drone, self.initial_speed());
         self.begin_episode(drone, 0, 0.0);
         self.wind = Wind::settled(self.config.conditions(), &mut self.noise_rng);
@@ -295,10 +304,12 @@ impl Env {
         self.delayed.fill(&self.obs);
     }
 
-    /// Indexes a fixed level's obstacles; the level was validated when it was handed over.
+    /// Indexes a fixed level's obstacles and takes up their motions; the level was
+    /// validated when it was handed over.
     fn install(&mut self) {
         self.world
             .index_level(&self.level, self.config.object_size());
+        self.moving.adopt(&self.level, &self.config);
     }
 
     /// The check every generated level passes once its obstacles are in the world: the
@@ -437,9 +448,10 @@ impl Env {
         self.last_info
     }
 
-    /// Gathers the obstacles near the drone and tells whether it touches one, the world's
-    /// edge or the target.
+    /// Moves the moving obstacles on to this instant, gathers the obstacles near the drone
+    /// and tells whether it touches one, the world's edge or the target.
     fn touch(&mut self) -> Outcome {
+        self.moving.advance(&mut self.world);
         self.world
             .gather(self.drone.position, self.reach, &mut self.nearby);
         contact(

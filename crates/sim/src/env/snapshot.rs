@@ -4,6 +4,7 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 use super::latency::{Delay, RowDelay};
+use super::moving_obstacles::{MotionState, MovingObstacles};
 use super::{Draw, Drone, Env, Order, Wind};
 use crate::SimRng;
 use crate::config::{ConditionsConfig, SimConfig};
@@ -49,6 +50,10 @@ pub struct EnvSnapshot {
     /// were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     dynamic: Option<DynamicState>,
+    /// The moving obstacles' drawn paths and clock: only where an obstacle moves, so that
+    /// still levels' snapshots stay as they were.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    motion: Option<MotionState>,
 }
 
 /// What evolves in a quadrotor or under conditions besides the kinematic state.
@@ -98,6 +103,7 @@ impl Env {
                 observation: self.obs.clone(),
                 sensed: self.sensed.clone(),
             }),
+            motion: self.moving.state(),
         }
     }
 
@@ -131,9 +137,16 @@ impl Env {
                 .into());
             }
         };
-        snapshot.level.validate(self.config.object_size())?;
+        snapshot.level.validate_for(&self.config)?;
+        if let Some(motion) = &snapshot.motion {
+            MovingObstacles::check(motion, &snapshot.level, &self.config)?;
+        }
         self.level = snapshot.level.clone();
         self.install();
+        if let Some(motion) = &snapshot.motion {
+            self.moving
+                .resume(motion, &self.level, &self.config, &mut self.world);
+        }
         if snapshot.fixed {
             self.draw = Draw::Fixed;
         }

@@ -35,6 +35,7 @@ pub use feasible::{
 };
 pub use generate::generate;
 pub(crate) use generate::generate_into;
+pub(crate) use motion::check_speed;
 pub use motion::{MAX_OBSTACLE_SPEED, Motion, PathEnd};
 pub use source::LevelSource;
 // The family and its knobs are the generator's parameters; the level module builds them.
