@@ -73,7 +73,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(path) => {
             let sim = args.sim.config()?;
             let level = Level::load(path, sim.object_size())?;
-            let mut sandbox = Sandbox::new(sim, args.seed)?;
+            let mut sandbox = Sandbox::new(level.config_for(&sim)?, args.seed)?;
             sandbox.load_level(level)?;
             sandbox
         }

@@ -85,9 +85,15 @@ pub fn run(args: TrainArgs, on_update: &mut dyn FnMut(&MetricsRow) -> Control) -
     let fresh = match &args.resume {
         Some(_) => None,
         None => {
-            let sim = args.sim.config()?;
+            let mut sim = args.sim.config()?;
             let env = match &args.level {
-                Some(path) => LevelSource::Level(Level::load(path, sim.object_size())?),
+                Some(path) => {
+                    let level = Level::load(path, sim.object_size())?;
+                    // The file's own conditions become the run's, where the flags leave
+                    // their defaults.
+                    sim = level.config_for(&sim)?;
+                    LevelSource::Level(level)
+                }
                 None => args.sim.env.source(),
             };
             let train = args.train_config()?;

@@ -286,3 +286,28 @@ fn bad_level_folders_are_clear_errors() {
     assert_eq!(levels.len(), 1);
     assert_eq!(levels[0].name, "a.json");
 }
+
+#[test]
+fn a_level_flies_under_its_own_conditions_where_the_config_leaves_the_defaults() {
+    let dir = scratch("own-conditions");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&straight_level(true).to_json()).unwrap();
+    // Five steps cannot cover the 280 px to the target.
+    json["conditions"] = serde_json::json!({ "max_steps": 5 });
+    std::fs::write(dir.join("short.json"), json.to_string()).unwrap();
+    let suite = load_suite(&dir, 32.0).unwrap();
+    let success = |config: &SimConfig| {
+        let levels = evaluate_suite(config, &suite, &EvalOptions::default(), |_| {
+            Constant(action("forward"))
+        })
+        .unwrap();
+        SuiteResults::new("forward".into(), 1, ActionMode::Greedy, None, None, &levels)
+            .mean_success_factor
+    };
+    assert_eq!(success(&SimConfig::default()), 0.0, "the file's limit");
+    let longer = SimConfig::default()
+        .edited(|d| d.rules.max_steps = Some(1000))
+        .unwrap();
+    assert_eq!(success(&longer), 1.0, "the config's own limit wins");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

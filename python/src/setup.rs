@@ -48,12 +48,17 @@ pub fn sim_setup(
                 .map_err(py_err)?;
         }
     }
-    let config = overrides
+    let mut config = overrides
         .over(base)
         .context("invalid simulation parameters")
         .map_err(to_py)?;
     let source = match level {
-        Some(path) => LevelSource::Level(Level::load(&path, config.object_size()).map_err(py_err)?),
+        Some(path) => {
+            let level = Level::load(&path, config.object_size()).map_err(py_err)?;
+            // The file's own conditions, where the keywords leave their defaults.
+            config = level.config_for(&config).map_err(py_err)?;
+            LevelSource::Level(level)
+        }
         None => generated,
     };
     source.validate(&config).map_err(py_err)?;

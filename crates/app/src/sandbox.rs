@@ -140,8 +140,11 @@ impl Sandbox {
         Ok(())
     }
 
+    /// Flies the level file at `path`, its own conditions set in the Simulation tab where
+    /// the tab leaves their defaults.
     pub fn load_level_file(&mut self, path: &Path) -> Result<()> {
         let level = Level::load(path, self.draft.generator.object_size)?;
+        self.draft = level.config_for(&self.draft.build()?)?.draft();
         self.load_level(level)
     }
 

@@ -96,8 +96,9 @@ pub struct LevelRun {
 }
 
 /// Flies every level of `levels` `options.episodes_per_level` times under `config` (its
-/// sensors, actions and reward; the world size comes from each level). `make_policy(seed)`
-/// builds the policy of one episode.
+/// sensors, actions and reward; the world size comes from each level, and a level file's
+/// own conditions stand in for `config`'s defaults, [`Level::config_for`]).
+/// `make_policy(seed)` builds the policy of one episode.
 pub fn fly_levels<P, F>(
     config: &SimConfig,
     levels: &[(String, &Level)],
@@ -110,6 +111,16 @@ where
 {
     let per_level = options.episodes_per_level.max(1) as usize;
     let jobs = levels.len() * per_level;
+    // Each level flies under its own conditions where its file carries any.
+    let configs = levels
+        .iter()
+        .map(|(name, level)| {
+            level.config_for(config).map_err(|e| EvalError::Level {
+                path: name.into(),
+                message: e.to_string(),
+            })
+        })
+        .collect::<Result<Vec<SimConfig>, EvalError>>()?;
     let pool = thread_pool(options.threads)?;
     let results: Vec<Result<(EpisodeSummary, Option<Trajectory>), EvalError>> =
         pool.install(|| {
@@ -121,7 +132,13 @@ where
                     let mut policy = make_policy(derive_seed(options.seed, job as u64));
                     let record = (job < options.save_trajectories)
                         .then(|| format!("{name} episode {episode}"));
-                    fly(config, level, &mut policy, options, record)
+                    fly(
+                        &configs[job / per_level],
+                        level,
+                        &mut policy,
+                        options,
+                        record,
+                    )
                 })
                 .collect()
         });
@@ -162,7 +179,8 @@ pub fn record_episode(
         ..EvalOptionsDraft::default()
     }
     .build()?;
-    let (_, trajectory) = fly(config, level, policy, &options, Some(name))?;
+    let config = level.config_for(config)?;
+    let (_, trajectory) = fly(&config, level, policy, &options, Some(name))?;
     Ok(trajectory.expect("a named episode is recorded"))
 }
 
