@@ -514,8 +514,19 @@ fn press_button(h: &mut Harness<'_, SandboxApp>, label: &str) {
 
 /// A drag with the primary button from one world point to another, in a few moves.
 fn drag(h: &mut Harness<'_, SandboxApp>, from: (f32, f32), to: (f32, f32)) {
+    drag_holding(h, from, to, egui::Modifiers::NONE);
+}
+
+/// [`drag`] with `modifiers` held throughout.
+fn drag_holding(
+    h: &mut Harness<'_, SandboxApp>,
+    from: (f32, f32),
+    to: (f32, f32),
+    modifiers: egui::Modifiers,
+) {
     let start = at(h, from.0, from.1);
     let end = at(h, to.0, to.1);
+    h.event(egui::Event::ModifiersChanged(modifiers));
     h.hover_at(start);
     h.step();
     h.drag_at(start);
@@ -525,7 +536,38 @@ fn drag(h: &mut Harness<'_, SandboxApp>, from: (f32, f32), to: (f32, f32)) {
         h.step();
     }
     h.drop_at(end);
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
     h.step();
+}
+
+#[test]
+fn a_shift_drag_sets_an_obstacles_path_and_flight_animates_it() {
+    let mut h = harness(workshop_app(), egui::vec2(1280.0, 800.0));
+    h.run();
+    h.key_press(Key::Tab);
+    h.run();
+    click(&mut h, 208.0, 80.0, egui::PointerButton::Primary);
+    drag_holding(
+        &mut h,
+        (208.0, 80.0),
+        (208.0, 240.0),
+        egui::Modifiers::SHIFT,
+    );
+    let door = h.state().sandbox.env().level().obstacles()[0];
+    assert_eq!((door.x, door.y), (208.0, 80.0), "the body stays");
+    let motion = door.motion.expect("the shift-drag set a path");
+    assert_eq!(motion.end(), Vec2::new(208.0, 240.0));
+    // Flown, the obstacle leaves its start along the path, and the scene draws it there.
+    h.key_press(Key::Tab);
+    h.run();
+    for _ in 0..5 {
+        h.key_press(Key::Q);
+        h.run();
+    }
+    let env = h.state().sandbox.env();
+    let now = env.obstacle_boxes().next().unwrap().center();
+    assert!(now.x == 208.0 && now.y > 80.0, "moved to {now}");
+    assert_eq!(env.obstacle_paths().count(), 1);
 }
 
 #[test]

@@ -4,6 +4,10 @@
 //! or the target, anything outside the world) is refused on the spot, the level stays as it
 //! was and [`Editor::refusal`] says why.
 //!
+//! An obstacle's motion is set by dragging its path's end: from the obstacle itself with
+//! [`Editor::press_path`] (Shift in the world view), or from the end's handle once it has
+//! one; dropped back on the obstacle, the end makes it still again.
+//!
 //! No egui here: the world view turns pointer events into these calls (`ui/edit_view.rs`)
 //! and the tests call them directly. Positions are world pixels; `reach` is how far from
 //! a point a press still grabs something, in world pixels (a few screen pixels at the
@@ -12,8 +16,8 @@
 use glam::Vec2;
 
 use quadseek_sim::geometry::Aabb;
-use quadseek_sim::level::Obstacle;
-use quadseek_sim::{Level, LevelDraft};
+use quadseek_sim::level::{Motion, Obstacle, PathEnd};
+use quadseek_sim::{ConditionsConfig, Level, LevelDraft};
 
 /// The snap grid's default pitch: half the default object size, so a wall of
 /// [`quadseek_sim::level::WALL_THICKNESS`] and a drone both sit on it.
@@ -41,6 +45,10 @@ pub enum Grip {
         index: usize,
         x: Edge,
         y: Edge,
+    },
+    /// The far end of obstacle `index`'s path, which sets its motion.
+    PathEnd {
+        index: usize,
     },
     Drone,
     /// The handle ahead of the drone that turns its heading.
@@ -147,9 +155,9 @@ impl Editor {
         Vec2::new(self.snapped(p.x), self.snapped(p.y))
     }
 
-    /// What a press at `p` takes hold of: the heading handle, the drone, the target, then
-    /// the obstacles from the top one drawn (the last); near an obstacle's edge (within
-    /// `reach`, and a quarter of its side) the edge, inside it the body.
+    /// What a press at `p` takes hold of: the heading handle, the drone, the target, a
+    /// path's end, then the obstacles from the top one drawn (the last); near an obstacle's
+    /// edge (within `reach`, and a quarter of its side) the edge, inside it the body.
     pub fn pick(&self, p: Vec2, reach: f32) -> Option<Grip> {
         if p.distance(self.heading_handle()) <= reach {
             return Some(Grip::Heading);
@@ -166,6 +174,13 @@ impl Editor {
             .contains(p)
         {
             return Some(Grip::Target);
+        }
+        let ends = self.level.obstacles().iter().enumerate().rev();
+        if let Some(index) = ends
+            .filter_map(|(index, o)| Some((index, o.motion?.end())))
+            .find_map(|(index, end)| (p.distance(end) <= reach).then_some(index))
+        {
+            return Some(Grip::PathEnd { index });
         }
         self.level
             .obstacles()
@@ -202,7 +217,29 @@ impl Editor {
             self.selected = None;
             return false;
         };
+        self.hold(grip, p);
+        true
+    }
+
+    /// Starts dragging the path's end of the obstacle at `p` (Shift+drag), giving a still
+    /// one a path that starts where it stands; `false` where no obstacle lies there.
+    pub fn press_path(&mut self, p: Vec2, reach: f32) -> bool {
+        match self.pick(p, reach) {
+            Some(Grip::Obstacle { index, .. } | Grip::PathEnd { index }) => {
+                self.hold(Grip::PathEnd { index }, p);
+                true
+            }
+            _ => self.press(p, reach),
+        }
+    }
+
+    /// Takes hold of `grip`, pressed at `p`.
+    fn hold(&mut self, grip: Grip, p: Vec2) {
         let anchor = match grip {
+            Grip::PathEnd { index } => {
+                self.selected = Some(index);
+                p
+            }
             Grip::Obstacle { index, .. } => {
                 self.selected = Some(index);
                 let o = &self.level.obstacles()[index];
@@ -221,7 +258,6 @@ impl Editor {
             },
             before: self.level.clone(),
         });
-        true
     }
 
     /// Moves what the drag holds to follow the pointer at `p`.
@@ -239,6 +275,10 @@ impl Editor {
                 } else {
                     self.resized(o, x, y, p)
                 };
+            }
+            Grip::PathEnd { index } => {
+                let o = &mut candidate.obstacles[index];
+                o.motion = self.path_to(o, at);
             }
             Grip::Drone => {
                 let at = self.snapped_point(at);
@@ -265,15 +305,43 @@ impl Editor {
         }
     }
 
-    /// `o` moved to centre `at`, its top-left corner on the grid when snapping.
+    /// `o` moved to centre `at`, its top-left corner on the grid when snapping, its path
+    /// moved along with it.
     fn moved(&self, o: &Obstacle, at: Vec2) -> Obstacle {
-        let half = Vec2::new(o.w, o.h) / 2.0;
-        let corner = self.snapped_point(at - half);
+        let center = self.snapped_center(o, at);
+        let shift = center - o.center();
         Obstacle {
-            x: corner.x + half.x,
-            y: corner.y + half.y,
+            x: center.x,
+            y: center.y,
+            motion: o.motion.map(|m| Motion {
+                to: PathEnd {
+                    x: m.to.x + shift.x,
+                    y: m.to.y + shift.y,
+                },
+                ..m
+            }),
             ..*o
         }
+    }
+
+    /// The centre nearest `at` that puts `o`'s top-left corner on the grid when snapping.
+    fn snapped_center(&self, o: &Obstacle, at: Vec2) -> Vec2 {
+        let half = Vec2::new(o.w, o.h) / 2.0;
+        self.snapped_point(at - half) + half
+    }
+
+    /// `o`'s motion with its path's end at `at` (snapped as a body is), at its speed or, for
+    /// a new path, the conditions' default obstacle speed; none where the end is back on the
+    /// obstacle.
+    fn path_to(&self, o: &Obstacle, at: Vec2) -> Option<Motion> {
+        let end = self.snapped_center(o, at);
+        let speed = o
+            .motion
+            .map_or(ConditionsConfig::default().obstacle_speed, |m| m.speed);
+        (end != o.center()).then_some(Motion {
+            to: PathEnd { x: end.x, y: end.y },
+            speed,
+        })
     }
 
     /// `o` with the gripped edges moved to the pointer at `p` (snapped), the others kept.
@@ -489,6 +557,49 @@ mod tests {
             }
         );
         assert_eq!(e.refusal, None);
+    }
+
+    #[test]
+    fn dragging_a_path_end_sets_the_motion_and_dropping_it_home_clears_it() {
+        let mut e = editor();
+        e.add_obstacle(Vec2::new(208.0, 80.0));
+        // Shift+drag from the body: the end follows the pointer, snapped as a body.
+        assert!(e.press_path(Vec2::new(210.0, 82.0), REACH));
+        assert_eq!(e.dragging(), Some(Grip::PathEnd { index: 0 }));
+        e.drag_to(Vec2::new(211.0, 243.0));
+        e.release();
+        let motion = e.level().obstacles()[0].motion.unwrap();
+        assert_eq!(motion.end(), Vec2::new(208.0, 240.0));
+        assert_eq!(motion.speed, ConditionsConfig::default().obstacle_speed);
+        // The end has a handle of its own; an end outside the world is refused.
+        assert_eq!(
+            e.pick(Vec2::new(209.0, 241.0), REACH),
+            Some(Grip::PathEnd { index: 0 })
+        );
+        e.press(Vec2::new(209.0, 241.0), REACH);
+        e.drag_to(Vec2::new(208.0, 330.0));
+        assert!(
+            e.refusal.as_deref().unwrap().contains("motion.to"),
+            "{:?}",
+            e.refusal
+        );
+        // Moving the body carries the path along.
+        e.drag_to(Vec2::new(288.0, 240.0));
+        e.release();
+        e.press(Vec2::new(208.0, 80.0), REACH);
+        e.drag_to(Vec2::new(240.0, 80.0));
+        e.release();
+        assert_eq!(
+            e.level().obstacles()[0].motion.unwrap().end(),
+            Vec2::new(320.0, 240.0)
+        );
+        // Dropped back on the obstacle, the end makes it still; undo brings the path back.
+        e.press(Vec2::new(320.0, 240.0), REACH);
+        e.drag_to(Vec2::new(240.0, 80.0));
+        e.release();
+        assert_eq!(e.level().obstacles()[0].motion, None);
+        assert!(e.undo());
+        assert!(e.level().obstacles()[0].motion.is_some());
     }
 
     #[test]

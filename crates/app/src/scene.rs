@@ -1,4 +1,6 @@
-//! What the world view draws, as plain instance lists built from an [`Env`].
+//! What the world view draws, as plain instance lists built from an [`Env`]. Obstacles are
+//! drawn where the env has them at this instant, so moving ones are animated as it steps,
+//! each over the line of its path.
 //!
 //! Keeping this free of wgpu means the layout of a frame (where each obstacle, ray and mark
 //! goes, in which colour) is tested without a GPU, and the renderer only uploads and draws.
@@ -113,10 +115,8 @@ impl Scene {
             under.push(Quad::rect(center, size, palette::WALL));
         }
         under.extend(
-            level
-                .obstacles()
-                .iter()
-                .map(|o| Quad::rect(Vec2::new(o.x, o.y), Vec2::new(o.w, o.h), palette::OBSTACLE)),
+            env.obstacle_boxes()
+                .map(|b| Quad::rect(b.center(), b.size(), palette::OBSTACLE)),
         );
         under.push(Quad {
             shape: Shape::Target as u32,
@@ -125,7 +125,15 @@ impl Scene {
         });
 
         let drone = env.drone();
-        let mut lines = Vec::new();
+        let mut lines: Vec<Line> = env
+            .obstacle_paths()
+            .map(|(_, from, to)| Line {
+                start: from.to_array(),
+                end: to.to_array(),
+                width_px: 1.5,
+                color: palette::OBSTACLE,
+            })
+            .collect();
         let mut over = Vec::new();
         if layers.path
             && let Some(path) = path
@@ -271,6 +279,36 @@ mod tests {
         let forward = scene.lines[4];
         assert!((forward.end[0] - 84.0).abs() < 1e-3, "{forward:?}");
         assert!(scene.over.len() > 1, "hit marks");
+    }
+
+    #[test]
+    fn a_moving_obstacle_is_drawn_where_it_is_over_its_path() {
+        let still = env();
+        let level = (still.level())
+            .edited(|d| {
+                d.obstacles[0].motion = Some(Motion {
+                    to: PathEnd { x: 100.0, y: 170.0 },
+                    speed: 0.3,
+                });
+            })
+            .unwrap();
+        let mut env = Env::from_level(still.config().clone(), level).unwrap();
+        const HOVER: u32 = 4; // accelerate at top speed: the drone stays put
+        for _ in 0..5 {
+            env.step(HOVER).unwrap();
+        }
+        let bare = Layers {
+            rays: false,
+            trail: false,
+            path: false,
+        };
+        let scene = Scene::of_env(&env, &[], None, bare);
+        // 3 px a step (0.3 m/s at 1 cm/px and 10 Hz) for five steps.
+        let [x, y] = scene.under[5].center;
+        assert!(x == 100.0 && (y - 115.0).abs() < 1e-3, "{x}, {y}");
+        assert_eq!(scene.lines.len(), 1, "the path");
+        assert_eq!(scene.lines[0].start, [100.0, 100.0]);
+        assert_eq!(scene.lines[0].end, [100.0, 170.0]);
     }
 
     #[test]

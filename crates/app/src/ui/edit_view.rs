@@ -4,6 +4,8 @@
 //! - Click on the floor: a new obstacle. Click on one: select it.
 //! - Drag a body (obstacle, drone, target) to move it, an obstacle's edge or corner to
 //!   resize it, the handle ahead of the drone to turn it; drag the floor to pan.
+//! - Shift+drag an obstacle to set its motion: the drag places its path's far end, whose
+//!   handle can be dragged again; dropped back on the obstacle, it stands still.
 //! - Right-click an obstacle: remove it (`Delete` removes the selected one).
 //!
 //! [`Editor`]: crate::editor::Editor
@@ -61,7 +63,11 @@ impl SandboxApp {
             .map(|p| self.screen_to_world(p));
         let editor = &mut self.workshop.editor;
         if let Some(origin) = origin {
-            editor.press(origin, reach);
+            if ui.input(|i| i.modifiers.shift) {
+                editor.press_path(origin, reach);
+            } else {
+                editor.press(origin, reach);
+            }
         }
         let mut pans = response.dragged_by(egui::PointerButton::Middle);
         if response.dragged_by(egui::PointerButton::Primary) {
@@ -122,6 +128,16 @@ impl SandboxApp {
         painter.line_segment([drone, heading], Stroke::new(1.5, color));
         painter.circle_filled(heading, 4.5, color);
         let held = editor.dragging();
+        for (index, o) in level.obstacles().iter().enumerate() {
+            if let Some(motion) = o.motion {
+                let end = self.world_to_screen(motion.end());
+                painter.circle_filled(end, 4.5, color);
+                if editor.selected == Some(index) {
+                    let size = Vec2::new(o.w, o.h);
+                    outline(Aabb::from_center(motion.end(), size), 1.0);
+                }
+            }
+        }
         if let Some(o) = editor.selected.and_then(|i| level.obstacles().get(i)) {
             let rect = outline(o.aabb(), 2.0);
             for corner in [
@@ -168,7 +184,7 @@ fn cursor_for(grip: Grip) -> egui::CursorIcon {
             (Edge::Min, Edge::Min) | (Edge::Max, Edge::Max) => C::ResizeNwSe,
             _ => C::ResizeNeSw,
         },
-        Grip::Heading => C::Crosshair,
+        Grip::Heading | Grip::PathEnd { .. } => C::Crosshair,
         Grip::Drone | Grip::Target => C::Grab,
     }
 }
