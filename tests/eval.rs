@@ -309,5 +309,20 @@ fn a_level_flies_under_its_own_conditions_where_the_config_leaves_the_defaults()
         .edited(|d| d.rules.max_steps = Some(1000))
         .unwrap();
     assert_eq!(success(&longer), 1.0, "the config's own limit wins");
+    // The windy level's wind refuses the kinematic point, naming the level.
+    let windy = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/levels/windy");
+    let suite = load_suite(&windy, 32.0).unwrap();
+    let err = evaluate_suite(
+        &SimConfig::default(),
+        &suite,
+        &EvalOptions::default(),
+        |_| Constant(action("forward")),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("crosswind.json") && err.contains("quadrotor"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

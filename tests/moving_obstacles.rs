@@ -1,14 +1,17 @@
 //! Moving obstacles: where they are at every instant, what the lidar and contact make of
-//! them, snapshots taken mid-motion and the `obstacle_motion` condition.
+//! them, snapshots taken mid-motion, the `obstacle_motion` condition, and the levels of
+//! `assets/levels/moving` and `assets/levels/windy`.
 
 mod common;
+
+use std::path::Path;
 
 use common::moving::{HOVER, moving, quadrotor, room, sliding};
 use glam::Vec2;
 use quadseek_sim::config::Conditions;
 use quadseek_sim::geometry::Aabb;
-use quadseek_sim::level::Obstacle;
-use quadseek_sim::{Env, EnvSnapshot, LevelSource, Outcome, SimConfig};
+use quadseek_sim::level::{Feasibility, Obstacle, Undecided, Verdict, check};
+use quadseek_sim::{Env, EnvSnapshot, Level, LevelSource, Outcome, SimConfig};
 
 /// Steps `env` once holding still: the kinematic hover, or no set-point.
 fn hold(env: &mut Env) -> Outcome {
@@ -241,4 +244,41 @@ fn the_motion_condition_draws_seeded_paths_clear_of_the_start_and_the_target() {
         })
         .unwrap_err();
     assert_eq!(error.field, "obstacle_speed", "{error}");
+}
+
+#[test]
+fn the_shipped_moving_and_windy_levels_load_and_are_decided() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/levels");
+    let load = |name: &str| Level::load(&dir.join(name), 32.0).unwrap();
+    let params = Feasibility::default();
+    // The door closes the corridor part of the time: only the still part is decided.
+    let door = load("moving/sliding_door.json");
+    assert_eq!(check(&door, &params), Verdict::Undecided(Undecided::Motion));
+    let patrol = load("moving/patrol.json");
+    assert!(check(&patrol, &params).is_feasible());
+    for level in [&door, &patrol] {
+        assert!(level.has_motion() && level.conditions().is_none());
+        for config in both_models() {
+            Env::from_level(level.config_for(&config).unwrap(), level.clone()).unwrap();
+        }
+    }
+    // The windy level carries its own wind, which needs the quadrotor.
+    let windy = load("windy/crosswind.json");
+    assert!(check(&windy, &params).is_feasible());
+    let flown = windy.config_for(&quadrotor(|_| {})).unwrap();
+    assert!(flown.conditions().wind_mean_y != 0.0);
+    Env::from_level(flown, windy.clone()).unwrap();
+    let error = windy.config_for(&SimConfig::default()).unwrap_err();
+    assert!(error.message.contains("quadrotor"), "{error}");
+    // The suite's files, which have neither, write as they always have.
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let json = Level::load(&path, 32.0).unwrap().to_json();
+            assert!(
+                !json.contains("motion") && !json.contains("conditions"),
+                "{json}"
+            );
+        }
+    }
 }
