@@ -5,8 +5,10 @@
 //! level generator reuses its storage, and the `*_into` variants copy the observation
 //! into a caller's slice (the rollout buffer, for [`super::VecEnv`]).
 
+mod continuous;
 mod drone;
 mod latency;
+mod moving_obstacles;
 mod observation;
 mod quadrotor;
 mod sensor_noise;
@@ -20,7 +22,7 @@ pub use quadrotor::{CalmAir, Setpoint, Wind};
 pub use sensor_noise::normal;
 pub use snapshot::EnvSnapshot;
 
-use super::action::{Action, Actions, CONTINUOUS_ACTION_DIMS, Command};
+use super::action::{Actions, Command};
 use super::config::{EnvPreset, SimConfig};
 use super::error::SimError;
 use super::level::{
@@ -31,6 +33,7 @@ use super::reward::{self, Outcome, PositionWindow, RewardContext, RewardFunction
 use super::world::{Nearby, World};
 use super::{SimRng, derive_seed, rng_from_seed};
 use latency::{Delay, RowDelay};
+use moving_obstacles::MovingObstacles;
 use quadrotor::Rates;
 
 /// The stream of [`derive_seed`] that an env's noise (wind, kicks, sensors) is drawn from,
@@ -88,6 +91,8 @@ pub struct Env {
     level: Level,
     rng: SimRng,
     world: World,
+    /// The obstacles that move this episode, moved in `world` before each contact test.
+    moving: MovingObstacles,
     nearby: Nearby,
     reach: f32,
     lidar: Lidar,
@@ -181,6 +186,7 @@ impl Env {
             level: empty,
             rng: rng_from_seed(0),
             world: World::default(),
+            moving: MovingObstacles::default(),
             nearby: Nearby::default(),
             reach: config.sensors().lidar_range.max(config.object_size() / 2.0),
             lidar: Lidar::new(
@@ -204,7 +210,7 @@ impl Env {
     /// Switches to flying `level` from now on and resets onto it. The level is validated
     /// first; on error the environment keeps what it had.
     pub fn load_level(&mut self, level: Level) -> Result<&[f32], SimError> {
-        level.validate(self.config.object_size())?;
+        level.validate_for(&self.config)?;
         self.level = level;
         self.draw = Draw::Fixed;
         self.fresh = true;
@@ -231,6 +237,8 @@ impl Env {
             self.rng = rng_from_seed(seed);
             self.noise_rng = rng_from_seed(derive_seed(seed, NOISE_STREAM));
         }
+        self.moving
+            .rewind(&mut self.world, self.draw == Draw::Fixed);
         let generator = self.config.generator();
         let drawn = match self.draw {
             Draw::Generated => Some(*generator),
@@ -254,6 +262,8 @@ impl Env {
             None if self.fresh => self.install(),
             None => {}
         }
+        self.moving
+            .draw(&self.level, &self.config, &mut self.noise_rng);
         let drone = Drone::new(self.level.drone, self.initial_speed());
         self.begin_episode(drone, 0, 0.0);
         self.wind = Wind::settled(self.config.conditions(), &mut self.noise_rng);
@@ -296,10 +306,12 @@ impl Env {
         self.delayed.fill(&self.obs);
     }
 
-    /// Indexes a fixed level's obstacles; the level was validated when it was handed over.
+    /// Indexes a fixed level's obstacles and takes up their motions; the level was
+    /// validated when it was handed over.
     fn install(&mut self) {
         self.world
             .index_level(&self.level, self.config.object_size());
+        self.moving.adopt(&self.level, &self.config);
     }
 
     /// The check every generated level passes once its obstacles are in the world: the
@@ -340,49 +352,6 @@ impl Env {
         let info = self.step_inner(action)?;
         obs.copy_from_slice(&self.obs);
         Ok(info)
-    }
-
-    /// [`Env::step`] or [`Env::step_continuous`], whichever `action` is for.
-    pub fn step_action(&mut self, action: Action) -> Result<StepResult<'_>, SimError> {
-        match action {
-            Action::Index(index) => self.step(index),
-            Action::SetPoints(set_points) => self.step_continuous(&set_points),
-        }
-    }
-
-    /// [`Env::step`] for continuous actions (`--actions continuous`): a point of [−1, 1]³
-    /// ([`Setpoint::from_unit`]; values outside are clipped).
-    pub fn step_continuous(&mut self, action: &[f32]) -> Result<StepResult<'_>, SimError> {
-        let info = self.step_continuous_inner(action)?;
-        Ok(self.step_result(info))
-    }
-
-    /// [`Env::step_continuous`] also copying the observation into `obs`.
-    pub fn step_continuous_into(
-        &mut self,
-        action: &[f32],
-        obs: &mut [f32],
-    ) -> Result<StepInfo, SimError> {
-        self.check_obs(obs)?;
-        let info = self.step_continuous_inner(action)?;
-        obs.copy_from_slice(&self.obs);
-        Ok(info)
-    }
-
-    fn step_continuous_inner(&mut self, action: &[f32]) -> Result<StepInfo, SimError> {
-        if self.config.rules().actions != Actions::Continuous {
-            return Err(SimError::ActionKind {
-                expected: "discrete",
-                hint: "step (an action index)",
-            });
-        }
-        let action: [f32; CONTINUOUS_ACTION_DIMS] =
-            action.try_into().map_err(|_| SimError::BufferSize {
-                name: "action",
-                expected: CONTINUOUS_ACTION_DIMS,
-                actual: action.len(),
-            })?;
-        Ok(self.step_order(Order::Unit(action)))
     }
 
     fn step_inner(&mut self, action: u32) -> Result<StepInfo, SimError> {
@@ -446,9 +415,10 @@ impl Env {
         self.last_info
     }
 
-    /// Gathers the obstacles near the drone and tells whether it touches one, the world's
-    /// edge or the target.
+    /// Moves the moving obstacles on to this instant, gathers the obstacles near the drone
+    /// and tells whether it touches one, the world's edge or the target.
     fn touch(&mut self) -> Outcome {
+        self.moving.advance(&mut self.world);
         self.world
             .gather(self.drone.position, self.reach, &mut self.nearby);
         contact(
@@ -806,6 +776,7 @@ mod tests {
             y: 160.0,
             w: 32.0,
             h: 320.0,
+            motion: None,
         });
         let config = SimConfig::default()
             .edited(|d| d.sensors.lidar_range = 160.0)
