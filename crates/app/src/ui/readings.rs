@@ -20,14 +20,7 @@ impl SandboxApp {
         ui.label(RichText::new("Observation").strong());
         let obs = env.observation();
         let names = config.observation_names();
-        egui::Grid::new("obs").num_columns(3).show(ui, |ui| {
-            for (name, value) in names.iter().zip(obs) {
-                ui.monospace(name);
-                ui.monospace(format!("{value:+.3}"));
-                signed_bar(ui, *value);
-                ui.end_row();
-            }
-        });
+        value_rows(ui, "obs", names.iter().map(String::as_str), obs);
         ui.separator();
         ui.label(RichText::new("Reward").strong());
         let terms = self
@@ -116,14 +109,7 @@ impl SandboxApp {
                         .on_hover_text(
                             "The Gaussian policy's means, before the env clips them to [-1, 1]",
                         );
-                    egui::Grid::new("set_points").num_columns(3).show(ui, |ui| {
-                        for (name, value) in SET_POINT_NAMES.iter().zip(&p.probabilities) {
-                            ui.monospace(*name);
-                            ui.monospace(format!("{value:+.3}"));
-                            signed_bar(ui, *value);
-                            ui.end_row();
-                        }
-                    });
+                    value_rows(ui, "set_points", SET_POINT_NAMES, &p.probabilities);
                 }
             }
             if let Some(norm) = p.policy.memory_norm() {
@@ -138,6 +124,18 @@ impl SandboxApp {
 }
 
 /// A bar for a value in [-1, 1], growing right (positive) or left (negative) from the middle.
+/// A grid of named values, each with its number and a signed bar.
+fn value_rows<'a>(ui: &mut Ui, id: &str, names: impl IntoIterator<Item = &'a str>, values: &[f32]) {
+    egui::Grid::new(id).num_columns(3).show(ui, |ui| {
+        for (name, value) in names.into_iter().zip(values) {
+            ui.monospace(name);
+            ui.monospace(format!("{value:+.3}"));
+            signed_bar(ui, *value);
+            ui.end_row();
+        }
+    });
+}
+
 fn signed_bar(ui: &mut Ui, value: f32) {
     let (rect, _) = ui.allocate_exact_size(egui::vec2(70.0, 10.0), egui::Sense::hover());
     let painter = ui.painter();
