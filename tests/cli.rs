@@ -1172,12 +1172,20 @@ fn eval_flies_a_quadrotor_policy_under_named_conditions() {
         "2000",
         "--eval-episodes",
         "0",
+        "--dr-wind-mean",
+        "1.5",
+        "--dr-lidar-noise",
+        "3",
         "--out",
         run,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let config = read_json(&dir.join("run").join("config.json"));
     assert_eq!(config["sim"]["motion"]["dynamics"], "quadrotor");
+    assert_eq!(
+        config["sim"]["randomised"]["dr_wind_mean"], 1.5,
+        "trained across winds"
+    );
     assert_eq!(config["observation_size"], 16, "13 + velocity and yaw rate");
     let grid = dir.join("gale");
     let o = eval_grid_once(run, &grid, &["--conditions", "gale"]);

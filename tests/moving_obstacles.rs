@@ -33,15 +33,19 @@ fn both_models() -> [SimConfig; 2] {
     [SimConfig::default(), quadrotor(|_| {})]
 }
 
-#[test]
-fn an_obstacle_is_where_its_motion_puts_it_at_every_instant_and_back_after_a_reset() {
-    // A door sliding 240 px down and back.
-    let door = sliding(
+/// A door sliding 240 px down and back at 0.3 m/s.
+fn door() -> Level {
+    sliding(
         Vec2::new(200.0, 40.0),
         Vec2::new(16.0, 80.0),
         Vec2::new(200.0, 280.0),
         0.3,
-    );
+    )
+}
+
+#[test]
+fn an_obstacle_is_where_its_motion_puts_it_at_every_instant_and_back_after_a_reset() {
+    let door = door();
     for config in both_models() {
         let mut env = Env::from_level(config, door.clone()).unwrap();
         let start = env.drone().position;
@@ -64,6 +68,37 @@ fn an_obstacle_is_where_its_motion_puts_it_at_every_instant_and_back_after_a_res
         assert_eq!(env.level(), &door, "the level keeps the door's start");
         env.reset(None).unwrap();
         assert_eq!(center(&env, 0), Vec2::new(200.0, 40.0), "back at t = 0");
+    }
+}
+
+#[test]
+fn what_a_planner_foresees_is_where_the_obstacle_goes_and_trajectories_record_it() {
+    let door = door();
+    for config in both_models() {
+        let mut env = Env::from_level(config.clone(), door.clone()).unwrap();
+        let tests_per_step = config.quadrotor().map_or(1, |q| q.substeps());
+        let foreseen: Vec<(usize, Aabb)> = (1..=200)
+            .map(|k| {
+                let ahead = env.moving_obstacles_ahead(u64::from(k * tests_per_step));
+                ahead.collect::<Vec<_>>()[0]
+            })
+            .collect();
+        for (k, &(index, ahead)) in foreseen.iter().enumerate() {
+            assert_eq!(hold(&mut env), Outcome::Running);
+            assert_eq!(index, 0);
+            assert_eq!(
+                env.obstacle_boxes().next().unwrap(),
+                ahead,
+                "step {}",
+                k + 1
+            );
+        }
+        let step = quadseek_learn::eval::TrajectoryStep::of(&env, None, 0.0);
+        assert_eq!(step.moving.len(), 1);
+        assert_eq!(
+            Vec2::new(step.moving[0].x, step.moving[0].y),
+            center(&env, 0)
+        );
     }
 }
 

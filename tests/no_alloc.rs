@@ -45,6 +45,17 @@ fn stepping_allocates_nothing() {
                 c.observation_latency = 3;
             })
             .unwrap(),
+        // Each episode drawing its own conditions, moving obstacles included.
+        SimConfig::default()
+            .edited(|d| {
+                d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor;
+                let r = &mut d.randomised;
+                (r.dr_wind_mean, r.dr_wind_turbulence) = (1.5, 0.5);
+                (r.dr_kick_probability, r.dr_kick_force) = (0.05, 0.5);
+                (r.dr_lidar_noise, r.dr_lidar_dropout) = (3.0, 0.05);
+                (r.dr_obstacle_motion, r.dr_obstacle_speed) = (0.5, 0.3);
+            })
+            .unwrap(),
     ]
     .map(|config| (config, LevelSource::Generated));
     // Obstacles moving: drawn on generated levels at every reset, and a level's own.

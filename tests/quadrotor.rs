@@ -291,3 +291,50 @@ fn the_wrong_kind_of_action_is_a_clear_error() {
         .unwrap_err();
     assert_eq!(slow_physics.field, "physics_hz");
 }
+
+#[test]
+fn randomised_conditions_are_drawn_anew_each_episode_and_resume_bit_for_bit() {
+    let config = quadrotor(|d| {
+        d.randomised.dr_wind_mean = 1.5;
+        d.randomised.dr_wind_turbulence = 0.8;
+        d.randomised.dr_lidar_noise = 3.0;
+        d.randomised.dr_lidar_dropout = 0.05;
+    });
+    let source = || quadseek_sim::LevelSource::Level(wide_open());
+    let mut env = Env::new(config.clone(), source(), 9).unwrap();
+    let mut winds = Vec::new();
+    for _ in 0..20 {
+        let c = *env.conditions();
+        assert!(c.wind_mean_x.hypot(c.wind_mean_y) <= 1.5);
+        assert!((0.0..=0.8).contains(&c.wind_turbulence));
+        assert!((0.0..=3.0).contains(&c.lidar_noise));
+        assert_eq!(c.kick_probability, 0.0, "not randomised");
+        winds.push(c.wind_mean_x);
+        env.reset(None).unwrap();
+    }
+    winds.dedup();
+    assert_eq!(winds.len(), 20, "every episode draws its own wind");
+    // The draw is the episode's: a snapshot carries it, and the env reseeded draws again.
+    for _ in 0..5 {
+        env.step_continuous(&FULL_FORWARD).unwrap();
+    }
+    let snapshot = env.snapshot();
+    let mut restored = Env::new(config.clone(), source(), 1).unwrap();
+    assert_ne!(restored.conditions(), env.conditions());
+    restored.restore(&snapshot).unwrap();
+    assert_eq!(restored.conditions(), env.conditions());
+    for k in 0..20 {
+        let a = env.step_continuous(&FULL_TURN).unwrap().obs.to_vec();
+        let b = restored.step_continuous(&FULL_TURN).unwrap().obs.to_vec();
+        assert_eq!(a, b, "step {k}");
+    }
+    assert_eq!(
+        Env::new(config.clone(), source(), 9).unwrap().conditions(),
+        Env::new(config, source(), 9).unwrap().conditions(),
+        "the same seed, the same draw"
+    );
+    // Without bounds the configured conditions stand, episode after episode.
+    let mut calm = fly(quadrotor(|d| d.conditions.wind_mean_x = 0.5));
+    calm.reset(None).unwrap();
+    assert_eq!(calm.conditions(), calm.config().conditions());
+}

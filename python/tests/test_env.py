@@ -197,3 +197,18 @@ def test_info_holds_the_motion_and_the_wind_at_the_drone() -> None:
     assert kinematic.step(2)[4]["motion"]["vx"] == 0.0
     with pytest.raises(quadseek.QuadseekError, match="quadrotor"):
         quadseek.Env(actions="continuous")
+
+
+def test_randomised_conditions_draw_each_episode_its_own_wind() -> None:
+    env = quadseek.Env(dynamics="quadrotor", dr_wind_mean=1.5, dr_lidar_noise=3.0, seed=5)
+    assert env.config["randomised"]["dr_wind_mean"] == 1.5
+    winds = set()
+    for episode in range(8):
+        env.reset(seed=100 + episode)
+        info = env.step(0)[4]
+        wind = (info["motion"]["wind_x"], info["motion"]["wind_y"])
+        assert wind[0] ** 2 + wind[1] ** 2 <= 1.5**2 + 1e-6
+        winds.add(wind)
+    assert len(winds) == 8
+    with pytest.raises(quadseek.QuadseekError, match="dr_wind_turbulence"):
+        quadseek.Env(dr_wind_turbulence=0.5)

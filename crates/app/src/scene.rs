@@ -165,7 +165,7 @@ impl Scene {
         if layers.wind {
             wind_lines(env, &mut lines);
         }
-        if layers.sensed && env.config().conditions().has_lidar_noise() {
+        if layers.sensed && env.conditions().has_lidar_noise() {
             let lidar = env.lidar();
             let ends = lidar.ends_at(drone.position, env.sensed_readings());
             lines.extend(ends.map(|end| Line {

@@ -72,6 +72,24 @@ impl Telemetry {
                 &rerun::LineStrips2D::new(step.lidar_hits.iter().map(|hit| vec![at, *hit]))
                     .with_colors([ray]),
             )?;
+            if !step.moving.is_empty() {
+                let mut centres: Vec<[f32; 2]> = (trajectory.level.obstacles().iter())
+                    .map(|o| [o.x, o.y])
+                    .collect();
+                for m in &step.moving {
+                    if let Some(c) = centres.get_mut(m.index) {
+                        *c = [m.x, m.y];
+                    }
+                }
+                self.rec.log(
+                    "world/obstacles",
+                    &rerun::Boxes2D::from_centers_and_sizes(
+                        centres,
+                        trajectory.level.obstacles().iter().map(|o| [o.w, o.h]),
+                    )
+                    .with_colors([rgb(palette::OBSTACLE)]),
+                )?;
+            }
             if !step.sensed_hits.is_empty() {
                 self.rec.log(
                     "world/drone/lidar_sensed",

@@ -81,7 +81,7 @@ impl SandboxApp {
         ui.separator();
         ui.label(RichText::new("Show").strong());
         ui.checkbox(&mut self.layers.rays, "Lidar rays");
-        let conditions = self.sandbox.env().config().conditions();
+        let conditions = self.sandbox.env().conditions();
         ui.add_enabled_ui(conditions.has_lidar_noise(), |ui| {
             ui.checkbox(&mut self.layers.sensed, "Rays as sensed")
                 .on_hover_text(

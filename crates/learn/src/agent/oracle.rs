@@ -8,7 +8,9 @@
 //! pair that ends nearest the target along the field without a collision. It reads no
 //! observation: it keeps the pose by flying its copy with the actions it chose, which is
 //! why it needs [`Policy::begin_episode`] before each episode. The quadrotor is flown by
-//! [`super::tracking`], which also reads the drone's true state before each step.
+//! [`super::tracking`], which also reads the drone's true state before each step. Moving
+//! obstacles are left out of the field and met where they will be at each contact test
+//! of a plan, foreseen along their paths before each step ([`Policy::before_step`]).
 
 use super::oracle_flight::{Cost, Flight};
 use super::policy::{ActionMode, Policy};
@@ -70,11 +72,11 @@ fn choose_kinematic(flight: &mut Flight, commands: &[Command], k: &Kinematics, s
     for (action, &first) in commands.iter().enumerate() {
         let mut after = flight.drone;
         after.apply(first, k);
-        let score = match flight.cost(&after, size) {
+        let score = match flight.cost(&after, size, 1) {
             Cost::Flies(d) => commands.iter().fold(d, |score, &second| {
                 let mut next = after;
                 next.apply(second, k);
-                score.min(flight.cost(&next, size).rank(true))
+                score.min(flight.cost(&next, size, 2).rank(true))
             }),
             cost => cost.rank(false),
         };
@@ -101,24 +103,32 @@ impl Policy for Oracle {
         let drone = *env.drone();
         match &mut self.flights[row] {
             // A fixed level is indexed and flooded once.
-            Some(flight) if flight.is_on(env.level()) => {
+            Some(flight) if flight.is_on(env) => {
                 flight.drone = drone;
-                flight.disturbance = Vec2::ZERO;
+                flight.wind = Vec2::ZERO;
                 flight.predicted = None;
                 flight.queued.clear();
             }
-            slot => *slot = Some(Flight::new(env.level(), drone, self.object_size)),
+            slot => *slot = Some(Flight::new(env, self.object_size)),
         }
     }
 
-    /// The quadrotor's true state, which wind and kicks move away from the prediction;
-    /// the kinematic copy already is the drone.
+    /// The quadrotor's true state, which wind and kicks move away from the prediction
+    /// (the kinematic copy already is the drone), and where the moving obstacles will be
+    /// over the plan's horizon.
     fn before_step(&mut self, row: usize, env: &Env) {
-        if let Some(tracker) = &self.tracker
-            && let Some(Some(flight)) = self.flights.get_mut(row)
-        {
-            tracker.observe(flight, env);
-        }
+        let Some(Some(flight)) = self.flights.get_mut(row) else {
+            return;
+        };
+        let horizon = match &self.tracker {
+            Some(tracker) => {
+                tracker.observe(flight, env);
+                tracker.horizon(flight)
+            }
+            // The kinematic plan: two steps of one contact test each.
+            None => 2,
+        };
+        flight.foresee(env, horizon);
     }
 
     /// All on the chosen action (the oracle does not sample), or the chosen set-points.
@@ -198,6 +208,36 @@ mod tests {
     fn the_oracle_flies_out_of_a_dead_end() {
         for name in ["u_trap", "zigzag", "dense_small", "behind_wall"] {
             assert_eq!(fly(name).0, Outcome::ReachedTarget, "{name}");
+        }
+    }
+
+    /// Both oracles meet the moving obstacles where they will be: the patrol crosses the
+    /// way and the door slides shut, which planning on the level at its start flew into.
+    #[test]
+    fn the_oracle_flies_past_moving_obstacles() {
+        let quadrotor = |actions| {
+            SimConfig::default()
+                .edited(|d| {
+                    d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor;
+                    d.rules.actions = actions;
+                })
+                .unwrap()
+        };
+        let configs = [
+            SimConfig::default(),
+            quadrotor(Actions::Discrete),
+            quadrotor(Actions::Continuous),
+        ];
+        for config in &configs {
+            for name in ["moving/patrol", "moving/sliding_door"] {
+                let (outcome, _) = fly_in(config, name);
+                assert_eq!(
+                    outcome,
+                    Outcome::ReachedTarget,
+                    "{name}, {:?}",
+                    config.motion()
+                );
+            }
         }
     }
 

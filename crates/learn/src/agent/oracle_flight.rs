@@ -1,61 +1,123 @@
 //! The oracle's view of one row's episode ([`super::Oracle`], [`super::tracking`]): the
-//! level indexed and flooded from the target, the drone's pose as the oracle keeps it, and
-//! what ending a step somewhere costs.
+//! level's still obstacles indexed and flooded from the target, the moving ones foreseen
+//! along their paths, the drone's pose as the oracle keeps it, and what ending a step
+//! somewhere costs.
 
 use glam::Vec2;
 
 use quadseek_sim::env::{Setpoint, contact};
+use quadseek_sim::geometry::Aabb;
 use quadseek_sim::level::{DistanceField, Feasibility};
 use quadseek_sim::world::{Nearby, World};
-use quadseek_sim::{Drone, Level, Outcome};
+use quadseek_sim::{Drone, Env, Level, Outcome};
 
 /// One row's episode: the level, indexed and flooded, and the drone's pose.
 pub struct Flight {
-    level: Level,
+    /// The level as the env flies it, and the part of it planned on: its still obstacles.
+    flown: Level,
+    still: Level,
     world: World,
     nearby: Nearby,
     field: DistanceField,
+    /// The moving obstacles' indices in the level, and their boxes 1, 2, … contact tests
+    /// ahead (a row of `movers.len()` boxes for each test).
+    movers: Vec<usize>,
+    ahead: Vec<Aabb>,
     pub drone: Drone,
-    /// The quadrotor's pilot's estimate of what pushes the drone besides its own thrust and
-    /// the drag in calm air (the wind, m/s²), and the state it predicted for now.
-    pub disturbance: Vec2,
+    /// The quadrotor's pilot's estimate of the wind (m/s), and the state it predicted
+    /// for now.
+    pub wind: Vec2,
     pub predicted: Option<Drone>,
     /// The set-points on their way to the airframe (the action latency), oldest first.
     pub queued: Vec<Setpoint>,
 }
 
 impl Flight {
-    pub fn new(level: &Level, drone: Drone, object_size: f32) -> Flight {
+    /// The episode `env` has just begun. The field is flooded around the still obstacles
+    /// only: a moving one is met where it will be, not where it started.
+    pub fn new(env: &Env, object_size: f32) -> Flight {
+        let movers: Vec<usize> = env.moving_obstacles_ahead(0).map(|(i, _)| i).collect();
+        let flown = env.level().clone();
+        let still = if movers.is_empty() {
+            flown.clone()
+        } else {
+            let mut i = 0;
+            let still = flown.edited(|d| {
+                d.obstacles.retain(|_| {
+                    i += 1;
+                    !movers.contains(&(i - 1))
+                })
+            });
+            // Taking obstacles away leaves a valid level.
+            still.unwrap_or_else(|_| flown.clone())
+        };
         let mut world = World::default();
-        world.index_level(level, object_size);
+        world.index_level(&still, object_size);
         Flight {
-            level: level.clone(),
+            field: DistanceField::new(&still, &Feasibility::for_object_size(object_size)),
+            flown,
+            still,
             world,
             nearby: Nearby::default(),
-            field: DistanceField::new(level, &Feasibility::for_object_size(object_size)),
-            drone,
-            disturbance: Vec2::ZERO,
+            movers,
+            ahead: Vec::new(),
+            drone: *env.drone(),
+            wind: Vec2::ZERO,
             predicted: None,
             queued: Vec::new(),
         }
     }
 
-    /// Whether this episode is on `level` (a fixed level is indexed and flooded once).
-    pub fn is_on(&self, level: &Level) -> bool {
-        self.level == *level
+    /// Whether `env`'s episode is on this level with the same obstacles moving (a fixed
+    /// level is indexed and flooded once).
+    pub fn is_on(&self, env: &Env) -> bool {
+        self.flown == *env.level()
+            && (self.movers.iter().copied()).eq(env.moving_obstacles_ahead(0).map(|(i, _)| i))
     }
 
-    /// How good ending a step at `drone` is: lower is better, a collision worst.
-    pub fn cost(&mut self, drone: &Drone, object_size: f32) -> Cost {
+    /// Foresees where `env`'s moving obstacles will be over the next `horizon` contact
+    /// tests (their paths are known: the oracle sees the whole level).
+    pub fn foresee(&mut self, env: &Env, horizon: u32) {
+        self.ahead.clear();
+        if self.movers.is_empty() {
+            return;
+        }
+        for k in 1..=u64::from(horizon) {
+            self.ahead
+                .extend(env.moving_obstacles_ahead(k).map(|(_, b)| b));
+        }
+    }
+
+    /// How good ending a contact test at `drone` is, `tests` contact tests from now (the
+    /// moving obstacles are met where they will be then): lower is better, a collision
+    /// worst.
+    pub fn cost(&mut self, drone: &Drone, object_size: f32, tests: u32) -> Cost {
         let p = drone.position;
         self.world.gather(p, object_size, &mut self.nearby);
-        match contact(&self.level, &self.nearby, p, object_size) {
-            Outcome::Collided => Cost::Collides,
+        let outcome = contact(&self.still, &self.nearby, p, object_size);
+        if outcome == Outcome::Collided || self.meets_a_mover(p, object_size, tests) {
+            return Cost::Collides;
+        }
+        match outcome {
             Outcome::ReachedTarget => Cost::Reaches,
             // Cut off from the target (or too close to a wall for the lattice): better
             // than a crash, worse than anywhere on the plan.
             _ => Cost::Flies(self.field.distance(p).unwrap_or(f32::MAX)),
         }
+    }
+
+    /// Whether the drone at `p` overlaps a moving obstacle `tests` contact tests from now
+    /// (beyond the foreseen horizon, where it will be at its end).
+    fn meets_a_mover(&self, p: Vec2, object_size: f32, tests: u32) -> bool {
+        let n = self.movers.len();
+        if n == 0 || self.ahead.is_empty() {
+            return false;
+        }
+        let row = (tests.max(1) as usize).min(self.ahead.len() / n) - 1;
+        let drone = Aabb::square(p, object_size);
+        self.ahead[row * n..(row + 1) * n]
+            .iter()
+            .any(|b| b.overlaps(&drone))
     }
 }
 

@@ -1,6 +1,6 @@
 //! The oracle's pilot for the quadrotor (`--dynamics quadrotor`): the same plan as the
 //! kinematic oracle's (the geodesic field from the target), tracked by a receding-horizon
-//! search on the airframe's model in calm air ([`CalmAir`]).
+//! search on the airframe's model ([`AirframeModel`]).
 //!
 //! Each control step it tries every candidate action for one step, then every candidate
 //! held for [`LOOKAHEAD_STEPS`] more, then the brake until the drone stops, and takes the
@@ -8,11 +8,11 @@
 //! stop without a collision. The candidates are the action set's commands, or for
 //! continuous actions full acceleration towards [`DIRECTIONS`] headings and coasting.
 //!
-//! It knows the model, not the wind: it predicts in calm air and is told the drone's true
-//! state before each step ([`super::Policy::before_step`]). What its prediction missed is
-//! the wind's push, which it learns as a disturbance observer does: each step's miss
-//! moves a constant-acceleration estimate by [`OBSERVER_GAIN`] of it, and the search
-//! predicts with that estimate. Kicks stay surprises. What it cannot fly is a wind the
+//! It knows the model, not the wind: it is told the drone's true state before each step
+//! ([`super::Policy::before_step`]), and what its prediction missed is the wind, which it
+//! learns as a disturbance observer does: each step's miss of the velocity, read through
+//! the drag's slope as a wind, moves a steady-wind estimate by [`OBSERVER_GAIN`] of it,
+//! and the search predicts in that wind. Gusts are met as they come; kicks stay surprises. What it cannot fly is a wind the
 //! airframe cannot hold against: above the
 //! top airspeed ([`quadseek_sim::Quadrotor::terminal_airspeed`], 2 m/s by default: full
 //! `max_accel` then only balances the drag), the drone drifts downwind whatever it asks.
@@ -24,7 +24,7 @@ use glam::Vec2;
 use super::oracle_flight::{Cost, Flight};
 use quadseek_sim::action::DECELERATE;
 use quadseek_sim::config::RulesConfig;
-use quadseek_sim::env::{CalmAir, Setpoint};
+use quadseek_sim::env::{AirframeModel, Setpoint};
 use quadseek_sim::{Action, Actions, Command, Drone, Env, Quadrotor};
 
 /// Control steps a candidate is held after the first, before the brake.
@@ -35,11 +35,11 @@ const BRAKE_STEPS: u32 = 10;
 const DIRECTIONS: usize = 16;
 /// Below this ground speed (m/s) a braking drone counts as stopped.
 const STOPPED: f32 = 0.05;
-/// The share of a step's unexplained acceleration the disturbance estimate takes in.
+/// The share of a step's miss that the wind estimate takes in.
 const OBSERVER_GAIN: f32 = 0.5;
 
 pub(super) struct Tracker {
-    model: CalmAir,
+    model: AirframeModel,
     /// The env's action set, or `None` for continuous set-points.
     commands: Option<&'static [Command]>,
     /// The candidate actions, reused.
@@ -49,7 +49,7 @@ pub(super) struct Tracker {
 impl Tracker {
     pub(super) fn new(q: &Quadrotor, rules: &RulesConfig) -> Tracker {
         Tracker {
-            model: CalmAir::new(q),
+            model: AirframeModel::new(q),
             commands: match rules.actions {
                 Actions::Discrete => Some(rules.action_set.commands()),
                 Actions::Continuous => None,
@@ -70,24 +70,35 @@ impl Tracker {
     fn best_of(&self, candidates: &mut Vec<Action>, flight: &mut Flight, size: f32) -> Action {
         // Under action latency this step's action lands after the queued ones: plan from
         // where they will have flown the drone.
-        let mut start = flight.drone;
+        let (mut start, mut start_tests) = (flight.drone, 0);
         for k in 0..flight.queued.len() {
             let queued = flight.queued[k];
-            self.hold(flight, &mut start, 1, size, |_| queued);
+            self.hold(flight, &mut start, &mut start_tests, 1, size, |_| queued);
         }
         self.fill_candidates(&start, candidates);
-        let repeat = |action| move |drone: &Drone| self.setpoint(drone, action);
+        let wind = flight.wind;
+        let repeat = |action| move |drone: &Drone| self.setpoint(drone, action, wind);
         let mut best = (f32::INFINITY, None);
         for &action in candidates.iter() {
-            let mut after = start;
-            let score = match self.hold(flight, &mut after, 1, size, repeat(action)) {
+            let (mut after, mut after_tests) = (start, start_tests);
+            let first = self.hold(
+                flight,
+                &mut after,
+                &mut after_tests,
+                1,
+                size,
+                repeat(action),
+            );
+            let score = match first {
                 Cost::Flies(_) => candidates.iter().fold(f32::INFINITY, |score, &next| {
-                    let mut ahead = after;
-                    let cost =
-                        match self.hold(flight, &mut ahead, LOOKAHEAD_STEPS, size, repeat(next)) {
-                            Cost::Flies(_) if !self.stops(flight, ahead, size) => Cost::Collides,
-                            cost => cost,
-                        };
+                    let (mut ahead, mut tests) = (after, after_tests);
+                    let hold = |flight: &mut Flight, ahead: &mut Drone, tests: &mut u32| {
+                        self.hold(flight, ahead, tests, LOOKAHEAD_STEPS, size, repeat(next))
+                    };
+                    let cost = match hold(flight, &mut ahead, &mut tests) {
+                        Cost::Flies(_) if !self.stops(flight, ahead, tests, size) => Cost::Collides,
+                        cost => cost,
+                    };
                     score.min(cost.rank(true))
                 }),
                 cost => cost.rank(false),
@@ -97,7 +108,7 @@ impl Tracker {
             }
         }
         best.1
-            .unwrap_or_else(|| self.closest_to_brake(&start, candidates))
+            .unwrap_or_else(|| self.closest_to_brake(&start, wind, candidates))
     }
 
     /// Advances `flight`'s drone by a control step as the model predicts it: of `action`,
@@ -105,11 +116,10 @@ impl Tracker {
     pub(super) fn predict(&self, flight: &mut Flight, action: Action) {
         let u = match flight.queued.first() {
             Some(&queued) => queued,
-            None => self.setpoint(&flight.drone, action),
+            None => self.setpoint(&flight.drone, action, flight.wind),
         };
         for _ in 0..self.model.quadrotor().substeps() {
-            self.model
-                .physics_step(&mut flight.drone, u, flight.disturbance);
+            self.model.physics_step(&mut flight.drone, u, flight.wind);
         }
         flight.predicted = Some(flight.drone);
     }
@@ -121,40 +131,51 @@ impl Tracker {
         flight.queued.clear();
         flight.queued.extend(env.queued_setpoints());
         if let Some(predicted) = flight.predicted.take() {
+            // A wind error δw changes the drag by about slope·δw: the acceleration missed
+            // over the step, over the slope at the airspeed flown, is the wind missed.
             let control_hz = self.model.quadrotor().control_hz as f32;
-            let miss = (now.velocity - predicted.velocity) * control_hz;
-            flight.disturbance += OBSERVER_GAIN * miss;
+            let missed = (now.velocity - predicted.velocity) * control_hz;
+            let slope = self.model.drag_slope((now.velocity - flight.wind).length());
+            flight.wind += OBSERVER_GAIN * missed / slope;
         }
         flight.drone = now;
     }
 
-    /// What the env makes of `action` from `drone`.
-    fn setpoint(&self, drone: &Drone, action: Action) -> Setpoint {
+    /// The contact tests a plan from `flight`'s drone looks ahead: the queued set-points',
+    /// the candidate's, the lookahead's and the brake's.
+    pub(super) fn horizon(&self, flight: &Flight) -> u32 {
+        let steps = flight.queued.len() as u32 + 1 + LOOKAHEAD_STEPS + BRAKE_STEPS;
+        steps * self.model.quadrotor().substeps()
+    }
+
+    /// What the env makes of `action` from `drone`, in the wind estimated.
+    fn setpoint(&self, drone: &Drone, action: Action, wind: Vec2) -> Setpoint {
         let q = self.model.quadrotor();
         match (action, self.commands) {
             (Action::Index(i), Some(commands)) => {
-                Setpoint::from_command(commands[i as usize], drone, q)
+                Setpoint::from_command(commands[i as usize], drone, q, wind)
             }
             (Action::SetPoints(unit), _) => Setpoint::from_unit(unit, q),
             (Action::Index(_), None) => Setpoint::default(),
         }
     }
 
-    /// The set-point that stops `drone` within a control step (clipped).
-    fn brake(&self, drone: &Drone) -> Setpoint {
-        Setpoint::from_command(DECELERATE, drone, self.model.quadrotor())
+    /// The set-point that stops `drone` within a control step (clipped), in the wind
+    /// estimated.
+    fn brake(&self, drone: &Drone, wind: Vec2) -> Setpoint {
+        Setpoint::from_command(DECELERATE, drone, self.model.quadrotor(), wind)
     }
 
     /// The action whose set-point is nearest the brake: the last resort when every plan
     /// ends in a collision. Continuous set-points express the brake itself.
-    fn closest_to_brake(&self, drone: &Drone, candidates: &[Action]) -> Action {
-        let brake = self.brake(drone);
+    fn closest_to_brake(&self, drone: &Drone, wind: Vec2, candidates: &[Action]) -> Action {
+        let brake = self.brake(drone, wind);
         if self.commands.is_none() {
             let max = self.model.quadrotor().max_accel;
             return Action::SetPoints([brake.forward / max, brake.left / max, 0.0]);
         }
         let gap = |action: &Action| {
-            let u = self.setpoint(drone, *action);
+            let u = self.setpoint(drone, *action, wind);
             (u.forward - brake.forward).hypot(u.left - brake.left)
         };
         let nearest = candidates.iter().min_by(|a, b| gap(a).total_cmp(&gap(b)));
@@ -182,22 +203,25 @@ impl Tracker {
     }
 
     /// Flies `drone` for `steps` control steps, each holding the set-point `order` gives
-    /// at its start, testing contact after every physics step as the env does; the cost
-    /// where it ends (or where it hit something or reached the target).
+    /// at its start, testing contact after every physics step as the env does (`tests`
+    /// counts them from now, for the moving obstacles); the cost where it ends (or where
+    /// it hit something or reached the target).
     fn hold(
         &self,
         flight: &mut Flight,
         drone: &mut Drone,
+        tests: &mut u32,
         steps: u32,
         object_size: f32,
         order: impl Fn(&Drone) -> Setpoint,
     ) -> Cost {
-        let mut cost = flight.cost(drone, object_size);
+        let mut cost = flight.cost(drone, object_size, *tests);
         for _ in 0..steps {
             let u = order(drone);
             for _ in 0..self.model.quadrotor().substeps() {
-                self.model.physics_step(drone, u, flight.disturbance);
-                cost = flight.cost(drone, object_size);
+                self.model.physics_step(drone, u, flight.wind);
+                *tests += 1;
+                cost = flight.cost(drone, object_size, *tests);
                 if !matches!(cost, Cost::Flies(_)) {
                     return cost;
                 }
@@ -206,14 +230,16 @@ impl Tracker {
         cost
     }
 
-    /// Whether the brake stops `drone` within [`BRAKE_STEPS`] without a collision.
-    fn stops(&self, flight: &mut Flight, mut drone: Drone, object_size: f32) -> bool {
+    /// Whether the brake stops `drone`, `tests` contact tests from now, within
+    /// [`BRAKE_STEPS`] without a collision.
+    fn stops(&self, flight: &mut Flight, mut drone: Drone, mut tests: u32, size: f32) -> bool {
         for _ in 0..BRAKE_STEPS {
             if drone.velocity.length() < STOPPED {
                 return true;
             }
-            let brake = |drone: &Drone| self.brake(drone);
-            if self.hold(flight, &mut drone, 1, object_size, brake) == Cost::Collides {
+            let wind = flight.wind;
+            let brake = |drone: &Drone| self.brake(drone, wind);
+            if self.hold(flight, &mut drone, &mut tests, 1, size, brake) == Cost::Collides {
                 return false;
             }
         }

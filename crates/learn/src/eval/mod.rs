@@ -31,7 +31,7 @@ pub use levels::{GridCell, NamedLevel, THESIS_GRID_SEED, THESIS_LEVELS_PER_CELL,
 pub use run::{EvalLevels, PolicySource, RunEval, RunEvaluation, evaluate_run, oracle_run};
 pub use runner::{EvalOptions, EvalOptionsDraft, fly_levels};
 pub use stats::{EpisodeSummary, Tally, wilson_interval};
-pub use trajectory::{Trajectory, TrajectoryStep};
+pub use trajectory::{MovedObstacle, Trajectory, TrajectoryStep};
 
 #[derive(Debug, Error)]
 pub enum EvalError {

@@ -27,13 +27,24 @@ pub struct TrajectoryStep {
     pub velocity: Option<[f32; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wind: Option<[f32; 2]>,
+    /// Where each moving obstacle is (none on still levels).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub moving: Vec<MovedObstacle>,
+}
+
+/// A moving obstacle's centre at one step, px, by its index in the level.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MovedObstacle {
+    pub index: usize,
+    pub x: f32,
+    pub y: f32,
 }
 
 impl TrajectoryStep {
     pub fn of(env: &Env, action: Option<Action>, reward: f32) -> TrajectoryStep {
         let drone = env.drone();
         let config = env.config();
-        let sensed_hits = match config.conditions().has_lidar_noise() {
+        let sensed_hits = match env.conditions().has_lidar_noise() {
             true => (env.lidar().ends_at(drone.position, env.sensed_readings()))
                 .map(|p| p.to_array())
                 .collect(),
@@ -51,6 +62,16 @@ impl TrajectoryStep {
             sensed_hits,
             velocity: quadrotor.then(|| drone.velocity.to_array()),
             wind: quadrotor.then(|| env.wind().to_array()),
+            moving: (env.moving_obstacles_ahead(0))
+                .map(|(index, b)| {
+                    let c = b.center();
+                    MovedObstacle {
+                        index,
+                        x: c.x,
+                        y: c.y,
+                    }
+                })
+                .collect(),
         }
     }
 }

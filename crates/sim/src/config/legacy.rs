@@ -103,6 +103,7 @@ impl From<FlatConfig> for SimConfigDraft {
                 ..MotionConfig::default()
             },
             conditions: Default::default(),
+            randomised: Default::default(),
         }
     }
 }

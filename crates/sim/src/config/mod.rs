@@ -1,11 +1,12 @@
 //! Simulation parameters (section 3.2.3 of the thesis) and the 3×3 test-grid presets.
 //!
-//! A config is five parts, each a type with its own checks: the level generator
+//! A config is six parts, each a type with its own checks: the level generator
 //! ([`GeneratorConfig`]), the sensors ([`SensorConfig`]), the rules ([`RulesConfig`]), the
-//! drone's motion ([`MotionConfig`]) and the conditions it flies in ([`ConditionsConfig`]). [`SimConfigDraft`] holds them as plain data to
+//! drone's motion ([`MotionConfig`]), the conditions it flies in ([`ConditionsConfig`]) and
+//! the bounds each episode draws them from ([`RandomisedConditions`]). [`SimConfigDraft`] holds them as plain data to
 //! edit; [`SimConfigDraft::build`] checks every parameter's bounds (from the one list,
 //! [`PARAMS`]) and what ties the parts together, and only then gives a [`SimConfig`], so
-//! that every `SimConfig` is a valid one. Both serialise to TOML/JSON as the five parts;
+//! that every `SimConfig` is a valid one. Both serialise to TOML/JSON as the six parts;
 //! files of the flat form written before the split still load ([`legacy`]).
 
 pub(crate) mod choice;
@@ -14,12 +15,14 @@ mod generator;
 mod legacy;
 #[macro_use]
 mod macros;
+mod condition_params;
 mod motion;
 mod named_conditions;
 mod overrides;
 mod param_list;
 mod params;
 mod preset;
+mod randomised;
 mod rules;
 mod sensors;
 mod structure;
@@ -41,6 +44,7 @@ pub use overrides::{Base, Overrides};
 pub use param_list::{PARAMS, param};
 pub use params::{CountField, Kind, Lower, Param, Section, Value};
 pub use preset::EnvPreset;
+pub use randomised::RandomisedConditions;
 pub use rules::{Reward, RulesConfig};
 pub use sensors::{
     LidarMode, ObservationBlock, ObservationLayout, SPREAD_SCALE, STUCK_RADIUS, STUCK_WINDOW,
@@ -58,9 +62,10 @@ pub struct SimConfigDraft {
     pub rules: RulesConfig,
     pub motion: MotionConfig,
     pub conditions: ConditionsConfig,
+    pub randomised: RandomisedConditions,
 }
 
-/// The five parts as files hold them; a part left out keeps its defaults.
+/// The six parts as files hold them; a part left out keeps its defaults.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, default)]
 struct Parts {
@@ -69,6 +74,7 @@ struct Parts {
     rules: RulesConfig,
     motion: MotionConfig,
     conditions: ConditionsConfig,
+    randomised: RandomisedConditions,
 }
 
 impl Default for Parts {
@@ -80,14 +86,22 @@ impl Default for Parts {
             rules: d.rules,
             motion: d.motion,
             conditions: d.conditions,
+            randomised: d.randomised,
         }
     }
 }
 
-const PART_NAMES: [&str; 5] = ["generator", "sensors", "rules", "motion", "conditions"];
+const PART_NAMES: [&str; 6] = [
+    "generator",
+    "sensors",
+    "rules",
+    "motion",
+    "conditions",
+    "randomised",
+];
 
 impl SimConfigDraft {
-    /// Reads the four parts or, where the table names no part, the flat form of config files
+    /// Reads the parts or, where the table names no part, the flat form of config files
     /// written before the split ([`legacy`]); the error names the field at fault by its path.
     fn from_value(value: serde_json::Value) -> Result<Self, String> {
         // A file naming any part is of the split form; one naming none, of the flat form.
@@ -108,6 +122,7 @@ impl SimConfigDraft {
                 rules: p.rules,
                 motion: p.motion,
                 conditions: p.conditions,
+                randomised: p.randomised,
             })
         } else {
             let flat: legacy::FlatConfig = serde_path_to_error::deserialize(value).map_err(|e| {
@@ -150,6 +165,8 @@ impl SimConfigDraft {
         self.motion.validate(self.generator.object_size)?;
         self.conditions
             .validate(&self.motion, self.generator.object_size)?;
+        self.randomised
+            .validate(&self.conditions, &self.motion, self.generator.object_size)?;
         if self.rules.actions == Actions::Continuous && self.motion.dynamics != Dynamics::Quadrotor
         {
             return Err(ConfigError::new(
@@ -215,8 +232,14 @@ impl SimConfig {
         &self.draft.motion
     }
 
+    /// The conditions as configured; an env under [`SimConfig::randomised`] bounds flies
+    /// its own draw of them each episode (`Env::conditions`).
     pub fn conditions(&self) -> &ConditionsConfig {
         &self.draft.conditions
+    }
+
+    pub fn randomised(&self) -> &RandomisedConditions {
+        &self.draft.randomised
     }
 
     /// The quadrotor's parameters when it flies one, `None` for the kinematic point.

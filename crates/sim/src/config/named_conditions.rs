@@ -4,7 +4,10 @@
 //!
 //! The named ones are sized for the default airframe, which holds station in a wind up to
 //! its top airspeed of 2 m/s ([`super::Quadrotor::terminal_airspeed`]): a gale is three
-//! quarters of that, so the drone can still make way against it. `moving` sets a quarter of
+//! quarters of that, so the drone can still make way against it. `gusty` blows a gale at
+//! two gust σ above its mean and the top airspeed at three (so 0.3 % of the time a gust
+//! outruns the airframe; at σ 0.8, which it had first, that was 7 %, and no pilot, the
+//! oracle included, could fly it: BENCHMARKS.md). `moving` sets a quarter of
 //! the obstacles going at 0.3 m/s, slower than either drone (the kinematic point's 4 px per
 //! step is 0.4 m/s at 1 cm/px and 10 Hz), so it can keep out of their way.
 
@@ -32,7 +35,7 @@ const NAMED: &[(&str, &[(&str, f64)])] = &[
         "gusty",
         &[
             ("wind_mean_x", 0.5),
-            ("wind_turbulence", 0.8),
+            ("wind_turbulence", 0.5),
             ("wind_correlation", 1.0),
             ("kick_probability", 0.02),
             ("kick_force", 0.5),
@@ -158,9 +161,12 @@ impl Conditions {
     }
 
     /// `config` under these conditions, checked again: the error names the parameter (a
-    /// wind for a kinematic drone, for one, asks for `--dynamics quadrotor`).
+    /// wind for a kinematic drone, for one, asks for `--dynamics quadrotor`). They are
+    /// flown as they are: a config's randomised bounds are dropped (trained across
+    /// weathers, evaluated in one), unless these conditions set bounds of their own.
     pub fn over(&self, config: &SimConfig) -> Result<SimConfig, ConfigError> {
-        self.lay(config, |_, _| true)
+        let steady = config.edited(|d| d.randomised = Default::default())?;
+        self.lay(&steady, |_, _| true)
     }
 
     /// `config` with these values standing in for the parameters it leaves at their
@@ -236,6 +242,30 @@ mod tests {
         assert!(error.message.contains("quadrotor"), "{error}");
         let error = Conditions::parse("hurricane").unwrap_err().to_string();
         assert!(error.contains("calm, breeze"), "{error}");
+    }
+
+    #[test]
+    fn named_conditions_fly_a_randomising_config_in_one_weather() {
+        let randomising = SimConfig::default()
+            .edited(|d| {
+                d.motion.dynamics = Dynamics::Quadrotor;
+                d.randomised.dr_wind_mean = 1.5;
+                d.randomised.dr_lidar_noise = 3.0;
+            })
+            .unwrap();
+        let gusty = Conditions::named("gusty").unwrap();
+        let flown = gusty.over(&randomising).unwrap();
+        assert!(!flown.randomised().is_on());
+        assert_eq!(flown.conditions().wind_turbulence, 0.5);
+        let own = Conditions::from_table(
+            "wide",
+            &serde_json::from_str(r#"{"dr_wind_mean": 1.0}"#).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            own.over(&randomising).unwrap().randomised().dr_wind_mean,
+            1.0
+        );
     }
 
     #[test]

@@ -1,6 +1,8 @@
-//! The list itself: every simulation parameter, declared once.
+//! The list itself: every simulation parameter, declared once (the conditions' and their
+//! randomisation bounds in `condition_params.rs`).
 
 use super::choice::Choice;
+use super::condition_params::CONDITION_PARAMS;
 use super::params::{CountField, Kind, Lower, Param, Section};
 use super::{Dynamics, Family, LidarMode, MAX_LATENCY, MAX_WALLS, Reward, Spawn, StateType};
 use crate::action::{ActionSet, Actions};
@@ -8,10 +10,29 @@ use crate::bounds::{
     MAX_OBSTACLES, MAX_PLACEMENT_TRIES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE,
     MIN_OBJECT_SIZE,
 };
-use crate::level::MAX_OBSTACLE_SPEED;
 
 /// Every parameter, in the order help and the app list them.
-pub const PARAMS: &[Param] = &[
+pub const PARAMS: &[Param] =
+    &joined::<{ CORE_PARAMS.len() + CONDITION_PARAMS.len() }>(CORE_PARAMS, &CONDITION_PARAMS);
+
+/// `first` then `then`, as one array in a const.
+const fn joined<const N: usize>(first: &[Param], then: &[Param]) -> [Param; N] {
+    assert!(first.len() + then.len() == N);
+    let mut all = [first[0]; N];
+    let mut i = 0;
+    while i < N {
+        all[i] = if i < first.len() {
+            first[i]
+        } else {
+            then[i - first.len()]
+        };
+        i += 1;
+    }
+    all
+}
+
+/// The parameters of the generator, the sensors, the rules and the motion.
+const CORE_PARAMS: &[Param] = &[
     float!(
         "width",
         Generator,
@@ -414,175 +435,6 @@ pub const PARAMS: &[Param] = &[
         MAX_LATENCY as u64,
         "Control steps before a command reaches the airframe (zero set-points before the first)",
         |d| d.motion.quadrotor.action_latency
-    ),
-    float!(
-        "wind_mean_x",
-        Conditions,
-        "Wind x",
-        " m/s",
-        Lower::AtLeast(-100.0),
-        100.0,
-        "Mean wind along x (right), in m/s (needs --dynamics quadrotor)",
-        |d| d.conditions.wind_mean_x
-    ),
-    float!(
-        "wind_mean_y",
-        Conditions,
-        "Wind y",
-        " m/s",
-        Lower::AtLeast(-100.0),
-        100.0,
-        "Mean wind along y (down on screen), in m/s (needs --dynamics quadrotor)",
-        |d| d.conditions.wind_mean_y
-    ),
-    float!(
-        "wind_turbulence",
-        Conditions,
-        "Turbulence",
-        " m/s",
-        Lower::AtLeast(0.0),
-        100.0,
-        "σ of each axis of the Ornstein–Uhlenbeck gust around the mean wind, in m/s",
-        |d| d.conditions.wind_turbulence
-    ),
-    float!(
-        "wind_correlation",
-        Conditions,
-        "Gust time",
-        " s",
-        Lower::Above(0.0),
-        1000.0,
-        "Correlation time of the gusts, in seconds",
-        |d| d.conditions.wind_correlation
-    ),
-    float!(
-        "kick_probability",
-        Conditions,
-        "Kick chance",
-        "",
-        Lower::AtLeast(0.0),
-        1.0,
-        "Chance per physics step of an external force kick (Aerial Gym's disturbances)",
-        |d| d.conditions.kick_probability
-    ),
-    float!(
-        "kick_force",
-        Conditions,
-        "Kick force",
-        " N",
-        Lower::AtLeast(0.0),
-        1000.0,
-        "A kick's largest force in newtons: uniform in size up to it, uniform in direction",
-        |d| d.conditions.kick_force
-    ),
-    float!(
-        "lidar_noise",
-        Conditions,
-        "Lidar noise",
-        "×",
-        Lower::AtLeast(0.0),
-        100.0,
-        "Scale of the lidar's range noise σ(r) = a·r² + b·r + c (0: exact; 1: Aerial Gym's lidar)",
-        |d| d.conditions.lidar_noise
-    ),
-    float!(
-        "lidar_noise_a",
-        Conditions,
-        "Noise a",
-        " 1/m",
-        Lower::AtLeast(-10.0),
-        10.0,
-        "σ(r)'s r² coefficient (Aerial Gym: 3.8e-4)",
-        |d| d.conditions.lidar_noise_a
-    ),
-    float!(
-        "lidar_noise_b",
-        Conditions,
-        "Noise b",
-        "",
-        Lower::AtLeast(-10.0),
-        10.0,
-        "σ(r)'s r coefficient (Aerial Gym: -3.4e-3)",
-        |d| d.conditions.lidar_noise_b
-    ),
-    float!(
-        "lidar_noise_c",
-        Conditions,
-        "Noise c",
-        " m",
-        Lower::AtLeast(-10.0),
-        10.0,
-        "σ(r)'s constant, in metres (Aerial Gym: 1.55e-2)",
-        |d| d.conditions.lidar_noise_c
-    ),
-    float!(
-        "lidar_dropout",
-        Conditions,
-        "Dropouts",
-        "",
-        Lower::AtLeast(0.0),
-        1.0,
-        "Chance per lidar reading of a dropout: it reads its full range",
-        |d| d.conditions.lidar_dropout
-    ),
-    float!(
-        "lidar_spurious",
-        Conditions,
-        "Spurious returns",
-        "",
-        Lower::AtLeast(0.0),
-        1.0,
-        "Chance per lidar reading of a spurious return: a uniform reading short of the true one",
-        |d| d.conditions.lidar_spurious
-    ),
-    float!(
-        "position_noise",
-        Conditions,
-        "Position noise",
-        " m",
-        Lower::AtLeast(0.0),
-        100.0,
-        "σ of the noise on the drone's own position as the target sensor sees it, in metres",
-        |d| d.conditions.position_noise
-    ),
-    float!(
-        "heading_noise_deg",
-        Conditions,
-        "Heading noise",
-        "°",
-        Lower::AtLeast(0.0),
-        180.0,
-        "σ of the noise on the drone's own heading as the target sensor sees it, in degrees",
-        |d| d.conditions.heading_noise_deg
-    ),
-    count!(
-        "observation_latency",
-        Conditions,
-        "Obs. latency",
-        0,
-        MAX_LATENCY as u64,
-        "Control steps between sensing the world and the policy reading it",
-        |d| d.conditions.observation_latency
-    ),
-    float!(
-        "obstacle_motion",
-        Conditions,
-        "Moving obstacles",
-        "",
-        Lower::AtLeast(0.0),
-        1.0,
-        "Chance of each still obstacle to move back and forth on a random path, drawn at every reset",
-        |d| d.conditions.obstacle_motion
-    ),
-    float!(
-        "obstacle_speed",
-        Conditions,
-        "Obstacle speed",
-        " m/s",
-        Lower::AtLeast(0.0),
-        MAX_OBSTACLE_SPEED,
-        "The speed of the paths obstacle_motion draws, in m/s",
-        |d| d.conditions.obstacle_speed
     ),
 ];
 

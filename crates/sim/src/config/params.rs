@@ -18,16 +18,19 @@ pub enum Section {
     /// The quadrotor's airframe and rates (part of the motion config).
     Dynamics,
     Conditions,
+    /// The bounds each episode draws its conditions from (domain randomisation).
+    Randomised,
 }
 
 impl Section {
-    pub const ALL: [Section; 6] = [
+    pub const ALL: [Section; 7] = [
         Section::Generator,
         Section::Sensors,
         Section::Rules,
         Section::Motion,
         Section::Dynamics,
         Section::Conditions,
+        Section::Randomised,
     ];
 
     pub fn title(self) -> &'static str {
@@ -38,6 +41,7 @@ impl Section {
             Section::Motion => "Motion",
             Section::Dynamics => "Dynamics",
             Section::Conditions => "Conditions",
+            Section::Randomised => "Randomised conditions",
         }
     }
 }

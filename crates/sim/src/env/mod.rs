@@ -18,12 +18,12 @@ use glam::Vec2;
 use rand::RngExt;
 
 pub use drone::{Drone, contact};
-pub use quadrotor::{CalmAir, Setpoint, Wind};
+pub use quadrotor::{AirframeModel, Setpoint, Wind};
 pub use sensor_noise::normal;
 pub use snapshot::EnvSnapshot;
 
 use super::action::{Actions, Command};
-use super::config::{EnvPreset, SimConfig};
+use super::config::{ConditionsConfig, EnvPreset, SimConfig};
 use super::error::SimError;
 use super::level::{
     DroneStart, Family, Level, LevelSource, TargetSpec, generate_into, generate_structured_into,
@@ -104,6 +104,8 @@ pub struct Env {
     drone: Drone,
     /// Wind, kicks and sensor noise draw from this stream ([`NOISE_STREAM`]).
     noise_rng: SimRng,
+    /// This episode's conditions: the config's, or their draw from its randomised bounds.
+    conditions: ConditionsConfig,
     /// The quadrotor's physics-step constants.
     rates: Rates,
     wind: Wind,
@@ -174,6 +176,7 @@ impl Env {
         let observation_latency = config.conditions().observation_latency;
         Env {
             noise_rng: rng_from_seed(0),
+            conditions: *config.conditions(),
             rates: Rates::new(&config.motion().quadrotor, config.conditions()),
             wind: Wind::default(),
             orders: Delay::new(action_latency as usize, NO_ORDER),
@@ -262,11 +265,17 @@ impl Env {
             None if self.fresh => self.install(),
             None => {}
         }
+        let randomised = self.config.randomised();
+        if randomised.is_on() {
+            self.conditions = randomised.draw(self.config.conditions(), &mut self.noise_rng);
+            self.rates = Rates::new(&self.config.motion().quadrotor, &self.conditions);
+        }
+        let (level, conditions) = (&self.level, &self.conditions);
         self.moving
-            .draw(&self.level, &self.config, &mut self.noise_rng);
+            .draw(level, &self.config, conditions, &mut self.noise_rng);
         let drone = Drone::new(self.level.drone, self.initial_speed());
         self.begin_episode(drone, 0, 0.0);
-        self.wind = Wind::settled(self.config.conditions(), &mut self.noise_rng);
+        self.wind = Wind::settled(&self.conditions, &mut self.noise_rng);
         self.orders.reset(NO_ORDER);
         self.recent.reset(self.drone.position);
         self.read_sensors();
@@ -434,10 +443,11 @@ impl Env {
     /// first contact ends it.
     fn fly(&mut self, order: Order) -> Outcome {
         let q = self.config.motion().quadrotor;
-        let conditions = *self.config.conditions();
+        let conditions = self.conditions;
         let rates = self.rates;
+        let wind = self.wind.now(&conditions);
         let setpoint = match self.orders.push(order) {
-            Order::Command(command) => Setpoint::from_command(command, &self.drone, &q),
+            Order::Command(command) => Setpoint::from_command(command, &self.drone, &q, wind),
             Order::Unit(action) => Setpoint::from_unit(action, &q),
         };
         let mut outcome = Outcome::Running;
@@ -472,7 +482,7 @@ impl Env {
             world,
             &self.nearby,
         );
-        let conditions = self.config.conditions();
+        let conditions = &self.conditions;
         if conditions.has_lidar_noise() {
             let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
             sensor_noise::perturb_readings(
@@ -534,7 +544,13 @@ impl Env {
 
     /// The wind at the drone now, m/s (zero in calm air and for the kinematic point).
     pub fn wind(&self) -> Vec2 {
-        self.wind.now(self.config.conditions())
+        self.wind.now(&self.conditions)
+    }
+
+    /// The conditions this episode flies in: the config's, or their draw from its
+    /// randomised bounds ([`crate::config::RandomisedConditions`]).
+    pub fn conditions(&self) -> &ConditionsConfig {
+        &self.conditions
     }
 
     /// The lidar's readings as the drone senses them: [`Lidar::readings`] with the
@@ -546,9 +562,9 @@ impl Env {
     /// The commands on their way to the airframe (the action latency), oldest first, as
     /// set-points at the drone's current velocity.
     pub fn queued_setpoints(&self) -> impl Iterator<Item = Setpoint> + '_ {
-        let q = self.config.motion().quadrotor;
+        let (q, wind) = (self.config.motion().quadrotor, self.wind());
         self.orders.queued().map(move |order| match *order {
-            Order::Command(command) => Setpoint::from_command(command, &self.drone, &q),
+            Order::Command(command) => Setpoint::from_command(command, &self.drone, &q, wind),
             Order::Unit(action) => Setpoint::from_unit(action, &q),
         })
     }

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Env;
 use crate::SimRng;
-use crate::config::SimConfig;
+use crate::config::{ConditionsConfig, SimConfig};
 use crate::error::{ConfigError, SimError};
 use crate::geometry::Aabb;
 use crate::level::{Level, Motion, Obstacle, PathEnd};
@@ -110,15 +110,21 @@ impl MovingObstacles {
 
     /// Gives each still obstacle of `level`, with chance `obstacle_motion`, a path drawn
     /// from `rng` (none where the condition is off, which draws nothing).
-    pub(super) fn draw(&mut self, level: &Level, config: &SimConfig, rng: &mut SimRng) {
-        if config.conditions().obstacle_motion <= 0.0 {
+    pub(super) fn draw(
+        &mut self,
+        level: &Level,
+        config: &SimConfig,
+        conditions: &ConditionsConfig,
+        rng: &mut SimRng,
+    ) {
+        if conditions.obstacle_motion <= 0.0 {
             return;
         }
         // Room for every obstacle up front, so that a reset allocates only the first time.
         self.movers.reserve(level.obstacles().len());
         for (i, o) in level.obstacles().iter().enumerate() {
             if o.motion.is_none()
-                && let Some(motion) = drawn_motion(o, level, config, rng)
+                && let Some(motion) = drawn_motion(o, level, config, conditions, rng)
             {
                 self.movers.push(Mover::new(i, o, motion, config));
             }
@@ -206,9 +212,9 @@ fn drawn_motion(
     o: &Obstacle,
     level: &Level,
     config: &SimConfig,
+    c: &ConditionsConfig,
     rng: &mut SimRng,
 ) -> Option<Motion> {
-    let c = config.conditions();
     if rng.random::<f32>() >= c.obstacle_motion {
         return None;
     }
@@ -243,5 +249,13 @@ impl Env {
     /// the obstacle's index, its start and its far end, centres in px.
     pub fn obstacle_paths(&self) -> impl Iterator<Item = (usize, Vec2, Vec2)> + '_ {
         (self.moving.movers.iter()).map(|m| (m.index, m.from, m.from + m.span))
+    }
+
+    /// Where each moving obstacle will be `ahead` contact tests from now (0: where it is),
+    /// with its index in the level: what a planner that knows the paths foresees.
+    pub fn moving_obstacles_ahead(&self, ahead: u64) -> impl Iterator<Item = (usize, Aabb)> + '_ {
+        let clock = self.moving.clock + ahead;
+        (self.moving.movers.iter())
+            .map(move |m| (m.index, Aabb::from_center(m.center(clock), m.size)))
     }
 }

@@ -7,7 +7,7 @@ use crate::config::{SPREAD_SCALE, StateType};
 impl Env {
     pub(super) fn write_observation(&mut self) {
         let d = self.drone;
-        let conditions = self.config.conditions();
+        let conditions = &self.conditions;
         // The pose the drone's own sensors give: exact, or with the conditions' noise.
         let (position, cos, sin) = if conditions.has_pose_noise() {
             sensor_noise::perturb_pose(

@@ -43,10 +43,13 @@ impl Setpoint {
     /// - combined with decelerate they ask for half of it (a gentle push);
     /// - accelerate alone asks for `max_accel` forward;
     /// - decelerate alone brakes: it asks for the acceleration that would cancel the
-    ///   velocity within one control step, clipped to `max_accel`;
+    ///   ground velocity within one control step against the drag of the air `wind`
+    ///   (m/s) blows, clipped to `max_accel`: an ideal velocity loop, as a flight
+    ///   controller's integrator makes one in a steady wind, so that the brake stops the
+    ///   drone in a wind it can hold against instead of leaving it to drift downwind;
     /// - rotate asks for ±`max_yaw_rate`;
     /// - no motion asks for nothing: the drone coasts and drag slows it.
-    pub fn from_command(c: Command, drone: &Drone, q: &Quadrotor) -> Setpoint {
+    pub fn from_command(c: Command, drone: &Drone, q: &Quadrotor, wind: Vec2) -> Setpoint {
         let a = q.max_accel;
         let (forward, left) = if c.forward != 0 || c.lateral != 0 {
             let push = if c.accelerate < 0 { 0.5 * a } else { a };
@@ -54,11 +57,10 @@ impl Setpoint {
         } else if c.accelerate > 0 {
             (a, 0.0)
         } else if c.accelerate < 0 {
-            let rate = q.control_hz as f32;
-            (
-                -drone.velocity.dot(drone.forward()) * rate,
-                -drone.velocity.dot(drone.left()) * rate,
-            )
+            let airspeed = drone.velocity - wind;
+            let drag = q.drag_linear * airspeed + q.drag_quadratic * airspeed.length() * airspeed;
+            let brake = drag - drone.velocity * q.control_hz as f32;
+            (brake.dot(drone.forward()), brake.dot(drone.left()))
         } else {
             (0.0, 0.0)
         };
@@ -150,18 +152,18 @@ pub(crate) fn physics_step(
     drone.position += h * drone.velocity / r.metres_per_px;
 }
 
-/// The airframe in calm air and without kicks: what a controller that knows the model
-/// but not the wind predicts (the oracle's). Its steps are the env's in calm air, exactly,
-/// plus any disturbance the caller estimates.
+/// The airframe without kicks, in a steady wind the caller estimates: what a controller
+/// that knows the model but not the wind predicts (the oracle's). With no wind its steps
+/// are the env's in calm air, exactly.
 #[derive(Clone, Copy, Debug)]
-pub struct CalmAir {
+pub struct AirframeModel {
     q: Quadrotor,
     rates: Rates,
 }
 
-impl CalmAir {
-    pub fn new(q: &Quadrotor) -> CalmAir {
-        CalmAir {
+impl AirframeModel {
+    pub fn new(q: &Quadrotor) -> AirframeModel {
+        AirframeModel {
             q: *q,
             rates: Rates::new(q, &ConditionsConfig::default()),
         }
@@ -171,11 +173,15 @@ impl CalmAir {
         &self.q
     }
 
-    /// One physics step of `drone` holding `u`, pushed by an extra acceleration `push`
-    /// (m/s², world frame).
-    pub fn physics_step(&self, drone: &mut Drone, u: Setpoint, push: Vec2) {
-        let force = push * self.q.mass;
-        physics_step(drone, u, Vec2::ZERO, force, &self.q, &self.rates);
+    /// One physics step of `drone` holding `u` in the wind `wind` (m/s).
+    pub fn physics_step(&self, drone: &mut Drone, u: Setpoint, wind: Vec2) {
+        physics_step(drone, u, wind, Vec2::ZERO, &self.q, &self.rates);
+    }
+
+    /// How much more drag a gust of 1 m/s along the airspeed brings at `airspeed` (m/s),
+    /// 1/s: the slope of step 6's drag, with which a velocity miss is read as a wind.
+    pub fn drag_slope(&self, airspeed: f32) -> f32 {
+        self.q.drag_linear + 2.0 * self.q.drag_quadratic * airspeed
     }
 }
 

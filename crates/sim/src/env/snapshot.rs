@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::latency::{Delay, RowDelay};
 use super::moving_obstacles::{MotionState, MovingObstacles};
-use super::{Draw, Drone, Env, Order, Wind};
+use super::{Draw, Drone, Env, Order, Rates, Wind};
 use crate::SimRng;
 use crate::config::{ConditionsConfig, SimConfig};
 use crate::error::{ConfigError, SimError};
@@ -69,11 +69,16 @@ struct DynamicState {
     /// The observation and the sensed readings, as drawn (restoring draws nothing again).
     observation: Vec<f32>,
     sensed: Vec<f32>,
+    /// The episode's conditions where the config randomises them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    conditions: Option<ConditionsConfig>,
 }
 
 /// Whether an env of `config` keeps state beyond the kinematic model's.
 fn is_dynamic(config: &SimConfig) -> bool {
-    config.quadrotor().is_some() || *config.conditions() != ConditionsConfig::default()
+    config.quadrotor().is_some()
+        || *config.conditions() != ConditionsConfig::default()
+        || config.randomised().is_on()
 }
 
 impl Env {
@@ -102,6 +107,7 @@ impl Env {
                 delayed: self.delayed.clone(),
                 observation: self.obs.clone(),
                 sensed: self.sensed.clone(),
+                conditions: self.config.randomised().is_on().then_some(self.conditions),
             }),
             motion: self.moving.state(),
         }
@@ -124,7 +130,8 @@ impl Env {
                     && self.orders.fits(&state.orders)
                     && self.delayed.fits(&state.delayed)
                     && state.observation.len() == self.obs.len()
-                    && state.sensed.len() == self.sensed.len() =>
+                    && state.sensed.len() == self.sensed.len()
+                    && state.conditions.is_some() == self.config.randomised().is_on() =>
             {
                 Some(state)
             }
@@ -138,6 +145,13 @@ impl Env {
             }
         };
         snapshot.level.validate_for(&self.config)?;
+        let conditions = match dynamic.and_then(|state| state.conditions) {
+            Some(drawn) => {
+                drawn.validate(self.config.motion(), self.config.object_size())?;
+                drawn
+            }
+            None => *self.config.conditions(),
+        };
         if let Some(motion) = &snapshot.motion {
             MovingObstacles::check(motion, &snapshot.level, &self.config)?;
         }
@@ -165,6 +179,8 @@ impl Env {
         if !self.recent.restore(&snapshot.recent) && !self.recent.restore(&snapshot.reward_state) {
             self.recent.reset(self.drone.position);
         }
+        self.conditions = conditions;
+        self.rates = Rates::new(&self.config.motion().quadrotor, &conditions);
         self.read_sensors();
         if let Some(state) = dynamic {
             // After the sensors' first read, which drew from the noise stream: what was
