@@ -137,9 +137,20 @@ fn applies(key: &str, draft: &SimConfigDraft) -> bool {
     }
     match key {
         "initial_speed" | "min_speed" | "max_speed" | "speed_step" | "turn_rate_deg" => !quadrotor,
-        "wind_mean_x" | "wind_mean_y" | "wind_turbulence" | "wind_correlation"
-        | "kick_probability" | "kick_force" | "actions" => quadrotor,
-        "lidar_noise_a" | "lidar_noise_b" | "lidar_noise_c" => draft.conditions.lidar_noise > 0.0,
+        "wind_mean_x"
+        | "wind_mean_y"
+        | "wind_turbulence"
+        | "wind_correlation"
+        | "kick_probability"
+        | "kick_force"
+        | "actions"
+        | "dr_wind_mean"
+        | "dr_wind_turbulence"
+        | "dr_kick_probability"
+        | "dr_kick_force" => quadrotor,
+        "lidar_noise_a" | "lidar_noise_b" | "lidar_noise_c" => {
+            draft.conditions.lidar_noise > 0.0 || draft.randomised.dr_lidar_noise > 0.0
+        }
         "easy_radius" => draft.generator.easy,
         "shaping_discount" => draft.rules.reward.uses_shaping_discount(),
         "walls" => matches!(family, Family::Walls | Family::Rooms | Family::Traps),
@@ -339,5 +350,39 @@ impl SandboxApp {
             draft.generator = draft.generator.with_size(size);
         }
         changed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wind_rows_and_their_randomised_bounds_show_for_the_quadrotor_only() {
+        let mut draft = SimConfigDraft::default();
+        for key in [
+            "wind_mean_x",
+            "dr_wind_mean",
+            "dr_wind_turbulence",
+            "dr_kick_force",
+        ] {
+            assert!(!applies(key, &draft), "{key}: the point has no mass");
+        }
+        assert!(applies("dr_lidar_noise", &draft));
+        assert!(!applies("lidar_noise_a", &draft));
+        draft.randomised.dr_lidar_noise = 2.0;
+        assert!(
+            applies("lidar_noise_a", &draft),
+            "σ(r) shows for a randomised noise"
+        );
+        draft.motion.dynamics = Dynamics::Quadrotor;
+        for key in [
+            "wind_mean_x",
+            "dr_wind_mean",
+            "dr_wind_turbulence",
+            "dr_kick_force",
+        ] {
+            assert!(applies(key, &draft), "{key}");
+        }
     }
 }
