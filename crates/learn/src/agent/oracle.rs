@@ -264,12 +264,12 @@ mod tests {
         }
     }
 
-    /// In a steady breeze the pilot's observer learns the wind it was not told. Flying
-    /// through is not asserted: in a breeze the search (no margin, and no promise that next
-    /// step finds a plan as safe as this step's) hits a wall on some of these levels, which
-    /// the grid's success factor measures (BENCHMARKS.md).
+    /// In a steady breeze the pilot's observer learns the wind it was not told, and the
+    /// oracle flies through it. Gusts are not asserted: it meets them only as they come,
+    /// with no margin, so a gusty flight may end in a wall; the grid's success factor
+    /// measures those (BENCHMARKS.md).
     #[test]
-    fn the_quadrotor_oracle_learns_a_steady_wind() {
+    fn the_quadrotor_oracle_learns_a_steady_wind_and_flies_in_it() {
         use quadseek_sim::config::Conditions;
         for actions in [Actions::Discrete, Actions::Continuous] {
             let calm = quadrotor_config(actions);
@@ -279,7 +279,8 @@ mod tests {
                 .unwrap();
             let wind = glam::Vec2::new(steady.conditions().wind_mean_x, 0.0);
             for name in ["u_trap", "zigzag", "doorway", "behind_wall"] {
-                let (_, steps, estimate) = fly_in(&steady, name);
+                let (outcome, steps, estimate) = fly_in(&steady, name);
+                assert_eq!(outcome, Outcome::ReachedTarget, "{actions:?} {name}");
                 assert!(steps >= 15, "{actions:?} {name}: {steps} steps to learn in");
                 assert!(
                     (estimate - wind).length() < 0.01,

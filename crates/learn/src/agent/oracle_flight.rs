@@ -68,6 +68,11 @@ impl Flight {
         }
     }
 
+    /// Whether any obstacle moves, so that a stopped drone may still be hit.
+    pub fn has_movers(&self) -> bool {
+        !self.movers.is_empty()
+    }
+
     /// Whether `env`'s episode is on this level with the same obstacles moving (a fixed
     /// level is indexed and flooded once).
     pub fn is_on(&self, env: &Env) -> bool {

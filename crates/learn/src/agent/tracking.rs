@@ -3,9 +3,10 @@
 //! search on the airframe's model ([`AirframeModel`]).
 //!
 //! Each control step it tries every candidate action for one step, then every candidate
-//! held for [`LOOKAHEAD_STEPS`] more, then the brake until the drone stops, and takes the
-//! first action of the plan that ends nearest the target along the field and can still
-//! stop without a collision. The candidates are the action set's commands, or for
+//! held for 0 to [`LOOKAHEAD_STEPS`] more, then the brake until the drone stops, and takes
+//! the first action of the plan that ends nearest the target along the field and can still
+//! stop without a collision. Among moving obstacles a stopped drone must also not be hit
+//! while the brake's steps run out. The candidates are the action set's commands, or for
 //! continuous actions full acceleration towards [`DIRECTIONS`] headings and coasting.
 //!
 //! It knows the model, not the wind: it is told the drone's true state before each step
@@ -90,17 +91,13 @@ impl Tracker {
                 repeat(action),
             );
             let score = match first {
-                Cost::Flies(_) => candidates.iter().fold(f32::INFINITY, |score, &next| {
-                    let (mut ahead, mut tests) = (after, after_tests);
-                    let hold = |flight: &mut Flight, ahead: &mut Drone, tests: &mut u32| {
-                        self.hold(flight, ahead, tests, LOOKAHEAD_STEPS, size, repeat(next))
-                    };
-                    let cost = match hold(flight, &mut ahead, &mut tests) {
-                        Cost::Flies(_) if !self.stops(flight, ahead, tests, size) => Cost::Collides,
-                        cost => cost,
-                    };
-                    score.min(cost.rank(true))
-                }),
+                Cost::Flies(_) => {
+                    // Braking at once is the plan of every `next` held for 0 steps.
+                    let brake_now = self.stopped_rank(flight, after, after_tests, size);
+                    candidates.iter().fold(brake_now, |score, &next| {
+                        score.min(self.best_hold(flight, after, after_tests, size, repeat(next)))
+                    })
+                }
                 cost => cost.rank(false),
             };
             if score < best.0 {
@@ -230,11 +227,44 @@ impl Tracker {
         cost
     }
 
+    /// The best rank of holding `order` from `drone` for 1 to [`LOOKAHEAD_STEPS`] control
+    /// steps, then braking to a stop without a collision. Every length is a plan: the
+    /// tail of the plan taken last step is among them, so a drone that could stop safely
+    /// keeps a plan that does (with the full length alone, the next step's plans reached
+    /// a step further and could all end in a wall).
+    fn best_hold(
+        &self,
+        flight: &mut Flight,
+        mut drone: Drone,
+        mut tests: u32,
+        size: f32,
+        order: impl Fn(&Drone) -> Setpoint,
+    ) -> f32 {
+        let mut best = f32::INFINITY;
+        for _ in 0..LOOKAHEAD_STEPS {
+            match self.hold(flight, &mut drone, &mut tests, 1, size, &order) {
+                Cost::Flies(_) => best = best.min(self.stopped_rank(flight, drone, tests, size)),
+                cost => return best.min(cost.rank(true)),
+            }
+        }
+        best
+    }
+
+    /// The rank of where `drone` is, if the brake stops it from there without a collision.
+    fn stopped_rank(&self, flight: &mut Flight, drone: Drone, tests: u32, size: f32) -> f32 {
+        if self.stops(flight, drone, tests, size) {
+            flight.cost(&drone, size, tests).rank(true)
+        } else {
+            f32::INFINITY
+        }
+    }
+
     /// Whether the brake stops `drone`, `tests` contact tests from now, within
-    /// [`BRAKE_STEPS`] without a collision.
+    /// [`BRAKE_STEPS`] without a collision (among moving obstacles, and not hit while it
+    /// waits out the rest of them).
     fn stops(&self, flight: &mut Flight, mut drone: Drone, mut tests: u32, size: f32) -> bool {
         for _ in 0..BRAKE_STEPS {
-            if drone.velocity.length() < STOPPED {
+            if drone.velocity.length() < STOPPED && !flight.has_movers() {
                 return true;
             }
             let wind = flight.wind;
