@@ -48,6 +48,11 @@ pub struct AgentArgs {
     /// PPO: minibatches per pass (default 4).
     #[arg(long)]
     pub minibatches: Option<usize>,
+    /// Worker threads that step the envs and compute the gradients (default: one per
+    /// core). A seeded run is bit-identical for a given count; `--threads 1` gives what a
+    /// single thread always gave.
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 impl AgentArgs {
@@ -70,6 +75,7 @@ impl AgentArgs {
         set(&mut train.rollout_steps, self.rollout_steps);
         set(&mut train.epochs, self.epochs);
         set(&mut train.minibatches, self.minibatches);
+        set(&mut train.threads, self.threads);
     }
 }
 

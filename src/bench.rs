@@ -85,6 +85,11 @@ pub struct TrainBench {
     /// one for `--rounds` rounds, and report both medians and their ratio.
     #[arg(long, value_name = "gru:UNITS")]
     pub recurrent: Option<Recurrent>,
+    /// Worker threads, comma-separated to compare counts (e.g. `1,2`): every count is
+    /// trained in each round, and the medians' ratio to the first count is reported
+    /// (default: one per core).
+    #[arg(long, value_delimiter = ',')]
+    pub threads: Option<Vec<usize>>,
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
     pub rounds: u32,
 }
@@ -359,27 +364,52 @@ fn bench_train(args: &TrainBench) -> Result<()> {
         train.envs,
         train.rollout_steps
     );
-    let Some(recurrent) = args.recurrent else {
-        let steps_per_s = train_steps_per_s(&sim, &train, args.env_steps)?;
+    let counts = args.threads.clone().unwrap_or_else(|| vec![train.threads]);
+    let agents: Vec<(String, Option<Recurrent>)> = std::iter::once(("feedforward".into(), None))
+        .chain(args.recurrent.map(|r| (r.to_string(), Some(r))))
+        .collect();
+    // Every variant: each agent at each thread count.
+    let mut variants = Vec::new();
+    for &threads in &counts {
+        for (name, recurrent) in &agents {
+            let config = train.edited(|t| {
+                t.threads = threads;
+                t.recurrent = *recurrent;
+            })?;
+            variants.push((format!("{name} at {threads} threads"), config, Vec::new()));
+        }
+    }
+    if let [(_, config, _)] = &variants[..] {
+        let steps_per_s = train_steps_per_s(&sim, config, args.env_steps)?;
         println!("steps_per_s: {steps_per_s:.0}");
         return Ok(());
-    };
-    let recurrent_train = train.edited(|t| t.recurrent = Some(recurrent))?;
-    // Alternated, so both see the same load on shared cores.
-    let (mut feedforward, mut memory) = (Vec::new(), Vec::new());
-    for round in 1..=args.rounds {
-        feedforward.push(train_steps_per_s(&sim, &train, args.env_steps)?);
-        memory.push(train_steps_per_s(&sim, &recurrent_train, args.env_steps)?);
-        println!(
-            "round {round}: feedforward {:.0}, {recurrent} {:.0} steps/s",
-            feedforward.last().unwrap_or(&0.0),
-            memory.last().unwrap_or(&0.0)
-        );
     }
-    let (f, m) = (median(&mut feedforward), median(&mut memory));
-    println!("feedforward_steps_per_s_median: {f:.0}");
-    println!("recurrent_steps_per_s_median: {m:.0}");
-    println!("recurrent_over_feedforward: {:.3}", m / f);
+    // Alternated, so every variant sees the same load on shared cores.
+    for round in 1..=args.rounds {
+        for (name, config, rates) in &mut variants {
+            rates.push(train_steps_per_s(&sim, config, args.env_steps)?);
+            println!(
+                "round {round}: {name}: {:.0} steps/s",
+                rates.last().unwrap_or(&0.0)
+            );
+        }
+    }
+    let medians: Vec<f64> = variants.iter_mut().map(|(_, _, r)| median(r)).collect();
+    for ((name, _, _), m) in variants.iter().zip(&medians) {
+        println!("median: {name}: {m:.0} steps/s");
+    }
+    let per_count = agents.len();
+    for (a, (name, _)) in agents.iter().enumerate() {
+        for (c, threads) in counts.iter().enumerate().skip(1) {
+            let ratio = medians[c * per_count + a] / medians[a];
+            println!("{name}_threads_{threads}_over_{}: {ratio:.3}", counts[0]);
+        }
+    }
+    if per_count == 2 {
+        let last = medians.len() - 2;
+        let ratio = medians[last + 1] / medians[last];
+        println!("recurrent_over_feedforward: {ratio:.3}");
+    }
     Ok(())
 }
 

@@ -129,7 +129,7 @@ pub struct UedArgs {
     /// geodesic_progress, geodesic_slack or geodesic_clock (evaluation counts success only).
     #[arg(long, default_value = "thesis")]
     pub reward: Reward,
-    /// Evaluation threads (default: one per core).
+    /// Worker threads of each training run and of the evaluations (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Only these runs, comma-separated, named as in OUT/runs (`dr-s0`, `plr-gru32-s1`):
@@ -157,7 +157,7 @@ pub struct ThesisArgs {
     /// Feasible levels per grid cell.
     #[arg(long, default_value_t = THESIS_LEVELS_PER_CELL)]
     pub levels_per_cell: u32,
-    /// Evaluation threads (default: one per core).
+    /// Worker threads of each training run and of the evaluations (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     #[command(flatten)]

@@ -118,18 +118,28 @@ fn deterministic_part(rows: &[MetricsRow]) -> Vec<MetricsRow> {
 #[test]
 fn resume_continues_bit_identically() {
     let gru = Some(Recurrent::Gru { units: 8 });
-    for (algorithm, recurrent) in [
-        (Algorithm::Ppo, None),
-        (Algorithm::Dqn, None),
+    for (algorithm, recurrent, threads) in [
+        (Algorithm::Ppo, None, 1),
+        // Envs stepped and minibatches cut across workers, each block drawing its own
+        // actions: still reproducible for a given thread count.
+        (Algorithm::Ppo, None, 2),
+        (Algorithm::A2c, None, 3),
+        (Algorithm::Dqn, None, 1),
         // The in-flight hidden states travel in the checkpoint.
-        (Algorithm::Ppo, gru),
-        (Algorithm::A2c, gru),
+        (Algorithm::Ppo, gru, 1),
+        (Algorithm::Ppo, gru, 2),
+        (Algorithm::A2c, gru, 1),
     ] {
         let mut run = tiny_run(algorithm, 7);
-        let train = run.train().edited(|t| t.recurrent = recurrent).unwrap();
+        let train = (run.train())
+            .edited(|t| {
+                t.recurrent = recurrent;
+                t.threads = threads;
+            })
+            .unwrap();
         run = run.with_train(train).unwrap();
         let algorithm = format!(
-            "{algorithm}{}",
+            "{algorithm}{}-t{threads}",
             if recurrent.is_some() { "-gru" } else { "" }
         );
         run = run.with_env(LevelSource::Generated); // random levels: the environments' state must travel too

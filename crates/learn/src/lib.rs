@@ -10,7 +10,8 @@
 //! Shared by these: [`checked`] (configs that passed their checks, read-only), [`error`]
 //! (what can fail), [`fsutil`] (JSON files, copying a run's files), [`run_dir`] (claiming
 //! the folder a run writes: one writer, nothing overwritten unless asked), [`interrupt`]
-//! (Ctrl-C as a request to checkpoint and stop) and [`csvlog`] (per-step CSV logs, written
+//! (Ctrl-C as a request to checkpoint and stop), [`workers`] (the threads a run computes
+//! on, deterministically) and [`csvlog`] (per-step CSV logs, written
 //! and read back by column name).
 
 pub mod agent;
@@ -24,3 +25,4 @@ pub mod interrupt;
 pub mod plot;
 pub mod run_dir;
 pub mod ued;
+pub mod workers;

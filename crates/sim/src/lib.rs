@@ -31,7 +31,7 @@ pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult, normal as standard_
 pub use error::{ConfigError, FileError, LevelError, PlacementError, SimError};
 pub use level::{Level, LevelDraft, LevelSource};
 pub use reward::{Outcome, RewardTerms};
-pub use vec_env::{StepBuffers, VecBuffers, VecEnv};
+pub use vec_env::{EnvBlock, StepBuffers, VecBuffers, VecEnv};
 
 /// The simulation's random generator: PCG is portable (the same stream on every platform
 /// and release, unlike `StdRng`) and small enough to keep one per environment.

@@ -10,7 +10,7 @@ use super::config::SimConfig;
 use super::derive_seed;
 use super::env::{Env, StepInfo};
 use super::error::SimError;
-use super::level::LevelSource;
+use super::level::{Level, LevelSource};
 
 /// Caller-owned outputs of one [`VecEnv::step`], each with one entry (or one observation
 /// row) per environment.
@@ -86,13 +86,73 @@ impl VecEnv {
 
     /// Steps environment `i` with `actions[i]`, auto-resetting finished episodes.
     pub fn step(&mut self, actions: &[u32], out: StepBuffers<'_>) -> Result<(), SimError> {
-        check("actions", self.envs.len(), actions.len())?;
-        self.step_each(out, |env, i, row| env.step_into(actions[i], row))
+        self.whole().step(actions, out)
     }
 
     /// Steps environment `i` with the continuous set-points of row `i` of `actions`
     /// ([`CONTINUOUS_ACTION_DIMS`] per env, clipped to [−1, 1] by the env), auto-resetting
     /// finished episodes.
+    pub fn step_continuous(
+        &mut self,
+        actions: &[f32],
+        out: StepBuffers<'_>,
+    ) -> Result<(), SimError> {
+        self.whole().step_continuous(actions, out)
+    }
+
+    fn whole(&mut self) -> EnvBlock<'_> {
+        EnvBlock {
+            envs: &mut self.envs,
+            obs_size: self.obs_size,
+        }
+    }
+
+    /// The environments cut into consecutive blocks of `sizes` (which must add up to
+    /// [`VecEnv::num_envs`]), each stepped on its own, so that threads can step them at once.
+    pub fn blocks(&mut self, sizes: &[usize]) -> Result<Vec<EnvBlock<'_>>, SimError> {
+        check("blocks", self.envs.len(), sizes.iter().sum())?;
+        let mut rest: &mut [Env] = &mut self.envs;
+        let mut blocks = Vec::with_capacity(sizes.len());
+        for &size in sizes {
+            let (block, tail) = rest.split_at_mut(size);
+            blocks.push(EnvBlock {
+                envs: block,
+                obs_size: self.obs_size,
+            });
+            rest = tail;
+        }
+        Ok(blocks)
+    }
+}
+
+/// Consecutive environments of a [`VecEnv`] ([`VecEnv::blocks`]), stepped like one: row `i`
+/// of every buffer is the block's env `i`.
+#[derive(Debug)]
+pub struct EnvBlock<'a> {
+    envs: &'a mut [Env],
+    obs_size: usize,
+}
+
+impl EnvBlock<'_> {
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Loads `level_of(i)` into the block's env `i`.
+    pub fn load_levels(&mut self, level_of: impl Fn(usize) -> Level) -> Result<(), SimError> {
+        for (i, env) in self.envs.iter_mut().enumerate() {
+            env.load_level(level_of(i))?;
+        }
+        Ok(())
+    }
+
+    /// [`VecEnv::step`] on the block.
+    pub fn step(&mut self, actions: &[u32], out: StepBuffers<'_>) -> Result<(), SimError> {
+        check("actions", self.envs.len(), actions.len())?;
+        self.step_each(out, |env, i, row| env.step_into(actions[i], row))
+    }
+
+    /// [`VecEnv::step_continuous`] on the block.
     pub fn step_continuous(
         &mut self,
         actions: &[f32],

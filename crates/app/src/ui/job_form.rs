@@ -9,6 +9,7 @@ use crate::error::AppError;
 use crate::runner::{JobKind, JobSpec};
 use quadseek_learn::agent::{Algorithm, Budget, Recurrent, RunConfig, TrainConfigDraft};
 use quadseek_learn::ued::{Method, UedConfigDraft};
+use quadseek_learn::workers::available_cores;
 use quadseek_sim::config::{Base, Overrides, PARAMS, Value};
 use quadseek_sim::{EnvPreset, LevelSource, SimConfigDraft};
 use quadseek_telemetry::Destination;
@@ -102,6 +103,8 @@ impl JobForm {
             recurrent: self.recurrent.then_some(Recurrent::Gru {
                 units: self.gru_units,
             }),
+            // Every core but the one that draws the frames.
+            threads: available_cores().saturating_sub(1).max(1),
             ..TrainConfigDraft::defaults_for(self.algorithm, draft.rules.actions)
         }
         .build()?;
@@ -157,6 +160,12 @@ mod tests {
             panic!("a UED run");
         };
         assert_eq!(config.train.recurrent, Some(Recurrent::Gru { units: 16 }));
+        let cores = available_cores();
+        assert_eq!(
+            config.train.threads,
+            (cores - 1).max(1),
+            "one core left for the frame"
+        );
         let mut f = form(RunKind::Train, Algorithm::Dqn);
         f.recurrent = true;
         let err = f

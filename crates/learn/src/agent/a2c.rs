@@ -1,7 +1,7 @@
 //! A2C, the thesis's algorithm (sections 2.4.3 and 4.2; Mnih et al. 2016): each update
 //! collects a short rollout from every env ([`super::on_policy`]) and takes one full-batch
 //! gradient step on the policy gradient with n-step returns (GAE with λ = 1 by default), a
-//! value loss and an entropy bonus.
+//! value loss and an entropy bonus, its envs cut into one part per worker.
 
 use crate::error::Result;
 use candle_core::{Device, Tensor};
@@ -10,6 +10,7 @@ use super::config::TrainConfig;
 use super::learner::Losses;
 use super::on_policy::{ActorCritic, Batch, RolloutUpdate};
 use super::rollout::Rollout;
+use crate::workers::{Workers, split_blocks};
 use quadseek_sim::SimRng;
 
 pub struct A2c;
@@ -21,14 +22,13 @@ impl RolloutUpdate for A2c {
         rollout: &Rollout,
         train: &TrainConfig,
         _: &mut SimRng,
+        workers: &Workers,
     ) -> Result<Losses> {
         let envs: Vec<usize> = (0..rollout.envs).collect();
-        let batch = Batch::envs(rollout, &envs)?;
-        let (loss, losses) = A2c::loss(net, &batch, train)?;
-        if losses.non_finite {
-            return Ok(losses);
-        }
-        Ok(net.step(&loss, losses, train.max_grad_norm)?)
+        let parts = split_blocks(&envs, workers.threads());
+        let loss_of =
+            |net: &ActorCritic, part: &[usize]| A2c::loss(net, &Batch::envs(rollout, part)?, train);
+        net.step_on_parts(workers, parts, loss_of, train.max_grad_norm)
     }
 }
 

@@ -38,6 +38,11 @@ impl Adam {
         })
     }
 
+    /// The variables it steps, in their order.
+    pub fn vars(&self) -> &[Var] {
+        &self.vars
+    }
+
     /// Changes the step size (learning-rate schedules).
     pub fn set_learning_rate(&mut self, lr: f64) {
         self.lr = lr;

@@ -144,6 +144,11 @@ pub struct TrainConfigDraft {
     pub epsilon_start: f32,
     pub epsilon_end: f32,
     pub epsilon_decay_steps: u64,
+    /// Worker threads, and the blocks each rollout's envs and each minibatch are cut into
+    /// (one per thread, its gradients summed in block order). A seeded run is bit-identical
+    /// for a given count; runs written before threads existed were trained on one.
+    #[serde(default = "one_thread")]
+    pub threads: usize,
     /// Updates between checkpoints.
     pub checkpoint_every: u64,
     /// Recent episodes the logged success factor and returns average over.
@@ -158,8 +163,13 @@ pub const MAX_LAYERS: usize = 16;
 pub const MAX_WIDTH: usize = 4096;
 pub const MAX_ROLLOUT_SAMPLES: u64 = 1 << 22;
 pub const MAX_PASSES: u64 = 1000;
+pub use crate::workers::MAX_THREADS;
 pub const MAX_REPLAY: u64 = 10_000_000;
 pub const MAX_STATS_WINDOW: u64 = 1_000_000;
+
+fn one_thread() -> usize {
+    1
+}
 
 fn default_entropy_coef_end() -> f32 {
     0.01
@@ -235,6 +245,7 @@ impl TrainConfigDraft {
             epsilon_start: 1.0,
             epsilon_end: 0.05,
             epsilon_decay_steps: 1_000_000,
+            threads: crate::workers::available_cores().min(MAX_THREADS),
             checkpoint_every: 50,
             stats_window: 200,
         };
@@ -335,6 +346,7 @@ impl Check for TrainConfigDraft {
         )?;
         ConfigError::fraction("train.gae_lambda", f64::from(self.gae_lambda))?;
         ConfigError::count("train.epochs", self.epochs as u64, MAX_PASSES)?;
+        ConfigError::count("train.threads", self.threads as u64, MAX_THREADS as u64)?;
         ConfigError::at_least_one("train.minibatches", self.minibatches as u64)?;
         ConfigError::check(
             self.minibatches <= self.envs * self.rollout_steps,

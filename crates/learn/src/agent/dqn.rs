@@ -213,7 +213,8 @@ impl Learner for Dqn {
                 self.target.copy_from(&self.q)?;
             }
             for i in 0..envs {
-                exp.book(i, train.gamma);
+                let info = exp.step.infos[i];
+                exp.book(i, &info, train.gamma);
             }
         }
         if trained > 0.0 {

@@ -5,7 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::metrics::{EpisodeRecord, EpisodeTracker, EpisodeWindow};
-use quadseek_sim::{SimRng, VecBuffers, VecEnv};
+use crate::workers::Workers;
+use quadseek_sim::{SimRng, StepInfo, VecBuffers, VecEnv};
 
 /// Episode bookkeeping: the running discounted returns and the recent-episode window.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -30,15 +31,16 @@ pub struct Experience {
     /// The episodes finished during the current update, with the env that flew each, in
     /// the order they ended (curricula score levels with them).
     pub finished: Vec<(usize, EpisodeRecord)>,
+    /// The threads that step the envs and compute the gradients (`train.threads`).
+    pub workers: Workers,
 }
 
 impl Experience {
-    /// Books env `i`'s last step; returns the episode it finished, if any.
-    pub fn book(&mut self, i: usize, gamma: f32) -> Option<EpisodeRecord> {
-        let info = self.step.infos[i];
+    /// Books env `i`'s step `info`; returns the episode it finished, if any.
+    pub fn book(&mut self, i: usize, info: &StepInfo, gamma: f32) -> Option<EpisodeRecord> {
         let finished = self.stats.tracker.record(
             i,
-            self.step.rewards[i],
+            info.reward_terms.total(),
             gamma,
             info.outcome,
             info.episode_return,

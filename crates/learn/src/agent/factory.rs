@@ -7,7 +7,7 @@ use super::a2c::A2c;
 use super::config::{Algorithm, TrainConfig, dqn_is_discrete};
 use super::dqn::Dqn;
 use super::learner::Learner;
-use super::on_policy::OnPolicy;
+use super::on_policy_learner::OnPolicy;
 use super::ppo::Ppo;
 use quadseek_sim::{Actions, SimRng};
 

@@ -1,27 +1,22 @@
 //! What A2C and PPO share: separate actor and critic MLPs (or, for a recurrent agent, a
-//! shared [`RecurrentCore`] and two linear heads) trained by one Adam, the collection of a
-//! rollout with them, the pieces of their losses, and the [`Learner`] that runs an update:
-//! collect, learn, go on where the rollout ended. How each learns from the rollout
-//! ([`RolloutUpdate`]) is in its own file ([`super::a2c`], [`super::ppo`]).
-
-use std::collections::HashMap;
+//! shared [`RecurrentCore`] and two linear heads) trained by one Adam, the pieces of their
+//! losses, and their gradient step (on one thread or split across the workers). How each
+//! learns from a rollout ([`RolloutUpdate`]) is in its own file ([`super::a2c`],
+//! [`super::ppo`]); the learner that runs their updates is [`super::on_policy_learner`].
 
 use crate::error::Result;
+use candle_core::backprop::GradStore;
 use candle_core::{Device, Tensor};
 
 use super::adam::Adam;
 use super::config::TrainConfig;
-use super::experience::Experience;
-use super::learner::{ActingNet, Learner, LearnerState, Losses};
+use super::learner::{ActingNet, Losses};
 use super::mlp::Mlp;
 use super::policy_head::PolicyHead;
 use super::recurrent_core::{RecurrentCore, Sequence};
 use super::rollout::Rollout;
-use super::tensors::{check_shape, named};
-use quadseek_sim::{Actions, SimRng, StepBuffers};
-
-/// Name of the checkpoint tensor holding a recurrent agent's in-flight hidden states.
-const HIDDEN_TENSOR: &str = "memory.hidden";
+use crate::workers::Workers;
+use quadseek_sim::{Actions, SimRng};
 
 #[derive(Debug)]
 pub struct ActorCritic {
@@ -100,109 +95,6 @@ impl ActorCritic {
         }
     }
 
-    /// Fills `rollout` with `rollout.steps` steps of every env of `exp`, sampling actions
-    /// from the actor, then computes its GAE advantages. Time limits are not part of the
-    /// task: truncated steps bootstrap through them with γ·V(final observation). A
-    /// recurrent agent carries `hidden` (one row per env, the state before the current
-    /// observation) along, zeroing an env's row when its episode ends.
-    pub fn collect(
-        &self,
-        rollout: &mut Rollout,
-        exp: &mut Experience,
-        train: &TrainConfig,
-        hidden: &mut [f32],
-    ) -> Result<()> {
-        let (envs, o, units) = (rollout.envs, rollout.obs_size, rollout.hidden_size);
-        let gamma = train.gamma;
-        rollout.obs[..envs * o].copy_from_slice(&exp.current);
-        rollout.initial_hidden.copy_from_slice(hidden);
-        for t in 0..rollout.steps {
-            // All environments in one candle forward each for actor and critic: at 64
-            // rows that is 2.5× faster per observation than the hand-written pass
-            // (`quadseek bench policy`), which only wins one observation at a time.
-            let x = Tensor::from_slice(rollout.obs_at(t), (envs, o), &Device::Cpu)?;
-            let features = self.features(x, hidden)?;
-            if self.core.is_some() {
-                hidden.copy_from_slice(&features.flatten_all()?.to_vec1::<f32>()?);
-            }
-            let outputs = self.actor.forward(&features)?;
-            let values = self
-                .critic
-                .forward(&features)?
-                .flatten_all()?
-                .to_vec1::<f32>()?;
-            self.head
-                .sample(&outputs, rollout, t, &mut exp.sample_rng)?;
-            rollout.values[t * envs..(t + 1) * envs].copy_from_slice(&values);
-            let next_obs = &mut rollout.obs[(t + 1) * envs * o..(t + 2) * envs * o];
-            let step = &mut exp.step;
-            let buffers = StepBuffers {
-                obs: next_obs,
-                rewards: &mut step.rewards,
-                terminated: &mut step.terminated,
-                truncated: &mut step.truncated,
-                final_obs: &mut step.final_obs,
-                infos: &mut step.infos,
-            };
-            match self.head {
-                PolicyHead::Categorical => exp
-                    .venv
-                    .step(&rollout.actions[t * envs..(t + 1) * envs], buffers)?,
-                PolicyHead::Gaussian { .. } => {
-                    let row = envs * rollout.action_dims;
-                    exp.venv
-                        .step_continuous(&rollout.set_points[t * row..(t + 1) * row], buffers)?
-                }
-            }
-            for i in 0..envs {
-                let k = t * envs + i;
-                rollout.rewards[k] = exp.step.rewards[i] * train.reward_scale;
-                rollout.dones[k] = exp.step.terminated[i] || exp.step.truncated[i];
-                exp.book(i, gamma);
-            }
-            let truncated: Vec<usize> = (0..envs).filter(|&i| exp.step.truncated[i]).collect();
-            if !truncated.is_empty() {
-                let finals: Vec<f32> = truncated
-                    .iter()
-                    .flat_map(|&i| exp.step.final_obs[i * o..(i + 1) * o].iter().copied())
-                    .collect();
-                let states: Vec<f32> = truncated
-                    .iter()
-                    .flat_map(|&i| hidden[i * units..(i + 1) * units].iter().copied())
-                    .collect();
-                let x = Tensor::from_vec(finals, (truncated.len(), o), &Device::Cpu)?;
-                let features = self.features(x, &states)?;
-                let values = self
-                    .critic
-                    .forward(&features)?
-                    .flatten_all()?
-                    .to_vec1::<f32>()?;
-                for (&i, v) in truncated.iter().zip(&values) {
-                    rollout.rewards[t * envs + i] += gamma * v;
-                }
-            }
-            for (state, &done) in hidden
-                .chunks_exact_mut(units.max(1))
-                .zip(&rollout.dones[t * envs..(t + 1) * envs])
-            {
-                if done {
-                    state.fill(0.0);
-                }
-            }
-        }
-        let last = rollout.steps;
-        let x = Tensor::from_slice(rollout.obs_at(last), (envs, o), &Device::Cpu)?;
-        let features = self.features(x, hidden)?;
-        let values = self
-            .critic
-            .forward(&features)?
-            .flatten_all()?
-            .to_vec1::<f32>()?;
-        rollout.values[last * envs..].copy_from_slice(&values);
-        rollout.compute_advantages(gamma, train.gae_lambda);
-        Ok(())
-    }
-
     /// The actor's log-probabilities and entropy and the critic's value loss on `batch`.
     pub fn evaluate(&self, batch: &Batch) -> candle_core::Result<Evaluation> {
         let features = match (&self.core, &batch.sequence) {
@@ -251,7 +143,77 @@ impl ActorCritic {
         max_grad_norm: f32,
     ) -> candle_core::Result<Losses> {
         let grads = loss.backward()?;
-        let norm = self.adam.grad_norm(&grads)?;
+        self.apply(&grads, losses, max_grad_norm)
+    }
+
+    /// One Adam step on the mean loss of `parts`, each part's `loss_of` (rows of a
+    /// minibatch, or envs of a recurrent one) computed and differentiated by its own
+    /// worker. The loss is a mean over rows, so each part's counts by its share of them,
+    /// and the gradients are summed in part order: reproducible for a given cut. One part
+    /// is [`ActorCritic::step`] on its loss.
+    pub fn step_on_parts(
+        &mut self,
+        workers: &Workers,
+        parts: Vec<&[usize]>,
+        loss_of: impl Fn(&ActorCritic, &[usize]) -> Result<(Tensor, Losses)> + Sync,
+        max_grad_norm: f32,
+    ) -> Result<Losses> {
+        if let [rows] = parts[..] {
+            let (loss, losses) = loss_of(self, rows)?;
+            if losses.non_finite {
+                return Ok(losses);
+            }
+            return Ok(self.step(&loss, losses, max_grad_norm)?);
+        }
+        let total: usize = parts.iter().map(|p| p.len()).sum();
+        let net = &*self;
+        let results = workers.map(parts, |rows| -> Result<_> {
+            let share = rows.len() as f32 / total as f32;
+            let (loss, losses) = loss_of(net, rows)?;
+            if losses.non_finite {
+                return Ok((None, losses, share));
+            }
+            let grads = (loss * f64::from(share))?.backward()?;
+            Ok((Some(grads), losses, share))
+        });
+        let mut summed: Option<GradStore> = None;
+        let mut mean = Losses::default();
+        for result in results {
+            let (grads, losses, share) = result?;
+            let Some(grads) = grads else {
+                return Ok(losses);
+            };
+            mean.policy += share * losses.policy;
+            mean.value += share * losses.value;
+            mean.entropy += share * losses.entropy;
+            summed = Some(match summed {
+                None => grads,
+                Some(mut sum) => {
+                    for var in self.adam.vars() {
+                        if let Some(g) = grads.get(var.as_tensor()) {
+                            let total = match sum.get(var.as_tensor()) {
+                                Some(s) => (s + g)?,
+                                None => g.clone(),
+                            };
+                            sum.insert(var.as_tensor(), total);
+                        }
+                    }
+                    sum
+                }
+            });
+        }
+        let grads = summed.expect("at least two parts");
+        Ok(self.apply(&grads, mean, max_grad_norm)?)
+    }
+
+    /// Applies `grads`, clipped to `max_grad_norm`, unless they are not finite.
+    fn apply(
+        &mut self,
+        grads: &GradStore,
+        losses: Losses,
+        max_grad_norm: f32,
+    ) -> candle_core::Result<Losses> {
+        let norm = self.adam.grad_norm(grads)?;
         if !norm.is_finite() {
             return Ok(Losses {
                 non_finite: true,
@@ -259,7 +221,7 @@ impl ActorCritic {
             });
         }
         let scale = (f64::from(max_grad_norm) / (f64::from(norm) + 1e-6)).min(1.0);
-        self.adam.step(&grads, scale)?;
+        self.adam.step(grads, scale)?;
         Ok(losses)
     }
 
@@ -293,14 +255,18 @@ impl Batch {
     /// The whole sequences of rollout envs `envs`, time-major (a recurrent agent's
     /// minibatch), or for a feedforward agent the same rows without the sequence.
     pub fn envs(r: &Rollout, envs: &[usize]) -> candle_core::Result<Batch> {
-        let rows: Vec<usize> = (0..r.steps)
-            .flat_map(|t| envs.iter().map(move |&i| t * r.envs + i))
-            .collect();
-        let mut batch = Batch::gather(r, &rows)?;
+        let mut batch = Batch::gather(r, &Batch::rows_of_envs(r, envs))?;
         if r.hidden_size > 0 {
             batch.sequence = Some(Sequence::of(r, envs));
         }
         Ok(batch)
+    }
+
+    /// The rollout rows of envs `envs`, time-major: a recurrent minibatch's rows.
+    pub fn rows_of_envs(r: &Rollout, envs: &[usize]) -> Vec<usize> {
+        (0..r.steps)
+            .flat_map(|t| envs.iter().map(move |&i| t * r.envs + i))
+            .collect()
     }
 
     /// Rollout rows `rows`, in that order.
@@ -352,93 +318,6 @@ pub trait RolloutUpdate {
         rollout: &Rollout,
         train: &TrainConfig,
         rng: &mut SimRng,
+        workers: &Workers,
     ) -> Result<Losses>;
-}
-
-/// An on-policy learner: the actor-critic, its rollout, and the algorithm's update.
-pub struct OnPolicy<U> {
-    pub net: ActorCritic,
-    pub rollout: Rollout,
-    /// A recurrent agent's hidden state per env, before the env's current observation
-    /// (empty for a feedforward agent).
-    hidden: Vec<f32>,
-    update: U,
-}
-
-impl<U: RolloutUpdate> OnPolicy<U> {
-    /// The learner of `kind` actions, `width` actor outputs, on `envs` envs.
-    pub fn new(
-        update: U,
-        train: &TrainConfig,
-        obs: usize,
-        (kind, width): (Actions, usize),
-        envs: usize,
-        rng: &mut SimRng,
-    ) -> Result<OnPolicy<U>> {
-        let units = train.recurrent.map_or(0, |r| r.units());
-        let rollout = Rollout::new(train.rollout_steps, envs, obs).with_memory(units);
-        Ok(OnPolicy {
-            net: ActorCritic::new(train, obs, kind, width, rng)?,
-            rollout: match kind {
-                Actions::Discrete => rollout,
-                Actions::Continuous => rollout.with_set_points(width),
-            },
-            hidden: vec![0.0; envs * units],
-            update,
-        })
-    }
-}
-
-impl<U: RolloutUpdate> Learner for OnPolicy<U> {
-    fn update(&mut self, exp: &mut Experience, train: &TrainConfig, learn: bool) -> Result<Losses> {
-        self.net
-            .collect(&mut self.rollout, exp, train, &mut self.hidden)?;
-        let losses = if learn {
-            self.net.adam.set_learning_rate(train.learning_rate);
-            self.update
-                .learn(&mut self.net, &self.rollout, train, &mut exp.update_rng)?
-        } else {
-            Losses::default()
-        };
-        if losses.non_finite {
-            self.hidden.copy_from_slice(&self.rollout.initial_hidden);
-        } else {
-            // The next rollout starts where this one ended.
-            exp.current
-                .copy_from_slice(self.rollout.obs_at(self.rollout.steps));
-            exp.env_steps += (self.rollout.steps * self.rollout.envs) as u64;
-        }
-        Ok(losses)
-    }
-
-    fn acting_net(&self) -> ActingNet<'_> {
-        self.net.acting_net()
-    }
-
-    fn reset_memory(&mut self) {
-        self.hidden.fill(0.0);
-    }
-
-    fn last_rollout(&self) -> Option<&Rollout> {
-        Some(&self.rollout)
-    }
-
-    fn save(&self) -> Result<(Vec<(String, Tensor)>, LearnerState)> {
-        let mut tensors = self.net.tensors()?;
-        if !self.hidden.is_empty() {
-            let hidden = Tensor::from_slice(&self.hidden, self.hidden.len(), &Device::Cpu)?;
-            tensors.push((HIDDEN_TENSOR.to_owned(), hidden));
-        }
-        Ok((tensors, LearnerState::default()))
-    }
-
-    fn load(&mut self, tensors: &HashMap<String, Tensor>, _: &LearnerState) -> Result<()> {
-        self.net.load(tensors)?;
-        if !self.hidden.is_empty() {
-            let hidden = named(tensors, HIDDEN_TENSOR)?;
-            check_shape(HIDDEN_TENSOR, hidden, &[self.hidden.len()])?;
-            self.hidden = hidden.to_vec1::<f32>()?;
-        }
-        Ok(())
-    }
 }

@@ -11,18 +11,22 @@ use super::config::TrainConfig;
 use super::learner::Losses;
 use super::on_policy::{ActorCritic, Batch, RolloutUpdate};
 use super::rollout::Rollout;
+use crate::workers::{Workers, split_blocks};
 use quadseek_sim::SimRng;
 
 pub struct Ppo;
 
 impl RolloutUpdate for Ppo {
-    /// `epochs` passes of shuffled minibatches over the rollout; the mean losses.
+    /// `epochs` passes of shuffled minibatches over the rollout; the mean losses. Each
+    /// minibatch is cut into one part per worker, its advantages normalised over the whole
+    /// minibatch first.
     fn learn(
         &self,
         net: &mut ActorCritic,
         rollout: &Rollout,
         train: &TrainConfig,
         rng: &mut SimRng,
+        workers: &Workers,
     ) -> Result<Losses> {
         // A feedforward agent's minibatches are rollout rows; a recurrent agent's are whole
         // env sequences, so that its hidden state can be replayed through them.
@@ -41,19 +45,26 @@ impl RolloutUpdate for Ppo {
                 shuffle(&mut order, rng);
             }
             for chunk in order.chunks_exact(size) {
-                let mut batch = if recurrent {
-                    Batch::envs(rollout, chunk)?
+                let rows = if recurrent {
+                    Batch::rows_of_envs(rollout, chunk)
                 } else {
-                    Batch::gather(rollout, chunk)?
+                    chunk.to_vec()
                 };
-                if batch.advantages.len() > 1 {
-                    normalise(&mut batch.advantages);
-                }
-                let (loss, losses) = Ppo::loss(net, &batch, train)?;
-                if losses.non_finite {
-                    return Ok(losses);
-                }
-                let losses = net.step(&loss, losses, train.max_grad_norm)?;
+                let advantages: Vec<f32> = rows.iter().map(|&k| rollout.advantages[k]).collect();
+                let moments = (advantages.len() > 1).then(|| Moments::of(&advantages));
+                let parts = split_blocks(chunk, workers.threads());
+                let loss_of = |net: &ActorCritic, part: &[usize]| {
+                    let mut batch = if recurrent {
+                        Batch::envs(rollout, part)?
+                    } else {
+                        Batch::gather(rollout, part)?
+                    };
+                    if let Some(moments) = moments {
+                        moments.normalise(&mut batch.advantages);
+                    }
+                    Ppo::loss(net, &batch, train)
+                };
+                let losses = net.step_on_parts(workers, parts, loss_of, train.max_grad_norm)?;
                 if losses.non_finite {
                     return Ok(losses);
                 }
@@ -97,14 +108,29 @@ pub fn shuffle<T>(v: &mut [T], rng: &mut SimRng) {
     }
 }
 
-/// Zero mean, unit variance (PPO's per-minibatch advantage normalisation).
-fn normalise(v: &mut [f32]) {
-    let n = v.len() as f32;
-    let mean = v.iter().sum::<f32>() / n;
-    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / n;
-    let std = var.sqrt() + 1e-8;
-    for x in v {
-        *x = (*x - mean) / std;
+/// The mean and spread of a minibatch's advantages, which PPO's per-minibatch
+/// normalisation maps to zero mean and unit variance.
+#[derive(Clone, Copy)]
+struct Moments {
+    mean: f32,
+    std: f32,
+}
+
+impl Moments {
+    fn of(v: &[f32]) -> Moments {
+        let n = v.len() as f32;
+        let mean = v.iter().sum::<f32>() / n;
+        let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / n;
+        Moments {
+            mean,
+            std: var.sqrt() + 1e-8,
+        }
+    }
+
+    fn normalise(self, v: &mut [f32]) {
+        for x in v {
+            *x = (*x - self.mean) / self.std;
+        }
     }
 }
 
@@ -138,18 +164,7 @@ mod tests {
         .unwrap();
         let mut rng = quadseek_sim::rng_from_seed(5);
         let net = ActorCritic::new(&config, 4, Actions::Discrete, 3, &mut rng).unwrap();
-        let mut rollout = Rollout::new(6, 2, 4);
-        for (i, v) in rollout.obs.iter_mut().enumerate() {
-            *v = ((i * 37 % 11) as f32 / 11.0) - 0.4;
-        }
-        for (i, a) in rollout.actions.iter_mut().enumerate() {
-            *a = (i % 3) as u32;
-        }
-        for (i, r) in rollout.rewards.iter_mut().enumerate() {
-            *r = (i as f32 * 0.7).sin();
-        }
-        rollout.log_probs.fill(-1.1);
-        rollout.compute_advantages(0.9, 0.95);
+        let rollout = varied_rollout(2, 0);
         let rows: Vec<usize> = (0..12).collect();
         let batch = Batch::gather(&rollout, &rows).unwrap();
 
@@ -204,6 +219,81 @@ mod tests {
             }
         }
         assert_eq!(checked, 24);
+    }
+
+    /// A rollout of `envs` envs with varied observations, actions and rewards.
+    fn varied_rollout(envs: usize, units: usize) -> Rollout {
+        let mut rollout = Rollout::new(6, envs, 4).with_memory(units);
+        for (i, v) in rollout.obs.iter_mut().enumerate() {
+            *v = ((i * 37 % 11) as f32 / 11.0) - 0.4;
+        }
+        for (i, a) in rollout.actions.iter_mut().enumerate() {
+            *a = (i % 3) as u32;
+        }
+        for (i, r) in rollout.rewards.iter_mut().enumerate() {
+            *r = (i as f32 * 0.7).sin();
+        }
+        rollout.log_probs.fill(-1.1);
+        rollout.compute_advantages(0.9, 0.95);
+        rollout
+    }
+
+    #[test]
+    fn minibatches_cut_across_workers_take_the_step_of_one_thread() {
+        let flat = |net: &ActorCritic| -> Vec<f32> {
+            (net.adam.vars().iter())
+                .flat_map(|v| {
+                    v.as_tensor()
+                        .flatten_all()
+                        .unwrap()
+                        .to_vec1::<f32>()
+                        .unwrap()
+                })
+                .collect()
+        };
+        for recurrent in [None, Some(crate::agent::Recurrent::Gru { units: 5 })] {
+            let config = TrainConfigDraft {
+                minibatches: 2,
+                epochs: 2,
+                recurrent,
+                ..TrainConfigDraft::defaults(Algorithm::Ppo)
+            }
+            .build()
+            .unwrap();
+            let units = recurrent.map_or(0, |r| r.units());
+            let rollout = varied_rollout(6, units);
+            let mut after = Vec::new();
+            for threads in [1, 2, 3] {
+                let mut rng = quadseek_sim::rng_from_seed(5);
+                let mut net = ActorCritic::new(&config, 4, Actions::Discrete, 3, &mut rng).unwrap();
+                let workers = Workers::new(threads).unwrap();
+                let losses = Ppo
+                    .learn(&mut net, &rollout, &config, &mut rng, &workers)
+                    .unwrap();
+                assert!(!losses.non_finite);
+                after.push((flat(&net), losses));
+            }
+            let (one, one_losses) = &after[0];
+            for (params, losses) in &after[1..] {
+                // Shares of the loss summed in another order: equal up to rounding.
+                for (a, b) in one.iter().zip(params) {
+                    assert!((a - b).abs() <= 1e-5 + 1e-4 * a.abs(), "{a} vs {b}");
+                }
+                assert!((one_losses.value - losses.value).abs() < 1e-4);
+                assert!((one_losses.entropy - losses.entropy).abs() < 1e-4);
+            }
+            let before = flat(
+                &ActorCritic::new(
+                    &config,
+                    4,
+                    Actions::Discrete,
+                    3,
+                    &mut quadseek_sim::rng_from_seed(5),
+                )
+                .unwrap(),
+            );
+            assert_ne!(&before, one, "the update moved the weights");
+        }
     }
 
     /// The memory test: a cue shown only on an episode's first step says which of two
@@ -290,7 +380,15 @@ mod tests {
                 }
             }
             rollout.compute_advantages(config.gamma, config.gae_lambda);
-            let losses = Ppo.learn(&mut net, &rollout, &config, &mut rng).unwrap();
+            let losses = Ppo
+                .learn(
+                    &mut net,
+                    &rollout,
+                    &config,
+                    &mut rng,
+                    &Workers::new(1).unwrap(),
+                )
+                .unwrap();
             assert!(!losses.non_finite);
         }
         // Greedy episodes of the plain policy, as evaluation flies them.
@@ -358,9 +456,15 @@ mod tests {
             }
             rollout.compute_advantages(config.gamma, config.gae_lambda);
             assert!(
-                !Ppo.learn(&mut net, &rollout, &config, &mut rng)
-                    .unwrap()
-                    .non_finite
+                !Ppo.learn(
+                    &mut net,
+                    &rollout,
+                    &config,
+                    &mut rng,
+                    &Workers::new(1).unwrap()
+                )
+                .unwrap()
+                .non_finite
             );
         }
         let means = net.actor.forward(&x).unwrap().to_vec2::<f32>().unwrap();

@@ -77,6 +77,20 @@ impl Rollout {
         &self.obs[t * row..(t + 1) * row]
     }
 
+    /// Writes `block`'s rows into this rollout's: `block` is a rollout of the same steps
+    /// over envs `first..first + block.envs` of this one.
+    pub fn copy_block(&mut self, block: &Rollout, first: usize) {
+        let (envs, b) = (self.envs, block.envs);
+        copy_rows(&mut self.obs, envs, &block.obs, b, first, self.obs_size);
+        copy_rows(&mut self.actions, envs, &block.actions, b, first, 1);
+        let d = self.action_dims;
+        copy_rows(&mut self.set_points, envs, &block.set_points, b, first, d);
+        copy_rows(&mut self.log_probs, envs, &block.log_probs, b, first, 1);
+        copy_rows(&mut self.values, envs, &block.values, b, first, 1);
+        copy_rows(&mut self.rewards, envs, &block.rewards, b, first, 1);
+        copy_rows(&mut self.dones, envs, &block.dones, b, first, 1);
+    }
+
     /// Generalised advantage estimation (Schulman et al. 2016). With λ = 1 this is the
     /// n-step return of A2C, bootstrapped with V of the last observation; `dones` cut the
     /// bootstrap (truncated steps already carry γ·V(final) in their reward).
@@ -94,6 +108,25 @@ impl Rollout {
                 self.returns[k] = next_advantage + self.values[k];
             }
         }
+    }
+}
+
+/// Copies the time-major rows of `block` (`block_envs` envs per step, `width` values per
+/// env) into those of envs `first..first + block_envs` of `all` (`all_envs` per step).
+pub fn copy_rows<T: Copy>(
+    all: &mut [T],
+    all_envs: usize,
+    block: &[T],
+    block_envs: usize,
+    first: usize,
+    width: usize,
+) {
+    if width == 0 || block_envs == 0 {
+        return;
+    }
+    for (t, rows) in block.chunks_exact(block_envs * width).enumerate() {
+        let at = (t * all_envs + first) * width;
+        all[at..at + rows.len()].copy_from_slice(rows);
     }
 }
 
@@ -116,5 +149,16 @@ mod tests {
             (r.returns[2] - 6.0).abs() < 1e-6,
             "bootstrapped from V = 10"
         );
+    }
+
+    #[test]
+    fn blocks_land_on_their_envs_rows() {
+        let mut all = Rollout::new(2, 3, 1);
+        let mut block = Rollout::new(2, 2, 1);
+        block.obs = vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        block.rewards = vec![7.0, 8.0, 9.0, 10.0];
+        all.copy_block(&block, 1);
+        assert_eq!(all.obs, [0.0, 1.0, 2.0, 0.0, 3.0, 4.0, 0.0, 5.0, 6.0]);
+        assert_eq!(all.rewards, [0.0, 7.0, 8.0, 0.0, 9.0, 10.0]);
     }
 }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Context, LearnError, Result};
+use crate::workers::{Workers, block_sizes};
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{CHECKPOINT_FILE, METRICS_FILE, POLICY_FILE, policy_prefix, write_config};
@@ -206,6 +207,9 @@ impl Trainer {
             env_steps: 0,
             episodes: 0,
             finished: Vec::new(),
+            workers: Workers::new(t.threads).map_err(|e| {
+                LearnError::Usage(format!("cannot start the training threads: {e}"))
+            })?,
             venv,
         };
         exp.reread_observations();
@@ -244,8 +248,21 @@ impl Trainer {
             return Err(LearnError::Usage("no levels to train on".into()));
         }
         self.require_on_policy()?;
-        for (i, env) in self.exp.venv.envs_mut().iter_mut().enumerate() {
-            env.load_level(levels[i % levels.len()].clone())?;
+        // Loading floods each level's distance field (geodesic rewards): one block of
+        // envs per worker.
+        let exp = &mut self.exp;
+        let sizes = block_sizes(exp.venv.num_envs(), exp.workers.threads());
+        let mut first = 0;
+        let jobs: Vec<_> = (exp.venv.blocks(&sizes)?.into_iter())
+            .map(|block| {
+                first += block.num_envs();
+                (first - block.num_envs(), block)
+            })
+            .collect();
+        for result in exp.workers.map(jobs, |(first, mut block)| {
+            block.load_levels(|i| levels[(first + i) % levels.len()].clone())
+        }) {
+            result?;
         }
         self.exp.reread_observations();
         self.exp.stats.tracker = EpisodeTracker::new(self.run.train().envs);

@@ -36,7 +36,7 @@ pub struct EvalOptionsDraft {
 /// trajectories, worker threads.
 pub const MAX_EPISODES_PER_LEVEL: u64 = 100_000;
 pub const MAX_TRAJECTORIES: usize = 100_000;
-pub const MAX_THREADS: usize = 1024;
+pub use crate::workers::MAX_THREADS;
 
 impl EvalOptionsDraft {
     /// The checked options, or the error naming the option at fault.
@@ -152,18 +152,9 @@ where
     Ok(runs)
 }
 
-/// A pool of `threads` workers (one per core for 0). A local pool, because the binary
-/// keeps the global one at a single thread for candle.
+/// A pool of `threads` workers (one per core for 0).
 pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, EvalError> {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, usize::from)
-    } else {
-        threads
-    };
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| EvalError::Threads(e.to_string()))
+    crate::workers::thread_pool(threads).map_err(EvalError::Threads)
 }
 
 /// One episode of `policy` on `level` from its start, recorded step by step.

@@ -29,6 +29,7 @@ use crate::eval::{
 use crate::plot::{Heatmap, boxplot, heatmaps};
 use crate::ued::runner::UED_CONFIG_FILE;
 use crate::ued::{Method, Step, UedConfigDraft, UedRow, UedRun};
+use crate::workers::or_every_core;
 use quadseek_sim::{EnvPreset, LevelSource, LidarMode, SimConfig, StateType};
 
 /// Episode budgets of the thesis's normal agents.
@@ -56,7 +57,7 @@ pub struct ThesisExperiment {
     pub seed: u64,
     pub algorithm: Algorithm,
     pub levels_per_cell: u32,
-    /// Evaluation threads (0: one per core).
+    /// Worker threads of each training run and of the evaluations (0: one per core).
     pub threads: usize,
 }
 
@@ -272,7 +273,8 @@ fn train_ued(
         // Each agent its own seed, as each is its own training in the thesis.
         let seed = quadseek_sim::derive_seed(experiment.seed, index as u64);
         let mut config = UedConfigDraft::new(Method::Thesis, seed);
-        config.train = TrainConfig::defaults(experiment.algorithm);
+        config.train = TrainConfig::defaults(experiment.algorithm)
+            .edited(|t| t.threads = or_every_core(experiment.threads))?;
         config.sim = config.sim.edited(|d| {
             d.sensors.state = StateType::Lidar;
             d.sensors.lidar_mode = LidarMode::Ray;
@@ -316,7 +318,8 @@ fn train_normal(
             d.sensors.state = StateType::Lidar;
             d.sensors.lidar_mode = LidarMode::Ray;
         })?;
-        let train = TrainConfig::defaults(experiment.algorithm);
+        let train = TrainConfig::defaults(experiment.algorithm)
+            .edited(|t| t.threads = or_every_core(experiment.threads))?;
         let seed = quadseek_sim::derive_seed(experiment.seed, env_steps);
         Trainer::new(
             RunConfig::new(seed, LevelSource::Generated, sim, train)?,

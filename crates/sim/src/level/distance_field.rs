@@ -17,17 +17,6 @@ use super::lattice::Lattice;
 /// The largest lattice flooded: a 4,000 px square world at [`PITCH`]. Larger worlds are
 /// flooded at a coarser pitch (a gap narrower than it may then read as closed).
 const MAX_FIELD_NODES: f64 = 1_000_000.0;
-/// The eight moves of the flood.
-const NEIGHBOURS: [(i32, i32); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
 /// Nodes either side of a point's cell that [`DistanceField::distance`] looks through: a
 /// drone flying clear of every obstacle has a free node within two pitches.
 const LOOKUP_RADIUS: i32 = 2;
@@ -57,61 +46,9 @@ impl DistanceField {
         }
         let lattice = Lattice::new(level, params.drone_size, pitch);
         let target = level.target_position();
-        // Dial's algorithm: with integer costs (a straight move 5, a diagonal 7, √2 to
-        // 1 %) the open set is a ring of 8 buckets, one per cost mod 8, and the flood is
-        // linear. A binary heap of float costs took 1.1 ms to flood env 2.2 (400×320,
-        // 6,600 nodes), 91 % of a geodesic `bench sim --envs 64` in release, where the
-        // simulator steps 1.5 M times a second otherwise.
-        const STRAIGHT: u32 = 5;
-        const DIAGONAL: u32 = 7;
-        const BUCKETS: usize = DIAGONAL as usize + 1;
-        let mut cost = vec![u32::MAX; lattice.len()];
-        let mut buckets: [Vec<u32>; BUCKETS] = Default::default();
-        for (index, c) in cost.iter_mut().enumerate() {
-            let node = lattice.node(index);
-            if lattice.free(node.0, node.1)
-                && lattice.is_goal(node, target, params.drone_size, params.target_size)
-            {
-                *c = 0;
-                buckets[0].push(index as u32);
-            }
-        }
-        let mut pending: usize = buckets[0].len();
-        let mut at = 0u32;
-        while pending > 0 {
-            let bucket = std::mem::take(&mut buckets[at as usize % BUCKETS]);
-            pending -= bucket.len();
-            for &index in &bucket {
-                // A node queued again at a lower cost left its stale entry behind.
-                if cost[index as usize] != at {
-                    continue;
-                }
-                let (i, j) = lattice.node(index as usize);
-                for (di, dj) in NEIGHBOURS {
-                    let (a, b) = (i + di, j + dj);
-                    let straight = di == 0 || dj == 0;
-                    if !lattice.free(a, b)
-                        || !(straight || (lattice.free(i + di, j) && lattice.free(i, j + dj)))
-                    {
-                        continue;
-                    }
-                    let next = lattice.index(a, b);
-                    let through = at + if straight { STRAIGHT } else { DIAGONAL };
-                    if through < cost[next] {
-                        cost[next] = through;
-                        buckets[through as usize % BUCKETS].push(next as u32);
-                        pending += 1;
-                    }
-                }
-            }
-            // Keep the bucket's allocation for the next round of costs.
-            let slot = &mut buckets[at as usize % BUCKETS];
-            if slot.is_empty() {
-                *slot = bucket;
-                slot.clear();
-            }
-            at += 1;
-        }
+        let cost = flood(&lattice, |node| {
+            lattice.is_goal(node, target, params.drone_size, params.target_size)
+        });
         let unit = pitch / STRAIGHT as f32;
         let distance = cost
             .into_iter()
@@ -146,6 +83,85 @@ impl DistanceField {
         }
         best.is_finite().then_some(best)
     }
+}
+
+/// The integer cost of a straight move; a diagonal costs [`DIAGONAL`], √2 to 1 %.
+const STRAIGHT: u32 = 5;
+const DIAGONAL: u32 = 7;
+
+/// Each node's cost to the nearest free `goal` node over the eight moves (a diagonal only
+/// where both nodes beside it are free, so it reaches exactly the nodes the feasibility
+/// check does), `u32::MAX` where none is reachable; in lattice index order.
+///
+/// Dial's algorithm: with integer costs the open set is a ring of 8 buckets, one per cost
+/// mod 8, and the flood is linear. A binary heap of float costs took 1.1 ms to flood env
+/// 2.2 (400×320, 6,600 nodes), 91 % of a geodesic `bench sim --envs 64` in release. It runs
+/// on a grid padded with blocked nodes, so that every move is a fixed index offset with no
+/// bounds check or division: 30 % of a geodesic PPO run on fresh levels went to the flood
+/// on (column, row) pairs, and this form is exact all the same (an integer shortest path
+/// does not depend on the order nodes are settled in: BENCHMARKS.md, "Every core").
+fn flood(lattice: &Lattice, goal: impl Fn((i32, i32)) -> bool) -> Vec<u32> {
+    const BUCKETS: usize = DIAGONAL as usize + 1;
+    let (free, width) = lattice.padded_free();
+    let (cols, rows) = lattice.shape();
+    let w = width as isize;
+    let straight = [1, -1, w, -w];
+    // Each diagonal with the two straight moves beside it.
+    let diagonal = [(1, w), (1, -w), (-1, w), (-1, -w)];
+    let mut cost = vec![u32::MAX; free.len()];
+    let mut buckets: [Vec<u32>; BUCKETS] = Default::default();
+    for r in 0..rows {
+        for c in 0..cols {
+            let at = (r + 1) * width + c + 1;
+            if free[at] && goal(lattice.node_at(c, r)) {
+                cost[at] = 0;
+                buckets[0].push(at as u32);
+            }
+        }
+    }
+    let mut pending: usize = buckets[0].len();
+    let mut at = 0u32;
+    while pending > 0 {
+        let bucket = std::mem::take(&mut buckets[at as usize % BUCKETS]);
+        pending -= bucket.len();
+        for &node in &bucket {
+            // A node queued again at a lower cost left its stale entry behind.
+            if cost[node as usize] != at {
+                continue;
+            }
+            let node = node as isize;
+            let mut relax = |next: isize, step: u32| {
+                let next = next as usize;
+                let through = at + step;
+                if free[next] && through < cost[next] {
+                    cost[next] = through;
+                    buckets[through as usize % BUCKETS].push(next as u32);
+                    pending += 1;
+                }
+            };
+            for offset in straight {
+                relax(node + offset, STRAIGHT);
+            }
+            for (di, dj) in diagonal {
+                if free[(node + di) as usize] && free[(node + dj) as usize] {
+                    relax(node + di + dj, DIAGONAL);
+                }
+            }
+        }
+        // Keep the bucket's allocation for the next round of costs.
+        let slot = &mut buckets[at as usize % BUCKETS];
+        if slot.is_empty() {
+            *slot = bucket;
+            slot.clear();
+        }
+        at += 1;
+    }
+    (0..rows)
+        .flat_map(|r| {
+            let start = (r + 1) * width + 1;
+            cost[start..start + cols].to_vec()
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -188,6 +204,94 @@ mod tests {
         let field = DistanceField::new(&closed, &Feasibility::default());
         assert_eq!(field.distance(closed.drone_position()), None);
         assert!(field.distance(closed.target_position()).is_some());
+    }
+
+    /// The flood the padded one replaced: Dijkstra on a binary heap over (column, row)
+    /// pairs, checked at every move.
+    fn reference_flood(lattice: &Lattice, goal: impl Fn((i32, i32)) -> bool) -> Vec<u32> {
+        use std::cmp::Reverse;
+        let mut cost = vec![u32::MAX; lattice.len()];
+        let mut heap = std::collections::BinaryHeap::new();
+        for (index, c) in cost.iter_mut().enumerate() {
+            let (i, j) = lattice.node(index);
+            if lattice.free(i, j) && goal((i, j)) {
+                *c = 0;
+                heap.push(Reverse((0, index)));
+            }
+        }
+        while let Some(Reverse((at, index))) = heap.pop() {
+            if at != cost[index] {
+                continue;
+            }
+            let (i, j) = lattice.node(index);
+            for (di, dj) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
+                let straight = di == 0 || dj == 0;
+                if !lattice.free(i + di, j + dj)
+                    || !(straight || (lattice.free(i + di, j) && lattice.free(i, j + dj)))
+                {
+                    continue;
+                }
+                let next = lattice.index(i + di, j + dj);
+                let through = at + if straight { STRAIGHT } else { DIAGONAL };
+                if through < cost[next] {
+                    cost[next] = through;
+                    heap.push(Reverse((through, next)));
+                }
+            }
+        }
+        cost
+    }
+
+    #[test]
+    fn the_flood_is_dijkstras_on_every_family() {
+        use crate::config::{Family, GeneratorConfig, Structure};
+        let mut compared = 0;
+        for family in [
+            Family::Squares,
+            Family::Walls,
+            Family::Rooms,
+            Family::Traps,
+            Family::Maze,
+        ] {
+            let generator = GeneratorConfig {
+                structure: Structure {
+                    family,
+                    ..Structure::default()
+                },
+                obstacles: 12,
+                ..GeneratorConfig::default()
+            };
+            for seed in 0..6 {
+                let Ok(level) = crate::level::generate_structured(&generator, seed) else {
+                    continue;
+                };
+                let params = Feasibility::default();
+                let lattice = Lattice::new(&level, params.drone_size, PITCH);
+                let target = level.target_position();
+                let goal = |n| lattice.is_goal(n, target, params.drone_size, params.target_size);
+                let padded = flood(&lattice, goal);
+                assert_eq!(
+                    padded,
+                    reference_flood(&lattice, goal),
+                    "{family} seed {seed}"
+                );
+                assert!(
+                    padded.iter().any(|&c| c > 0 && c < u32::MAX),
+                    "something flooded"
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared >= 20, "{compared} levels compared");
     }
 
     #[test]

@@ -92,6 +92,33 @@ impl Lattice {
         self.blocked.len()
     }
 
+    /// Whether each node is free, row by row inside a border of blocked nodes, and the
+    /// padded rows' width: a node's eight neighbours are then fixed index offsets that
+    /// never leave the grid. Padded index `(r + 1) · width + c + 1` is lattice index
+    /// `r · cols + c`.
+    pub(super) fn padded_free(&self) -> (Vec<bool>, usize) {
+        let (cols, rows) = (self.cols as usize, self.rows as usize);
+        let width = cols + 2;
+        let mut free = vec![false; width * (rows + 2)];
+        for (r, row) in self.blocked.chunks_exact(cols).enumerate() {
+            let start = (r + 1) * width + 1;
+            for (cell, &blocked) in free[start..start + cols].iter_mut().zip(row) {
+                *cell = !blocked;
+            }
+        }
+        (free, width)
+    }
+
+    /// The node in column `col`, row `row` (from the lattice's corner).
+    pub(super) fn node_at(&self, col: usize, row: usize) -> (i32, i32) {
+        (col as i32 + self.i_min, row as i32 + self.j_min)
+    }
+
+    /// The lattice's columns and rows.
+    pub(super) fn shape(&self) -> (usize, usize) {
+        (self.cols as usize, self.rows as usize)
+    }
+
     pub(super) fn index(&self, i: i32, j: i32) -> usize {
         ((j - self.j_min) * self.cols + (i - self.i_min)) as usize
     }

@@ -86,6 +86,7 @@ pub struct UedExperiment {
     pub families: Families,
     /// The reward every protagonist trains with.
     pub reward: Reward,
+    /// Worker threads of each training run and of the evaluations (0: one per core).
     pub threads: usize,
     /// Only these runs (named as in `runs/`, `METHOD-sSEED` or `METHOD-gruH-sSEED`) are
     /// trained, evaluated and reported; empty, every run. Lets a scheduler (the Python

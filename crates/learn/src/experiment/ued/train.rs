@@ -16,6 +16,7 @@ use crate::agent::{Budget, Control, MetricsRow, RunConfig, TrainConfig, Trainer}
 use crate::eval::EvalOptionsDraft;
 use crate::fsutil::{read_json, write_json};
 use crate::ued::{Method, Step, UedConfig, UedConfigDraft, UedRow, UedRun};
+use crate::workers::or_every_core;
 use quadseek_sim::{EnvPreset, LevelSource, SimConfig, derive_seed};
 
 /// Whether the run in `dir` has its whole test curve: trained to its end.
@@ -48,8 +49,10 @@ pub(super) fn train_method(
     let mut selection: Selection = read_json(&selection_file).unwrap_or_default();
     let method = arm.method;
     let mut config = UedConfigDraft::new(method, u64::from(seed));
-    config.train =
-        TrainConfig::defaults(experiment.algorithm).edited(|t| t.recurrent = arm.recurrent)?;
+    config.train = TrainConfig::defaults(experiment.algorithm).edited(|t| {
+        t.recurrent = arm.recurrent;
+        t.threads = or_every_core(experiment.threads);
+    })?;
     config.ranges.families = experiment.families;
     config.sim = config.sim.edited(|d| d.rules.reward = experiment.reward)?;
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
