@@ -418,9 +418,9 @@ impl UedRun {
             .antagonist
             .as_ref()
             .ok_or_else(|| LearnError::Usage("the thesis method needs an antagonist".into()))?;
-        // Greedy, as the thesis tests its agents (eq. 4.5).
+        // Greedy, as the thesis tests its agents (eq. 4.5); the same on any thread count.
         let options = EvalOptionsDraft {
-            threads: 1,
+            threads: self.config.train.threads,
             gamma: self.config.train.gamma,
             ..EvalOptionsDraft::default()
         }
