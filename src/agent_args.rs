@@ -4,6 +4,7 @@
 use clap::Args;
 
 use quadseek_learn::agent::{Recurrent, TrainConfigDraft};
+use quadseek_learn::workers::or_every_core;
 
 /// Flags left out keep the algorithm's defaults (`TrainConfig::defaults`).
 #[derive(Args, Debug)]
@@ -48,7 +49,7 @@ pub struct AgentArgs {
     /// PPO: minibatches per pass (default 4).
     #[arg(long)]
     pub minibatches: Option<usize>,
-    /// Worker threads that step the envs and compute the gradients (default: one per
+    /// Worker threads that step the envs and compute the gradients (default, or 0: one per
     /// core). A seeded run is bit-identical for a given count; `--threads 1` gives what a
     /// single thread always gave.
     #[arg(long)]
@@ -75,7 +76,7 @@ impl AgentArgs {
         set(&mut train.rollout_steps, self.rollout_steps);
         set(&mut train.epochs, self.epochs);
         set(&mut train.minibatches, self.minibatches);
-        set(&mut train.threads, self.threads);
+        set(&mut train.threads, self.threads.map(or_every_core));
     }
 }
 

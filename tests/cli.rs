@@ -224,6 +224,39 @@ fn sim_overrides_apply_and_bad_values_are_named() {
 }
 
 #[test]
+fn a_thread_count_past_the_bound_is_named_and_zero_means_every_core() {
+    let dir = scratch("threads");
+    let out = dir.join("run");
+    let out = out.to_str().unwrap();
+    let run = |threads: &str| {
+        let args = [
+            "train",
+            "--env",
+            "1.1",
+            "--env-steps",
+            "2048",
+            "--eval-episodes",
+            "0",
+        ];
+        let mut full = args.to_vec();
+        full.extend(["--threads", threads, "--force", "--out", out]);
+        quadseek(&full)
+    };
+    let o = run("5000");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("`train.threads`: must be between 1 and 1024, got 5000"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run("0");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let config = read_json(&dir.join("run").join("config.json"));
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    assert_eq!(config["train"]["threads"], cores as u64);
+}
+
+#[test]
 fn a_config_file_sets_parameters_and_flags_override_it() {
     let dir = scratch("config");
     let config = write(
