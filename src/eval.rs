@@ -32,9 +32,11 @@ pub enum GridName {
 
 #[derive(Args, Debug)]
 pub struct EvalArgs {
-    /// A training run directory (its config.json and policy.safetensors), or `oracle`: the
-    /// privileged planner that sees the whole level, the ceiling of every learned policy
-    /// (a run folder named `oracle` is `./oracle`).
+    /// A training run directory (its config.json and policy.safetensors), `oracle`: the
+    /// privileged planner that sees the whole level, the ceiling of every learned policy,
+    /// or `planner`: the classical planner on the map fused from the drone's own lidar,
+    /// the baseline a roboticist would pick (a run folder named `oracle` or `planner` is
+    /// `./oracle`, `./planner`).
     #[arg(long, value_name = "DIR", required_unless_present = "compare")]
     pub policy: Option<PathBuf>,
     /// The test grid to fly (the default when no --levels is given).
@@ -117,11 +119,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
         ..EvalOptionsDraft::default()
     }
     .build()?;
-    let policy = if dir.as_os_str() == PolicySource::ORACLE {
-        PolicySource::Oracle
-    } else {
-        PolicySource::Run(&dir)
-    };
+    let policy = PolicySource::named(&dir);
     let conditions = args
         .conditions
         .as_deref()
@@ -130,7 +128,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     // The levels are drawn for the policy's own object size.
     let object_size = match policy {
         PolicySource::Run(dir) => read_config(dir)?.sim().object_size(),
-        PolicySource::Oracle => oracle_run()?.sim().object_size(),
+        PolicySource::Oracle | PolicySource::Planner => oracle_run()?.sim().object_size(),
     };
     let grid;
     let suite;

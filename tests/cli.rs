@@ -669,6 +669,41 @@ fn the_oracle_flies_every_suite_level_and_the_grid() {
     assert_eq!(results["mean_success_factor"], 1.0, "{results}");
 }
 
+/// The planner knows only what its lidar returned: it flies the open and walled levels and
+/// the U-trap, and falls short of the oracle where it meets what it has not seen.
+#[test]
+fn the_planner_flies_on_what_it_has_sensed_and_is_reported_as_itself() {
+    let dir = scratch("planner");
+    let suite = dir.join("suite");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        "planner",
+        "--levels",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+        "--out",
+        suite.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let results = read_json(&suite.join("results.json"));
+    assert_eq!(results["policy"], "planner");
+    let flown = |name: &str| {
+        let levels = results["levels"].as_array().unwrap();
+        let level = levels.iter().find(|l| l["file"] == name).unwrap();
+        level["success_factor"].as_f64().unwrap()
+    };
+    for name in [
+        "u_trap.json",
+        "zigzag.json",
+        "behind_wall.json",
+        "open_field.json",
+    ] {
+        assert_eq!(flown(name), 1.0, "{name}: {results}");
+    }
+    let mean = results["mean_success_factor"].as_f64().unwrap();
+    assert!((0.5..1.0).contains(&mean), "{results}");
+}
+
 #[test]
 fn structured_levels_are_generated_feasible_and_bad_knobs_are_named() {
     let dir = scratch("structured");

@@ -1,4 +1,4 @@
-//! A race: two pilots (trained policies or the oracle) each fly one greedy episode of the
+//! A race: two pilots (trained policies, the oracle or the planner) each fly one greedy episode of the
 //! same level from the same start, in envs of their own, step for step, so the world view
 //! draws both drones and both trails over one level and the panel compares how each ended
 //! and in how many steps. No egui here.
@@ -17,6 +17,9 @@ use quadseek_sim::{Action, Env, Level, LevelSource, SimConfig};
 pub enum Entrant {
     /// The privileged planner ([`Oracle`]): the ceiling a policy is measured against.
     Oracle,
+    /// The classical planner on the map fused from the drone's lidar
+    /// ([`Oracle::planner`]): the baseline a roboticist would fly.
+    Planner,
     /// The policy of a training run (its directory).
     Policy(String),
 }
@@ -79,10 +82,14 @@ pub struct Race {
 
 impl Entrant {
     /// The entrant ready to fly `level`: a policy in the sensors and actions it was
-    /// trained with, the oracle in `sim`'s; both with `sim`'s episode length.
+    /// trained with, the oracle and the planner in `sim`'s; both with `sim`'s episode length.
     fn lane(&self, level: &Level, sim: &SimConfig, seed: u64) -> Result<Lane> {
         let (name, policy, config): (String, Box<dyn Policy>, SimConfig) = match self {
             Entrant::Oracle => ("oracle".to_owned(), Box::new(Oracle::new(sim)), sim.clone()),
+            Entrant::Planner => {
+                let planner = Box::new(Oracle::planner(sim));
+                ("planner".to_owned(), planner, sim.clone())
+            }
             Entrant::Policy(dir) => {
                 if dir.trim().is_empty() {
                     return Err(AppError::Usage(

@@ -15,6 +15,7 @@ pub mod error;
 pub mod geometry;
 pub mod level;
 pub mod lidar;
+pub mod map;
 pub mod reward;
 pub mod vec_env;
 pub mod world;

@@ -212,12 +212,21 @@ impl SandboxApp {
                 };
                 let colour = if lane == 0 { "blue" } else { "teal" };
                 ui.label(RichText::new(colour).color(color32(palette::to_rgb8(color))));
-                let mut oracle = *entrant == Entrant::Oracle;
-                if ui.checkbox(&mut oracle, "oracle").changed() {
-                    *entrant = if oracle {
-                        Entrant::Oracle
-                    } else {
-                        Entrant::Policy(default_dir.clone())
+                // Who flies the lane: a policy's run folder, the oracle or the planner.
+                let mut pilot = match entrant {
+                    Entrant::Policy(_) => 0,
+                    Entrant::Oracle => 1,
+                    Entrant::Planner => 2,
+                };
+                let before = pilot;
+                for (value, name) in [(0, "policy"), (1, "oracle"), (2, "planner")] {
+                    ui.radio_value(&mut pilot, value, name);
+                }
+                if pilot != before {
+                    *entrant = match pilot {
+                        1 => Entrant::Oracle,
+                        2 => Entrant::Planner,
+                        _ => Entrant::Policy(default_dir.clone()),
                     };
                 }
                 if let Entrant::Policy(dir) = entrant {

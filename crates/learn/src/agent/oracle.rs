@@ -11,6 +11,12 @@
 //! [`super::tracking`], which also reads the drone's true state before each step. Moving
 //! obstacles are left out of the field and met where they will be at each contact test
 //! of a plan, foreseen along their paths before each step ([`Policy::before_step`]).
+//!
+//! [`Oracle::planner`] is the same pilot without the privilege: the classical planner a
+//! roboticist would fly. It plans on the map the drone fuses from its own lidar
+//! ([`quadseek_sim::map`]), unknown cells free, and replans as the map changes; it knows
+//! the world's size and the target, as the target sensor gives it, and nothing of the
+//! obstacles it has not seen.
 
 use super::oracle_flight::{Cost, Flight};
 use super::policy::{ActionMode, Policy};
@@ -29,6 +35,8 @@ pub struct Oracle {
     observation_size: usize,
     /// Per observation row, from its last [`Policy::begin_episode`].
     flights: Vec<Option<Flight>>,
+    /// Whether it plans on the fused map only ([`Oracle::planner`]).
+    sensed: bool,
 }
 
 impl Oracle {
@@ -43,6 +51,16 @@ impl Oracle {
             object_size: config.object_size(),
             observation_size: config.observation_size(),
             flights: Vec::new(),
+            sensed: false,
+        }
+    }
+
+    /// The planner for environments of `config`: the oracle's pilot on the map the drone
+    /// fuses from its own lidar.
+    pub fn planner(config: &SimConfig) -> Oracle {
+        Oracle {
+            sensed: true,
+            ..Oracle::new(config)
         }
     }
 
@@ -109,6 +127,7 @@ impl Policy for Oracle {
                 flight.predicted = None;
                 flight.queued.clear();
             }
+            slot if self.sensed => *slot = Some(Flight::sensed(env, self.object_size)),
             slot => *slot = Some(Flight::new(env, self.object_size)),
         }
     }
@@ -173,6 +192,10 @@ mod tests {
     /// its wind estimate at the end. In calm air its copy of the drone flies as the env's
     /// does, step for step.
     fn fly_in(config: &SimConfig, name: &str) -> (Outcome, u32, glam::Vec2) {
+        fly_as(Oracle::new(config), config, name)
+    }
+
+    fn fly_as(mut oracle: Oracle, config: &SimConfig, name: &str) -> (Outcome, u32, glam::Vec2) {
         let path = format!(
             "{}/../../assets/levels/{name}.json",
             env!("CARGO_MANIFEST_DIR")
@@ -180,7 +203,6 @@ mod tests {
         let level = Level::load(std::path::Path::new(&path), 32.0).unwrap();
         let mut env = Env::from_level(config.clone(), level).unwrap();
         let calm = config.conditions() == &quadseek_sim::ConditionsConfig::default();
-        let mut oracle = Oracle::new(config);
         oracle.begin_episode(0, &env);
         let mut action = [Action::zero(config.rules().actions)];
         loop {
@@ -204,6 +226,21 @@ mod tests {
 
     fn fly(name: &str) -> Outcome {
         fly_in(&SimConfig::default(), name).0
+    }
+
+    /// The planner knows only what its lidar has returned, and still gets out of the dead
+    /// ends and round the walls it meets: it replans as the map fills.
+    #[test]
+    fn the_planner_flies_out_of_a_dead_end_on_what_it_has_seen() {
+        let config = SimConfig::default();
+        for name in ["u_trap", "zigzag", "behind_wall"] {
+            let (outcome, steps, _) = fly_as(Oracle::planner(&config), &config, name);
+            assert_eq!(
+                outcome,
+                Outcome::ReachedTarget,
+                "{name} after {steps} steps"
+            );
+        }
     }
 
     #[test]

@@ -1,18 +1,39 @@
-//! The oracle's view of one row's episode ([`super::Oracle`], [`super::tracking`]): the
-//! level's still obstacles indexed and flooded from the target, the moving ones foreseen
-//! along their paths, the drone's pose as the oracle keeps it, and what ending a step
-//! somewhere costs.
+//! The view of one row's episode that the oracle's pilot plans on ([`super::Oracle`],
+//! [`super::tracking`]): either the level itself (the oracle: its still obstacles indexed
+//! and flooded from the target, the moving ones foreseen along their paths) or the map the
+//! drone fused from its own lidar (the planner: [`quadseek_sim::map`]); the drone's pose as
+//! the pilot keeps it; and what ending a step somewhere costs.
 
 use glam::Vec2;
 
 use quadseek_sim::env::{Setpoint, contact};
 use quadseek_sim::geometry::Aabb;
 use quadseek_sim::level::{DistanceField, Feasibility};
+use quadseek_sim::map::MapSensor;
 use quadseek_sim::world::{Nearby, World};
 use quadseek_sim::{Drone, Env, Level, Outcome};
 
-/// One row's episode: the level, indexed and flooded, and the drone's pose.
+/// One row's episode: what the pilot knows of the world, and the drone's pose.
 pub struct Flight {
+    known: Known,
+    pub drone: Drone,
+    /// The quadrotor's pilot's estimate of the wind (m/s), and the state it predicted
+    /// for now.
+    pub wind: Vec2,
+    pub predicted: Option<Drone>,
+    /// The set-points on their way to the airframe (the action latency), oldest first.
+    pub queued: Vec<Setpoint>,
+}
+
+/// What the pilot plans on.
+enum Known {
+    Level(Box<LevelView>),
+    /// The fused map and the planner on it, fed from the env's sensed scans.
+    Map(Box<MapSensor>),
+}
+
+/// The whole level, as the oracle sees it.
+struct LevelView {
     /// The level as the env flies it, and the part of it planned on: its still obstacles.
     flown: Level,
     still: Level,
@@ -23,18 +44,11 @@ pub struct Flight {
     /// ahead (a row of `movers.len()` boxes for each test).
     movers: Vec<usize>,
     ahead: Vec<Aabb>,
-    pub drone: Drone,
-    /// The quadrotor's pilot's estimate of the wind (m/s), and the state it predicted
-    /// for now.
-    pub wind: Vec2,
-    pub predicted: Option<Drone>,
-    /// The set-points on their way to the airframe (the action latency), oldest first.
-    pub queued: Vec<Setpoint>,
 }
 
 impl Flight {
-    /// The episode `env` has just begun. The field is flooded around the still obstacles
-    /// only: a moving one is met where it will be, not where it started.
+    /// The episode `env` has just begun, seen whole. The field is flooded around the still
+    /// obstacles only: a moving one is met where it will be, not where it started.
     pub fn new(env: &Env, object_size: f32) -> Flight {
         let movers: Vec<usize> = env.moving_obstacles_ahead(0).map(|(i, _)| i).collect();
         let flown = env.level().clone();
@@ -53,7 +67,7 @@ impl Flight {
         };
         let mut world = World::default();
         world.index_level(&still, object_size);
-        Flight {
+        let view = LevelView {
             field: DistanceField::new(&still, &Feasibility::for_object_size(object_size)),
             flown,
             still,
@@ -61,6 +75,26 @@ impl Flight {
             nearby: Nearby::default(),
             movers,
             ahead: Vec::new(),
+        };
+        Flight::knowing(Known::Level(Box::new(view)), env)
+    }
+
+    /// The episode `env` has just begun, known only as the drone senses it: an empty map
+    /// of the world's size and the target's place, filled as it flies
+    /// ([`Flight::foresee`]).
+    pub fn sensed(env: &Env, object_size: f32) -> Flight {
+        let mut sensor = MapSensor::new(env.config().sensors(), object_size, true);
+        let level = env.level();
+        sensor.reset(
+            Vec2::new(level.width(), level.height()),
+            level.target_position(),
+        );
+        Flight::knowing(Known::Map(Box::new(sensor)), env)
+    }
+
+    fn knowing(known: Known, env: &Env) -> Flight {
+        Flight {
+            known,
             drone: *env.drone(),
             wind: Vec2::ZERO,
             predicted: None,
@@ -68,27 +102,46 @@ impl Flight {
         }
     }
 
-    /// Whether any obstacle moves, so that a stopped drone may still be hit.
+    /// Whether any obstacle is known to move, so that a stopped drone may still be hit.
     pub fn has_movers(&self) -> bool {
-        !self.movers.is_empty()
+        match &self.known {
+            Known::Level(view) => !view.movers.is_empty(),
+            Known::Map(_) => false,
+        }
     }
 
-    /// Whether `env`'s episode is on this level with the same obstacles moving (a fixed
-    /// level is indexed and flooded once).
+    /// Whether `env`'s episode can be flown on this view again: on the level seen whole,
+    /// with the same obstacles moving (a fixed level is indexed and flooded once); never
+    /// for a map, which each episode fuses anew.
     pub fn is_on(&self, env: &Env) -> bool {
-        self.flown == *env.level()
-            && (self.movers.iter().copied()).eq(env.moving_obstacles_ahead(0).map(|(i, _)| i))
+        match &self.known {
+            Known::Level(view) => {
+                view.flown == *env.level()
+                    && (view.movers.iter().copied())
+                        .eq(env.moving_obstacles_ahead(0).map(|(i, _)| i))
+            }
+            Known::Map(_) => false,
+        }
     }
 
-    /// Foresees where `env`'s moving obstacles will be over the next `horizon` contact
-    /// tests (their paths are known: the oracle sees the whole level).
+    /// Brings the view up to `env`'s step: foresees where its moving obstacles will be
+    /// over the next `horizon` contact tests (the oracle sees the whole level), or fuses
+    /// the lidar's scan into the map and plans again (the planner).
     pub fn foresee(&mut self, env: &Env, horizon: u32) {
-        self.ahead.clear();
-        if self.movers.is_empty() {
+        let view = match &mut self.known {
+            Known::Level(view) => view,
+            Known::Map(sensor) => {
+                let (position, cos, sin) = env.sensed_pose();
+                sensor.sense(position, cos, sin, env.sensed_readings(), true);
+                return;
+            }
+        };
+        view.ahead.clear();
+        if view.movers.is_empty() {
             return;
         }
         for k in 1..=u64::from(horizon) {
-            self.ahead
+            view.ahead
                 .extend(env.moving_obstacles_ahead(k).map(|(_, b)| b));
         }
     }
@@ -98,19 +151,40 @@ impl Flight {
     /// worst.
     pub fn cost(&mut self, drone: &Drone, object_size: f32, tests: u32) -> Cost {
         let p = drone.position;
-        self.world.gather(p, object_size, &mut self.nearby);
-        let outcome = contact(&self.still, &self.nearby, p, object_size);
-        if outcome == Outcome::Collided || self.meets_a_mover(p, object_size, tests) {
+        let view = match &mut self.known {
+            Known::Level(view) => view,
+            Known::Map(sensor) => return map_cost(sensor, p, object_size),
+        };
+        view.world.gather(p, object_size, &mut view.nearby);
+        let outcome = contact(&view.still, &view.nearby, p, object_size);
+        if outcome == Outcome::Collided || view.meets_a_mover(p, object_size, tests) {
             return Cost::Collides;
         }
         match outcome {
             Outcome::ReachedTarget => Cost::Reaches,
             // Cut off from the target (or too close to a wall for the lattice): better
             // than a crash, worse than anywhere on the plan.
-            _ => Cost::Flies(self.field.distance(p).unwrap_or(f32::MAX)),
+            _ => Cost::Flies(view.field.distance(p).unwrap_or(f32::MAX)),
         }
     }
+}
 
+/// [`Flight::cost`] on the fused map: a collision where the drone's box meets a cell seen
+/// occupied or leaves the world, the target where it touches it, else the planned
+/// distance.
+fn map_cost(sensor: &mut MapSensor, p: Vec2, object_size: f32) -> Cost {
+    if sensor.map().box_blocked(p, object_size) {
+        return Cost::Collides;
+    }
+    let d = (p - sensor.target()).abs();
+    if d.x < object_size && d.y < object_size {
+        return Cost::Reaches;
+    }
+    let distance = sensor.planner_mut().and_then(|planner| planner.distance(p));
+    Cost::Flies(distance.unwrap_or(f32::MAX))
+}
+
+impl LevelView {
     /// Whether the drone at `p` overlaps a moving obstacle `tests` contact tests from now
     /// (beyond the foreseen horizon, where it will be at its end).
     fn meets_a_mover(&self, p: Vec2, object_size: f32, tests: u32) -> bool {

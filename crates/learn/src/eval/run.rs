@@ -40,11 +40,25 @@ pub enum PolicySource<'a> {
     /// The privileged planner ([`Oracle`]) under the default simulation parameters: the
     /// ceiling every learned policy is compared with.
     Oracle,
+    /// The classical planner on the map the drone fuses from its own lidar
+    /// ([`Oracle::planner`]), under the default simulation parameters: the baseline a
+    /// roboticist would pick instead of learning.
+    Planner,
 }
 
 impl PolicySource<'_> {
-    /// The name `quadseek eval --policy` takes for the oracle.
+    /// The names `quadseek eval --policy` takes for the oracle and the planner.
     pub const ORACLE: &'static str = "oracle";
+    pub const PLANNER: &'static str = "planner";
+
+    /// The source `--policy NAME` names: the oracle, the planner or a run folder.
+    pub fn named(name: &Path) -> PolicySource<'_> {
+        match name.to_str() {
+            Some(PolicySource::ORACLE) => PolicySource::Oracle,
+            Some(PolicySource::PLANNER) => PolicySource::Planner,
+            _ => PolicySource::Run(name),
+        }
+    }
 }
 
 impl<'a> EvalLevels<'a> {
@@ -112,6 +126,11 @@ pub fn evaluate_run(
             let sim = flown_sim(eval, &run)?;
             fly_and_report(eval, run, None, |_| Oracle::new(&sim))
         }
+        PolicySource::Planner => {
+            let run = oracle_run()?;
+            let sim = flown_sim(eval, &run)?;
+            fly_and_report(eval, run, None, |_| Oracle::planner(&sim))
+        }
     }
 }
 
@@ -128,8 +147,8 @@ fn flown_sim(eval: &RunEval<'_>, run: &RunConfig) -> Result<SimConfig> {
     })
 }
 
-/// What the oracle's results record as its run: the default simulation, which every
-/// bundled policy and experiment flies.
+/// What the oracle's and the planner's results record as their run: the default
+/// simulation, which every bundled policy and experiment flies.
 pub fn oracle_run() -> Result<RunConfig, ConfigError> {
     RunConfig::new(
         0,

@@ -220,14 +220,10 @@ pub fn run_thesis(
         });
         results.push((*spec, grid_results));
     }
-    let oracle = evaluate_on_grid(
-        experiment,
-        &grid,
-        PolicySource::Oracle,
-        PolicySource::ORACLE,
-        |_| None,
-    )?;
-    write_report(experiment, &results, &oracle)
+    let baseline = |source, name| evaluate_on_grid(experiment, &grid, source, name, |_| None);
+    let oracle = baseline(PolicySource::Oracle, PolicySource::ORACLE)?;
+    let planner = baseline(PolicySource::Planner, PolicySource::PLANNER)?;
+    write_report(experiment, &results, &oracle, &planner)
 }
 
 /// `policy` flown greedily on `grid`, written to `eval/NAME/`.
@@ -344,6 +340,7 @@ fn write_report(
     experiment: &ThesisExperiment,
     results: &[(AgentSpec, GridResults)],
     oracle: &GridResults,
+    planner: &GridResults,
 ) -> Result<PathBuf> {
     let out = &experiment.out;
     let (normal, ued): (Vec<_>, Vec<_>) = results
@@ -436,7 +433,14 @@ fn write_report(
         oracle.mean_ci95[0] * 100.0,
         oracle.mean_ci95[1] * 100.0,
     );
-    s.push_str("\nThe oracle sees the whole level and flies the shortest path on the feasibility lattice with the drone's own actions (`quadseek eval --policy oracle`): the success factor no learned agent can be asked to beat.\n");
+    let _ = writeln!(
+        s,
+        "| – | planner (on the fused map) | – | – | {:.1} % | [{:.1}, {:.1}] | – |",
+        planner.mean_success_factor * 100.0,
+        planner.mean_ci95[0] * 100.0,
+        planner.mean_ci95[1] * 100.0,
+    );
+    s.push_str("\nThe oracle sees the whole level and flies the shortest path on the feasibility lattice with the drone's own actions (`quadseek eval --policy oracle`): the success factor no learned agent can be asked to beat. The planner flies the same way on the map its own lidar fused, unknown cells free, replanning as the map fills (`quadseek eval --policy planner`): the classical baseline.\n");
     s.push_str("\nThe thesis's best agent (50k episodes at env 2.2) averaged 64.7 %; its heatmap had 84 % at env 2.1, 82 % at env 2.2 and 26 % at env 3.3 (section 5.2.6).\n\n");
     s.push_str("![heatmaps](heatmaps.png)\n\n");
     s.push_str("## UED agents (Tables 5.1–5.4)\n\n");

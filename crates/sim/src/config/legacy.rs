@@ -90,6 +90,8 @@ impl From<FlatConfig> for SimConfigDraft {
                 lidar_mode: f.lidar_mode,
                 target_range: f.target_range,
                 state: f.state,
+                // Flat files come from before the map.
+                ..SensorConfig::default()
             },
             rules: RulesConfig {
                 actions: Default::default(),

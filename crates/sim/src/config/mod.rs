@@ -48,7 +48,7 @@ pub use randomised::RandomisedConditions;
 pub use rules::{Reward, RulesConfig};
 pub use sensors::{
     LidarMode, ObservationBlock, ObservationLayout, SPREAD_SCALE, STUCK_RADIUS, STUCK_WINDOW,
-    SensorConfig, StateType,
+    SensorConfig, StateType, WAYPOINT_LOOKAHEAD,
 };
 pub use structure::{Family, MAX_WALLS, STRUCTURE_KEYS, Structure};
 
@@ -285,10 +285,10 @@ impl SimConfig {
 
     /// Floats in one observation.
     pub fn observation_size(&self) -> usize {
-        let rays = self.sensors().rays;
+        let (rays, map_rays) = (self.sensors().rays, self.sensors().map_rays);
         self.sensors()
             .blocks(self.quadrotor().is_some())
-            .map(|b| b.len(rays))
+            .map(|b| b.len(rays, map_rays))
             .sum()
     }
 

@@ -183,7 +183,7 @@ const CORE_PARAMS: &[Param] = &[
         Sensors,
         "State",
         StateType,
-        "Observation: lidar_stuck (the thesis's lidar state plus the recent spread of positions), lidar_bearing (lidar_stuck plus the unit direction to the target), lidar (the thesis's 12 floats) or position",
+        "Observation: lidar_stuck (the thesis's lidar state plus the recent spread of positions), lidar_bearing (lidar_stuck plus the unit direction to the target), lidar (the thesis's 12 floats), position, lidar_map (lidar_stuck plus rays cast into the map fused from the lidar's returns) or lidar_map_waypoint (lidar_map plus the planner's next waypoint on that map)",
         |d| d.sensors.state
     ),
     Param {
@@ -214,6 +214,27 @@ const CORE_PARAMS: &[Param] = &[
         MAX_RANGE,
         "Lidar range in pixels",
         |d| d.sensors.lidar_range
+    ),
+    Param {
+        key: "map_rays",
+        section: Section::Sensors,
+        label: "Map rays",
+        help: "Rays cast into the fused map all round the drone (the lidar_map states)",
+        kind: Kind::Count {
+            min: 1,
+            max: MAX_RAYS as u64,
+            field: |d| CountField::Usize(&mut d.sensors.map_rays),
+        },
+    },
+    float!(
+        "map_range",
+        Sensors,
+        "Map range",
+        " px",
+        Lower::Above(0.0),
+        MAX_RANGE,
+        "How far the map rays reach, in pixels (the lidar_map states)",
+        |d| d.sensors.map_range
     ),
     float!(
         "target_range",

@@ -18,6 +18,10 @@ pub const STUCK_RADIUS: f32 = 7.0;
 /// What the `lidar_stuck` observation divides the spread by, so that stuck reads under 0.5.
 pub const SPREAD_SCALE: f32 = 2.0 * STUCK_RADIUS;
 
+/// How far along the planner's path (px) its waypoint lies ([`StateType::LidarMapWaypoint`]):
+/// the lidar's reach, a little over one drone.
+pub const WAYPOINT_LOOKAHEAD: f32 = 40.0;
+
 /// What a lidar reading measures along its ray.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -83,6 +87,18 @@ pub enum StateType {
     /// Absolute pose: x/width, y/height, cos and sin of the heading, normalised speed,
     /// target x/width, target y/height.
     Position,
+    /// [`StateType::LidarStuck`] with the fused map's rays after it: `map_rays` readings
+    /// all round the drone, each how far the first cell the lidar has seen occupied this
+    /// episode lies along it ÷ `map_range` ([`crate::map`]).
+    ///
+    /// Why: a memoryless policy reads only the 40 px its lidar sees now, so a cup's mouth
+    /// looks like open ground once the drone has turned away from its back wall. The map
+    /// remembers the walls it saw, behind the drone too.
+    LidarMap,
+    /// [`StateType::LidarMap`] with the planner's next waypoint on the map (its unit
+    /// direction in the drone's frame and its distance ÷ the lookahead): the planner
+    /// handles the topology, the policy the local control.
+    LidarMapWaypoint,
 }
 
 impl Choice for StateType {
@@ -91,6 +107,8 @@ impl Choice for StateType {
         StateType::LidarBearing,
         StateType::Lidar,
         StateType::Position,
+        StateType::LidarMap,
+        StateType::LidarMapWaypoint,
     ];
     const WHAT: &'static str = "state";
 
@@ -100,6 +118,8 @@ impl Choice for StateType {
             StateType::LidarStuck => "lidar_stuck",
             StateType::LidarBearing => "lidar_bearing",
             StateType::Position => "position",
+            StateType::LidarMap => "lidar_map",
+            StateType::LidarMapWaypoint => "lidar_map_waypoint",
         }
     }
 }
@@ -124,13 +144,20 @@ pub enum ObservationBlock {
     /// A dynamic drone's velocity in its own frame (forward, left) ÷ its top airspeed, and
     /// its yaw rate ÷ `max_yaw_rate`.
     Motion,
+    /// One reading per map ray, a fraction of the map range.
+    MapRays,
+    /// The planner's waypoint: its unit direction (forward, lateral) and its distance ÷
+    /// [`WAYPOINT_LOOKAHEAD`].
+    Waypoint,
 }
 
 impl ObservationBlock {
-    /// Floats in the block.
-    pub fn len(self, rays: usize) -> usize {
+    /// Floats in the block, for `rays` lidar rays and `map_rays` map rays.
+    pub fn len(self, rays: usize, map_rays: usize) -> usize {
         match self {
             ObservationBlock::Rays => rays,
+            ObservationBlock::MapRays => map_rays,
+            ObservationBlock::Waypoint => 3,
             ObservationBlock::Speed | ObservationBlock::Spread => 1,
             ObservationBlock::Target | ObservationBlock::Bearing => 2,
             ObservationBlock::Motion => 3,
@@ -139,7 +166,7 @@ impl ObservationBlock {
     }
 
     /// Each entry's name and least and greatest value.
-    fn entries(self, rays: usize) -> Vec<(String, (f32, f32))> {
+    fn entries(self, rays: usize, map_rays: usize) -> Vec<(String, (f32, f32))> {
         const UNIT: (f32, f32) = (0.0, 1.0);
         const SIGNED: (f32, f32) = (-1.0, 1.0);
         let named = |entries: &[(&str, (f32, f32))]| {
@@ -150,6 +177,14 @@ impl ObservationBlock {
         };
         match self {
             ObservationBlock::Rays => (0..rays).map(|i| (format!("ray {i}"), UNIT)).collect(),
+            ObservationBlock::MapRays => (0..map_rays)
+                .map(|i| (format!("map ray {i}"), UNIT))
+                .collect(),
+            ObservationBlock::Waypoint => named(&[
+                ("waypoint fwd", SIGNED),
+                ("waypoint lat", SIGNED),
+                ("waypoint distance", UNIT),
+            ]),
             ObservationBlock::Speed => named(&[("speed", UNIT)]),
             ObservationBlock::Target => named(&[("target fwd", SIGNED), ("target lat", SIGNED)]),
             ObservationBlock::Bearing => named(&[("bearing fwd", SIGNED), ("bearing lat", SIGNED)]),
@@ -181,7 +216,18 @@ impl StateType {
             StateType::LidarStuck => &[Rays, Speed, Target, Spread],
             StateType::LidarBearing => &[Rays, Speed, Target, Bearing, Spread],
             StateType::Position => &[Pose],
+            StateType::LidarMap => &[Rays, Speed, Target, Spread, MapRays],
+            StateType::LidarMapWaypoint => &[Rays, Speed, Target, Spread, MapRays, Waypoint],
         }
+    }
+
+    /// Whether the observation reads the fused map, and whether the planner on it.
+    pub fn reads_map(self) -> bool {
+        self.blocks().contains(&ObservationBlock::MapRays)
+    }
+
+    pub fn reads_waypoint(self) -> bool {
+        self.blocks().contains(&ObservationBlock::Waypoint)
     }
 
     /// Whether the observation starts with the lidar's readings.
@@ -208,6 +254,25 @@ pub struct SensorConfig {
     /// Beyond this distance the target sensor gives only the direction.
     pub target_range: f32,
     pub state: StateType,
+    /// The map rays of the `lidar_map` states, spread over 360° from the heading. Left
+    /// out of a config file when at their defaults, so that configs of the other states
+    /// read as they always did.
+    #[serde(skip_serializing_if = "is_default_map_rays")]
+    pub map_rays: usize,
+    /// How far the map rays reach, px: four times the lidar, a corridor's length.
+    #[serde(skip_serializing_if = "is_default_map_range")]
+    pub map_range: f32,
+}
+
+const DEFAULT_MAP_RAYS: usize = 16;
+const DEFAULT_MAP_RANGE: f32 = 160.0;
+
+fn is_default_map_rays(rays: &usize) -> bool {
+    *rays == DEFAULT_MAP_RAYS
+}
+
+fn is_default_map_range(range: &f32) -> bool {
+    *range == DEFAULT_MAP_RANGE
 }
 
 impl Default for SensorConfig {
@@ -218,6 +283,8 @@ impl Default for SensorConfig {
             lidar_mode: LidarMode::Swept,
             target_range: 400.0,
             state: StateType::LidarStuck,
+            map_rays: DEFAULT_MAP_RAYS,
+            map_range: DEFAULT_MAP_RANGE,
         }
     }
 }
@@ -236,7 +303,7 @@ impl SensorConfig {
     /// a unit direction beyond its range).
     pub(crate) fn entries(&self, motion: bool) -> Vec<(String, (f32, f32))> {
         self.blocks(motion)
-            .flat_map(|b| b.entries(self.rays))
+            .flat_map(|b| b.entries(self.rays, self.map_rays))
             .collect()
     }
 
@@ -268,6 +335,8 @@ impl SensorConfig {
             target_range: self.target_range,
             bearing: self.state == StateType::LidarBearing,
             spread: (self.state != StateType::Lidar).then_some((STUCK_WINDOW, SPREAD_SCALE)),
+            map: (self.state.reads_map()).then_some((self.map_rays, self.map_range)),
+            waypoint: (self.state.reads_waypoint()).then_some(WAYPOINT_LOOKAHEAD),
             motion,
         }
     }
@@ -289,6 +358,10 @@ pub enum ObservationLayout {
         bearing: bool,
         /// The spread reading's window and scale, where the state has one.
         spread: Option<(usize, f32)>,
+        /// The map rays' count and range, where the state reads the fused map.
+        map: Option<(usize, f32)>,
+        /// The planner's lookahead, where the state reads its waypoint.
+        waypoint: Option<f32>,
         /// The motion readings' scales (m/s, rad/s), for a dynamic drone.
         motion: Option<(f32, f32)>,
     },
@@ -330,6 +403,8 @@ impl ObservationLayout {
                 target_range,
                 bearing,
                 spread,
+                map,
+                waypoint,
                 motion: _,
             } => {
                 let kind = match lidar_mode {
@@ -345,6 +420,12 @@ impl ObservationLayout {
                 }
                 if let Some((window, scale)) = spread {
                     write!(f, ":spread{window}/{scale}")?;
+                }
+                if let Some((rays, range)) = map {
+                    write!(f, ":map{rays}x{range}")?;
+                }
+                if let Some(lookahead) = waypoint {
+                    write!(f, ":waypoint{lookahead}")?;
                 }
                 Ok(())
             }
@@ -387,15 +468,30 @@ impl FromStr for ObservationLayout {
         };
         let (rays, lidar_range) = lidar.split_once('x').ok_or_else(bad)?;
         let target = parts.next().and_then(|p| p.strip_prefix("target/"));
-        let mut layout = (false, None);
+        // The optional parts, each at most once and in the order they are written.
+        let (mut bearing, mut spread, mut map, mut waypoint) = (false, None, None, None);
         for part in parts {
-            if part == "bearing" && !layout.0 && layout.1.is_none() {
-                layout.0 = true;
-            } else if let Some(spread) = part.strip_prefix("spread")
-                && layout.1.is_none()
+            let later_written = |order: usize| {
+                [bearing, spread.is_some(), map.is_some(), waypoint.is_some()][order..]
+                    .iter()
+                    .any(|&seen| seen)
+            };
+            if part == "bearing" && !later_written(0) {
+                bearing = true;
+            } else if let Some(rest) = part.strip_prefix("spread")
+                && !later_written(1)
             {
-                let (window, scale) = spread.split_once('/').ok_or_else(bad)?;
-                layout.1 = Some((window.parse().map_err(|_| bad())?, number(scale)?));
+                let (window, scale) = rest.split_once('/').ok_or_else(bad)?;
+                spread = Some((window.parse().map_err(|_| bad())?, number(scale)?));
+            } else if let Some(rest) = part.strip_prefix("map")
+                && !later_written(2)
+            {
+                let (rays, range) = rest.split_once('x').ok_or_else(bad)?;
+                map = Some((rays.parse().map_err(|_| bad())?, number(range)?));
+            } else if let Some(rest) = part.strip_prefix("waypoint")
+                && !later_written(3)
+            {
+                waypoint = Some(number(rest)?);
             } else {
                 return Err(bad());
             }
@@ -406,8 +502,10 @@ impl FromStr for ObservationLayout {
             lidar_range: number(lidar_range)?,
             max_speed,
             target_range: number(target.ok_or_else(bad)?)?,
-            bearing: layout.0,
-            spread: layout.1,
+            bearing,
+            spread,
+            map,
+            waypoint,
             motion,
         })
     }

@@ -29,6 +29,7 @@ use super::level::{
     DroneStart, Family, Level, LevelSource, TargetSpec, generate_into, generate_structured_into,
 };
 use super::lidar::Lidar;
+use super::map::MapSensor;
 use super::reward::{self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms};
 use super::world::{Nearby, World};
 use super::{SimRng, derive_seed, rng_from_seed};
@@ -115,6 +116,11 @@ pub struct Env {
     delayed: RowDelay,
     /// The lidar's readings as sensed (with the conditions' noise), beside its exact ones.
     sensed: Vec<f32>,
+    /// The fused map, its rays and planner, where the state reads them.
+    map: Option<MapSensor>,
+    /// The drone's position and heading (cos, sin) as its own sensors gave them at the last
+    /// observation.
+    sensed_pose: (Vec2, f32, f32),
     max_steps: u32,
     steps: u32,
     episode_return: f32,
@@ -182,6 +188,11 @@ impl Env {
             orders: Delay::new(action_latency as usize, NO_ORDER),
             delayed: RowDelay::new(observation_latency as usize, config.observation_size()),
             sensed: vec![1.0; config.sensors().rays],
+            sensed_pose: (Vec2::ZERO, 1.0, 0.0),
+            map: config.sensors().state.reads_map().then(|| {
+                let plans = config.sensors().state.reads_waypoint();
+                MapSensor::new(config.sensors(), config.object_size(), plans)
+            }),
             commands: config.rules().action_set.commands(),
             draw: Draw::Generated,
             fresh: true,
@@ -278,7 +289,8 @@ impl Env {
         self.wind = Wind::settled(&self.conditions, &mut self.noise_rng);
         self.orders.reset(NO_ORDER);
         self.recent.reset(self.drone.position);
-        self.read_sensors();
+        self.reset_map();
+        self.read_sensors(true);
         Ok(())
     }
 
@@ -306,13 +318,21 @@ impl Env {
 
     /// Reads the sensors and writes the observation of an episode's first step, which the
     /// policy also reads in place of the ones before it while the observation latency
-    /// holds them back.
-    fn read_sensors(&mut self) {
+    /// holds them back; `fuse` as [`Env::write_observation`]'s.
+    fn read_sensors(&mut self, fuse: bool) {
         self.spread = self.recent.spread();
         self.last_info = StepInfo::default();
         self.sense();
-        self.write_observation();
+        self.write_observation(fuse);
         self.delayed.fill(&self.obs);
+    }
+
+    /// Empties the fused map for an episode on the installed level.
+    fn reset_map(&mut self) {
+        if let Some(map) = &mut self.map {
+            let world = Vec2::new(self.level.width, self.level.height);
+            map.reset(world, self.level.target_position());
+        }
     }
 
     /// Indexes a fixed level's obstacles and takes up their motions; the level was
@@ -413,7 +433,7 @@ impl Env {
             steps_left: self.max_steps.saturating_sub(self.steps),
         });
         self.episode_return += terms.total();
-        self.write_observation();
+        self.write_observation(true);
         self.delayed.push(&mut self.obs);
         self.last_info = StepInfo {
             outcome,
@@ -525,6 +545,17 @@ impl Env {
 
     pub fn lidar(&self) -> &Lidar {
         &self.lidar
+    }
+
+    /// The fused map, its rays and planner, where the state reads them.
+    pub fn map(&self) -> Option<&MapSensor> {
+        self.map.as_ref()
+    }
+
+    /// The drone's position and heading (cos, sin) as its own sensors gave them at the last
+    /// observation: the true pose, or with the conditions' pose noise.
+    pub fn sensed_pose(&self) -> (Vec2, f32, f32) {
+        self.sensed_pose
     }
 
     /// The observation of the last reset or step.
@@ -647,6 +678,40 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The fused map and its planner survive a snapshot: the restored env flies on with the
+    /// same observations, and a snapshot of another state is refused.
+    #[test]
+    fn a_restored_map_flies_on_as_the_one_it_came_from() {
+        let config = SimConfig::default()
+            .edited(|d| d.sensors.state = StateType::LidarMapWaypoint)
+            .unwrap();
+        let mut env = Env::new(config.clone(), LevelSource::Generated, 5).unwrap();
+        let mut action = 3u32;
+        let mut next = || {
+            action = action.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            (action >> 16) % 12
+        };
+        for _ in 0..30 {
+            if env.step(next()).unwrap().terminated {
+                env.reset(None).unwrap();
+            }
+        }
+        let snapshot = env.snapshot();
+        let mut restored = Env::new(config, LevelSource::Generated, 9).unwrap();
+        restored.restore(&snapshot).unwrap();
+        assert_eq!(restored.observation(), env.observation());
+        for _ in 0..30 {
+            let a = next();
+            let (one, other) = (env.step(a).unwrap(), restored.step(a).unwrap());
+            assert_eq!(one.obs, other.obs);
+            if one.terminated || one.truncated {
+                break;
+            }
+        }
+        let mut memoryless = Env::new(SimConfig::default(), LevelSource::Generated, 9).unwrap();
+        assert!(memoryless.restore(&snapshot).is_err());
     }
 
     #[test]

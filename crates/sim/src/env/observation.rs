@@ -1,11 +1,14 @@
 //! What the policy reads: the observation's blocks written in their order, from the
-//! sensed lidar readings and the drone's pose as its own sensors give it.
+//! sensed lidar readings, the drone's pose as its own sensors give it, and the map fused
+//! from both.
 
 use super::{Env, sensor_noise};
-use crate::config::{SPREAD_SCALE, StateType};
+use crate::config::{SPREAD_SCALE, StateType, WAYPOINT_LOOKAHEAD};
 
 impl Env {
-    pub(super) fn write_observation(&mut self) {
+    /// Writes the observation from the sensors' last readings; `fuse` takes the lidar's
+    /// readings into the fused map first (not when a restored map already holds them).
+    pub(super) fn write_observation(&mut self, fuse: bool) {
         let d = self.drone;
         let conditions = &self.conditions;
         // The pose the drone's own sensors give: exact, or with the conditions' noise.
@@ -20,10 +23,18 @@ impl Env {
         } else {
             (d.position, d.cos, d.sin)
         };
+        self.sensed_pose = (position, cos, sin);
+        if let Some(map) = &mut self.map {
+            map.sense(position, cos, sin, &self.sensed, fuse);
+        }
         let obs = &mut self.obs;
         let speed = (d.speed / self.config.speed_scale()).min(1.0);
         match self.config.sensors().state {
-            StateType::Lidar | StateType::LidarStuck | StateType::LidarBearing => {
+            StateType::Lidar
+            | StateType::LidarStuck
+            | StateType::LidarBearing
+            | StateType::LidarMap
+            | StateType::LidarMapWaypoint => {
                 let rays = self.config.sensors().rays;
                 obs[..rays].copy_from_slice(&self.sensed);
                 let delta = self.level.target_position() - position;
@@ -51,6 +62,22 @@ impl Env {
                 }
                 if self.config.sensors().state != StateType::Lidar {
                     obs[next] = self.spread.map_or(1.0, |s| (s / SPREAD_SCALE).min(1.0));
+                    next += 1;
+                }
+                if let Some(map) = &self.map {
+                    let readings = map.readings();
+                    obs[next..next + readings.len()].copy_from_slice(readings);
+                    next += readings.len();
+                    if let Some(waypoint) = map.waypoint(position) {
+                        let delta = waypoint.position - position;
+                        let forward = delta.x * cos - delta.y * sin;
+                        let lateral = -delta.x * sin - delta.y * cos;
+                        let distance = (forward * forward + lateral * lateral).sqrt();
+                        let unit = if distance > 0.0 { 1.0 / distance } else { 0.0 };
+                        obs[next] = forward * unit;
+                        obs[next + 1] = lateral * unit;
+                        obs[next + 2] = (distance / WAYPOINT_LOOKAHEAD).min(1.0);
+                    }
                 }
             }
             StateType::Position => {

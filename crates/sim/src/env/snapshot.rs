@@ -54,6 +54,9 @@ pub struct EnvSnapshot {
     /// still levels' snapshots stay as they were.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     motion: Option<MotionState>,
+    /// The fused map's evidence: only where the state reads the map.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    map: Option<Vec<i8>>,
 }
 
 /// What evolves in a quadrotor or under conditions besides the kinematic state.
@@ -110,6 +113,7 @@ impl Env {
                 conditions: self.config.randomised().is_on().then_some(self.conditions),
             }),
             motion: self.moving.state(),
+            map: self.map.as_ref().map(|map| map.evidence().to_vec()),
         }
     }
 
@@ -155,6 +159,32 @@ impl Env {
         if let Some(motion) = &snapshot.motion {
             MovingObstacles::check(motion, &snapshot.level, &self.config)?;
         }
+        let map = match (&self.map, &snapshot.map) {
+            (Some(map), Some(evidence)) => {
+                let mut restored = map.clone();
+                let level = &snapshot.level;
+                restored.reset(
+                    Vec2::new(level.width, level.height),
+                    level.target_position(),
+                );
+                if !restored.restore(evidence) {
+                    return Err(ConfigError::new(
+                        "snapshot",
+                        "its fused map does not fit its level: take the snapshot again",
+                    )
+                    .into());
+                }
+                Some(restored)
+            }
+            (None, None) => None,
+            _ => {
+                return Err(ConfigError::new(
+                    "snapshot",
+                    "holds a fused map where this environment's state reads none, or none where it reads one",
+                )
+                .into());
+            }
+        };
         self.level = snapshot.level.clone();
         self.install();
         if let Some(motion) = &snapshot.motion {
@@ -181,7 +211,10 @@ impl Env {
         }
         self.conditions = conditions;
         self.rates = Rates::new(&self.config.motion().quadrotor, &conditions);
-        self.read_sensors();
+        // The restored map already holds every scan up to the snapshot.
+        let fuse = map.is_none();
+        self.map = map;
+        self.read_sensors(fuse);
         if let Some(state) = dynamic {
             // After the sensors' first read, which drew from the noise stream: what was
             // drawn before the snapshot stands, and the stream goes on from there.

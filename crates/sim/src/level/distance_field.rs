@@ -2,9 +2,9 @@
 //! distance, flooded once per level from the target over the occupancy [`Lattice`]. The
 //! `geodesic` reward's potential and the oracle's plan read it.
 //!
-//! The flood is Dijkstra's over the eight neighbours of each node (a diagonal only where
-//! both nodes beside it are free, so it reaches exactly the nodes the feasibility check
-//! does), from every goal node at once, a diagonal costing 7/5 of a straight move.
+//! The flood ([`super::flood`]) is Dijkstra's over the eight neighbours of each node (a
+//! diagonal only where both nodes beside it are free, so it reaches exactly the nodes the
+//! feasibility check does), from every goal node at once.
 //! Between nodes the field is the shortest continuation through a nearby node,
 //! `D(n) + |p − n|`, so it is continuous and falls along every path to the target.
 
@@ -12,6 +12,7 @@ use glam::Vec2;
 
 use super::Level;
 use super::feasible::{Feasibility, PITCH};
+use super::flood::{Flood, STRAIGHT, UNREACHED};
 use super::lattice::Lattice;
 
 /// The largest lattice flooded: a 4,000 px square world at [`PITCH`]. Larger worlds are
@@ -53,7 +54,7 @@ impl DistanceField {
         let distance = cost
             .into_iter()
             .map(|c| {
-                if c == u32::MAX {
+                if c == UNREACHED {
                     f32::INFINITY
                 } else {
                     c as f32 * unit
@@ -85,81 +86,27 @@ impl DistanceField {
     }
 }
 
-/// The integer cost of a straight move; a diagonal costs [`DIAGONAL`], √2 to 1 %.
-const STRAIGHT: u32 = 5;
-const DIAGONAL: u32 = 7;
-
-/// Each node's cost to the nearest free `goal` node over the eight moves (a diagonal only
-/// where both nodes beside it are free, so it reaches exactly the nodes the feasibility
-/// check does), `u32::MAX` where none is reachable; in lattice index order.
-///
-/// Dial's algorithm: with integer costs the open set is a ring of 8 buckets, one per cost
-/// mod 8, and the flood is linear. A binary heap of float costs took 1.1 ms to flood env
-/// 2.2 (400×320, 6,600 nodes), 91 % of a geodesic `bench sim --envs 64` in release. It runs
-/// on a grid padded with blocked nodes, so that every move is a fixed index offset with no
-/// bounds check or division: 30 % of a geodesic PPO run on fresh levels went to the flood
-/// on (column, row) pairs, and this form is exact all the same (an integer shortest path
-/// does not depend on the order nodes are settled in: BENCHMARKS.md, "Every core").
+/// Each node's cost to the nearest free `goal` node over the eight moves of [`flood`]'s
+/// grid (so it reaches exactly the nodes the feasibility check does), [`UNREACHED`] where
+/// none is reachable; in lattice index order.
 fn flood(lattice: &Lattice, goal: impl Fn((i32, i32)) -> bool) -> Vec<u32> {
-    const BUCKETS: usize = DIAGONAL as usize + 1;
     let (free, width) = lattice.padded_free();
     let (cols, rows) = lattice.shape();
-    let w = width as isize;
-    let straight = [1, -1, w, -w];
-    // Each diagonal with the two straight moves beside it.
-    let diagonal = [(1, w), (1, -w), (-1, w), (-1, -w)];
-    let mut cost = vec![u32::MAX; free.len()];
-    let mut buckets: [Vec<u32>; BUCKETS] = Default::default();
+    let mut goals = Vec::new();
     for r in 0..rows {
         for c in 0..cols {
             let at = (r + 1) * width + c + 1;
             if free[at] && goal(lattice.node_at(c, r)) {
-                cost[at] = 0;
-                buckets[0].push(at as u32);
+                goals.push(at);
             }
         }
     }
-    let mut pending: usize = buckets[0].len();
-    let mut at = 0u32;
-    while pending > 0 {
-        let bucket = std::mem::take(&mut buckets[at as usize % BUCKETS]);
-        pending -= bucket.len();
-        for &node in &bucket {
-            // A node queued again at a lower cost left its stale entry behind.
-            if cost[node as usize] != at {
-                continue;
-            }
-            let node = node as isize;
-            let mut relax = |next: isize, step: u32| {
-                let next = next as usize;
-                let through = at + step;
-                if free[next] && through < cost[next] {
-                    cost[next] = through;
-                    buckets[through as usize % BUCKETS].push(next as u32);
-                    pending += 1;
-                }
-            };
-            for offset in straight {
-                relax(node + offset, STRAIGHT);
-            }
-            for (di, dj) in diagonal {
-                if free[(node + di) as usize] && free[(node + dj) as usize] {
-                    relax(node + di + dj, DIAGONAL);
-                }
-            }
-        }
-        // Keep the bucket's allocation for the next round of costs.
-        let slot = &mut buckets[at as usize % BUCKETS];
-        if slot.is_empty() {
-            *slot = bucket;
-            slot.clear();
-        }
-        at += 1;
-    }
+    let mut flood = Flood::default();
+    flood.run(&free, width, goals);
     (0..rows)
         .flat_map(|r| {
             let start = (r + 1) * width + 1;
-            cost[start..start + cols].to_vec()
+            flood.cost()[start..start + cols].to_vec()
         })
         .collect()
 }
@@ -167,6 +114,7 @@ fn flood(lattice: &Lattice, goal: impl Fn((i32, i32)) -> bool) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::level::flood::DIAGONAL;
     use crate::level::walled_test_level;
 
     fn level(obstacles: bool) -> Level {

@@ -17,6 +17,7 @@
 mod conditions;
 mod distance_field;
 mod feasible;
+pub(crate) mod flood;
 mod generate;
 mod lattice;
 mod motion;

@@ -147,22 +147,19 @@ fn evaluate_protagonist(
     Ok((grid_results, suite_results, suite_sampled))
 }
 
-/// The oracle on the grid and the suite, under `eval/oracle/` and `suite/oracle/`: the
-/// ceiling the report shows beside the methods. It does not sample, so its greedy suite
-/// stands for the sampled one too.
-pub(super) fn evaluate_oracle(
+/// The oracle or the planner (`source`) on the grid and the suite, under `eval/NAME/` and
+/// `suite/NAME/`: the ceiling and the classical baseline the report shows beside the
+/// methods. Neither samples, so its greedy suite stands for the sampled one too.
+pub(super) fn evaluate_baseline(
     experiment: &UedExperiment,
-    grid: &[GridCell],
-    suite: &[NamedLevel],
+    source: PolicySource<'_>,
+    (grid, suite): (&[GridCell], &[NamedLevel]),
 ) -> Result<(GridResults, SuiteResults)> {
-    grid_and_suite(
-        experiment,
-        PolicySource::ORACLE,
-        PolicySource::Oracle,
-        (grid, suite),
-        |_| None,
-        false,
-    )
+    let name = match source {
+        PolicySource::Planner => PolicySource::PLANNER,
+        _ => PolicySource::ORACLE,
+    };
+    grid_and_suite(experiment, name, source, (grid, suite), |_| None, false)
 }
 
 /// How every policy of the experiment is flown: greedily, once a level.

@@ -34,7 +34,7 @@ use crate::error::{Context, LearnError, Result};
 
 use crate::agent::{Algorithm, Recurrent};
 use crate::eval::levels::load_suite;
-use crate::eval::{THESIS_GRID_SEED, thesis_grid};
+use crate::eval::{PolicySource, THESIS_GRID_SEED, thesis_grid};
 use crate::ued::params::Families;
 use crate::ued::{Method, UedRow};
 use quadseek_sim::{Reward, SimConfig};
@@ -271,8 +271,10 @@ pub fn run_ued_comparison(
     let arms = experiment.arms();
     results.sort_by_key(|(seed, r)| (arms.iter().position(|&a| a == r.arm), *seed));
     let results: Vec<evaluate::RunResult> = results.into_iter().map(|(_, r)| r).collect();
-    let oracle = evaluate::evaluate_oracle(experiment, &grid, &suite)?;
-    report::write_report(experiment, budget, &results, &oracle)
+    let levels = (&grid[..], &suite[..]);
+    let oracle = evaluate::evaluate_baseline(experiment, PolicySource::Oracle, levels)?;
+    let planner = evaluate::evaluate_baseline(experiment, PolicySource::Planner, levels)?;
+    report::write_report(experiment, budget, &results, &oracle, &planner)
 }
 
 #[cfg(test)]

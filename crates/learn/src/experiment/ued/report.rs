@@ -118,11 +118,12 @@ pub(super) fn write_report(
     budget: u64,
     results: &[RunResult],
     oracle: &(GridResults, SuiteResults),
+    planner: &(GridResults, SuiteResults),
 ) -> Result<PathBuf> {
     let out = &experiment.out;
     let mut s = String::from("# UED methods compared at equal budgets\n\n");
     s.push_str(&protocol(experiment, budget, results));
-    let table = results_table(experiment, results, oracle);
+    let table = results_table(experiment, results, oracle, planner);
     s.push_str(&table.markdown);
     s.push_str(&selected_table(experiment, results));
     s.push_str(&level_tables(experiment, results, &oracle.1));
@@ -207,7 +208,8 @@ struct ResultsTable {
 fn results_table(
     experiment: &UedExperiment,
     results: &[RunResult],
-    (oracle_grid, oracle_suite): &(GridResults, SuiteResults),
+    oracle: &(GridResults, SuiteResults),
+    planner: &(GridResults, SuiteResults),
 ) -> ResultsTable {
     let of = |a: Arm| results.iter().filter(move |o| o.arm == a);
     let mut maps = Vec::new();
@@ -260,19 +262,27 @@ fn results_table(
                 .collect(),
         ));
     }
-    let _ = write!(
-        s,
-        "| oracle (the ceiling) | {:.1} % | – | – | {:.1} % |",
-        oracle_grid.mean_success_factor * 100.0,
-        oracle_suite.mean_success_factor * 100.0
-    );
-    if sampled {
-        let _ = write!(s, " {:.1} % |", oracle_suite.mean_success_factor * 100.0);
+    for (name, (grid, suite)) in [
+        ("oracle (the ceiling)", oracle),
+        ("planner (on the fused map)", planner),
+    ] {
+        let _ = write!(
+            s,
+            "| {name} | {:.1} % | – | – | {:.1} % |",
+            grid.mean_success_factor * 100.0,
+            suite.mean_success_factor * 100.0
+        );
+        if sampled {
+            let _ = write!(s, " {:.1} % |", suite.mean_success_factor * 100.0);
+        }
+        s.push('\n');
     }
     s.push_str(
-        "\n\nThe oracle sees the whole level and flies the shortest path on the feasibility \
-         lattice with the drone's own actions (`quadseek eval --policy oracle`); it does not \
-         sample, so its sampled rate is its greedy one.\n",
+        "\nThe oracle sees the whole level and flies the shortest path on the feasibility \
+         lattice with the drone's own actions (`quadseek eval --policy oracle`). The planner \
+         flies the same way on the map its own lidar fused, unknown cells free, replanning as \
+         the map fills (`quadseek eval --policy planner`). Neither samples, so a sampled rate \
+         is the greedy one.\n",
     );
     ResultsTable {
         markdown: s,
