@@ -11,6 +11,7 @@ mod latency;
 mod moving_obstacles;
 mod observation;
 mod quadrotor;
+mod sensing;
 mod sensor_noise;
 mod snapshot;
 
@@ -327,14 +328,6 @@ impl Env {
         self.delayed.fill(&self.obs);
     }
 
-    /// Empties the fused map for an episode on the installed level.
-    fn reset_map(&mut self) {
-        if let Some(map) = &mut self.map {
-            let world = Vec2::new(self.level.width, self.level.height);
-            map.reset(world, self.level.target_position());
-        }
-    }
-
     /// Indexes a fixed level's obstacles and takes up their motions; the level was
     /// validated when it was handed over.
     fn install(&mut self) {
@@ -482,39 +475,6 @@ impl Env {
         }
         self.drone.speed = q.px_per_step(self.drone.velocity.length());
         outcome
-    }
-
-    /// Gathers nearby obstacles at the current position and scans the lidar.
-    fn sense(&mut self) {
-        self.world
-            .gather(self.drone.position, self.reach, &mut self.nearby);
-        self.scan();
-        self.distance = self.level.target_position().distance(self.drone.position);
-    }
-
-    /// Scans the lidar, and makes of its exact readings the sensed ones.
-    fn scan(&mut self) {
-        let world = Vec2::new(self.level.width, self.level.height);
-        self.lidar.scan(
-            self.drone.position,
-            self.drone.cos,
-            self.drone.sin,
-            world,
-            &self.nearby,
-        );
-        let conditions = &self.conditions;
-        if conditions.has_lidar_noise() {
-            let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
-            sensor_noise::perturb_readings(
-                self.lidar.readings(),
-                &mut self.sensed,
-                conditions,
-                range_m,
-                &mut self.noise_rng,
-            );
-        } else {
-            self.sensed.copy_from_slice(self.lidar.readings());
-        }
     }
 
     fn check_obs(&self, obs: &[f32]) -> Result<(), SimError> {
