@@ -23,7 +23,7 @@ const BUCKETS: usize = DIAGONAL as usize + 1;
 /// Calls `visit` with each move out of `node` on a padded grid of rows `width` long where
 /// `free` says which nodes are free: the neighbour's index and the move's cost. A closure
 /// over plain loops: an iterator chain of the same moves made the flood 1.8× slower
-/// (`bench sim --reward geodesic`).
+/// (`bench sim --reward geodesic`; BENCHMARKS.md, "Memory the sensors build").
 #[inline(always)]
 pub(crate) fn for_each_move(
     free: &[bool],
@@ -66,7 +66,8 @@ impl Flood {
         width: usize,
         goals: impl IntoIterator<Item = usize>,
     ) {
-        // Locals, not fields, in the loop: through `self` the flood ran 15 % slower.
+        // Locals, not fields, in the loop: through `self` the flood ran slower
+        // (BENCHMARKS.md, "Memory the sensors build").
         let mut cost = std::mem::take(&mut self.cost);
         let mut buckets = std::mem::take(&mut self.buckets);
         cost.clear();

@@ -26,7 +26,7 @@ const UNKNOWN: i8 = 0;
 const FREE: i8 = -1;
 /// Cells along a side of a block that the map rays leap over when it holds nothing
 /// occupied. Sampled cell by cell, 16 rays of 160 px held `bench sim --state lidar_map` to
-/// 205 k steps/s against 3.0 M without the map.
+/// 174 k steps/s against 3.0 M without the map (BENCHMARKS.md, "Memory the sensors build").
 const BLOCK: usize = 8;
 
 /// What a cell of the map holds.
@@ -166,7 +166,7 @@ impl OccupancyMap {
     /// How far (px) from `origin` along the unit `dir` the first occupied cell or the
     /// world's edge is, at most `range`, to a cell: sampled half a cell apart, leaping over the
     /// blocks that hold nothing occupied (an exact walk over the blocks, whose loop holds
-    /// no division: one through the floats cost 270 ns a ray in an empty map).
+    /// no division: divisions on the loop's dependency chain held it back).
     pub fn cast(&self, origin: Vec2, dir: Vec2, range: f32) -> f32 {
         let reach = self.distance_to_edge(origin, dir).min(range).max(0.0);
         let side = self.cell * BLOCK as f32;
