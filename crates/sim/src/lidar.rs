@@ -27,7 +27,7 @@ use super::world::Nearby;
 /// stand-in keeps every product finite and changes no distance measurably.
 const TINY: f32 = 1e-30;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Lidar {
     range: f32,
     /// The drone's half side for swept readings, 0 for centre rays.

@@ -29,6 +29,7 @@ pub mod policy_head;
 pub mod ppo;
 pub mod recurrent_core;
 pub mod rollout;
+mod sensed_map;
 pub mod tensors;
 pub mod tracking;
 pub mod trainer;

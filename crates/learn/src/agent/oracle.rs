@@ -243,6 +243,22 @@ mod tests {
         }
     }
 
+    /// The map holds where the lidar's rays met the 16 px pillars, so the gaps between
+    /// them read open; the guard keeps the drone from backing or clipping into what its
+    /// rays had not met (`dense_small` and `start_reversed` crashed without it).
+    #[test]
+    fn the_planner_threads_pillars_and_flies_only_where_it_has_looked() {
+        let config = SimConfig::default();
+        for name in ["pillars", "dense_small", "start_reversed"] {
+            let (outcome, steps, _) = fly_as(Oracle::planner(&config), &config, name);
+            assert_eq!(
+                outcome,
+                Outcome::ReachedTarget,
+                "{name} after {steps} steps"
+            );
+        }
+    }
+
     #[test]
     fn the_oracle_flies_out_of_a_dead_end() {
         for name in ["u_trap", "zigzag", "dense_small", "behind_wall"] {

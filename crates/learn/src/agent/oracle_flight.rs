@@ -9,9 +9,10 @@ use glam::Vec2;
 use quadseek_sim::env::{Setpoint, contact};
 use quadseek_sim::geometry::Aabb;
 use quadseek_sim::level::{DistanceField, Feasibility};
-use quadseek_sim::map::MapSensor;
 use quadseek_sim::world::{Nearby, World};
 use quadseek_sim::{Drone, Env, Level, Outcome};
+
+use super::sensed_map::SensedMap;
 
 /// One row's episode: what the pilot knows of the world, and the drone's pose.
 pub struct Flight {
@@ -28,8 +29,8 @@ pub struct Flight {
 /// What the pilot plans on.
 enum Known {
     Level(Box<LevelView>),
-    /// The fused map and the planner on it, fed from the env's sensed scans.
-    Map(Box<MapSensor>),
+    /// The fused map, the planner on it and the guard of the swept readings.
+    Map(Box<SensedMap>),
 }
 
 /// The whole level, as the oracle sees it.
@@ -83,13 +84,7 @@ impl Flight {
     /// of the world's size and the target's place, filled as it flies
     /// ([`Flight::foresee`]).
     pub fn sensed(env: &Env, object_size: f32) -> Flight {
-        let mut sensor = MapSensor::new(env.config().sensors(), object_size, true);
-        let level = env.level();
-        sensor.reset(
-            Vec2::new(level.width(), level.height()),
-            level.target_position(),
-        );
-        Flight::knowing(Known::Map(Box::new(sensor)), env)
+        Flight::knowing(Known::Map(Box::new(SensedMap::new(env, object_size))), env)
     }
 
     fn knowing(known: Known, env: &Env) -> Flight {
@@ -106,7 +101,7 @@ impl Flight {
     pub fn has_movers(&self) -> bool {
         match &self.known {
             Known::Level(view) => !view.movers.is_empty(),
-            Known::Map(_) => false,
+            Known::Map(..) => false,
         }
     }
 
@@ -120,7 +115,7 @@ impl Flight {
                     && (view.movers.iter().copied())
                         .eq(env.moving_obstacles_ahead(0).map(|(i, _)| i))
             }
-            Known::Map(_) => false,
+            Known::Map(..) => false,
         }
     }
 
@@ -130,9 +125,8 @@ impl Flight {
     pub fn foresee(&mut self, env: &Env, horizon: u32) {
         let view = match &mut self.known {
             Known::Level(view) => view,
-            Known::Map(sensor) => {
-                let (position, cos, sin) = env.sensed_pose();
-                sensor.sense(position, cos, sin, env.sensed_readings(), true);
+            Known::Map(sensed) => {
+                sensed.sense(env);
                 return;
             }
         };
@@ -153,7 +147,7 @@ impl Flight {
         let p = drone.position;
         let view = match &mut self.known {
             Known::Level(view) => view,
-            Known::Map(sensor) => return map_cost(sensor, p, object_size),
+            Known::Map(sensed) => return sensed.cost(self.drone.position, drone, object_size),
         };
         view.world.gather(p, object_size, &mut view.nearby);
         let outcome = contact(&view.still, &view.nearby, p, object_size);
@@ -167,21 +161,6 @@ impl Flight {
             _ => Cost::Flies(view.field.distance(p).unwrap_or(f32::MAX)),
         }
     }
-}
-
-/// [`Flight::cost`] on the fused map: a collision where the drone's box meets a cell seen
-/// occupied or leaves the world, the target where it touches it, else the planned
-/// distance.
-fn map_cost(sensor: &mut MapSensor, p: Vec2, object_size: f32) -> Cost {
-    if sensor.map().box_blocked(p, object_size) {
-        return Cost::Collides;
-    }
-    let d = (p - sensor.target()).abs();
-    if d.x < object_size && d.y < object_size {
-        return Cost::Reaches;
-    }
-    let distance = sensor.planner_mut().and_then(|planner| planner.distance(p));
-    Cost::Flies(distance.unwrap_or(f32::MAX))
 }
 
 impl LevelView {

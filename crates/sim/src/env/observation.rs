@@ -25,7 +25,7 @@ impl Env {
         };
         self.sensed_pose = (position, cos, sin);
         if let Some(map) = &mut self.map {
-            map.sense(position, cos, sin, &self.sensed, fuse);
+            map.sense(position, cos, sin, fuse);
         }
         let obs = &mut self.obs;
         let speed = (d.speed / self.config.speed_scale()).min(1.0);

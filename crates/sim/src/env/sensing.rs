@@ -4,6 +4,9 @@
 use glam::Vec2;
 
 use super::{Env, sensor_noise};
+use crate::SimRng;
+use crate::config::ConditionsConfig;
+use crate::map::MapSensor;
 
 impl Env {
     /// Empties the fused map for an episode on the installed level.
@@ -33,17 +36,55 @@ impl Env {
             &self.nearby,
         );
         let conditions = &self.conditions;
-        if conditions.has_lidar_noise() {
-            let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
-            sensor_noise::perturb_readings(
-                self.lidar.readings(),
-                &mut self.sensed,
-                conditions,
-                range_m,
-                &mut self.noise_rng,
+        let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
+        let rng = &mut self.noise_rng;
+        sense_readings(
+            self.lidar.readings(),
+            &mut self.sensed,
+            conditions,
+            range_m,
+            rng,
+        );
+        if let Some(map) = &mut self.map {
+            let d = &self.drone;
+            map.scan(
+                d.position,
+                (d.cos, d.sin),
+                world,
+                &self.nearby,
+                |exact, sensed| sense_readings(exact, sensed, conditions, range_m, rng),
             );
-        } else {
-            self.sensed.copy_from_slice(self.lidar.readings());
         }
+    }
+
+    /// Scans `sensor`'s lidar returns from the drone's true pose, as the env's own map
+    /// sensor does, with this episode's lidar noise drawn from `rng`: for a pilot that fuses
+    /// a map of its own (the planner).
+    pub fn scan_returns(&self, sensor: &mut MapSensor, rng: &mut SimRng) {
+        let world = Vec2::new(self.level.width, self.level.height);
+        let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
+        let d = &self.drone;
+        sensor.scan(
+            d.position,
+            (d.cos, d.sin),
+            world,
+            &self.nearby,
+            |exact, sensed| sense_readings(exact, sensed, &self.conditions, range_m, rng),
+        );
+    }
+}
+
+/// The `exact` readings (of a `range_m`-metre lidar) as sensed under `conditions`.
+fn sense_readings(
+    exact: &[f32],
+    sensed: &mut [f32],
+    conditions: &ConditionsConfig,
+    range_m: f32,
+    rng: &mut SimRng,
+) {
+    if conditions.has_lidar_noise() {
+        sensor_noise::perturb_readings(exact, sensed, conditions, range_m, rng);
+    } else {
+        sensed.copy_from_slice(exact);
     }
 }

@@ -15,7 +15,8 @@ pub use occupancy::{Cell, MAP_CELL, OccupancyMap};
 pub use planner::{Planner, WAYPOINT_LOOKAHEAD, Waypoint};
 
 use crate::config::SensorConfig;
-use crate::lidar::ray_offsets_deg;
+use crate::lidar::{Lidar, ray_offsets_deg};
+use crate::world::Nearby;
 
 /// One drone's map sensor: the fused map, the map rays read from it, and the planner where
 /// the observation or a pilot asks for it.
@@ -23,11 +24,16 @@ use crate::lidar::ray_offsets_deg;
 pub struct MapSensor {
     map: OccupancyMap,
     planner: Option<Planner>,
+    /// The lidar's rays as a real lidar casts them, from the drone's centre: the map fuses
+    /// where a ray meets an obstacle, not where the drone's box would (the swept readings
+    /// the policy reads), since a swept return does not say where on the box it touched and
+    /// put pillars met off the ray into the gaps between them.
+    returns: Lidar,
+    /// The returns as sensed (with the conditions' noise), fractions of the lidar's range.
+    sensed_returns: Vec<f32>,
     /// cos/sin of each lidar ray's and each map ray's offset from the heading.
     lidar_offsets: Vec<(f32, f32)>,
     lidar_range: f32,
-    /// The swept lidar's half side (0 for centre rays).
-    lidar_margin: f32,
     ray_offsets: Vec<(f32, f32)>,
     map_range: f32,
     /// The map rays' last readings, fractions of `map_range`.
@@ -56,9 +62,10 @@ impl MapSensor {
         };
         let rays = sensors.map_rays;
         MapSensor {
+            returns: Lidar::new(sensors.rays, sensors.lidar_range, 0.0),
+            sensed_returns: vec![1.0; sensors.rays],
             lidar_offsets: offsets(&mut ray_offsets_deg(sensors.rays)),
             lidar_range: sensors.lidar_range,
-            lidar_margin: sensors.lidar_margin(object_size),
             // Round the whole drone, from its heading.
             ray_offsets: offsets(&mut (0..rays).map(|k| 360.0 * k as f32 / rays as f32)),
             map_range: sensors.map_range,
@@ -80,19 +87,29 @@ impl MapSensor {
         self.readings.fill(1.0);
     }
 
-    /// Fuses the lidar's `readings` (fractions of its range, as sensed) taken at `position`
-    /// with the heading's `cos`/`sin`, when `fuse`; then reads the map rays and plans from
-    /// there.
-    pub fn sense(&mut self, position: Vec2, cos: f32, sin: f32, readings: &[f32], fuse: bool) {
+    /// Scans the lidar's centre rays from the drone's true `origin` with the heading's
+    /// `cos`/`sin`, against the walls of a `world`-sized box and the `nearby` obstacles;
+    /// `noise` writes the returns as sensed (its second argument) from the exact ones.
+    pub fn scan(
+        &mut self,
+        origin: Vec2,
+        (cos, sin): (f32, f32),
+        world: Vec2,
+        nearby: &Nearby,
+        noise: impl FnOnce(&[f32], &mut [f32]),
+    ) {
+        self.returns.scan(origin, cos, sin, world, nearby);
+        noise(self.returns.readings(), &mut self.sensed_returns);
+    }
+
+    /// Fuses the last scan's sensed returns as taken at `position` with the heading's
+    /// `cos`/`sin` (the pose the drone's sensors give), when `fuse`; then reads the map
+    /// rays and plans from there.
+    pub fn sense(&mut self, position: Vec2, cos: f32, sin: f32, fuse: bool) {
         if fuse {
-            for (&offset, &reading) in self.lidar_offsets.iter().zip(readings) {
+            for (&offset, &reading) in self.lidar_offsets.iter().zip(&self.sensed_returns) {
                 let dir = ray_direction(cos, sin, offset);
-                // A swept reading is the box's free flight plus its half side: the return
-                // is where the ray leaves the box there, its leading corner on a diagonal,
-                // which lies on the face it met (the half side along the ray would fall
-                // short of a face met at 45° by 0.29 half sides, closing doorways).
-                let flight = reading * self.lidar_range - self.lidar_margin;
-                let distance = flight + self.lidar_margin / dir.abs().max_element();
+                let distance = reading * self.lidar_range;
                 self.map.fuse_ray(position, dir, distance, reading < 1.0);
             }
         }
@@ -158,6 +175,16 @@ impl MapSensor {
 mod tests {
     use super::*;
 
+    /// Senses `readings` as the lidar's returns from `origin`, heading (`cos`, 0).
+    fn sense_returns(sensor: &mut MapSensor, origin: Vec2, cos: f32, readings: &[f32], fuse: bool) {
+        let world = Vec2::new(400.0, 320.0);
+        let nearby = Nearby::default();
+        sensor.scan(origin, (cos, 0.0), world, &nearby, |_, sensed| {
+            sensed.copy_from_slice(readings)
+        });
+        sensor.sense(origin, cos, 0.0, fuse);
+    }
+
     #[test]
     fn the_lidar_fills_the_map_and_the_map_rays_look_all_round() {
         let sensors = SensorConfig::default();
@@ -167,14 +194,14 @@ mod tests {
         let mut readings = vec![1.0; sensors.rays];
         readings[sensors.rays / 2] = 0.5;
         let origin = Vec2::new(101.0, 161.0);
-        sensor.sense(origin, 1.0, 0.0, &readings, true);
+        sense_returns(&mut sensor, origin, 1.0, &readings, true);
         let ahead = sensor.readings()[0] * sensors.map_range;
         assert!((ahead - 20.0).abs() <= MAP_CELL, "{ahead}");
         // Behind: nothing seen, so the map ray runs to the world's edge or its range.
         let behind = sensor.readings()[sensors.map_rays / 2] * sensors.map_range;
         assert_eq!(behind, 101.0);
         // Turned round, the same cell is still there: memory.
-        sensor.sense(origin, -1.0, 0.0, &vec![1.0; sensors.rays], false);
+        sense_returns(&mut sensor, origin, -1.0, &vec![1.0; sensors.rays], false);
         let behind_now = sensor.readings()[sensors.map_rays / 2] * sensors.map_range;
         assert!((behind_now - 20.0).abs() <= MAP_CELL, "{behind_now}");
         let waypoint = sensor.waypoint(origin).unwrap();
@@ -188,12 +215,12 @@ mod tests {
         let mut sensor = MapSensor::new(&sensors, 32.0, true);
         sensor.reset(Vec2::new(400.0, 320.0), Vec2::new(350.0, 160.0));
         let origin = Vec2::new(100.0, 160.0);
-        sensor.sense(origin, 1.0, 0.0, &vec![0.5; sensors.rays], true);
+        sense_returns(&mut sensor, origin, 1.0, &vec![0.5; sensors.rays], true);
         let mut copy = MapSensor::new(&sensors, 32.0, true);
         copy.reset(Vec2::new(400.0, 320.0), Vec2::new(350.0, 160.0));
         assert!(copy.restore(sensor.evidence()));
-        copy.sense(origin, 1.0, 0.0, &vec![0.5; sensors.rays], false);
-        sensor.sense(origin, 1.0, 0.0, &vec![0.5; sensors.rays], false);
+        sense_returns(&mut copy, origin, 1.0, &vec![0.5; sensors.rays], false);
+        sense_returns(&mut sensor, origin, 1.0, &vec![0.5; sensors.rays], false);
         assert_eq!(copy.readings(), sensor.readings());
         assert_eq!(copy.waypoint(origin), sensor.waypoint(origin));
         assert!(!copy.restore(&[0; 3]), "a map of another size");
