@@ -206,6 +206,19 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
     app.layers.path = true;
     write("policy_level.png", &render_app(&offscreen, &mut app, w, h)?)?;
 
+    // The planner flying the U-trap on what it has sensed: its fused map and its plan.
+    let mut sandbox = Sandbox::new(SimConfig::default(), 0)?;
+    sandbox.load_level_file(Path::new("assets/levels/u_trap.json"))?;
+    sandbox.auto_reset = false;
+    sandbox.fly_planner()?;
+    for _ in 0..40 {
+        sandbox.policy_step()?;
+    }
+    let mut app = SandboxApp::new(sandbox);
+    app.tab = Tab::Flight;
+    app.layers.map = true;
+    write("planner_map.png", &render_app(&offscreen, &mut app, w, h)?)?;
+
     // The workshop: the dead end of `u_trap.json` being edited, its back wall selected,
     // the live A* path around it.
     let mut app = SandboxApp::new(Sandbox::new(SimConfig::default(), 0)?);

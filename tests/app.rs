@@ -283,7 +283,7 @@ fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
     sandbox.load_policy(&dir).unwrap();
     let norm = |s: &Sandbox| match &s.pilot {
         Pilot::Policy(p) => p.policy.memory_norm().expect("a recurrent policy"),
-        Pilot::Keyboard => panic!("the policy is loaded"),
+        Pilot::Keyboard | Pilot::Planner(_) => panic!("the policy is loaded"),
     };
     assert_eq!(norm(&sandbox), 0.0);
     sandbox.policy_step().unwrap().expect("a step");

@@ -414,7 +414,7 @@ fn render_rejects_bad_input_by_name() {
 
 #[test]
 fn shipped_levels_load_and_are_feasible() {
-    for (folder, levels) in [("assets/levels", 17), ("assets/levels_held_out", 3)] {
+    for (folder, levels) in [("assets/levels", 17), ("assets/levels_held_out", 8)] {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(folder);
         let mut count = 0;
         for entry in std::fs::read_dir(dir).unwrap() {

@@ -58,9 +58,10 @@ impl Default for Playback {
 }
 
 impl Playback {
-    /// Space: plays or pauses a loaded policy. `false`, and nothing changes, without one.
+    /// Space: plays or pauses a loaded policy or the planner. `false`, and nothing
+    /// changes, with the keyboard flying.
     pub fn toggle(&mut self, sandbox: &Sandbox) -> bool {
-        if matches!(sandbox.pilot, Pilot::Policy(_)) {
+        if sandbox.pilot.flies_itself() {
             self.playing = !self.playing;
             true
         } else {
@@ -142,7 +143,7 @@ impl Playback {
     ) -> Result<(), Complaint> {
         self.playing = false;
         match sandbox.pilot {
-            Pilot::Policy(_) => self.policy_steps(sandbox, 1),
+            Pilot::Policy(_) | Pilot::Planner(_) => self.policy_steps(sandbox, 1),
             Pilot::Keyboard => match action_for(sandbox.env().config().rules(), command) {
                 Some(action) => manual_step(sandbox, action),
                 None => Ok(()),

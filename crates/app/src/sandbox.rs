@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use crate::error::Result;
 use glam::Vec2;
 
-use quadseek_learn::agent::{ActionMode, NetworkPolicy, Policy, RunConfig, checkpoint};
+use quadseek_learn::agent::{ActionMode, NetworkPolicy, Oracle, Policy, RunConfig, checkpoint};
 use quadseek_sim::FileError;
 use quadseek_sim::level::{Feasibility, shortest_path};
+use quadseek_sim::map::MapSensor;
 use quadseek_sim::{
     Action, Env, GeneratorConfig, Level, LevelSource, Outcome, SimConfig, SimConfigDraft, StepInfo,
 };
@@ -18,6 +19,15 @@ use quadseek_sim::{
 pub enum Pilot {
     Keyboard,
     Policy(Box<LoadedPolicy>),
+    /// The classical planner on the map it fuses from the lidar ([`Oracle::planner`]).
+    Planner(Box<Oracle>),
+}
+
+impl Pilot {
+    /// Whether it picks actions itself (and can be played), rather than the keys.
+    pub fn flies_itself(&self) -> bool {
+        !matches!(self, Pilot::Keyboard)
+    }
 }
 
 /// A trained policy and where it came from.
@@ -119,9 +129,15 @@ impl Sandbox {
     }
 
     fn start_episode(&mut self) {
-        if let Pilot::Policy(p) = &mut self.pilot {
+        match &mut self.pilot {
             // A recurrent policy forgets the last episode.
-            p.policy.begin_episode(0, &self.env);
+            Pilot::Policy(p) => p.policy.begin_episode(0, &self.env),
+            Pilot::Planner(planner) => {
+                // Made anew for the env's config (its actions and dynamics may have changed).
+                **planner = Oracle::planner(self.env.config());
+                planner.begin_episode(0, &self.env);
+            }
+            Pilot::Keyboard => {}
         }
         self.trail.clear();
         self.trail.push(self.env.drone().position);
@@ -190,7 +206,7 @@ impl Sandbox {
     pub fn install_policy(&mut self, policy: NetworkPolicy, run: RunConfig, source: PathBuf) {
         let mode = match &self.pilot {
             Pilot::Policy(p) => p.mode,
-            Pilot::Keyboard => ActionMode::Greedy,
+            Pilot::Keyboard | Pilot::Planner(_) => ActionMode::Greedy,
         };
         let probabilities = vec![0.0; policy.action_count()];
         self.pilot = Pilot::Policy(Box::new(LoadedPolicy {
@@ -203,10 +219,26 @@ impl Sandbox {
         self.refresh_probabilities();
     }
 
+    /// Flies the classical planner from now on, from the start of a new episode (its map
+    /// holds only what it senses from there).
+    pub fn fly_planner(&mut self) -> Result<()> {
+        self.pilot = Pilot::Planner(Box::new(Oracle::planner(self.env.config())));
+        self.reset()
+    }
+
+    /// The fused map on screen: the planner's where it flies, else the env's own where
+    /// the state reads one.
+    pub fn map(&self) -> Option<&MapSensor> {
+        match &self.pilot {
+            Pilot::Planner(planner) => planner.map(),
+            _ => self.env.map(),
+        }
+    }
+
     /// Whether the current policy (if any) reads this env's observations.
     pub fn policy_fits(&self) -> bool {
         match &self.pilot {
-            Pilot::Keyboard => true,
+            Pilot::Keyboard | Pilot::Planner(_) => true,
             Pilot::Policy(p) => {
                 p.run.observation_layout() == self.env.config().observation_layout()
                     && p.run.action_count() == self.env.config().action_width()
@@ -259,17 +291,21 @@ impl Sandbox {
         self.last.is_some_and(|info| info.outcome.done())
     }
 
-    /// One step chosen by the policy; `None` with a keyboard pilot, an ended episode or a
-    /// policy that does not fit the env.
+    /// One step chosen by the policy or the planner; `None` with a keyboard pilot, an
+    /// ended episode or a policy that does not fit the env.
     pub fn policy_step(&mut self) -> Result<Option<StepInfo>> {
         if self.episode_over() || !self.policy_fits() {
             return Ok(None);
         }
-        let Pilot::Policy(p) = &mut self.pilot else {
-            return Ok(None);
-        };
         let mut action = [Action::zero(self.env.config().rules().actions)];
-        p.policy.act(self.env.observation(), p.mode, &mut action);
+        match &mut self.pilot {
+            Pilot::Keyboard => return Ok(None),
+            Pilot::Policy(p) => p.policy.act(self.env.observation(), p.mode, &mut action),
+            Pilot::Planner(planner) => {
+                planner.before_step(0, &self.env);
+                planner.act(self.env.observation(), ActionMode::Greedy, &mut action);
+            }
+        }
         self.step(action[0]).map(Some)
     }
 
@@ -367,6 +403,33 @@ mod tests {
         assert!(sandbox.load_policy(&dir).is_err());
         assert!(matches!(sandbox.pilot, Pilot::Keyboard));
         assert!(sandbox.load_policy(Path::new("/no/such/run")).is_err());
+    }
+
+    /// The Flight tab's planner flies the U-trap out on the map it fuses, and that map is
+    /// what the world view draws.
+    #[test]
+    fn the_planner_pilot_flies_a_dead_end_on_its_own_map() {
+        let mut sandbox = Sandbox::new(SimConfig::default(), 3).unwrap();
+        let trap = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/levels/u_trap.json"
+        );
+        sandbox.load_level_file(Path::new(trap)).unwrap();
+        assert!(sandbox.map().is_none(), "the default state fuses no map");
+        sandbox.auto_reset = false;
+        sandbox.fly_planner().unwrap();
+        assert!(sandbox.pilot.flies_itself() && sandbox.policy_fits());
+        let mut last = None;
+        while let Some(info) = sandbox.policy_step().unwrap() {
+            last = Some(info);
+        }
+        assert_eq!(last.unwrap().outcome, Outcome::ReachedTarget);
+        let map = sandbox.map().expect("the planner's map").map();
+        let (cols, rows) = map.shape();
+        let seen = (0..cols * rows).filter(|&i| map.cell(i) == quadseek_sim::map::Cell::Occupied);
+        assert!(seen.count() > 10, "the trap's walls are on the map");
+        sandbox.pilot = Pilot::Keyboard;
+        assert!(sandbox.map().is_none());
     }
 
     #[test]

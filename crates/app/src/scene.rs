@@ -8,6 +8,7 @@
 use glam::Vec2;
 
 use quadseek_sim::Env;
+use quadseek_sim::map::{Cell, MapSensor};
 use quadseek_telemetry::palette;
 
 /// Shapes of [`Quad::shape`], matching the `SHAPE_*` constants of the shader.
@@ -67,6 +68,10 @@ pub struct Layers {
     pub wind: bool,
     pub trail: bool,
     pub path: bool,
+    /// The fused map's cells, seen free (under the obstacles) and occupied (over them).
+    pub map: bool,
+    /// The planner's path on the fused map.
+    pub plan: bool,
 }
 
 impl Default for Layers {
@@ -77,6 +82,8 @@ impl Default for Layers {
             wind: true,
             trail: true,
             path: false,
+            map: false,
+            plan: true,
         }
     }
 }
@@ -205,6 +212,37 @@ impl Scene {
             under,
             lines,
             over,
+        }
+    }
+
+    /// Adds what `sensor` has fused, where the layers ask: cells seen free as a tint on
+    /// the floor, cells seen occupied over the obstacles (so that what the drone has not
+    /// seen stands out), and the planner's path.
+    pub fn add_map(&mut self, sensor: &MapSensor, layers: Layers) {
+        if layers.map {
+            let map = sensor.map();
+            let (cols, rows) = map.shape();
+            let size = Vec2::splat(map.cell_size());
+            let cell = |index: usize, color| Quad::rect(map.centre(index), size, color);
+            let cells = 0..cols * rows;
+            let free = cells.clone().filter(|&i| map.cell(i) == Cell::Free);
+            // Over the floor (the first quad), under the walls and obstacles.
+            let free: Vec<Quad> = free.map(|i| cell(i, palette::MAP_FREE)).collect();
+            self.under.splice(1..1, free);
+            let occupied = cells.filter(|&i| map.cell(i) == Cell::Occupied);
+            self.under
+                .extend(occupied.map(|i| cell(i, palette::MAP_OCCUPIED)));
+        }
+        if layers.plan
+            && let Some(planner) = sensor.planner()
+        {
+            let path: Vec<Vec2> = planner.path().collect();
+            self.lines.extend(path.windows(2).map(|w| Line {
+                start: w[0].to_array(),
+                end: w[1].to_array(),
+                width_px: 2.5,
+                color: palette::PLAN,
+            }));
         }
     }
 
@@ -371,6 +409,8 @@ mod tests {
             wind: false,
             trail: false,
             path: false,
+            map: false,
+            plan: false,
         };
         let scene = Scene::of_env(&env, &[], None, bare);
         // 3 px a step (0.3 m/s at 1 cm/px and 10 Hz) for five steps.
@@ -420,6 +460,8 @@ mod tests {
             wind: false,
             trail: false,
             path: false,
+            map: false,
+            plan: false,
         };
         let bare = Scene::of_env(&env, &trail, Some(&path), none);
         assert!(bare.lines.is_empty());
@@ -430,11 +472,60 @@ mod tests {
             wind: true,
             trail: true,
             path: true,
+            map: false,
+            plan: false,
         };
         let full = Scene::of_env(&env, &trail, Some(&path), all);
         assert_eq!(full.lines.len(), 1 + 2 + 9);
         assert_eq!(full.lines[0].color, palette::PATH);
         assert_eq!(full.lines[1].color, palette::TRAIL);
+    }
+
+    /// The hybrid state's env fuses a map from its first scan and plans on it: the map
+    /// layer tints the cells seen free, marks those seen occupied on the obstacle's face,
+    /// and the plan runs from the drone to the target.
+    #[test]
+    fn the_fused_map_and_the_plan_are_drawn_when_on() {
+        let plain = env();
+        let config = (plain.config())
+            .edited(|d| d.sensors.state = quadseek_sim::StateType::LidarMapWaypoint)
+            .unwrap();
+        let env = Env::from_level(config, plain.level().clone()).unwrap();
+        let sensor = env.map().unwrap();
+        let layers = Layers {
+            map: true,
+            plan: true,
+            ..Layers::default()
+        };
+        let mut scene = Scene::of_env(&env, &[], None, layers);
+        let (quads, lines) = (scene.under.len(), scene.lines.len());
+        scene.add_map(sensor, layers);
+        assert_eq!(scene.under[0].color, palette::FLOOR);
+        assert_eq!(scene.under[1].color, palette::MAP_FREE);
+        let occupied: Vec<&Quad> = (scene.under.iter())
+            .filter(|q| q.color == palette::MAP_OCCUPIED)
+            .collect();
+        assert!(!occupied.is_empty());
+        for quad in &occupied {
+            // The obstacle's left face at x = 84, within a cell.
+            assert!((quad.center[0] - 84.0).abs() <= 4.0, "{:?}", quad.center);
+        }
+        assert!(scene.under.len() > quads + occupied.len());
+        let plan = &scene.lines[lines..];
+        assert!(plan.iter().all(|l| l.color == palette::PLAN) && plan.len() > 2);
+        let end = Vec2::from(plan.last().unwrap().end);
+        // It ends where the drone's box touches the target's.
+        let miss = (end - Vec2::new(210.0, 40.0)).abs().max_element();
+        assert!(miss <= 32.0, "{end}");
+        let mut off = Scene::of_env(&env, &[], None, Layers::default());
+        off.add_map(
+            sensor,
+            Layers {
+                plan: false,
+                ..Layers::default()
+            },
+        );
+        assert_eq!(off, Scene::of_env(&env, &[], None, Layers::default()));
     }
 
     /// A windy, noisy quadrotor's scene: the wind's arrow and streaks, and each ray twice,

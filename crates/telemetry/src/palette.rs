@@ -27,6 +27,11 @@ pub const WIND: [f32; 4] = [0.25, 0.55, 0.75, 0.7];
 pub const TRAIL: [f32; 4] = [0.16, 0.40, 0.85, 0.55];
 /// The A* path to the target.
 pub const PATH: [f32; 4] = [0.55, 0.20, 0.70, 0.85];
+/// The fused map's cells seen free (a tint on the floor) and seen occupied.
+pub const MAP_FREE: [f32; 4] = [0.55, 0.75, 0.95, 0.35];
+pub const MAP_OCCUPIED: [f32; 4] = [0.80, 0.15, 0.45, 0.75];
+/// The planner's path on the fused map.
+pub const PLAN: [f32; 4] = [0.08, 0.08, 0.10, 0.85];
 /// The second drone of a race, and its trail.
 pub const RIVAL: [f32; 4] = [0.05, 0.62, 0.66, 1.0];
 pub const RIVAL_TRAIL: [f32; 4] = [0.05, 0.62, 0.66, 0.55];

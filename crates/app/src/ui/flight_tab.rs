@@ -38,7 +38,17 @@ impl SandboxApp {
             }
             ui.add(egui::TextEdit::singleline(&mut self.policy_path).hint_text("run directory"));
         });
-        let loaded = matches!(self.sandbox.pilot, Pilot::Policy(_));
+        let planner_hint = "The classical pilot: shortest paths on the map it fuses from its \
+                            own lidar (unknown is free), replanned as the map fills";
+        if ui
+            .button("Fly the planner")
+            .on_hover_text(planner_hint)
+            .clicked()
+        {
+            let flown = self.sandbox.fly_planner();
+            self.report(flown.map_err(|e| describe(&e)));
+        }
+        let loaded = self.sandbox.pilot.flies_itself();
         ui.add_enabled_ui(loaded, |ui| {
             ui.horizontal(|ui| {
                 let label = if self.playback.playing {
@@ -92,6 +102,14 @@ impl SandboxApp {
             ui.checkbox(&mut self.layers.wind, "Wind").on_hover_text(
                 "An arrow at the drone (a drone's side per m/s) and streaks the air carries",
             );
+        });
+        ui.add_enabled_ui(self.sandbox.map().is_some(), |ui| {
+            ui.checkbox(&mut self.layers.map, "Fused map")
+                .on_hover_text(
+                    "What the drone has sensed: cells seen free and occupied (the lidar_map \
+                 states, or the planner flying)",
+                );
+            ui.checkbox(&mut self.layers.plan, "Planner's path");
         });
         ui.checkbox(&mut self.layers.trail, "Trail");
         ui.checkbox(&mut self.layers.path, "A* path");

@@ -135,12 +135,16 @@ impl SandboxApp {
             path: self.layers.path || self.workshop.editing,
             ..self.layers
         };
-        Scene::of_env(
+        let mut scene = Scene::of_env(
             self.sandbox.env(),
             &self.sandbox.trail,
             path.as_deref(),
             layers,
-        )
+        );
+        if let Some(map) = self.sandbox.map() {
+            scene.add_map(map, layers);
+        }
+        scene
     }
 
     /// The caption line: the level, who flies it and what the view is doing.
@@ -148,6 +152,7 @@ impl SandboxApp {
         let level = self.sandbox.env().level();
         let pilot = match &self.sandbox.pilot {
             Pilot::Keyboard => "keyboard".to_owned(),
+            Pilot::Planner(_) => "planner".to_owned(),
             Pilot::Policy(p) => format!(
                 "{} policy ({})",
                 p.run.train().algorithm,

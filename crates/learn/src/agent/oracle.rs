@@ -22,6 +22,7 @@ use super::oracle_flight::{Cost, Flight};
 use super::policy::{ActionMode, Policy};
 use super::tracking::Tracker;
 use glam::Vec2;
+use quadseek_sim::map::MapSensor;
 use quadseek_sim::{Action, Actions, Command, Env, Kinematics, SimConfig};
 
 pub struct Oracle {
@@ -67,6 +68,11 @@ impl Oracle {
     /// The action of row `row` from where its drone is (the first of the kind for a row
     /// that was never told its episode); its copy of the drone flies it, as the
     /// environment is about to.
+    /// The map the planner has fused this episode, and its plan (the planner's first row).
+    pub fn map(&self) -> Option<&MapSensor> {
+        self.flights.first()?.as_ref()?.map()
+    }
+
     fn choose(&mut self, row: usize) -> Action {
         let Some(Some(flight)) = self.flights.get_mut(row) else {
             return Action::zero(self.actions);

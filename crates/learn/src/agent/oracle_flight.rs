@@ -9,6 +9,7 @@ use glam::Vec2;
 use quadseek_sim::env::{Setpoint, contact};
 use quadseek_sim::geometry::Aabb;
 use quadseek_sim::level::{DistanceField, Feasibility};
+use quadseek_sim::map::MapSensor;
 use quadseek_sim::world::{Nearby, World};
 use quadseek_sim::{Drone, Env, Level, Outcome};
 
@@ -94,6 +95,14 @@ impl Flight {
             wind: Vec2::ZERO,
             predicted: None,
             queued: Vec::new(),
+        }
+    }
+
+    /// The map the planner fuses, where this flight knows only what it sensed.
+    pub fn map(&self) -> Option<&MapSensor> {
+        match &self.known {
+            Known::Level(_) => None,
+            Known::Map(sensed) => Some(sensed.sensor()),
         }
     }
 

@@ -77,6 +77,11 @@ impl SensedMap {
         }
     }
 
+    /// The map fused so far and the planner on it.
+    pub fn sensor(&self) -> &MapSensor {
+        &self.sensor
+    }
+
     /// Fuses `env`'s scan of this step into the map, plans again, and keeps its swept
     /// readings for the guard.
     pub fn sense(&mut self, env: &Env) {
