@@ -6,8 +6,9 @@
 //! and sideways into what its front lidar had never seen, and clipped corners no centre ray
 //! met. Two rules a roboticist would give a drone whose lidar looks ahead brought it to
 //! 93 % and the 17-level suite to 17/17 (BENCHMARKS.md, "The planner's guard"):
-//! - it does not fly more than [`LOOK_MARGIN_DEG`] beyond the lidar's field of view;
-//! - it does not fly farther along a ray than the box's swept reading there says is free.
+//! - it does not fly farther along a ray than the box's swept reading there says is free;
+//! - it does not fly where no ray guards it: beyond the lidar's field of view by more than
+//!   the guard's spread.
 
 use glam::Vec2;
 
@@ -19,10 +20,6 @@ use super::oracle_flight::Cost;
 
 /// The planner's own lidar-noise stream, apart from the env's.
 const PLANNER_NOISE_STREAM: u64 = 0x706c_616e;
-
-/// How far past the lidar's field of view the drone may fly: travel just past the edge
-/// rays is still mostly seen.
-const LOOK_MARGIN_DEG: f32 = 30.0;
 
 /// A swept reading guards travel within this fraction of the rays' spacing of its ray:
 /// the ray nearest the travel, and no other.
@@ -63,7 +60,8 @@ impl SensedMap {
             n if n % 2 == 1 => (90.0, 180.0 / (n - 1) as f32),
             n => (180.0, 360.0 / n as f32),
         };
-        let look_deg = (field_deg + LOOK_MARGIN_DEG).min(180.0);
+        let guard_deg = GUARD_SPREAD * spacing_deg;
+        let look_deg = (field_deg + guard_deg).min(180.0);
         SensedMap {
             sensor,
             noise: rng_from_seed(derive_seed(seed, PLANNER_NOISE_STREAM)),
@@ -73,7 +71,7 @@ impl SensedMap {
             } else {
                 look_deg.to_radians().cos()
             },
-            guard_cos: (GUARD_SPREAD * spacing_deg).to_radians().cos(),
+            guard_cos: guard_deg.to_radians().cos(),
         }
     }
 
