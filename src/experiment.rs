@@ -112,6 +112,10 @@ pub struct UedArgs {
     /// The hand-designed level suite.
     #[arg(long, default_value = "assets/levels")]
     pub levels: PathBuf,
+    /// Hand-designed levels kept out of every tuning decision, flown greedily and
+    /// reported apart.
+    #[arg(long, default_value = "assets/levels_held_out")]
+    pub held_out_levels: PathBuf,
     /// Also fly every suite level this many times with sampled actions (0: only the
     /// greedy episode); the report then gets a sampled column and table.
     #[arg(long, default_value_t = 0)]
@@ -183,6 +187,7 @@ impl UedArgs {
             agents: unique(&self.agents),
             levels_per_cell: self.levels_per_cell,
             suite: self.levels.clone(),
+            held_out_levels: self.held_out_levels.clone(),
             suite_sampled: self.suite_sampled,
             validation_levels: self.validation_levels as usize,
             families: self.families,

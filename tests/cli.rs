@@ -878,6 +878,8 @@ fn assert_every_method_reported(out: &Path) {
                 .join("results.json")
                 .exists()
         );
+        let held_out = out.join("held_out").join(format!("{method}-s0"));
+        assert!(held_out.join("results.json").exists(), "{method}");
         assert!(run.join("selected/policy.safetensors").exists(), "{method}");
         assert!(
             out.join("eval")
@@ -891,6 +893,13 @@ fn assert_every_method_reported(out: &Path) {
         report.contains("| oracle (the ceiling) | 100.0 % | – | – | 100.0 % |")
             && report.contains(" oracle (one episode) |"),
         "the ceiling beside the methods\n{report}"
+    );
+    // The held-out levels apart, the oracle and the planner beside.
+    assert!(
+        report.contains("## The held-out levels, level by level")
+            && report.contains("| slalom |")
+            && report.contains(" planner (one episode) |"),
+        "the held-out levels\n{report}"
     );
     for png in [
         "heatmaps.png",
@@ -955,6 +964,8 @@ fn experiment_ued_compares_every_method() {
             "3",
             "--levels",
             concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+            "--held-out-levels",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels_held_out"),
         ];
         args.extend_from_slice(extra);
         quadseek(&args)
@@ -973,9 +984,9 @@ fn experiment_ued_compares_every_method() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let subset = std::fs::read_to_string(out.join("report.md")).unwrap();
-    // Once each: a row of the main and the selected table, a column of the three
-    // level-by-level tables.
-    assert_eq!(subset.matches("| sfl |").count(), 5, "{subset}");
+    // Once each: a row of the main and the selected table, a column of the four
+    // level-by-level tables (the suite's three and the held-out levels').
+    assert_eq!(subset.matches("| sfl |").count(), 6, "{subset}");
     assert!(subset.contains("| dr |"));
     assert!(!subset.contains("| paired |"), "{subset}");
     assert!(subset.contains("suite, sampled ×2") && subset.contains("(sampled actions)"));

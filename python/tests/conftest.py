@@ -12,6 +12,7 @@ import quadseek
 
 REPO = Path(__file__).resolve().parents[2]
 LEVELS = REPO / "assets" / "levels"
+HELD_OUT = REPO / "assets" / "levels_held_out"
 
 
 def quadseek_binary() -> Path:

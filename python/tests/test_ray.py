@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import LEVELS
+from conftest import HELD_OUT, LEVELS
 
 pytest.importorskip("ray", reason="the Ray tests need ray[tune]")
 
@@ -137,7 +137,8 @@ def test_the_fan_out_survives_a_lost_node(cluster: Cluster, tmp_path: Path) -> N
     proc = subprocess.Popen(
         quadseek_ray("experiment-ued", "--address", cluster.address, "--out", str(out),
                      "--seeds", "3", "--methods", "dr", "--scale", "0.002",
-                     "--levels-per-cell", "1", "--validation-levels", "2", "--levels", str(LEVELS)),
+                     "--levels-per-cell", "1", "--validation-levels", "2", "--levels", str(LEVELS),
+                     "--held-out-levels", str(HELD_OUT)),
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         # Every task's "started" line reaches the driver, none folded into another.
         env=dict(os.environ, RAY_DEDUP_LOGS="0"),

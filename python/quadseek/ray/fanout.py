@@ -19,7 +19,7 @@ from quadseek.ray._cluster import claim_out, connect, write_atomic
 
 # The folders of an experiment that hold a run's files, each in a subfolder named for the
 # run (or for the run and a suffix: `-selected`, `-antagonist`).
-RUN_FOLDERS = ("runs", "eval", "suite", "suite_sampled")
+RUN_FOLDERS = ("runs", "eval", "suite", "suite_sampled", "held_out")
 
 
 def add_parser(commands: Any) -> None:

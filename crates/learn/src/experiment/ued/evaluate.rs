@@ -1,5 +1,6 @@
 //! The evaluation of a finished run: its final protagonist and its selected checkpoint,
-//! each on the grid and the suite, written under `eval/`, `suite/` and `suite_sampled/`.
+//! each on the grid and the suite, written under `eval/`, `suite/` and `suite_sampled/`,
+//! and the final one on the held-out levels, under `held_out/`.
 
 use std::path::Path;
 
@@ -24,11 +25,20 @@ pub(super) struct RunResult {
     pub suite: SuiteResults,
     /// The suite flown with sampled actions (`suite_sampled` episodes a level).
     pub suite_sampled: Option<SuiteResults>,
+    /// The held-out levels, greedily.
+    pub held_out: SuiteResults,
     /// The checkpoint with the best validation success, flown the same way.
     pub selected: Option<Selected>,
     /// `(env steps, mean test success)` along the run.
     pub test_curve: Vec<(f64, f64)>,
     pub metrics: Vec<UedRow>,
+}
+
+/// The oracle's or the planner's results.
+pub(super) struct Baseline {
+    pub grid: GridResults,
+    pub suite: SuiteResults,
+    pub held_out: SuiteResults,
 }
 
 /// A run's selected checkpoint and its results.
@@ -41,17 +51,16 @@ pub(super) struct Selected {
 
 /// Evaluates the run `name` in `dir`: its final protagonist (greedily, and with sampled
 /// actions on the suite when the experiment asks), then its selected checkpoint (greedily),
-/// and gathers them with the run's test curve and metrics. With `reuse` (the run was
+/// and the final one on the held-out levels, and gathers them with the run's test curve
+/// and metrics. With `reuse` (the run was
 /// finished before this invocation), evaluations already on disk that flew the same levels
 /// the same way are read back instead of flown again.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn evaluate_final_and_selected(
     experiment: &UedExperiment,
     arm: Arm,
     name: &str,
     dir: &Path,
-    grid: &[GridCell],
-    suite: &[NamedLevel],
+    (grid, suite, held_out): (&[GridCell], &[NamedLevel], &[NamedLevel]),
     test_curve: Vec<(f64, f64)>,
     reuse: bool,
 ) -> Result<RunResult> {
@@ -62,6 +71,14 @@ pub(super) fn evaluate_final_and_selected(
         (dir, dir),
         (grid, suite),
         experiment.suite_sampled,
+        reuse,
+    )?;
+    let held_out = flown_on(
+        experiment,
+        name,
+        PolicySource::Run(dir),
+        (held_out, "held_out"),
+        |_| None,
         reuse,
     )?;
     // Runs of versions before checkpoint selection have none.
@@ -90,6 +107,7 @@ pub(super) fn evaluate_final_and_selected(
         grid: grid_results,
         suite: suite_results,
         suite_sampled,
+        held_out,
         selected,
         test_curve,
         metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
@@ -147,19 +165,33 @@ fn evaluate_protagonist(
     Ok((grid_results, suite_results, suite_sampled))
 }
 
-/// The oracle or the planner (`source`) on the grid and the suite, under `eval/NAME/` and
-/// `suite/NAME/`: the ceiling and the classical baseline the report shows beside the
-/// methods. Neither samples, so its greedy suite stands for the sampled one too.
+/// The oracle or the planner (`source`) on the grid, the suite and the held-out levels,
+/// under `eval/NAME/`, `suite/NAME/` and `held_out/NAME/`: the ceiling and the classical
+/// baseline the report shows beside the methods. Neither samples, so its greedy suite
+/// stands for the sampled one too.
 pub(super) fn evaluate_baseline(
     experiment: &UedExperiment,
     source: PolicySource<'_>,
-    (grid, suite): (&[GridCell], &[NamedLevel]),
-) -> Result<(GridResults, SuiteResults)> {
+    (grid, suite, held_out): (&[GridCell], &[NamedLevel], &[NamedLevel]),
+) -> Result<Baseline> {
     let name = match source {
         PolicySource::Planner => PolicySource::PLANNER,
         _ => PolicySource::ORACLE,
     };
-    grid_and_suite(experiment, name, source, (grid, suite), |_| None, false)
+    let (grid, suite) = grid_and_suite(experiment, name, source, (grid, suite), |_| None, false)?;
+    let held_out = flown_on(
+        experiment,
+        name,
+        source,
+        (held_out, "held_out"),
+        |_| None,
+        false,
+    )?;
+    Ok(Baseline {
+        grid,
+        suite,
+        held_out,
+    })
 }
 
 /// How every policy of the experiment is flown: greedily, once a level.
@@ -196,22 +228,31 @@ fn grid_and_suite(
     )?
     .into_grid()
     .expect("a grid evaluation has grid results");
-    let suite_results = evaluated(
-        &RunEval {
-            policy,
-            name: name.to_owned(),
-            levels: EvalLevels::Suite(suite),
-            options: options(experiment).build()?,
-            out: &out("suite"),
-            params: None,
-            conditions: None,
-        },
-        training,
-        reuse,
-    )?
-    .into_suite()
-    .expect("a suite evaluation has suite results");
+    let suite_results = flown_on(experiment, name, policy, (suite, "suite"), training, reuse)?;
     Ok((grid_results, suite_results))
+}
+
+/// `policy` flown greedily on the `levels`, written under `name` in `folder`.
+fn flown_on(
+    experiment: &UedExperiment,
+    name: &str,
+    policy: PolicySource<'_>,
+    (levels, folder): (&[NamedLevel], &str),
+    training: impl Fn(&RunConfig) -> Option<Training> + Copy,
+    reuse: bool,
+) -> Result<SuiteResults> {
+    let eval = RunEval {
+        policy,
+        name: name.to_owned(),
+        levels: EvalLevels::Suite(levels),
+        options: options(experiment).build()?,
+        out: &experiment.out.join(folder).join(name),
+        params: None,
+        conditions: None,
+    };
+    Ok(evaluated(&eval, training, reuse)?
+        .into_suite()
+        .expect("a suite evaluation has suite results"))
 }
 
 /// The results of `eval`: with `reuse`, those in its folder when they flew the same levels

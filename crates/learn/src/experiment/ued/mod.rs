@@ -76,6 +76,9 @@ pub struct UedExperiment {
     pub levels_per_cell: u32,
     /// The level suite (the repository's `assets/levels`).
     pub suite: PathBuf,
+    /// Hand-designed levels kept out of every tuning decision (the repository's
+    /// `assets/levels_held_out`), flown greedily and reported apart.
+    pub held_out_levels: PathBuf,
     /// Sampled-action episodes per suite level, besides the greedy one (0: none). One
     /// greedy episode per level tells only whether a policy flies it; a rate over sampled
     /// episodes also tells how close one that fails comes.
@@ -201,7 +204,7 @@ pub enum UedProgress<'a> {
 
 /// Runs the comparison into `experiment.out`: `runs/METHOD-sSEED/` (the UED runs;
 /// `METHOD-gruH-sSEED/` for recurrent protagonists),
-/// `eval/`, `suite/` and `suite_sampled/` (their evaluations), the figures and
+/// `eval/`, `suite/`, `suite_sampled/` and `held_out/` (their evaluations), the figures and
 /// `report.md`, whose path it returns.
 pub fn run_ued_comparison(
     experiment: &UedExperiment,
@@ -235,6 +238,9 @@ pub fn run_ued_comparison(
     let held_out = HeldOut::new(CURVE_LEVELS_PER_CELL, experiment.validation_levels, size)?;
     let suite = load_suite(&experiment.suite, size)
         .with_context(|| format!("cannot load the level suite {}", experiment.suite.display()))?;
+    let untuned = &experiment.held_out_levels;
+    let untuned = load_suite(untuned, size)
+        .with_context(|| format!("cannot load the held-out levels {}", untuned.display()))?;
 
     // Every method and seed: trained (or resumed, or found finished), then evaluated.
     let mut results = Vec::new();
@@ -253,8 +259,7 @@ pub fn run_ued_comparison(
             run.arm,
             &run.name,
             &run.dir,
-            &grid,
-            &suite,
+            (&grid, &suite, &untuned),
             test_curve,
             finished_before,
         )?;
@@ -271,7 +276,7 @@ pub fn run_ued_comparison(
     let arms = experiment.arms();
     results.sort_by_key(|(seed, r)| (arms.iter().position(|&a| a == r.arm), *seed));
     let results: Vec<evaluate::RunResult> = results.into_iter().map(|(_, r)| r).collect();
-    let levels = (&grid[..], &suite[..]);
+    let levels = (&grid[..], &suite[..], &untuned[..]);
     let oracle = evaluate::evaluate_baseline(experiment, PolicySource::Oracle, levels)?;
     let planner = evaluate::evaluate_baseline(experiment, PolicySource::Planner, levels)?;
     report::write_report(experiment, budget, &results, &oracle, &planner)

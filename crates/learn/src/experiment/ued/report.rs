@@ -1,16 +1,16 @@
-//! `report.md` of the comparison and its figures: the methods' grid and suite results
-//! across seeds, the selected checkpoints, the suite level by level, heatmaps, box plots,
-//! the curricula and the test-success curves.
+//! `report.md` of the comparison and its figures: the methods' grid, suite and held-out
+//! results across seeds, the selected checkpoints, the suite and the held-out levels level
+//! by level, heatmaps, box plots, the curricula and the test-success curves.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use crate::error::Result;
 
-use super::evaluate::{RunResult, Selected};
+use super::evaluate::{Baseline, RunResult, Selected};
 use super::stats::mean_interval;
 use super::{ANTAGONIST_SHARE, Arm, UedExperiment, VALIDATION_POINTS};
-use crate::eval::report::{GridResults, SuiteResults};
+use crate::eval::report::SuiteResults;
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
 use crate::ued::params::Families;
 use crate::ued::{Method, UedConfigDraft, UedRow};
@@ -71,13 +71,14 @@ fn seed_summary(values: &[f64]) -> (f64, String, String) {
 
 /// Each suite level's successes per method, summed over seeds: which levels set the
 /// methods apart, which the suite's mean hides. Empty when the first run has no such
-/// results (`pick` gives `None`).
+/// results (`pick` gives `None`). The `baselines` (the oracle, the planner) fly one
+/// episode a level.
 fn suite_table(
     experiment: &UedExperiment,
     results: &[RunResult],
     title: &str,
     pick: impl Fn(&RunResult) -> Option<&SuiteResults>,
-    oracle: Option<&SuiteResults>,
+    baselines: &[(&str, &SuiteResults)],
 ) -> String {
     let Some(first) = results.first().and_then(&pick) else {
         return String::new();
@@ -86,9 +87,9 @@ fn suite_table(
     for arm in experiment.reported_arms() {
         let _ = write!(s, " {arm} |");
     }
-    let columns = experiment.reported_arms().len() + usize::from(oracle.is_some());
-    if oracle.is_some() {
-        s.push_str(" oracle (one episode) |");
+    let columns = experiment.reported_arms().len() + baselines.len();
+    for (name, _) in baselines {
+        let _ = write!(s, " {name} (one episode) |");
     }
     s.push_str("\n| --- |");
     s.push_str(&" ---: |".repeat(columns));
@@ -103,7 +104,7 @@ fn suite_table(
                 .fold((0, 0), |(s, e), l| (s + l.successes, e + l.episodes));
             let _ = write!(s, " {successes}/{episodes} |");
         }
-        if let Some(l) = oracle.and_then(|o| o.levels.get(i)) {
+        for l in baselines.iter().filter_map(|(_, b)| b.levels.get(i)) {
             let _ = write!(s, " {}/{} |", l.successes, l.episodes);
         }
         s.push('\n');
@@ -117,8 +118,8 @@ pub(super) fn write_report(
     experiment: &UedExperiment,
     budget: u64,
     results: &[RunResult],
-    oracle: &(GridResults, SuiteResults),
-    planner: &(GridResults, SuiteResults),
+    oracle: &Baseline,
+    planner: &Baseline,
 ) -> Result<PathBuf> {
     let out = &experiment.out;
     let mut s = String::from("# UED methods compared at equal budgets\n\n");
@@ -126,7 +127,7 @@ pub(super) fn write_report(
     let table = results_table(experiment, results, oracle, planner);
     s.push_str(&table.markdown);
     s.push_str(&selected_table(experiment, results));
-    s.push_str(&level_tables(experiment, results, &oracle.1));
+    s.push_str(&level_tables(experiment, results, (oracle, planner)));
     heatmaps(&table.heatmaps, &out.join("heatmaps.png"))?;
     boxplot(
         &table.boxplot,
@@ -208,8 +209,8 @@ struct ResultsTable {
 fn results_table(
     experiment: &UedExperiment,
     results: &[RunResult],
-    oracle: &(GridResults, SuiteResults),
-    planner: &(GridResults, SuiteResults),
+    oracle: &Baseline,
+    planner: &Baseline,
 ) -> ResultsTable {
     let of = |a: Arm| results.iter().filter(move |o| o.arm == a);
     let mut maps = Vec::new();
@@ -217,22 +218,24 @@ fn results_table(
     let mut s = String::new();
     let sampled = experiment.suite_sampled > 0;
     s.push_str(
-        "| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) |",
+        "| method | grid mean(SF) | 95 % interval across seeds | per seed | level suite mean(SF) | held-out levels mean(SF) |",
     );
     if sampled {
         let _ = write!(s, " suite, sampled ×{} |", experiment.suite_sampled);
     }
-    s.push_str("\n| --- | ---: | --- | --- | ---: |");
+    s.push_str("\n| --- | ---: | --- | --- | ---: | ---: |");
     s.push_str(if sampled { " ---: |\n" } else { "\n" });
     for arm in experiment.reported_arms() {
         let grid: Vec<f64> = of(arm).map(|o| o.grid.mean_success_factor).collect();
         let suite: Vec<f64> = of(arm).map(|o| o.suite.mean_success_factor).collect();
+        let held_out: Vec<f64> = of(arm).map(|o| o.held_out.mean_success_factor).collect();
         let (mean, interval, per_seed) = seed_summary(&grid);
         let _ = write!(
             s,
-            "| {arm} | **{:.1} %** | {interval} | {per_seed} | {:.1} % |",
+            "| {arm} | **{:.1} %** | {interval} | {per_seed} | {:.1} % | {:.1} % |",
             mean * 100.0,
-            mean_interval(&suite).0 * 100.0
+            mean_interval(&suite).0 * 100.0,
+            mean_interval(&held_out).0 * 100.0
         );
         if sampled {
             let rates: Vec<f64> = of(arm)
@@ -262,27 +265,31 @@ fn results_table(
                 .collect(),
         ));
     }
-    for (name, (grid, suite)) in [
+    for (name, baseline) in [
         ("oracle (the ceiling)", oracle),
         ("planner (on the fused map)", planner),
     ] {
+        let suite = baseline.suite.mean_success_factor * 100.0;
         let _ = write!(
             s,
-            "| {name} | {:.1} % | – | – | {:.1} % |",
-            grid.mean_success_factor * 100.0,
-            suite.mean_success_factor * 100.0
+            "| {name} | {:.1} % | – | – | {suite:.1} % | {:.1} % |",
+            baseline.grid.mean_success_factor * 100.0,
+            baseline.held_out.mean_success_factor * 100.0,
         );
         if sampled {
-            let _ = write!(s, " {:.1} % |", suite.mean_success_factor * 100.0);
+            let _ = write!(s, " {suite:.1} % |");
         }
         s.push('\n');
     }
-    s.push_str(
+    let _ = writeln!(
+        s,
         "\nThe oracle sees the whole level and flies the shortest path on the feasibility \
          lattice with the drone's own actions (`quadseek eval --policy oracle`). The planner \
          flies the same way on the map its own lidar fused, unknown cells free, replanning as \
          the map fills (`quadseek eval --policy planner`). Neither samples, so a sampled rate \
-         is the greedy one.\n",
+         is the greedy one. The held-out levels (`{}`) were kept out of every tuning \
+         decision.",
+        experiment.held_out_levels.display()
     );
     ResultsTable {
         markdown: s,
@@ -291,35 +298,44 @@ fn results_table(
     }
 }
 
+/// Which of a run's suite results a table shows.
+type Pick = dyn Fn(&RunResult) -> Option<&SuiteResults>;
+
 /// The level suite level by level: greedy, with sampled actions and at the selected
-/// checkpoints.
+/// checkpoints; then the held-out levels.
 fn level_tables(
     experiment: &UedExperiment,
     results: &[RunResult],
-    oracle_suite: &SuiteResults,
+    (oracle, planner): (&Baseline, &Baseline),
 ) -> String {
+    let suites = [("oracle", &oracle.suite), ("planner", &planner.suite)];
+    let held_out = [("oracle", &oracle.held_out), ("planner", &planner.held_out)];
+    let tables: [(&str, &Pick, &[_]); 4] = [
+        (
+            "The level suite, level by level (greedy)",
+            &|o| Some(&o.suite),
+            &suites,
+        ),
+        (
+            "The level suite, level by level (sampled actions)",
+            &|o| o.suite_sampled.as_ref(),
+            &suites,
+        ),
+        (
+            "The level suite, level by level (selected checkpoints, greedy)",
+            &|o| o.selected.as_ref().map(|x| &x.suite),
+            &[],
+        ),
+        (
+            "The held-out levels, level by level (greedy; kept out of every tuning decision)",
+            &|o| Some(&o.held_out),
+            &held_out,
+        ),
+    ];
     let mut s = String::new();
-    s.push_str(&suite_table(
-        experiment,
-        results,
-        "The level suite, level by level (greedy)",
-        |o| Some(&o.suite),
-        Some(oracle_suite),
-    ));
-    s.push_str(&suite_table(
-        experiment,
-        results,
-        "The level suite, level by level (sampled actions)",
-        |o| o.suite_sampled.as_ref(),
-        Some(oracle_suite),
-    ));
-    s.push_str(&suite_table(
-        experiment,
-        results,
-        "The level suite, level by level (selected checkpoints, greedy)",
-        |o| o.selected.as_ref().map(|x| &x.suite),
-        None,
-    ));
+    for (title, pick, baselines) in tables {
+        s.push_str(&suite_table(experiment, results, title, pick, baselines));
+    }
     s
 }
 

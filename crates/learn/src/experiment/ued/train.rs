@@ -170,6 +170,7 @@ mod tests {
             agents: vec![None],
             levels_per_cell: 1,
             suite: PathBuf::new(),
+            held_out_levels: PathBuf::new(),
             suite_sampled: 0,
             validation_levels: 4,
             families: Families::SQUARES,
