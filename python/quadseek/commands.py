@@ -63,9 +63,10 @@ def evaluate(
     out: str | os.PathLike[str] | None = None,
     **flags: Any,
 ) -> dict[str, Any]:
-    """``quadseek eval --policy POLICY`` (a run folder, or ``"oracle"``) on the thesis grid
-    or, with ``levels=``, on level files; returns the dict of its ``results.json``. Without
-    ``out`` the results folder is a temporary one, removed afterwards."""
+    """``quadseek eval --policy POLICY`` (a run folder, ``"oracle"`` or ``"planner"``) on the
+    thesis grid or, with ``levels=``, on level files; returns the dict of its
+    ``results.json``. Without ``out`` the results folder is a temporary one, removed
+    afterwards."""
     if out is not None:
         return _evaluate_into(policy, Path(out), flags)
     with tempfile.TemporaryDirectory(prefix="quadseek-eval-") as tmp:

@@ -120,3 +120,6 @@ def test_evaluate_returns_results_json(trained_run: Path, tmp_path: Path) -> Non
     assert len(results["cells"]) == 9 and 0.0 <= results["mean_success_factor"] <= 1.0
     suite = quadseek.evaluate("oracle", levels=LEVELS)
     assert suite["mean_success_factor"] == 1.0 and len(suite["levels"]) >= 17
+    # The classical baseline, on the map it fuses from its own lidar.
+    planner = quadseek.evaluate("planner", levels=LEVELS)
+    assert planner["policy"] == "planner" and planner["mean_success_factor"] >= 0.9
