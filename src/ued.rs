@@ -8,7 +8,7 @@ use clap::Args;
 use quadseek_learn::agent::{Algorithm, Control, TrainConfigDraft};
 use quadseek_learn::run_dir::Sharing;
 use quadseek_learn::ued::level_buffer::ScoreFunction;
-use quadseek_learn::ued::params::Families;
+use quadseek_learn::ued::params::{Families, ParamRanges};
 use quadseek_learn::ued::plr::ExploratoryUpdates;
 use quadseek_learn::ued::{BudgetCounts, Method, UedConfig, UedConfigDraft, UedRow, UedRun};
 use quadseek_telemetry::UedLog;
@@ -76,7 +76,7 @@ pub struct UedArgs {
     #[arg(long, default_value_t = 256)]
     pub cycle_steps: usize,
     /// Maximum obstacle density of generated levels (all methods).
-    #[arg(long, default_value_t = 0.15)]
+    #[arg(long, default_value_t = ParamRanges::default().max_density)]
     pub density_max: f32,
     /// The level families generated (all methods), comma-separated: squares (Algorithm 9),
     /// walls, rooms, traps, maze; each drawn equally often.

@@ -230,15 +230,16 @@ pub struct ParamRanges {
 
 impl Default for ParamRanges {
     /// From env 1.x (250×200) to env 3.x (800×640), aspect 0.6–1.0 around the grid's
-    /// 0.8, up to 15 %: twice the grid's densest 7.5 %, so that dense small worlds with
-    /// narrow slots (`dense_small` is 10 %) are in every method's reach.
+    /// 0.8, up to the grid's densest 7.5 %. Reaching 15 % (to put `dense_small`'s 10 % in
+    /// reach) cost DR 6 points on the grid and gained nothing on the suite or the held-out
+    /// levels over six seeds (BENCHMARKS.md, "The default ranges, decided").
     fn default() -> Self {
         ParamRanges {
             min_width: 250.0,
             max_width: 800.0,
             min_aspect: 0.6,
             max_aspect: 1.0,
-            max_density: 0.15,
+            max_density: 0.075,
             families: Families::SQUARES,
             structure: StructureRanges::default(),
         }
