@@ -669,8 +669,8 @@ fn the_oracle_flies_every_suite_level_and_the_grid() {
     assert_eq!(results["mean_success_factor"], 1.0, "{results}");
 }
 
-/// The planner knows only what its lidar returned: it flies the open and walled levels and
-/// the U-trap, and falls short of the oracle where it meets what it has not seen.
+/// The planner knows only what its lidar returned: it flies the whole suite, the U-trap
+/// included, and falls short of the oracle on the grid, where it meets obstacles late.
 #[test]
 fn the_planner_flies_on_what_it_has_sensed_and_is_reported_as_itself() {
     let dir = scratch("planner");
@@ -700,8 +700,20 @@ fn the_planner_flies_on_what_it_has_sensed_and_is_reported_as_itself() {
     ] {
         assert_eq!(flown(name), 1.0, "{name}: {results}");
     }
-    let mean = results["mean_success_factor"].as_f64().unwrap();
-    assert!((0.5..1.0).contains(&mean), "{results}");
+    assert_eq!(results["mean_success_factor"], 1.0, "{results}");
+    let grid = dir.join("grid");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        "planner",
+        "--levels-per-cell",
+        "5",
+        "--out",
+        grid.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mean = read_json(&grid.join("results.json"))["mean_success_factor"].as_f64();
+    assert!((0.8..1.0).contains(&mean.unwrap()), "{mean:?}");
 }
 
 #[test]
