@@ -15,6 +15,7 @@ pub mod config;
 pub mod dqn;
 pub mod experience;
 pub mod factory;
+pub mod flight_cost;
 pub mod gaussian;
 pub mod gru;
 pub mod learner;

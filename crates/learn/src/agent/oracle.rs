@@ -18,7 +18,8 @@
 //! the world's size and the target, as the target sensor gives it, and nothing of the
 //! obstacles it has not seen.
 
-use super::oracle_flight::{Cost, Flight};
+use super::flight_cost::Cost;
+use super::oracle_flight::Flight;
 use super::policy::{ActionMode, Policy};
 use super::tracking::Tracker;
 use glam::Vec2;

@@ -13,6 +13,7 @@ use quadseek_sim::map::MapSensor;
 use quadseek_sim::world::{Nearby, World};
 use quadseek_sim::{Drone, Env, Level, Outcome};
 
+use super::flight_cost::Cost;
 use super::sensed_map::SensedMap;
 
 /// One row's episode: what the pilot knows of the world, and the drone's pose.
@@ -185,24 +186,5 @@ impl LevelView {
         self.ahead[row * n..(row + 1) * n]
             .iter()
             .any(|b| b.overlaps(&drone))
-    }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Cost {
-    Reaches,
-    Flies(f32),
-    Collides,
-}
-
-impl Cost {
-    /// Lower is better; reaching the target a step later ranks below reaching it now.
-    pub fn rank(self, later: bool) -> f32 {
-        match self {
-            Cost::Reaches if later => f32::MIN,
-            Cost::Reaches => f32::NEG_INFINITY,
-            Cost::Flies(d) => d,
-            Cost::Collides => f32::INFINITY,
-        }
     }
 }

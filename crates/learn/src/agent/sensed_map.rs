@@ -16,7 +16,7 @@ use quadseek_sim::geometry::heading_vector;
 use quadseek_sim::map::MapSensor;
 use quadseek_sim::{Drone, Env, SimRng, derive_seed, rng_from_seed};
 
-use super::oracle_flight::Cost;
+use super::flight_cost::Cost;
 
 /// The planner's own lidar-noise stream, apart from the env's.
 const PLANNER_NOISE_STREAM: u64 = 0x706c_616e;

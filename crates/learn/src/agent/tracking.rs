@@ -22,7 +22,8 @@ use std::f32::consts::TAU;
 
 use glam::Vec2;
 
-use super::oracle_flight::{Cost, Flight};
+use super::flight_cost::Cost;
+use super::oracle_flight::Flight;
 use quadseek_sim::action::DECELERATE;
 use quadseek_sim::config::RulesConfig;
 use quadseek_sim::env::{AirframeModel, Setpoint};
