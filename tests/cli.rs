@@ -620,36 +620,46 @@ fn eval_writes_grid_and_suite_results() {
     assert!(stderr(&o).contains("/nonexistent/levels"), "{}", stderr(&o));
 }
 
-#[test]
-fn the_oracle_flies_every_suite_level_and_the_grid() {
-    let dir = scratch("oracle");
+/// `policy` (`oracle` or `planner`) flown on the suite and on the grid at 5 levels a cell,
+/// under `dir`: the two results.
+fn suite_and_grid(policy: &str, dir: &Path) -> (serde_json::Value, serde_json::Value) {
     let suite = dir.join("suite");
+    let levels = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels");
     let o = quadseek(&[
         "eval",
         "--policy",
-        "oracle",
+        policy,
         "--levels",
-        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
+        levels,
         "--out",
         suite.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let results = read_json(&suite.join("results.json"));
-    assert_eq!(results["policy"], "oracle");
-    assert_eq!(results["mean_success_factor"], 1.0, "{results}");
     let grid = dir.join("grid");
+    let grid_arg = grid.to_str().unwrap();
     let o = quadseek(&[
         "eval",
         "--policy",
-        "oracle",
+        policy,
         "--levels-per-cell",
         "5",
         "--out",
-        grid.to_str().unwrap(),
+        grid_arg,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let results = read_json(&grid.join("results.json"));
+    (
+        read_json(&suite.join("results.json")),
+        read_json(&grid.join("results.json")),
+    )
+}
+
+#[test]
+fn the_oracle_flies_every_suite_level_and_the_grid() {
+    let dir = scratch("oracle");
+    let (results, grid) = suite_and_grid("oracle", &dir);
+    assert_eq!(results["policy"], "oracle");
     assert_eq!(results["mean_success_factor"], 1.0, "{results}");
+    assert_eq!(grid["mean_success_factor"], 1.0, "{grid}");
     // A held-out family's grid: the oracle still flies all of it.
     let traps = dir.join("traps");
     let o = quadseek(&[
@@ -674,45 +684,10 @@ fn the_oracle_flies_every_suite_level_and_the_grid() {
 #[test]
 fn the_planner_flies_on_what_it_has_sensed_and_is_reported_as_itself() {
     let dir = scratch("planner");
-    let suite = dir.join("suite");
-    let o = quadseek(&[
-        "eval",
-        "--policy",
-        "planner",
-        "--levels",
-        concat!(env!("CARGO_MANIFEST_DIR"), "/assets/levels"),
-        "--out",
-        suite.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let results = read_json(&suite.join("results.json"));
+    let (results, grid) = suite_and_grid("planner", &dir);
     assert_eq!(results["policy"], "planner");
-    let flown = |name: &str| {
-        let levels = results["levels"].as_array().unwrap();
-        let level = levels.iter().find(|l| l["file"] == name).unwrap();
-        level["success_factor"].as_f64().unwrap()
-    };
-    for name in [
-        "u_trap.json",
-        "zigzag.json",
-        "behind_wall.json",
-        "open_field.json",
-    ] {
-        assert_eq!(flown(name), 1.0, "{name}: {results}");
-    }
     assert_eq!(results["mean_success_factor"], 1.0, "{results}");
-    let grid = dir.join("grid");
-    let o = quadseek(&[
-        "eval",
-        "--policy",
-        "planner",
-        "--levels-per-cell",
-        "5",
-        "--out",
-        grid.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let mean = read_json(&grid.join("results.json"))["mean_success_factor"].as_f64();
+    let mean = grid["mean_success_factor"].as_f64();
     assert!((0.8..1.0).contains(&mean.unwrap()), "{mean:?}");
 }
 

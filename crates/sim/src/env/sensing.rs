@@ -4,9 +4,11 @@
 use glam::Vec2;
 
 use super::{Env, sensor_noise};
+use crate::Drone;
 use crate::SimRng;
 use crate::config::ConditionsConfig;
 use crate::map::MapSensor;
+use crate::world::Nearby;
 
 impl Env {
     /// Empties the fused map for an episode on the installed level.
@@ -46,14 +48,8 @@ impl Env {
             rng,
         );
         if let Some(map) = &mut self.map {
-            let d = &self.drone;
-            map.scan(
-                d.position,
-                (d.cos, d.sin),
-                world,
-                &self.nearby,
-                |exact, sensed| sense_readings(exact, sensed, conditions, range_m, rng),
-            );
+            let around = (world, &self.nearby);
+            scan_map(map, &self.drone, around, (conditions, range_m), rng);
         }
     }
 
@@ -63,15 +59,28 @@ impl Env {
     pub fn scan_returns(&self, sensor: &mut MapSensor, rng: &mut SimRng) {
         let world = Vec2::new(self.level.width, self.level.height);
         let range_m = self.lidar.range() * self.config.motion().quadrotor.metres_per_px;
-        let d = &self.drone;
-        sensor.scan(
-            d.position,
-            (d.cos, d.sin),
-            world,
-            &self.nearby,
-            |exact, sensed| sense_readings(exact, sensed, &self.conditions, range_m, rng),
-        );
+        let noise = (&self.conditions, range_m);
+        scan_map(sensor, &self.drone, (world, &self.nearby), noise, rng);
     }
+}
+
+/// Scans `map`'s lidar returns from `drone`'s true pose, against the `nearby` obstacles
+/// and the walls of a `world`-sized box, with the lidar noise of `conditions` (for a
+/// `range_m`-metre lidar) drawn from `rng`.
+fn scan_map(
+    map: &mut MapSensor,
+    drone: &Drone,
+    (world, nearby): (Vec2, &Nearby),
+    (conditions, range_m): (&ConditionsConfig, f32),
+    rng: &mut SimRng,
+) {
+    map.scan(
+        drone.position,
+        (drone.cos, drone.sin),
+        world,
+        nearby,
+        |exact, sensed| sense_readings(exact, sensed, conditions, range_m, rng),
+    );
 }
 
 /// The `exact` readings (of a `range_m`-metre lidar) as sensed under `conditions`.
