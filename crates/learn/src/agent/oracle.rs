@@ -235,12 +235,10 @@ mod tests {
         fly_in(&SimConfig::default(), name).0
     }
 
-    /// The planner knows only what its lidar has returned, and still gets out of the dead
-    /// ends and round the walls it meets: it replans as the map fills.
-    #[test]
-    fn the_planner_flies_out_of_a_dead_end_on_what_it_has_seen() {
+    /// The planner, at the defaults, reaches the target of each of these levels.
+    fn assert_the_planner_flies(names: &[&str]) {
         let config = SimConfig::default();
-        for name in ["u_trap", "zigzag", "behind_wall"] {
+        for name in names {
             let (outcome, steps, _) = fly_as(Oracle::planner(&config), &config, name);
             assert_eq!(
                 outcome,
@@ -250,20 +248,19 @@ mod tests {
         }
     }
 
+    /// The planner knows only what its lidar has returned, and still gets out of the dead
+    /// ends and round the walls it meets: it replans as the map fills.
+    #[test]
+    fn the_planner_flies_out_of_a_dead_end_on_what_it_has_seen() {
+        assert_the_planner_flies(&["u_trap", "zigzag", "behind_wall"]);
+    }
+
     /// The map holds where the lidar's rays met the 16 px pillars, so the gaps between
     /// them read open; the guard keeps the drone from backing or clipping into what its
     /// rays had not met (`dense_small` and `start_reversed` crashed without it).
     #[test]
     fn the_planner_threads_pillars_and_flies_only_where_it_has_looked() {
-        let config = SimConfig::default();
-        for name in ["pillars", "dense_small", "start_reversed"] {
-            let (outcome, steps, _) = fly_as(Oracle::planner(&config), &config, name);
-            assert_eq!(
-                outcome,
-                Outcome::ReachedTarget,
-                "{name} after {steps} steps"
-            );
-        }
+        assert_the_planner_flies(&["pillars", "dense_small", "start_reversed"]);
     }
 
     #[test]
