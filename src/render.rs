@@ -14,6 +14,7 @@ use quadseek_app::ui::{RunKind, Tab};
 use quadseek_app::{AdapterChoice, Offscreen, Sandbox, SandboxApp};
 use quadseek_learn::agent::ActionMode;
 use quadseek_learn::ued::Method;
+use quadseek_sim::config::{MapView, StateType};
 use quadseek_sim::{EnvPreset, Level, SimConfig};
 
 use super::sim_args::SimArgs;
@@ -206,8 +207,13 @@ pub fn screenshots(args: ScreenshotsArgs) -> Result<()> {
     app.layers.path = true;
     write("policy_level.png", &render_app(&offscreen, &mut app, w, h)?)?;
 
-    // The planner flying the U-trap on what it has sensed: its fused map and its plan.
-    let mut sandbox = Sandbox::new(SimConfig::default(), 0)?;
+    // The planner flying the U-trap on what it has sensed: its fused map and its plan; the
+    // Readings draw the env's own map as the `--map-view patch` policy reads it.
+    let patch = SimConfig::default().edited(|d| {
+        d.sensors.state = StateType::LidarMap;
+        d.sensors.map_view = MapView::Patch;
+    })?;
+    let mut sandbox = Sandbox::new(patch, 0)?;
     sandbox.load_level_file(Path::new("assets/levels/u_trap.json"))?;
     sandbox.auto_reset = false;
     sandbox.fly_planner()?;

@@ -7,6 +7,7 @@ use clap::Args;
 
 use quadseek_learn::agent::{Algorithm, Control, TrainConfigDraft};
 use quadseek_learn::run_dir::Sharing;
+use quadseek_learn::ued::dr::DrParams;
 use quadseek_learn::ued::level_buffer::ScoreFunction;
 use quadseek_learn::ued::params::{Families, ParamRanges};
 use quadseek_learn::ued::plr::ExploratoryUpdates;
@@ -78,6 +79,11 @@ pub struct UedArgs {
     /// Maximum obstacle density of generated levels (all methods).
     #[arg(long, default_value_t = ParamRanges::default().max_density)]
     pub density_max: f32,
+    /// DR: widen the density range in N steps up to --density-max as the protagonist
+    /// succeeds, as Aerial Gym's obstacle curriculum does (two steps up over 70 % success in
+    /// a window of episodes, one down under 60 %); 0 draws from the whole range throughout.
+    #[arg(long, value_name = "N", default_value_t = DrParams::default().widen_levels)]
+    pub widen_levels: u32,
     /// The level families generated (all methods), comma-separated: squares (Algorithm 9),
     /// walls, rooms, traps, maze; each drawn equally often.
     #[arg(long, default_value = "squares")]
@@ -157,6 +163,7 @@ impl UedArgs {
         c.cycle_steps = self.cycle_steps;
         c.ranges.max_density = self.density_max;
         c.ranges.families = self.families;
+        c.dr.widen_levels = self.widen_levels;
         c.antagonist = self.antagonist.clone();
         set(&mut c.budget_counts, self.budget_counts);
         let t = &mut c.thesis;

@@ -21,6 +21,7 @@ use quadseek_app::scene::{Layers, Scene};
 use quadseek_app::ui::Tab;
 use quadseek_app::{AdapterChoice, Offscreen, Sandbox, SandboxApp, gpu, offscreen};
 use quadseek_learn::agent::{Algorithm, Budget, RunConfig, TrainConfig};
+use quadseek_sim::config::{MapView, StateType};
 use quadseek_sim::level::{DroneStart, Obstacle, TargetSpec};
 use quadseek_sim::{Level, LevelDraft, LevelSource, SimConfig, Spawn};
 use quadseek_telemetry::palette;
@@ -306,6 +307,27 @@ fn a_recurrent_policy_plays_back_with_its_memory_reset_each_episode() {
     h.run();
     assert!(h.query_by_label_contains("memory |h|").is_some());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_readings_show_the_map_rays_or_the_patch_as_a_picture() {
+    for (view, shown) in [(MapView::Rays, "map ray 0"), (MapView::Patch, "map patch")] {
+        let config = sim()
+            .edited(|d| {
+                d.sensors.state = StateType::LidarMap;
+                d.sensors.map_view = view;
+            })
+            .unwrap();
+        let mut sandbox = Sandbox::new(config, 0).unwrap();
+        sandbox.load_level(level()).unwrap();
+        let mut h = harness(SandboxApp::new(sandbox), egui::vec2(1280.0, 900.0));
+        h.run();
+        assert!(h.query_by_label_contains(shown).is_some(), "{view:?}");
+        assert!(
+            h.query_by_label("patch 0,0").is_none(),
+            "no rows for the patch"
+        );
+    }
 }
 
 #[test]

@@ -26,6 +26,17 @@ def test_spaces_and_make_vec() -> None:
     assert obs.shape == (3, 13) and vec.observation_space.contains(obs)
 
 
+@pytest.mark.parametrize("view, size", [("rays", 13 + 16 + 3), ("patch", 13 + 81 + 3)])
+def test_the_map_states_observations_have_the_views_size(view: str, size: int) -> None:
+    vec = quadseek.VectorEnv(2, state="lidar_map_waypoint", map_view=view, seed=1)
+    single = quadseek.Env(state="lidar_map_waypoint", map_view=view)
+    assert vec.single_observation_space.shape == single.observation_space.shape == (size,)
+    obs, _ = vec.reset(seed=1)
+    for _ in range(20):
+        obs, *_ = vec.step(vec.action_space.sample())
+        assert vec.observation_space.contains(obs)
+
+
 def test_shares_the_single_envs_setup() -> None:
     vec = quadseek.VectorEnv(2, env="3.1", rays=7, reward="sparse")
     single = quadseek.Env(env="3.1", rays=7, reward="sparse")

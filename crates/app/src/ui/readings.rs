@@ -6,6 +6,7 @@ use super::{SandboxApp, color32, outcome_text};
 use crate::sandbox::Pilot;
 use quadseek_learn::agent::Policy;
 use quadseek_sim::Actions;
+use quadseek_sim::config::MAP_PATCH_SIDE;
 use quadseek_telemetry::palette;
 
 /// The continuous action's entries, in order ([`quadseek_sim::env::Setpoint::from_unit`]).
@@ -20,7 +21,21 @@ impl SandboxApp {
         ui.label(RichText::new("Observation").strong());
         let obs = env.observation();
         let names = config.observation_names();
-        value_rows(ui, "obs", names.iter().map(String::as_str), obs);
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        // The map patch reads as a picture of itself, not 81 rows.
+        match names.iter().position(|name| name.starts_with("patch ")) {
+            Some(at) => {
+                let end = at + MAP_PATCH_SIDE * MAP_PATCH_SIDE;
+                value_rows(ui, "obs", names[..at].iter().copied(), &obs[..at]);
+                ui.label("map patch (the heading up)").on_hover_text(
+                    "The fused map round the drone as the policy reads it: occupied cells \
+                     dark red, cells seen free pale blue, the unseen grey",
+                );
+                patch_grid(ui, &obs[at..end]);
+                value_rows(ui, "obs_after", names[end..].iter().copied(), &obs[end..]);
+            }
+            None => value_rows(ui, "obs", names, obs),
+        }
         ui.separator();
         ui.label(RichText::new("Reward").strong());
         let terms = self
@@ -123,7 +138,6 @@ impl SandboxApp {
     }
 }
 
-/// A bar for a value in [-1, 1], growing right (positive) or left (negative) from the middle.
 /// A grid of named values, each with its number and a signed bar.
 fn value_rows<'a>(ui: &mut Ui, id: &str, names: impl IntoIterator<Item = &'a str>, values: &[f32]) {
     egui::Grid::new(id).num_columns(3).show(ui, |ui| {
@@ -136,6 +150,40 @@ fn value_rows<'a>(ui: &mut Ui, id: &str, names: impl IntoIterator<Item = &'a str
     });
 }
 
+/// The map patch's cells as squares, row 0 (farthest ahead) at the top: a value of 1 in the
+/// occupied colour, else between the free colour (0) and grey (0.5, unseen).
+fn patch_grid(ui: &mut Ui, cells: &[f32]) {
+    const SQUARE: f32 = 12.0;
+    let side = MAP_PATCH_SIDE as f32 * SQUARE;
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(side, side), egui::Sense::hover());
+    let painter = ui.painter();
+    let free = opaque(palette::MAP_FREE);
+    let unseen = egui::Color32::GRAY;
+    for (i, &value) in cells.iter().enumerate() {
+        let (row, col) = (i / MAP_PATCH_SIDE, i % MAP_PATCH_SIDE);
+        let min = rect.min + egui::vec2(col as f32, row as f32) * SQUARE;
+        let square = egui::Rect::from_min_size(min, egui::vec2(SQUARE, SQUARE)).shrink(0.5);
+        let color = if value >= 1.0 {
+            opaque(palette::MAP_OCCUPIED)
+        } else {
+            free.lerp_to_gamma(unseen, (value * 2.0).clamp(0.0, 1.0))
+        };
+        painter.rect_filled(square, 0.0, color);
+    }
+    // The drone: the centre cell's outline.
+    let centre = rect.center();
+    let outline = egui::Rect::from_center_size(centre, egui::vec2(SQUARE, SQUARE));
+    let stroke = egui::Stroke::new(1.5, opaque(palette::DRONE));
+    painter.rect_stroke(outline, 0.0, stroke, egui::StrokeKind::Inside);
+}
+
+/// A scene colour (sRGB components in [0, 1]) for the panel, without its alpha.
+fn opaque([r, g, b, _]: [f32; 4]) -> egui::Color32 {
+    let byte = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+    egui::Color32::from_rgb(byte(r), byte(g), byte(b))
+}
+
+/// A bar for a value in [-1, 1], growing right (positive) or left (negative) from the middle.
 fn signed_bar(ui: &mut Ui, value: f32) {
     let (rect, _) = ui.allocate_exact_size(egui::vec2(70.0, 10.0), egui::Sense::hover());
     let painter = ui.painter();

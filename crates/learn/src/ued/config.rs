@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Method;
 use super::accel::AccelParams;
+use super::dr::DrParams;
 use super::paired::PairedParams;
 use super::params::ParamRanges;
 use super::plr::PlrParams;
@@ -70,6 +71,9 @@ pub struct UedConfigDraft {
     pub paired: PairedParams,
     #[serde(default)]
     pub sfl: SflParams,
+    /// Left out of `ued.json` when off, so that runs without it read as they always did.
+    #[serde(default, skip_serializing_if = "DrParams::is_off")]
+    pub dr: DrParams,
     /// Outer iterations between checkpoints.
     pub checkpoint_every: u64,
     /// Outer iterations between saved level samples.
@@ -106,6 +110,7 @@ impl UedConfigDraft {
             accel: AccelParams::default(),
             paired: PairedParams::default(),
             sfl: SflParams::default(),
+            dr: DrParams::default(),
             checkpoint_every: 20,
             sample_every: 10,
             antagonist: None,
@@ -151,6 +156,17 @@ impl Check for UedConfigDraft {
         self.plr.validate()?;
         self.paired.validate()?;
         self.sfl.validate()?;
+        self.dr.validate()?;
+        ConfigError::check(
+            self.dr.is_off() || self.method == Method::Dr,
+            "dr.widen_levels",
+            || {
+                format!(
+                    "the widening range is DR's; {} draws its own levels",
+                    self.method
+                )
+            },
+        )?;
         ConfigError::count("cycle_steps", self.cycle_steps as u64, MAX_ROLLOUT_SAMPLES)?;
         for (field, v) in [
             ("checkpoint_every", self.checkpoint_every),

@@ -86,7 +86,7 @@ fn build_generator(config: &UedConfig, rng: &mut SimRng) -> Result<Box<dyn Level
     let (ranges, base, envs) = (config.ranges, config.sim.clone(), config.train.envs);
     Ok(match config.method {
         Method::Thesis => Box::new(ThesisCurriculum::new(config.thesis, ranges, base, envs)),
-        Method::Dr => Box::new(DomainRandomisation::new(ranges, base, envs)),
+        Method::Dr => Box::new(DomainRandomisation::new(ranges, config.dr, base, envs)),
         Method::Plr => Box::new(Plr::new(config.plr, ranges, base, envs)),
         Method::Accel => Box::new(Accel::new(config.plr, config.accel, ranges, base, envs)),
         Method::Paired => Box::new(Paired::new(config.paired, ranges, base, envs, rng)?),

@@ -18,6 +18,7 @@ mod macros;
 mod condition_params;
 mod motion;
 mod named_conditions;
+mod observation_layout;
 mod overrides;
 mod param_list;
 mod params;
@@ -40,6 +41,7 @@ pub use generator::{
 };
 pub use motion::{Dynamics, Kinematics, MotionConfig, Quadrotor};
 pub use named_conditions::Conditions;
+pub use observation_layout::ObservationLayout;
 pub use overrides::{Base, Overrides};
 pub use param_list::{PARAMS, param};
 pub use params::{CountField, Kind, Lower, Param, Section, Value};
@@ -47,8 +49,8 @@ pub use preset::EnvPreset;
 pub use randomised::RandomisedConditions;
 pub use rules::{Reward, RulesConfig};
 pub use sensors::{
-    LidarMode, ObservationBlock, ObservationLayout, SPREAD_SCALE, STUCK_RADIUS, STUCK_WINDOW,
-    SensorConfig, StateType, WAYPOINT_LOOKAHEAD,
+    LidarMode, MAP_PATCH_CELL, MAP_PATCH_SIDE, MapView, ObservationBlock, SPREAD_SCALE,
+    STUCK_RADIUS, STUCK_WINDOW, SensorConfig, StateType, WAYPOINT_LOOKAHEAD,
 };
 pub use structure::{Family, MAX_WALLS, STRUCTURE_KEYS, Structure};
 
@@ -446,21 +448,34 @@ mod tests {
     #[test]
     fn layouts_read_back_as_written_and_odd_names_are_refused() {
         for state in StateType::ALL {
-            for lidar_mode in LidarMode::ALL {
+            for (lidar_mode, map_view) in LidarMode::ALL.iter().zip(MapView::ALL) {
                 let c = with(|d| {
                     d.sensors.state = *state;
                     d.sensors.lidar_mode = *lidar_mode;
                     d.sensors.lidar_range = 62.5;
+                    d.sensors.map_view = *map_view;
                 });
                 let layout = c.observation_layout();
                 assert_eq!(layout.to_string().parse::<ObservationLayout>(), Ok(layout));
             }
         }
+        let patch = with(|d| {
+            d.sensors.state = StateType::LidarMapWaypoint;
+            d.sensors.map_view = MapView::Patch;
+        });
+        assert_eq!(
+            patch.observation_layout().to_string(),
+            "swept9x40:speed/5:target/400:spread32/14:patch9x16:waypoint40"
+        );
+        assert_eq!(patch.observation_size(), 13 + 81 + 3);
+        assert_eq!(patch.observation_names()[13], "patch 0,0");
         for bad in [
             "",
             "swept9x40",
             "swept9:speed/5:target/400",
             "position:speed/5:x",
+            "swept9x40:speed/5:target/400:map16x160:patch9x16",
+            "swept9x40:speed/5:target/400:patch9x16:map16x160",
         ] {
             assert!(bad.parse::<ObservationLayout>().is_err(), "{bad}");
         }

@@ -4,7 +4,9 @@
 use super::choice::Choice;
 use super::condition_params::CONDITION_PARAMS;
 use super::params::{CountField, Kind, Lower, Param, Section};
-use super::{Dynamics, Family, LidarMode, MAX_LATENCY, MAX_WALLS, Reward, Spawn, StateType};
+use super::{
+    Dynamics, Family, LidarMode, MAX_LATENCY, MAX_WALLS, MapView, Reward, Spawn, StateType,
+};
 use crate::action::{ActionSet, Actions};
 use crate::bounds::{
     MAX_OBSTACLES, MAX_PLACEMENT_TRIES, MAX_RANGE, MAX_RAYS, MAX_STEPS, MAX_WORLD_SIDE,
@@ -235,6 +237,14 @@ const CORE_PARAMS: &[Param] = &[
         MAX_RANGE,
         "How far the map rays reach, in pixels (the lidar_map states)",
         |d| d.sensors.map_range
+    ),
+    choice!(
+        "map_view",
+        Sensors,
+        "Map view",
+        MapView,
+        "How the lidar_map states read the fused map: rays (map_rays rays all round, unknown read as free) or patch (a 9x9 egocentric patch of 16 px cells turned with the heading: 1 occupied, half the unseen fraction elsewhere)",
+        |d| d.sensors.map_view
     ),
     float!(
         "target_range",

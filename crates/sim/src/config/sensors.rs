@@ -1,11 +1,9 @@
 //! What the drone senses (thesis 3.2.3): the lidar, the target sensor, and the observation
 //! the agent reads, with its layout written down once.
 
-use std::fmt;
-use std::str::FromStr;
-
 use serde::{Deserialize, Serialize};
 
+use super::ObservationLayout;
 use super::choice::{Choice, named_choice};
 
 /// Positions the stuck test and the spread reading look back over. At the 2 px/step
@@ -21,6 +19,12 @@ pub const SPREAD_SCALE: f32 = 2.0 * STUCK_RADIUS;
 /// How far along the planner's path (px) its waypoint lies ([`StateType::LidarMapWaypoint`]):
 /// the lidar's reach, a little over one drone.
 pub const WAYPOINT_LOOKAHEAD: f32 = 40.0;
+
+/// Cells a side of the map patch ([`MapView::Patch`]), centred on the drone.
+pub const MAP_PATCH_SIDE: usize = 9;
+/// A patch cell's side, px: half a drone, so that a gap the drone fits through reads as
+/// two free cells or more.
+pub const MAP_PATCH_CELL: f32 = 16.0;
 
 /// What a lidar reading measures along its ray.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -56,6 +60,34 @@ impl Choice for LidarMode {
     }
 }
 named_choice!(LidarMode);
+
+/// How the `lidar_map` states read the fused map.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapView {
+    /// `map_rays` rays cast all round the drone from its heading, each how far the first
+    /// cell seen occupied lies along it ÷ `map_range`: unknown counts as free.
+    #[default]
+    Rays,
+    /// A [`MAP_PATCH_SIDE`]² egocentric patch of [`MAP_PATCH_CELL`] px cells turned with
+    /// the heading, row by row from the farthest ahead, each column from the left: 1 where
+    /// the patch cell holds a cell seen occupied (or lies outside the world), else half the
+    /// fraction of it not yet seen. It tells unknown from free, which the rays do not.
+    Patch,
+}
+
+impl Choice for MapView {
+    const ALL: &'static [Self] = &[MapView::Rays, MapView::Patch];
+    const WHAT: &'static str = "map view";
+
+    fn name(self) -> &'static str {
+        match self {
+            MapView::Rays => "rays",
+            MapView::Patch => "patch",
+        }
+    }
+}
+named_choice!(MapView);
 
 /// What the agent observes (thesis 3.2.3, "agent state type").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -146,6 +178,8 @@ pub enum ObservationBlock {
     Motion,
     /// One reading per map ray, a fraction of the map range.
     MapRays,
+    /// The map patch's cells ([`MapView::Patch`]).
+    MapPatch,
     /// The planner's waypoint: its unit direction (forward, lateral) and its distance ÷
     /// [`WAYPOINT_LOOKAHEAD`].
     Waypoint,
@@ -157,6 +191,7 @@ impl ObservationBlock {
         match self {
             ObservationBlock::Rays => rays,
             ObservationBlock::MapRays => map_rays,
+            ObservationBlock::MapPatch => MAP_PATCH_SIDE * MAP_PATCH_SIDE,
             ObservationBlock::Waypoint => 3,
             ObservationBlock::Speed | ObservationBlock::Spread => 1,
             ObservationBlock::Target | ObservationBlock::Bearing => 2,
@@ -179,6 +214,12 @@ impl ObservationBlock {
             ObservationBlock::Rays => (0..rays).map(|i| (format!("ray {i}"), UNIT)).collect(),
             ObservationBlock::MapRays => (0..map_rays)
                 .map(|i| (format!("map ray {i}"), UNIT))
+                .collect(),
+            ObservationBlock::MapPatch => (0..MAP_PATCH_SIDE * MAP_PATCH_SIDE)
+                .map(|i| {
+                    let (row, col) = (i / MAP_PATCH_SIDE, i % MAP_PATCH_SIDE);
+                    (format!("patch {row},{col}"), UNIT)
+                })
                 .collect(),
             ObservationBlock::Waypoint => named(&[
                 ("waypoint fwd", SIGNED),
@@ -221,7 +262,8 @@ impl StateType {
         }
     }
 
-    /// Whether the observation reads the fused map, and whether the planner on it.
+    /// Whether the observation reads the fused map (its rays in [`StateType::blocks`],
+    /// which [`MapView::Patch`] swaps for the patch), and whether the planner on it.
     pub fn reads_map(self) -> bool {
         self.blocks().contains(&ObservationBlock::MapRays)
     }
@@ -262,6 +304,9 @@ pub struct SensorConfig {
     /// How far the map rays reach, px: four times the lidar, a corridor's length.
     #[serde(skip_serializing_if = "is_default_map_range")]
     pub map_range: f32,
+    /// How those states read the map: its rays or a patch of it.
+    #[serde(skip_serializing_if = "is_default_map_view")]
+    pub map_view: MapView,
 }
 
 const DEFAULT_MAP_RAYS: usize = 16;
@@ -275,6 +320,10 @@ fn is_default_map_range(range: &f32) -> bool {
     *range == DEFAULT_MAP_RANGE
 }
 
+fn is_default_map_view(view: &MapView) -> bool {
+    *view == MapView::default()
+}
+
 impl Default for SensorConfig {
     fn default() -> Self {
         SensorConfig {
@@ -285,6 +334,7 @@ impl Default for SensorConfig {
             state: StateType::LidarStuck,
             map_rays: DEFAULT_MAP_RAYS,
             map_range: DEFAULT_MAP_RANGE,
+            map_view: MapView::Rays,
         }
     }
 }
@@ -294,7 +344,12 @@ impl SensorConfig {
     /// (`motion`), last so that every other entry keeps its index.
     pub(crate) fn blocks(&self, motion: bool) -> impl Iterator<Item = ObservationBlock> {
         let extra = motion.then_some(ObservationBlock::Motion);
-        self.state.blocks().iter().copied().chain(extra)
+        let view = self.map_view;
+        let read = move |block| match (block, view) {
+            (ObservationBlock::MapRays, MapView::Patch) => ObservationBlock::MapPatch,
+            _ => block,
+        };
+        self.state.blocks().iter().copied().map(read).chain(extra)
     }
 
     /// The names and bounds of the observation's entries, in the order the env writes them:
@@ -335,191 +390,12 @@ impl SensorConfig {
             target_range: self.target_range,
             bearing: self.state == StateType::LidarBearing,
             spread: (self.state != StateType::Lidar).then_some((STUCK_WINDOW, SPREAD_SCALE)),
-            map: (self.state.reads_map()).then_some((self.map_rays, self.map_range)),
+            map: (self.state.reads_map() && self.map_view == MapView::Rays)
+                .then_some((self.map_rays, self.map_range)),
+            patch: (self.state.reads_map() && self.map_view == MapView::Patch)
+                .then_some((MAP_PATCH_SIDE, MAP_PATCH_CELL)),
             waypoint: (self.state.reads_waypoint()).then_some(WAYPOINT_LOOKAHEAD),
             motion,
         }
-    }
-}
-
-/// What each observation float means. Checkpoints store it so that a policy is never fed
-/// observations of another layout; it is written as a short stable name
-/// (`swept9x40:speed/5:target/400:spread32/14`), the one run folders have always held.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "String", into = "String")]
-pub enum ObservationLayout {
-    Lidar {
-        lidar_mode: LidarMode,
-        rays: usize,
-        lidar_range: f32,
-        max_speed: f32,
-        target_range: f32,
-        /// Whether the unit direction to the target follows the target readings.
-        bearing: bool,
-        /// The spread reading's window and scale, where the state has one.
-        spread: Option<(usize, f32)>,
-        /// The map rays' count and range, where the state reads the fused map.
-        map: Option<(usize, f32)>,
-        /// The planner's lookahead, where the state reads its waypoint.
-        waypoint: Option<f32>,
-        /// The motion readings' scales (m/s, rad/s), for a dynamic drone.
-        motion: Option<(f32, f32)>,
-    },
-    Position {
-        max_speed: f32,
-        motion: Option<(f32, f32)>,
-    },
-}
-
-impl ObservationLayout {
-    fn motion(&self) -> Option<(f32, f32)> {
-        match *self {
-            ObservationLayout::Lidar { motion, .. }
-            | ObservationLayout::Position { motion, .. } => motion,
-        }
-    }
-}
-
-impl fmt::Display for ObservationLayout {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        self.fmt_sensed(f)?;
-        match self.motion() {
-            Some((speed, yaw_rate)) => write!(f, ":motion/{speed}/{yaw_rate}"),
-            None => Ok(()),
-        }
-    }
-}
-
-impl ObservationLayout {
-    /// The layout without its motion readings: the name that kinematic runs have always
-    /// held.
-    fn fmt_sensed(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            ObservationLayout::Lidar {
-                lidar_mode,
-                rays,
-                lidar_range,
-                max_speed,
-                target_range,
-                bearing,
-                spread,
-                map,
-                waypoint,
-                motion: _,
-            } => {
-                let kind = match lidar_mode {
-                    LidarMode::Ray => "lidar",
-                    LidarMode::Swept => "swept",
-                };
-                write!(
-                    f,
-                    "{kind}{rays}x{lidar_range}:speed/{max_speed}:target/{target_range}"
-                )?;
-                if bearing {
-                    f.write_str(":bearing")?;
-                }
-                if let Some((window, scale)) = spread {
-                    write!(f, ":spread{window}/{scale}")?;
-                }
-                if let Some((rays, range)) = map {
-                    write!(f, ":map{rays}x{range}")?;
-                }
-                if let Some(lookahead) = waypoint {
-                    write!(f, ":waypoint{lookahead}")?;
-                }
-                Ok(())
-            }
-            ObservationLayout::Position { max_speed, .. } => {
-                write!(f, "position:speed/{max_speed}")
-            }
-        }
-    }
-}
-
-impl FromStr for ObservationLayout {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let bad = || format!("observation layout: `{s}` is not one this quadseek writes");
-        let number = |text: &str| text.parse::<f32>().map_err(|_| bad());
-        let (sensed, motion) = match s.split_once(":motion/") {
-            Some((sensed, scales)) => {
-                let (speed, yaw_rate) = scales.split_once('/').ok_or_else(bad)?;
-                (sensed, Some((number(speed)?, number(yaw_rate)?)))
-            }
-            None => (s, None),
-        };
-        let mut parts = sensed.split(':');
-        let head = parts.next().ok_or_else(bad)?;
-        let speed = parts.next().and_then(|p| p.strip_prefix("speed/"));
-        let max_speed = number(speed.ok_or_else(bad)?)?;
-        if head == "position" {
-            return match parts.next() {
-                None => Ok(ObservationLayout::Position { max_speed, motion }),
-                Some(_) => Err(bad()),
-            };
-        }
-        let (lidar_mode, lidar) = if let Some(rest) = head.strip_prefix("swept") {
-            (LidarMode::Swept, rest)
-        } else if let Some(rest) = head.strip_prefix("lidar") {
-            (LidarMode::Ray, rest)
-        } else {
-            return Err(bad());
-        };
-        let (rays, lidar_range) = lidar.split_once('x').ok_or_else(bad)?;
-        let target = parts.next().and_then(|p| p.strip_prefix("target/"));
-        // The optional parts, each at most once and in the order they are written.
-        let (mut bearing, mut spread, mut map, mut waypoint) = (false, None, None, None);
-        for part in parts {
-            let later_written = |order: usize| {
-                [bearing, spread.is_some(), map.is_some(), waypoint.is_some()][order..]
-                    .iter()
-                    .any(|&seen| seen)
-            };
-            if part == "bearing" && !later_written(0) {
-                bearing = true;
-            } else if let Some(rest) = part.strip_prefix("spread")
-                && !later_written(1)
-            {
-                let (window, scale) = rest.split_once('/').ok_or_else(bad)?;
-                spread = Some((window.parse().map_err(|_| bad())?, number(scale)?));
-            } else if let Some(rest) = part.strip_prefix("map")
-                && !later_written(2)
-            {
-                let (rays, range) = rest.split_once('x').ok_or_else(bad)?;
-                map = Some((rays.parse().map_err(|_| bad())?, number(range)?));
-            } else if let Some(rest) = part.strip_prefix("waypoint")
-                && !later_written(3)
-            {
-                waypoint = Some(number(rest)?);
-            } else {
-                return Err(bad());
-            }
-        }
-        Ok(ObservationLayout::Lidar {
-            lidar_mode,
-            rays: rays.parse().map_err(|_| bad())?,
-            lidar_range: number(lidar_range)?,
-            max_speed,
-            target_range: number(target.ok_or_else(bad)?)?,
-            bearing,
-            spread,
-            map,
-            waypoint,
-            motion,
-        })
-    }
-}
-
-impl TryFrom<String> for ObservationLayout {
-    type Error = String;
-    fn try_from(s: String) -> Result<Self, Self::Error> {
-        s.parse()
-    }
-}
-
-impl From<ObservationLayout> for String {
-    fn from(layout: ObservationLayout) -> String {
-        layout.to_string()
     }
 }

@@ -574,7 +574,7 @@ impl Env {
 mod tests {
     use super::*;
     use crate::config::STUCK_WINDOW;
-    use crate::config::{Choice, StateType};
+    use crate::config::{Choice, MapView, StateType};
     use crate::level::Obstacle;
 
     fn open_level() -> Level {
@@ -619,23 +619,41 @@ mod tests {
 
     #[test]
     fn every_observation_lies_within_its_bounds() {
-        for &state in StateType::ALL {
+        let patch = (StateType::LidarMapWaypoint, MapView::Patch);
+        let states = StateType::ALL.iter().map(|&state| (state, MapView::Rays));
+        for (state, view) in states.chain([patch]) {
             let config = SimConfig::default()
-                .edited(|d| d.sensors.state = state)
+                .edited(|d| {
+                    d.sensors.state = state;
+                    d.sensors.map_view = view;
+                })
                 .unwrap();
             let bounds = config.observation_bounds();
             assert_eq!(bounds.len(), config.observation_size());
+            let names = config.observation_names();
+            let patch_cells: Vec<usize> = (0..names.len())
+                .filter(|&i| names[i].starts_with("patch"))
+                .collect();
             let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
             let mut action = 7u32;
+            let (mut occupied, mut free) = (false, false);
             for _ in 0..20_000 {
                 action = action.wrapping_mul(1_103_515_245).wrapping_add(12_345);
                 let step = env.step((action >> 16) % 12).unwrap();
                 for (i, (&x, &(low, high))) in step.obs.iter().zip(&bounds).enumerate() {
                     assert!((low..=high).contains(&x), "{state:?} entry {i}: {x}");
                 }
+                occupied |= patch_cells.iter().any(|&i| step.obs[i] == 1.0);
+                free |= patch_cells.iter().any(|&i| step.obs[i] < 0.25);
                 if step.terminated || step.truncated {
                     env.reset(None).unwrap();
                 }
+            }
+            if view == MapView::Patch {
+                assert!(
+                    occupied && free,
+                    "the patch reads walls and seen free space"
+                );
             }
         }
     }

@@ -7,6 +7,7 @@
 //! world's edges and the target the target sensor gives.
 
 mod occupancy;
+mod patch;
 mod planner;
 
 use glam::Vec2;
@@ -14,7 +15,7 @@ use glam::Vec2;
 pub use occupancy::{Cell, MAP_CELL, OccupancyMap};
 pub use planner::{Planner, WAYPOINT_LOOKAHEAD, Waypoint};
 
-use crate::config::SensorConfig;
+use crate::config::{MAP_PATCH_SIDE, MapView, SensorConfig};
 use crate::lidar::{Lidar, ray_offsets_deg};
 use crate::world::Nearby;
 
@@ -36,7 +37,8 @@ pub struct MapSensor {
     lidar_range: f32,
     ray_offsets: Vec<(f32, f32)>,
     map_range: f32,
-    /// The map rays' last readings, fractions of `map_range`.
+    view: MapView,
+    /// The last readings of the map: its rays' (fractions of `map_range`) or its patch's.
     readings: Vec<f32>,
     drone_size: f32,
     target: Vec2,
@@ -61,6 +63,10 @@ impl MapSensor {
                 .collect()
         };
         let rays = sensors.map_rays;
+        let readings = match sensors.map_view {
+            MapView::Rays => rays,
+            MapView::Patch => MAP_PATCH_SIDE * MAP_PATCH_SIDE,
+        };
         MapSensor {
             returns: Lidar::new(sensors.rays, sensors.lidar_range, 0.0),
             sensed_returns: vec![1.0; sensors.rays],
@@ -69,7 +75,8 @@ impl MapSensor {
             // Round the whole drone, from its heading.
             ray_offsets: offsets(&mut (0..rays).map(|k| 360.0 * k as f32 / rays as f32)),
             map_range: sensors.map_range,
-            readings: vec![1.0; rays],
+            view: sensors.map_view,
+            readings: vec![1.0; readings],
             planner: plans.then(Planner::default),
             drone_size: object_size,
             ..MapSensor::default()
@@ -84,7 +91,11 @@ impl MapSensor {
         if let Some(planner) = &mut self.planner {
             planner.reset(&self.map, self.drone_size, self.drone_size, target);
         }
-        self.readings.fill(1.0);
+        let unseen = match self.view {
+            MapView::Rays => 1.0,
+            MapView::Patch => 0.5,
+        };
+        self.readings.fill(unseen);
     }
 
     /// Scans the lidar's centre rays from the drone's true `origin` with the heading's
@@ -104,7 +115,7 @@ impl MapSensor {
 
     /// Fuses the last scan's sensed returns as taken at `position` with the heading's
     /// `cos`/`sin` (the pose the drone's sensors give), when `fuse`; then reads the map
-    /// rays and plans from there.
+    /// (its rays or its patch) and plans from there.
     pub fn sense(&mut self, position: Vec2, cos: f32, sin: f32, fuse: bool) {
         if fuse {
             for (&offset, &reading) in self.lidar_offsets.iter().zip(&self.sensed_returns) {
@@ -119,13 +130,23 @@ impl MapSensor {
         } else {
             self.map.take_changes().for_each(drop);
         }
-        for (reading, &offset) in self.readings.iter_mut().zip(&self.ray_offsets) {
-            let dir = ray_direction(cos, sin, offset);
-            *reading = self.map.cast(position, dir, self.map_range) / self.map_range;
+        match self.view {
+            MapView::Rays => {
+                for (reading, &offset) in self.readings.iter_mut().zip(&self.ray_offsets) {
+                    let dir = ray_direction(cos, sin, offset);
+                    *reading = self.map.cast(position, dir, self.map_range) / self.map_range;
+                }
+            }
+            MapView::Patch => {
+                let forward = ray_direction(cos, sin, (1.0, 0.0));
+                let left = ray_direction(cos, sin, (0.0, 1.0));
+                patch::read_patch(&self.map, position, forward, left, &mut self.readings);
+            }
         }
     }
 
-    /// The map rays' readings of the last [`MapSensor::sense`], fractions of the map range.
+    /// The map's readings of the last [`MapSensor::sense`]: the map rays' (fractions of the
+    /// map range) or the patch's.
     pub fn readings(&self) -> &[f32] {
         &self.readings
     }
