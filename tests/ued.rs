@@ -9,7 +9,8 @@ use quadseek_learn::agent::Algorithm;
 use quadseek_learn::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
 use quadseek_learn::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
 use quadseek_learn::ued::{Method, UedConfigDraft, UedRow, UedRun, read_ued_metrics};
-use quadseek_sim::LevelSource;
+use quadseek_sim::config::StateType;
+use quadseek_sim::{LevelSource, SimConfig};
 
 /// Small agents and short cycles so that a test iteration takes milliseconds.
 fn small(method: Method, seed: u64) -> UedConfigDraft {
@@ -58,9 +59,14 @@ fn budget() -> Budget {
 
 /// A short pre-training run to serve as the thesis method's antagonist.
 fn antagonist(dir: &Path) -> PathBuf {
+    antagonist_sensing(dir, &small(Method::Dr, 0).sim)
+}
+
+/// The same, with the sensors of `sim`.
+fn antagonist_sensing(dir: &Path, sim: &SimConfig) -> PathBuf {
     let out = dir.join("pretrained");
     let c = small(Method::Dr, 0);
-    let run = RunConfig::new(7, LevelSource::Generated, c.sim.clone(), c.train.clone()).unwrap();
+    let run = RunConfig::new(7, LevelSource::Generated, sim.clone(), c.train.clone()).unwrap();
     let mut t = Trainer::new(run, &out).unwrap();
     t.train(
         Budget {
@@ -118,6 +124,35 @@ fn every_method_runs_and_writes_its_files() {
     // The thesis's antagonist pre-training counts towards the budget.
     let rows = read_ued_metrics(&dir.join("thesis").join(UED_METRICS_FILE)).unwrap();
     assert!(rows[0].env_steps > rows[0].protagonist_env_steps + 5_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every curriculum trains the hybrid (`lidar_map_waypoint`): its levels come with a fused
+/// map and a planner of their own, and the protagonist loads with those sensors.
+#[test]
+fn every_method_trains_the_hybrid_on_its_own_map() {
+    let dir = scratch("hybrid");
+    let hybrid = SimConfig::default()
+        .edited(|d| d.sensors.state = StateType::LidarMapWaypoint)
+        .unwrap();
+    let pretrained = antagonist_sensing(&dir, &hybrid);
+    for method in Method::ALL {
+        let mut c = small(method, 2);
+        c.sim = hybrid.clone();
+        if method == Method::Thesis {
+            c.antagonist = Some(pretrained.clone());
+        }
+        let out = dir.join(method.name());
+        let mut run = UedRun::new(c.build().unwrap(), &out).unwrap();
+        assert_eq!(run.run(budget(), &mut iterations(3)).unwrap().iteration, 3);
+        let (config, _) = load_policy(&out, None, 0).unwrap();
+        assert_eq!(
+            config.sim().sensors().state,
+            StateType::LidarMapWaypoint,
+            "{method}"
+        );
+        assert_eq!(config.sim().observation_size(), hybrid.observation_size());
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

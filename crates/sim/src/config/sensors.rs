@@ -22,8 +22,8 @@ pub const WAYPOINT_LOOKAHEAD: f32 = 40.0;
 
 /// Cells a side of the map patch ([`MapView::Patch`]), centred on the drone.
 pub const MAP_PATCH_SIDE: usize = 9;
-/// A patch cell's side, px: half a drone, so that a gap the drone fits through reads as
-/// two free cells or more.
+/// A patch cell's side, px: half a drone, so that any gap the drone fits through holds a
+/// whole patch cell, which reads free (a cell reads occupied if any part of it is).
 pub const MAP_PATCH_CELL: f32 = 16.0;
 
 /// What a lidar reading measures along its ray.
