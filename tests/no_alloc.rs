@@ -1,11 +1,13 @@
-//! Stepping a `VecEnv`, auto-resets and level regeneration included, allocates nothing once
-//! its buffers have grown to size. A counting global allocator checks it.
+//! Stepping a `VecEnv`, auto-resets, level regeneration and the fused map included,
+//! allocates nothing once its buffers have grown to size. A counting global allocator checks
+//! it.
 
 mod common;
 
 use common::moving::{moving, room};
 use glam::Vec2;
 use quadseek_sim::alloc_count::{Counting, allocations};
+use quadseek_sim::config::{MapView, StateType};
 use quadseek_sim::level::Obstacle;
 use quadseek_sim::{LevelSource, SimConfig, VecBuffers, VecEnv};
 
@@ -54,6 +56,16 @@ fn stepping_allocates_nothing() {
                 (r.dr_kick_probability, r.dr_kick_force) = (0.05, 0.5);
                 (r.dr_lidar_noise, r.dr_lidar_dropout) = (3.0, 0.05);
                 (r.dr_obstacle_motion, r.dr_obstacle_speed) = (0.5, 0.3);
+            })
+            .unwrap(),
+        // The fused map read as rays or as a patch, and the planner on it.
+        SimConfig::default()
+            .edited(|d| d.sensors.state = StateType::LidarMap)
+            .unwrap(),
+        SimConfig::default()
+            .edited(|d| {
+                d.sensors.state = StateType::LidarMapWaypoint;
+                d.sensors.map_view = MapView::Patch;
             })
             .unwrap(),
     ]

@@ -67,7 +67,13 @@ impl MapSensor {
             MapView::Rays => rays,
             MapView::Patch => MAP_PATCH_SIDE * MAP_PATCH_SIDE,
         };
+        // A scan flips each cell a ray crosses at most once, and a ray crosses at most two
+        // cells per cell side of its length (a diagonal walk), plus its ends.
+        let mut map = OccupancyMap::default();
+        let cells_per_ray = 2 * (sensors.lidar_range / MAP_CELL).ceil() as usize + 3;
+        map.reserve_changes(sensors.rays * cells_per_ray);
         MapSensor {
+            map,
             returns: Lidar::new(sensors.rays, sensors.lidar_range, 0.0),
             sensed_returns: vec![1.0; sensors.rays],
             lidar_offsets: offsets(&mut ray_offsets_deg(sensors.rays)),

@@ -73,6 +73,12 @@ impl OccupancyMap {
         self.changes.clear();
     }
 
+    /// Makes room for `flips` changes between two drains of [`OccupancyMap::take_changes`],
+    /// so that fusing a scan never allocates.
+    pub fn reserve_changes(&mut self, flips: usize) {
+        self.changes.reserve(flips);
+    }
+
     /// The block of cell `index`.
     fn block_of(&self, index: usize) -> usize {
         let (col, row) = (index % self.cols, index / self.cols);
