@@ -81,10 +81,15 @@ pub struct EvalArgs {
     #[arg(long, num_args = 2.., value_name = "OUT", conflicts_with_all = ["policy", "levels", "grid"])]
     pub compare: Option<Vec<PathBuf>>,
     /// Fly under these conditions, laid over the policy's own simulation config: a name
-    /// (calm, breeze, gale, gusty, noisy, latent) or a JSON/TOML file of parameter values
-    /// (`{"wind_mean_x": 1.0}`); the report names them.
+    /// (calm, breeze, gale, gusty, noisy, latent, moving) or a JSON/TOML file of parameter
+    /// values (`{"wind_mean_x": 1.0}`); the report names them.
     #[arg(long, value_name = "NAME|FILE")]
     pub conditions: Option<String>,
+    /// The held-out conditions grid: the grid flown under each named condition in turn,
+    /// each into OUT/NAME, then compared in OUT (a table of the means, heatmaps, box plots).
+    /// Wind and kicks need a quadrotor: give a kinematic pilot `--dynamics quadrotor`.
+    #[arg(long, conflicts_with_all = ["conditions", "levels", "compare"])]
+    pub conditions_grid: bool,
     /// Simulation parameters laid over the policy's own config (the oracle's is the
     /// default), before `--conditions`: `--dynamics quadrotor --actions continuous` flies
     /// the oracle as a quadrotor. A trained policy must still fit them.
@@ -163,6 +168,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
         conditions: conditions.as_ref(),
     };
     let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
+    if args.conditions_grid {
+        conditions_grid(&eval, &dir)?;
+        claim.commit()?;
+        return Ok(());
+    }
     let mut telemetry = args.rerun.open(&format!("eval {}", dir.display()))?;
     let evaluated = evaluate_run(&eval, |run| Training::of_run(&dir, run))?;
     let (scalars, mean) = success_factors(&evaluated.results);
@@ -196,6 +206,29 @@ pub fn run(args: EvalArgs) -> Result<()> {
     println!("mean_success_factor: {mean:.3}");
     println!("wrote {}", out.join(report::RESULTS_FILE).display());
     claim.commit()?;
+    Ok(())
+}
+
+/// Flies `eval`'s grid under every named condition, each into its folder of `eval.out`,
+/// and compares them there.
+fn conditions_grid(eval: &RunEval<'_>, dir: &Path) -> Result<()> {
+    let mut folders = Vec::new();
+    for name in Conditions::names() {
+        let conditions = Conditions::named(name)?;
+        let folder = eval.out.join(name);
+        let under = RunEval {
+            out: &folder,
+            conditions: Some(&conditions),
+            ..eval.clone()
+        };
+        let evaluated = evaluate_run(&under, |run| Training::of_run(dir, run))
+            .with_context(|| format!("the conditions grid, under `{name}`"))?;
+        let (_, mean) = success_factors(&evaluated.results);
+        println!("{name}: {mean:.3}");
+        folders.push(folder);
+    }
+    report::compare(&folders, eval.out)?;
+    println!("wrote {}", eval.out.join(report::SUMMARY_FILE).display());
     Ok(())
 }
 

@@ -1259,6 +1259,32 @@ fn eval_flies_a_quadrotor_policy_under_named_conditions() {
     assert_eq!(read_json(&grid.join("results.json"))["conditions"], "gale");
     let summary = std::fs::read_to_string(grid.join("summary.md")).unwrap();
     assert!(summary.contains("conditions `gale`"), "{summary}");
+    // The held-out conditions grid: the grid under each named condition, then compared.
+    let conditions = dir.join("conditions");
+    let o = eval_grid_once(run, &conditions, &["--conditions-grid"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names = [
+        "calm", "breeze", "gale", "gusty", "noisy", "latent", "moving",
+    ];
+    let table = std::fs::read_to_string(conditions.join("summary.md")).unwrap();
+    for name in names {
+        let results = read_json(&conditions.join(name).join("results.json"));
+        assert_eq!(results["conditions"], name);
+        assert!(table.contains(&format!("| {name} |")), "{name}: {table}");
+        assert!(stdout(&o).contains(&format!("{name}: ")), "{}", stdout(&o));
+    }
+    let o = eval_grid_once(
+        "assets/policies/ppo_grid",
+        &dir.join("point-grid"),
+        &["--conditions-grid"],
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("under `breeze`"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--dynamics quadrotor"),
+        "{}",
+        stderr(&o)
+    );
     // A name it does not know, and a wind for the kinematic point, are clear errors.
     let o = quadseek(&[
         "eval",
