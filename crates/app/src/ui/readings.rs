@@ -6,7 +6,7 @@ use super::{SandboxApp, color32, outcome_text};
 use crate::sandbox::Pilot;
 use quadseek_learn::agent::Policy;
 use quadseek_sim::Actions;
-use quadseek_sim::config::MAP_PATCH_SIDE;
+use quadseek_sim::config::{MAP_PATCH_SIDE, ObservationBlock};
 use quadseek_telemetry::palette;
 
 /// The continuous action's entries, in order ([`quadseek_sim::env::Setpoint::from_unit`]).
@@ -23,9 +23,9 @@ impl SandboxApp {
         let names = config.observation_names();
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
         // The map patch reads as a picture of itself, not 81 rows.
-        match names.iter().position(|name| name.starts_with("patch ")) {
+        match config.observation_block(ObservationBlock::MapPatch) {
             Some(at) => {
-                let end = at + MAP_PATCH_SIDE * MAP_PATCH_SIDE;
+                let (at, end) = (at.start, at.end);
                 value_rows(ui, "obs", names[..at].iter().copied(), &obs[..at]);
                 ui.label("map patch (the heading up)").on_hover_text(
                     "The fused map round the drone as the policy reads it: occupied cells \

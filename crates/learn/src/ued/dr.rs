@@ -184,7 +184,7 @@ mod tests {
         let step = dr.propose(&mut rng).unwrap();
         let size = SimConfig::default().object_size();
         for level in step.levels() {
-            let params = super::super::params::LevelParams::of_level(level);
+            let params = crate::ued::params::LevelParams::of_level(level);
             assert!(params.density(size) <= ranges.max_density / 4.0 + 1e-3);
         }
         let mut observe = |dr: &mut DomainRandomisation, episodes, successes| {

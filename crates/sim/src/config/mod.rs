@@ -28,6 +28,8 @@ mod rules;
 mod sensors;
 mod structure;
 
+use std::ops::Range;
+
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -287,11 +289,26 @@ impl SimConfig {
 
     /// Floats in one observation.
     pub fn observation_size(&self) -> usize {
+        self.observation_blocks().map(|(_, at)| at.len()).sum()
+    }
+
+    /// Where `block` lies in the observation, if the observation has it.
+    pub fn observation_block(&self, block: ObservationBlock) -> Option<Range<usize>> {
+        self.observation_blocks()
+            .find_map(|(b, at)| (b == block).then_some(at))
+    }
+
+    /// The observation's blocks in order, each with the entries it spans.
+    fn observation_blocks(&self) -> impl Iterator<Item = (ObservationBlock, Range<usize>)> {
         let (rays, map_rays) = (self.sensors().rays, self.sensors().map_rays);
+        let mut start = 0;
         self.sensors()
             .blocks(self.quadrotor().is_some())
-            .map(|b| b.len(rays, map_rays))
-            .sum()
+            .map(move |b| {
+                let at = start..start + b.len(rays, map_rays);
+                start = at.end;
+                (b, at)
+            })
     }
 
     /// How many numbers a policy outputs for one action: a logit (or value) per action of

@@ -574,7 +574,7 @@ impl Env {
 mod tests {
     use super::*;
     use crate::config::STUCK_WINDOW;
-    use crate::config::{Choice, MapView, StateType};
+    use crate::config::{Choice, MapView, ObservationBlock, StateType};
     use crate::level::Obstacle;
 
     fn open_level() -> Level {
@@ -630,10 +630,9 @@ mod tests {
                 .unwrap();
             let bounds = config.observation_bounds();
             assert_eq!(bounds.len(), config.observation_size());
-            let names = config.observation_names();
-            let patch_cells: Vec<usize> = (0..names.len())
-                .filter(|&i| names[i].starts_with("patch"))
-                .collect();
+            let patch_cells = config
+                .observation_block(ObservationBlock::MapPatch)
+                .unwrap_or_default();
             let mut env = Env::new(config, LevelSource::Generated, 3).unwrap();
             let mut action = 7u32;
             let (mut occupied, mut free) = (false, false);
@@ -643,8 +642,9 @@ mod tests {
                 for (i, (&x, &(low, high))) in step.obs.iter().zip(&bounds).enumerate() {
                     assert!((low..=high).contains(&x), "{state:?} entry {i}: {x}");
                 }
-                occupied |= patch_cells.iter().any(|&i| step.obs[i] == 1.0);
-                free |= patch_cells.iter().any(|&i| step.obs[i] < 0.25);
+                let patch = &step.obs[patch_cells.clone()];
+                occupied |= patch.contains(&1.0);
+                free |= patch.iter().any(|&x| x < 0.25);
                 if step.terminated || step.truncated {
                     env.reset(None).unwrap();
                 }
