@@ -56,6 +56,8 @@ fn stepping_allocates_nothing() {
                 (r.dr_kick_probability, r.dr_kick_force) = (0.05, 0.5);
                 (r.dr_lidar_noise, r.dr_lidar_dropout) = (3.0, 0.05);
                 (r.dr_obstacle_motion, r.dr_obstacle_speed) = (0.5, 0.3);
+                (r.dr_observation_latency, r.dr_action_latency) = (3, 2);
+                (r.dr_mass, r.dr_drag, r.dr_lag) = (0.3, 0.3, 0.5);
             })
             .unwrap(),
         // The fused map read as rays or as a patch, and the planner on it.
@@ -71,9 +73,27 @@ fn stepping_allocates_nothing() {
     ]
     .map(|config| (config, LevelSource::Generated));
     // Obstacles moving: drawn on generated levels at every reset, and a level's own.
+    // A level with conditions of its own, a curriculum's design, latency included, flown
+    // with the airframe drawn every episode.
+    let designed_level = room(&[Obstacle::still(Vec2::new(300.0, 250.0), Vec2::splat(32.0))])
+        .with_conditions(&quadseek_sim::ConditionsConfig {
+            wind_mean_x: 0.4,
+            lidar_noise: 2.0,
+            observation_latency: 4,
+            obstacle_motion: 0.5,
+            ..Default::default()
+        })
+        .unwrap();
+    let airframe_drawn = SimConfig::default()
+        .edited(|d| {
+            d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor;
+            (d.randomised.dr_mass, d.randomised.dr_action_latency) = (0.3, 2);
+        })
+        .unwrap();
     let moving_cases = [
         (moving_obstacles.clone(), LevelSource::Generated),
         (moving_obstacles, moving_level),
+        (airframe_drawn, LevelSource::Level(designed_level)),
     ];
     for (config, source) in cases.into_iter().chain(moving_cases) {
         let mut env = VecEnv::for_source(&config, &source, 32, 9).unwrap();

@@ -24,9 +24,10 @@ use rand::SeedableRng;
 
 pub use action::{Action, ActionSet, Actions, CONTINUOUS_ACTION_DIMS, Command};
 pub use config::{
-    Choice, ConditionsConfig, Dynamics, EnvPreset, GeneratorConfig, Kinematics, LevelSize,
-    LidarMode, MotionConfig, Quadrotor, Reward, RulesConfig, SensorConfig, SimConfig,
-    SimConfigDraft, Spawn, StateType,
+    CONDITION_AXES, Choice, ConditionAxis, ConditionPoint, ConditionsConfig, Dynamics, EnvPreset,
+    GeneratorConfig, Kinematics, LevelSize, LidarMode, MotionConfig, Quadrotor,
+    RandomisedConditions, Reward, RulesConfig, SensorConfig, SimConfig, SimConfigDraft, Spawn,
+    StateType,
 };
 pub use env::{Drone, Env, EnvSnapshot, StepInfo, StepResult, normal as standard_normal};
 pub use error::{ConfigError, FileError, LevelError, PlacementError, SimError};

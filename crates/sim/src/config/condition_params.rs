@@ -1,12 +1,13 @@
 //! The conditions' parameters, and the bounds of their domain randomisation (each episode
-//! draws the condition uniformly from 0 to its bound); `PARAMS` lists them after
-//! `param_list.rs`'s.
+//! draws the condition uniformly from 0 to its bound, and the airframe's mass, drag, lags and
+//! action latency within a spread of its own); `PARAMS` lists them after `param_list.rs`'s.
 
 use super::MAX_LATENCY;
 use super::params::{CountField, Kind, Lower, Param, Section};
+use super::randomised::MAX_AIRFRAME_SPREAD;
 use crate::level::MAX_OBSTACLE_SPEED;
 
-pub(super) const CONDITION_PARAMS: [Param; 28] = [
+pub(super) const CONDITION_PARAMS: [Param; 33] = [
     float!(
         "wind_mean_x",
         Conditions,
@@ -285,5 +286,53 @@ pub(super) const CONDITION_PARAMS: [Param; 28] = [
         MAX_OBSTACLE_SPEED,
         "Domain randomisation: each episode's obstacle path speed is uniform in (0, this], in m/s (0: obstacle_speed)",
         |d| d.randomised.dr_obstacle_speed
+    ),
+    count!(
+        "dr_observation_latency",
+        Randomised,
+        "Obs. latency up to",
+        0,
+        MAX_LATENCY as u64,
+        "Domain randomisation: each episode's observation latency is uniform from 0 to this many control steps (0: observation_latency)",
+        |d| d.randomised.dr_observation_latency
+    ),
+    count!(
+        "dr_action_latency",
+        Randomised,
+        "Action latency up to",
+        0,
+        MAX_LATENCY as u64,
+        "Domain randomisation: each episode's action latency is uniform from 0 to this many control steps (0: action_latency; needs --dynamics quadrotor)",
+        |d| d.randomised.dr_action_latency
+    ),
+    float!(
+        "dr_mass",
+        Randomised,
+        "Mass spread",
+        "",
+        Lower::AtLeast(0.0),
+        MAX_AIRFRAME_SPREAD,
+        "Domain randomisation: each episode's mass is the airframe's times a factor uniform in [1 - this, 1 + this] (needs --dynamics quadrotor)",
+        |d| d.randomised.dr_mass
+    ),
+    float!(
+        "dr_drag",
+        Randomised,
+        "Drag spread",
+        "",
+        Lower::AtLeast(0.0),
+        MAX_AIRFRAME_SPREAD,
+        "Domain randomisation: each episode's linear and quadratic drag are the airframe's times one factor uniform in [1 - this, 1 + this] (needs --dynamics quadrotor)",
+        |d| d.randomised.dr_drag
+    ),
+    float!(
+        "dr_lag",
+        Randomised,
+        "Lag spread",
+        "",
+        Lower::AtLeast(0.0),
+        MAX_AIRFRAME_SPREAD,
+        "Domain randomisation: each episode's acceleration and yaw-rate lags are the airframe's times one factor uniform in [1 - this, 1 + this] (needs --dynamics quadrotor)",
+        |d| d.randomised.dr_lag
     ),
 ];

@@ -48,7 +48,9 @@ pub use overrides::{Base, Overrides};
 pub use param_list::{PARAMS, param};
 pub use params::{CountField, Kind, Lower, Param, Section, Value};
 pub use preset::EnvPreset;
-pub use randomised::RandomisedConditions;
+pub use randomised::{
+    CONDITION_AXES, ConditionAxis, ConditionPoint, MAX_AIRFRAME_SPREAD, RandomisedConditions,
+};
 pub use rules::{Reward, RulesConfig};
 pub use sensors::{
     LidarMode, MAP_PATCH_CELL, MAP_PATCH_SIDE, MapView, ObservationBlock, SPREAD_SCALE,

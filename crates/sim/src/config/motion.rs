@@ -188,6 +188,11 @@ pub struct MotionConfig {
 }
 
 impl MotionConfig {
+    /// This motion model flying `quadrotor` (an episode's drawn airframe).
+    pub fn with_quadrotor(&self, quadrotor: Quadrotor) -> MotionConfig {
+        MotionConfig { quadrotor, ..*self }
+    }
+
     /// Contact tests a second, the rate at which moving obstacles move: the quadrotor's
     /// physics rate, or the kinematic point's control rate (a kinematic step lasts
     /// 1/`control_hz` s, as [`Quadrotor::px_per_step`] reads its speeds).

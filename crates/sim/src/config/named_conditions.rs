@@ -14,7 +14,9 @@
 use std::fmt;
 use std::path::Path;
 
+use super::motion::Dynamics;
 use super::params::{Param, Value};
+use super::randomised::RandomisedConditions;
 use super::{SimConfig, SimConfigDraft, param};
 use crate::error::ConfigError;
 
@@ -62,6 +64,20 @@ const NAMED: &[(&str, &[(&str, f64)])] = &[
 ];
 
 impl Conditions {
+    /// The bounds that span every named condition on `dynamics`'s airframe: for each
+    /// condition the largest any of them sets (the wind's size up to `gale`'s, the latencies
+    /// up to `latent`'s). Every one lies inside it, and [`RandomisedConditions::wide`] reaches
+    /// past it on every axis.
+    pub fn envelope(dynamics: Dynamics) -> RandomisedConditions {
+        let mut bounds = RandomisedConditions::default();
+        for (_, settings) in NAMED {
+            for &(key, value) in *settings {
+                bounds.reach(key, value as f32);
+            }
+        }
+        bounds.for_dynamics(dynamics)
+    }
+
     /// The names [`Conditions::named`] knows.
     pub fn names() -> impl Iterator<Item = &'static str> {
         NAMED.iter().map(|(name, _)| *name)
@@ -124,7 +140,7 @@ impl Conditions {
 
     /// The conditions `name` of a table of parameter values (a conditions file's, or a level
     /// file's own), each within its bounds; else the key at fault and why.
-    pub(crate) fn from_table(
+    pub fn from_table(
         name: &str,
         table: &serde_json::Map<String, serde_json::Value>,
     ) -> Result<Conditions, (String, String)> {
@@ -214,6 +230,44 @@ fn param_key(key: &str) -> Option<&'static str> {
 mod tests {
     use super::*;
     use crate::config::Dynamics;
+
+    #[test]
+    fn the_wide_bounds_reach_past_every_named_condition() {
+        let envelope = Conditions::envelope(Dynamics::Quadrotor);
+        assert_eq!(envelope.dr_wind_mean, 1.5, "gale's");
+        assert_eq!(envelope.dr_wind_turbulence, 0.5, "gusty's");
+        assert_eq!(
+            (envelope.dr_observation_latency, envelope.dr_action_latency),
+            (2, 1),
+            "latent's"
+        );
+        let wide = RandomisedConditions::wide(Dynamics::Quadrotor);
+        for axis in crate::config::ConditionAxis::ALL {
+            assert!(
+                wide.bound(axis) > envelope.bound(axis) || axis.wraps(),
+                "{axis:?}: {} does not reach past {}",
+                wide.bound(axis),
+                envelope.bound(axis)
+            );
+        }
+        assert!(wide.dr_action_latency > envelope.dr_action_latency);
+        let point = Conditions::envelope(Dynamics::Kinematic);
+        assert_eq!(point.dr_wind_mean, 0.0, "the point feels no wind");
+        assert_eq!(point.dr_lidar_noise, 3.0);
+        // Both build, at their worst, on the airframe they are for.
+        for (dynamics, bounds) in [
+            (Dynamics::Quadrotor, wide),
+            (
+                Dynamics::Kinematic,
+                RandomisedConditions::wide(Dynamics::Kinematic),
+            ),
+        ] {
+            let mut d = SimConfigDraft::default();
+            d.motion.dynamics = dynamics;
+            d.randomised = bounds;
+            d.build().unwrap();
+        }
+    }
 
     #[test]
     fn every_named_condition_holds_over_the_quadrotor_and_winds_refuse_the_point() {

@@ -1,8 +1,11 @@
 //! Delay lines for latency: the command the airframe receives and the observation the
-//! policy reads, each a fixed number of control steps late. Sized when the env is built,
-//! so stepping through them allocates nothing.
+//! policy reads, each a number of control steps late that an episode may change. Room for
+//! the longest is made when the env is built (or a level with its own latency installed),
+//! so resetting and stepping through them allocate nothing.
 
 use serde::{Deserialize, Serialize};
+
+use crate::config::MAX_LATENCY;
 
 /// Gives back each value pushed `latency` pushes later (at once for no latency).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -12,16 +15,23 @@ pub(crate) struct Delay<T> {
 }
 
 impl<T: Copy> Delay<T> {
-    pub(crate) fn new(latency: usize, fill: T) -> Delay<T> {
-        Delay {
-            slots: vec![fill; latency],
-            next: 0,
-        }
+    /// A line `latency` long with room for `room`.
+    pub(crate) fn new(latency: usize, room: usize, fill: T) -> Delay<T> {
+        let mut slots = Vec::with_capacity(room.max(latency));
+        slots.resize(latency, fill);
+        Delay { slots, next: 0 }
     }
 
-    /// Every slot holds `fill`: what comes out before the first value pushed.
-    pub(crate) fn reset(&mut self, fill: T) {
-        self.slots.fill(fill);
+    /// Makes room for a line `latency` long.
+    pub(crate) fn reserve(&mut self, latency: usize) {
+        self.slots.reserve(latency.saturating_sub(self.slots.len()));
+    }
+
+    /// The line `latency` long, every slot holding `fill`: what comes out before the first
+    /// value pushed.
+    pub(crate) fn reset(&mut self, latency: usize, fill: T) {
+        self.slots.clear();
+        self.slots.resize(latency, fill);
         self.next = 0;
     }
 
@@ -36,9 +46,15 @@ impl<T: Copy> Delay<T> {
         }
     }
 
-    /// Whether `other` has this line's length (a snapshot of the same config).
-    pub(crate) fn fits(&self, other: &Delay<T>) -> bool {
-        self.slots.len() == other.slots.len() && other.next <= other.slots.len().max(1)
+    /// Takes `other`'s values into this line's own room (a derived clone would not keep it).
+    pub(crate) fn restore_from(&mut self, other: &Delay<T>) {
+        self.slots.clone_from(&other.slots);
+        self.next = other.next;
+    }
+
+    /// Whether `other` is a line this env could hold (a snapshot's).
+    pub(crate) fn fits(other: &Delay<T>) -> bool {
+        other.slots.len() <= MAX_LATENCY as usize && other.next <= other.slots.len().max(1)
     }
 
     /// The values queued, oldest first.
@@ -58,12 +74,27 @@ pub(crate) struct RowDelay {
 }
 
 impl RowDelay {
-    pub(crate) fn new(latency: usize, width: usize) -> RowDelay {
+    /// A line of `width`-wide rows, `latency` long with room for `room`.
+    pub(crate) fn new(latency: usize, room: usize, width: usize) -> RowDelay {
+        let mut rows = Vec::with_capacity(room.max(latency) * width);
+        rows.resize(latency * width, 0.0);
         RowDelay {
-            rows: vec![0.0; latency * width],
+            rows,
             width,
             next: 0,
         }
+    }
+
+    /// Makes room for a line `latency` long.
+    pub(crate) fn reserve(&mut self, latency: usize) {
+        self.rows
+            .reserve((latency * self.width).saturating_sub(self.rows.len()));
+    }
+
+    /// Makes the line `latency` long; [`RowDelay::fill`] then queues its rows.
+    pub(crate) fn set_latency(&mut self, latency: usize) {
+        self.rows.resize(latency * self.width, 0.0);
+        self.next = 0;
     }
 
     /// Every queued row becomes `row`.
@@ -85,10 +116,19 @@ impl RowDelay {
         self.next = (self.next + 1) % latency;
     }
 
+    /// Takes `other`'s rows into this line's own room.
+    pub(crate) fn restore_from(&mut self, other: &RowDelay) {
+        self.rows.clone_from(&other.rows);
+        self.next = other.next;
+    }
+
+    /// Whether `other` is a line of this one's rows that this env could hold (a snapshot's).
     pub(crate) fn fits(&self, other: &RowDelay) -> bool {
-        self.rows.len() == other.rows.len()
-            && self.width == other.width
-            && other.next <= (other.rows.len() / other.width.max(1)).max(1)
+        let latency = other.rows.len() / other.width.max(1);
+        self.width == other.width
+            && other.rows.len().is_multiple_of(other.width.max(1))
+            && latency <= MAX_LATENCY as usize
+            && other.next <= latency.max(1)
     }
 }
 
@@ -98,14 +138,16 @@ mod tests {
 
     #[test]
     fn a_delay_line_gives_back_each_value_its_latency_later() {
-        let mut line = Delay::new(3, 0);
+        let mut line = Delay::new(3, 3, 0);
         let out: Vec<i32> = (1..=6).map(|v| line.push(v)).collect();
         assert_eq!(out, [0, 0, 0, 1, 2, 3]);
         assert_eq!(line.queued().copied().collect::<Vec<_>>(), [4, 5, 6]);
-        let mut none = Delay::new(0, 0);
+        let mut none = Delay::new(0, 3, 0);
         assert_eq!(none.push(7), 7);
+        none.reset(2, 0);
+        assert_eq!([none.push(8), none.push(9), none.push(10)], [0, 0, 8]);
 
-        let mut rows = RowDelay::new(2, 2);
+        let mut rows = RowDelay::new(2, 2, 2);
         rows.fill(&[0.0, 0.0]);
         let mut seen = Vec::new();
         for v in 1..=4 {

@@ -7,6 +7,7 @@
 
 mod continuous;
 mod drone;
+mod episode_conditions;
 mod latency;
 mod moving_obstacles;
 mod observation;
@@ -24,7 +25,7 @@ pub use sensor_noise::normal;
 pub use snapshot::EnvSnapshot;
 
 use super::action::{Actions, Command};
-use super::config::{ConditionsConfig, EnvPreset, SimConfig};
+use super::config::{ConditionsConfig, EnvPreset, Quadrotor, SimConfig};
 use super::error::SimError;
 use super::level::{
     DroneStart, Family, Level, LevelSource, TargetSpec, generate_into, generate_structured_into,
@@ -34,6 +35,7 @@ use super::map::MapSensor;
 use super::reward::{self, Outcome, PositionWindow, RewardContext, RewardFunction, RewardTerms};
 use super::world::{Nearby, World};
 use super::{SimRng, derive_seed, rng_from_seed};
+use episode_conditions::LevelOwn;
 use latency::{Delay, RowDelay};
 use moving_obstacles::MovingObstacles;
 use quadrotor::Rates;
@@ -106,8 +108,13 @@ pub struct Env {
     drone: Drone,
     /// Wind, kicks and sensor noise draw from this stream ([`NOISE_STREAM`]).
     noise_rng: SimRng,
-    /// This episode's conditions: the config's, or their draw from its randomised bounds.
+    /// This episode's conditions: the level's own, the config's, or their draw from its
+    /// randomised bounds.
     conditions: ConditionsConfig,
+    /// This episode's airframe: the config's (or the level's own), or its draw.
+    airframe: Quadrotor,
+    /// The fixed level's own conditions and airframe, where its file carries any.
+    level_own: Option<LevelOwn>,
     /// The quadrotor's physics-step constants.
     rates: Rates,
     wind: Wind,
@@ -179,15 +186,26 @@ impl Env {
                 y: centre.y,
             },
         );
-        let action_latency = config.quadrotor().map_or(0, |q| q.action_latency);
-        let observation_latency = config.conditions().observation_latency;
+        let action_latency = config.quadrotor().map_or(0, |q| q.action_latency) as usize;
+        let observation_latency = config.conditions().observation_latency as usize;
+        let randomised = config.randomised();
         Env {
             noise_rng: rng_from_seed(0),
             conditions: *config.conditions(),
+            airframe: config.motion().quadrotor,
+            level_own: None,
             rates: Rates::new(&config.motion().quadrotor, config.conditions()),
             wind: Wind::default(),
-            orders: Delay::new(action_latency as usize, NO_ORDER),
-            delayed: RowDelay::new(observation_latency as usize, config.observation_size()),
+            orders: Delay::new(
+                action_latency,
+                randomised.dr_action_latency as usize,
+                NO_ORDER,
+            ),
+            delayed: RowDelay::new(
+                observation_latency,
+                randomised.dr_observation_latency as usize,
+                config.observation_size(),
+            ),
             sensed: vec![1.0; config.sensors().rays],
             sensed_pose: (Vec2::ZERO, 1.0, 0.0),
             map: config.sensors().state.reads_map().then(|| {
@@ -277,18 +295,14 @@ impl Env {
             None if self.fresh => self.install(),
             None => {}
         }
-        let randomised = self.config.randomised();
-        if randomised.is_on() {
-            self.conditions = randomised.draw(self.config.conditions(), &mut self.noise_rng);
-            self.rates = Rates::new(&self.config.motion().quadrotor, &self.conditions);
-        }
+        self.draw_episode_conditions();
         let (level, conditions) = (&self.level, &self.conditions);
         self.moving
             .draw(level, &self.config, conditions, &mut self.noise_rng);
         let drone = Drone::new(self.level.drone, self.initial_speed());
         self.begin_episode(drone, 0, 0.0);
         self.wind = Wind::settled(&self.conditions, &mut self.noise_rng);
-        self.orders.reset(NO_ORDER);
+        self.orders.reset(self.action_latency(), NO_ORDER);
         self.recent.reset(self.drone.position);
         self.reset_map();
         self.read_sensors(true);
@@ -334,6 +348,7 @@ impl Env {
         self.world
             .index_level(&self.level, self.config.object_size());
         self.moving.adopt(&self.level, &self.config);
+        self.adopt_level_conditions();
     }
 
     /// The check every generated level passes once its obstacles are in the world: the
@@ -455,7 +470,7 @@ impl Env {
     /// for `physics_hz / control_hz` physics steps with contact tested after each; the
     /// first contact ends it.
     fn fly(&mut self, order: Order) -> Outcome {
-        let q = self.config.motion().quadrotor;
+        let q = self.airframe;
         let conditions = self.conditions;
         let rates = self.rates;
         let wind = self.wind.now(&conditions);
@@ -538,8 +553,8 @@ impl Env {
         self.wind.now(&self.conditions)
     }
 
-    /// The conditions this episode flies in: the config's, or their draw from its
-    /// randomised bounds ([`crate::config::RandomisedConditions`]).
+    /// The conditions this episode flies in: the level's own, the config's, or their draw
+    /// from its randomised bounds ([`crate::config::RandomisedConditions`]).
     pub fn conditions(&self) -> &ConditionsConfig {
         &self.conditions
     }
@@ -553,7 +568,7 @@ impl Env {
     /// The commands on their way to the airframe (the action latency), oldest first, as
     /// set-points at the drone's current velocity.
     pub fn queued_setpoints(&self) -> impl Iterator<Item = Setpoint> + '_ {
-        let (q, wind) = (self.config.motion().quadrotor, self.wind());
+        let (q, wind) = (self.airframe, self.wind());
         self.orders.queued().map(move |order| match *order {
             Order::Command(command) => Setpoint::from_command(command, &self.drone, &q, wind),
             Order::Unit(action) => Setpoint::from_unit(action, &q),

@@ -7,7 +7,7 @@ use super::latency::{Delay, RowDelay};
 use super::moving_obstacles::{MotionState, MovingObstacles};
 use super::{Draw, Drone, Env, Order, Rates, Wind};
 use crate::SimRng;
-use crate::config::{ConditionsConfig, SimConfig};
+use crate::config::{ConditionsConfig, Quadrotor, SimConfig};
 use crate::error::{ConfigError, SimError};
 use crate::level::{DroneStart, Level};
 
@@ -72,21 +72,32 @@ struct DynamicState {
     /// The observation and the sensed readings, as drawn (restoring draws nothing again).
     observation: Vec<f32>,
     sensed: Vec<f32>,
-    /// The episode's conditions where the config randomises them.
+    /// The episode's conditions where the config randomises them or the level has its own.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     conditions: Option<ConditionsConfig>,
+    /// The episode's airframe where the config randomises it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    airframe: Option<Quadrotor>,
 }
 
-/// Whether an env of `config` keeps state beyond the kinematic model's.
-fn is_dynamic(config: &SimConfig) -> bool {
+/// Whether an env of `config` flying `level` keeps state beyond the kinematic model's.
+fn is_dynamic(config: &SimConfig, level: &Level) -> bool {
     config.quadrotor().is_some()
         || *config.conditions() != ConditionsConfig::default()
         || config.randomised().is_on()
+        || level.conditions().is_some()
+}
+
+/// Whether an env of `config` flying `level` keeps its episode's conditions: drawn, or the
+/// level's own.
+fn keeps_conditions(config: &SimConfig, level: &Level) -> bool {
+    config.randomised().is_on() || level.conditions().is_some()
 }
 
 impl Env {
     /// The state to restore with [`Env::restore`].
     pub fn snapshot(&self) -> EnvSnapshot {
+        let randomised = self.config.randomised();
         EnvSnapshot {
             format: SNAPSHOT_FORMAT,
             config: self.config.clone(),
@@ -100,7 +111,7 @@ impl Env {
             reward_state: self.reward_fn.state(),
             recent: self.recent.state(),
             fixed: matches!(self.draw, Draw::Fixed),
-            dynamic: is_dynamic(&self.config).then(|| DynamicState {
+            dynamic: is_dynamic(&self.config, &self.level).then(|| DynamicState {
                 velocity: self.drone.velocity,
                 yaw_rate: self.drone.yaw_rate,
                 accel: self.drone.accel,
@@ -110,7 +121,8 @@ impl Env {
                 delayed: self.delayed.clone(),
                 observation: self.obs.clone(),
                 sensed: self.sensed.clone(),
-                conditions: self.config.randomised().is_on().then_some(self.conditions),
+                conditions: keeps_conditions(&self.config, &self.level).then_some(self.conditions),
+                airframe: randomised.randomises_airframe().then_some(self.airframe),
             }),
             motion: self.moving.state(),
             map: self.map.as_ref().map(|map| map.evidence().to_vec()),
@@ -130,16 +142,19 @@ impl Env {
         }
         let dynamic = match &snapshot.dynamic {
             Some(state)
-                if is_dynamic(&self.config)
-                    && self.orders.fits(&state.orders)
+                if is_dynamic(&self.config, &snapshot.level)
+                    && Delay::fits(&state.orders)
                     && self.delayed.fits(&state.delayed)
                     && state.observation.len() == self.obs.len()
                     && state.sensed.len() == self.sensed.len()
-                    && state.conditions.is_some() == self.config.randomised().is_on() =>
+                    && state.conditions.is_some()
+                        == keeps_conditions(&self.config, &snapshot.level)
+                    && state.airframe.is_some()
+                        == self.config.randomised().randomises_airframe() =>
             {
                 Some(state)
             }
-            None if !is_dynamic(&self.config) => None,
+            None if !is_dynamic(&self.config, &snapshot.level) => None,
             _ => {
                 return Err(ConfigError::new(
                     "snapshot",
@@ -149,9 +164,18 @@ impl Env {
             }
         };
         snapshot.level.validate_for(&self.config)?;
+        let airframe = match dynamic.and_then(|state| state.airframe) {
+            Some(drawn) => {
+                let motion = self.config.motion().with_quadrotor(drawn);
+                motion.validate(self.config.object_size())?;
+                drawn
+            }
+            None => self.config.motion().quadrotor,
+        };
         let conditions = match dynamic.and_then(|state| state.conditions) {
             Some(drawn) => {
-                drawn.validate(self.config.motion(), self.config.object_size())?;
+                let motion = self.config.motion().with_quadrotor(airframe);
+                drawn.validate(&motion, self.config.object_size())?;
                 drawn
             }
             None => *self.config.conditions(),
@@ -210,7 +234,10 @@ impl Env {
             self.recent.reset(self.drone.position);
         }
         self.conditions = conditions;
-        self.rates = Rates::new(&self.config.motion().quadrotor, &conditions);
+        self.airframe = airframe;
+        self.rates = Rates::new(&airframe, &conditions);
+        self.delayed
+            .set_latency(conditions.observation_latency as usize);
         // The restored map already holds every scan up to the snapshot.
         let fuse = map.is_none();
         self.map = map;
@@ -223,8 +250,8 @@ impl Env {
             self.drone.accel = state.accel;
             self.noise_rng = state.noise_rng.clone();
             self.wind = state.wind;
-            self.orders = state.orders.clone();
-            self.delayed = state.delayed.clone();
+            self.orders.restore_from(&state.orders);
+            self.delayed.restore_from(&state.delayed);
             self.obs.copy_from_slice(&state.observation);
             self.sensed.copy_from_slice(&state.sensed);
         }

@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::Level;
-use crate::config::{Conditions, SimConfig};
+use crate::config::{Conditions, ConditionsConfig, SimConfig};
 use crate::error::{ConfigError, LevelError};
 
 /// What the errors of a level's own conditions call them.
@@ -32,12 +32,39 @@ impl LevelConditions {
     fn conditions(&self) -> Result<Conditions, (String, String)> {
         Conditions::from_table(NAME, &self.0)
     }
+
+    /// The conditions of `c` that differ from the defaults, by key: a curriculum's design
+    /// written into its level.
+    pub fn of(c: &ConditionsConfig) -> LevelConditions {
+        // Through the JSON text, so that each f32 is written as its shortest decimal.
+        let table = |c: &ConditionsConfig| -> serde_json::Map<String, serde_json::Value> {
+            serde_json::to_string(c)
+                .and_then(|text| serde_json::from_str(&text))
+                .expect("the conditions are a table of numbers")
+        };
+        let defaults = table(&ConditionsConfig::default());
+        LevelConditions(
+            table(c)
+                .into_iter()
+                .filter(|(key, value)| defaults.get(key) != Some(value))
+                .collect(),
+        )
+    }
 }
 
 impl Level {
     /// The level's own conditions, if its file carries any.
     pub fn conditions(&self) -> Option<&LevelConditions> {
         self.conditions.as_ref()
+    }
+
+    /// This level flown in `conditions`, its own from now on ([`LevelConditions::of`]);
+    /// the error names the condition outside its bounds.
+    pub fn with_conditions(mut self, conditions: &ConditionsConfig) -> Result<Level, LevelError> {
+        let own = LevelConditions::of(conditions);
+        own.validate()?;
+        self.conditions = Some(own);
+        Ok(self)
     }
 
     /// The config to fly this level with: `config`, its defaults replaced by the level's own

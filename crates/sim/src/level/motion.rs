@@ -124,8 +124,9 @@ impl Level {
         Some([still, swept])
     }
 
-    /// [`Level::validate`], and every motion slow enough for `config`'s contact tests: an
-    /// obstacle moving half the drone's side between two could pass through it.
+    /// [`Level::validate`], every motion slow enough for `config`'s contact tests (an
+    /// obstacle moving half the drone's side between two could pass through it), and the
+    /// level's own conditions flyable under `config` ([`Level::config_for`]).
     pub fn validate_for(&self, config: &SimConfig) -> Result<(), LevelError> {
         self.validate(config.object_size())?;
         for (i, o) in self.obstacles.iter().enumerate() {
@@ -133,6 +134,10 @@ impl Level {
                 check_speed(config.motion(), m.speed, config.object_size())
                     .map_err(|why| LevelError::new(format!("obstacles[{i}].motion.speed"), why))?;
             }
+        }
+        if self.conditions.is_some() {
+            self.config_for(config)
+                .map_err(|e| LevelError::new(format!("conditions.{}", e.field), e.message))?;
         }
         Ok(())
     }
