@@ -88,6 +88,12 @@ pub struct UedArgs {
     /// walls, rooms, traps, maze; each drawn equally often.
     #[arg(long, default_value = "squares")]
     pub families: Families,
+    /// Every method designs the conditions with its levels (wind, gusts, kicks, sensor
+    /// noise, observation latency, obstacle motion): within the --dr-* bounds where any is
+    /// given, else within bounds that reach past every named condition of `eval
+    /// --conditions` (the quadrotor's airframe then drawn every episode too).
+    #[arg(long)]
+    pub design_conditions: bool,
     /// Thesis: success factor that lets difficulty grow (SF).
     #[arg(long)]
     pub sf: Option<f32>,
@@ -157,6 +163,9 @@ impl UedArgs {
     fn config(&self, method: Method) -> Result<UedConfig> {
         let mut c = UedConfigDraft::new(method, self.seed);
         c.sim = self.sim.config()?;
+        if self.design_conditions {
+            c.design_conditions()?;
+        }
         let mut train = TrainConfigDraft::defaults_for(self.algo, c.sim.rules().actions);
         self.agent.apply(&mut train);
         c.train = train.build()?;

@@ -420,6 +420,15 @@ fn ctrl_c_stops_a_curriculum_and_an_experiment_resumably() {
 }
 
 /// A CSV's rows as numbers by column, the wall-clock columns left out.
+/// The columns of `ued` metrics that follow the designed conditions.
+const DESIGNED_COLUMNS: [&str; 5] = [
+    "wind",
+    "turbulence",
+    "lidar_noise",
+    "latency",
+    "obstacle_motion",
+];
+
 fn metrics_rows(path: &Path) -> Vec<Vec<(String, String)>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -430,6 +439,8 @@ fn metrics_rows(path: &Path) -> Vec<Vec<(String, String)>> {
                 .iter()
                 .zip(line.split(','))
                 .filter(|(name, _)| !["steps_per_s", "elapsed_s"].contains(name))
+                // The designed conditions' columns came later; these runs design none.
+                .filter(|(name, value)| !(DESIGNED_COLUMNS.contains(name) && *value == "0.0"))
                 .map(|(name, value)| (name.to_string(), value.to_string()))
                 .collect()
         })

@@ -8,8 +8,8 @@ use common::{scratch, small_ppo};
 use quadseek_learn::agent::Algorithm;
 use quadseek_learn::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
 use quadseek_learn::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
-use quadseek_learn::ued::{Method, UedConfigDraft, UedRow, UedRun, read_ued_metrics};
-use quadseek_sim::config::StateType;
+use quadseek_learn::ued::{Method, Step, UedConfigDraft, UedRow, UedRun, read_ued_metrics};
+use quadseek_sim::config::{Dynamics, StateType};
 use quadseek_sim::{LevelSource, SimConfig};
 
 /// Small agents and short cycles so that a test iteration takes milliseconds.
@@ -156,6 +156,59 @@ fn every_method_trains_the_hybrid_on_its_own_map() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// With `design_conditions`, every method's levels come with conditions of their own from
+/// the space (PAIRED's from its heads, ACCEL's edits stepping them, PLR⊥'s and SFL's kept in
+/// their buffers), and the sim draws the airframe every episode.
+#[test]
+fn every_method_designs_the_conditions_of_its_levels() {
+    let dir = scratch("designed");
+    let quadrotor = SimConfig::default()
+        .edited(|d| d.motion.dynamics = Dynamics::Quadrotor)
+        .unwrap();
+    let pretrained = antagonist_sensing(&dir, &quadrotor);
+    for method in Method::ALL {
+        let mut c = small(method, 3);
+        c.sim = quadrotor.clone();
+        c.design_conditions().unwrap();
+        assert!(c.sim.randomised().randomises_airframe(), "{method}");
+        if method == Method::Thesis {
+            c.antagonist = Some(pretrained.clone());
+        }
+        let space = c.ranges.conditions;
+        let mut designs = Vec::new();
+        let mut run = UedRun::new(c.build().unwrap(), &dir.join(method.name())).unwrap();
+        run.run(budget(), &mut |row: &UedRow, step: &Step, _: &UedRun| {
+            for level in step.levels() {
+                assert!(level.conditions().is_some(), "{method}: {level:?}");
+                let flown = *level.config_for(&quadrotor).unwrap().conditions();
+                let wind = flown.wind_mean_x.hypot(flown.wind_mean_y);
+                assert!(wind <= space.dr_wind_mean + 1e-4, "{method}: {flown:?}");
+                assert!(flown.observation_latency <= space.dr_observation_latency);
+                assert!(flown.lidar_noise <= space.dr_lidar_noise);
+                designs.push(format!("{flown:?}"));
+            }
+            if row.iteration >= 5 {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        })
+        .unwrap();
+        designs.sort();
+        designs.dedup();
+        assert!(designs.len() > 3, "{method}: {} designs", designs.len());
+        // metrics.csv follows what the curriculum designs.
+        let rows = read_ued_metrics(&dir.join(method.name()).join(UED_METRICS_FILE)).unwrap();
+        assert!(
+            rows.iter()
+                .all(|r| r.wind > 0.0 && r.wind <= space.dr_wind_mean),
+            "{method}: {rows:?}"
+        );
+        assert!(rows.iter().any(|r| r.latency > 0.0 && r.lidar_noise > 0.0));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_resumed_run_continues_as_if_uninterrupted() {
     let dir = scratch("resume");
@@ -266,6 +319,30 @@ fn bad_configurations_are_clear_errors() {
     c.train = TrainConfig::defaults(Algorithm::Dqn);
     let err = c.build().err().unwrap();
     assert!(err.to_string().contains("DQN"), "{err}");
+    // Conditions designed past what the drone can feel, or with the airframe in them.
+    let mut c = small(Method::Accel, 0);
+    c.ranges.conditions.dr_wind_mean = 1.0;
+    let err = c.build().err().unwrap();
+    let text = err.to_string();
+    assert!(
+        text.contains("ranges.conditions") && text.contains("--dynamics quadrotor"),
+        "{text}"
+    );
+    let mut c = small(Method::Accel, 0);
+    c.sim = c
+        .sim
+        .edited(|d| d.motion.dynamics = Dynamics::Quadrotor)
+        .unwrap();
+    c.ranges.conditions.dr_mass = 0.2;
+    let err = c.build().err().unwrap();
+    assert!(err.to_string().contains("--dr-mass"), "{err}");
+    // The kinematic point designs what it can feel: sensors, latency, moving obstacles.
+    let mut c = small(Method::Dr, 0);
+    c.design_conditions().unwrap();
+    assert_eq!(c.ranges.conditions.dr_wind_mean, 0.0);
+    assert!(c.ranges.conditions.dr_lidar_noise > 0.0);
+    assert!(!c.sim.randomised().is_on(), "no airframe to draw");
+    c.build().unwrap();
     // An antagonist that observes something else.
     let pretrained = antagonist(&dir);
     let mut c = small(Method::Thesis, 0);

@@ -6,13 +6,15 @@
 //! resize the world; and where the ranges hold structured families, add, remove, move,
 //! lengthen (or shorten) or turn by 90° a wall segment. `num_edits` = 5 follows JaxUED's
 //! maze example. An edited level must still be a valid level; an edit that breaks it is
-//! redrawn.
+//! redrawn. Where the run designs conditions, each edit also takes a small step along one of
+//! their axes ([`designed_conditions::step_point`]).
 
 use std::path::Path;
 
 use crate::error::Result;
 use rand::RngExt;
 
+use super::designed_conditions::{self, design, point_of};
 use super::params::{ParamRanges, uniform};
 use super::plr::{Plr, PlrParams};
 use super::submission::{BufferView, Submission};
@@ -40,7 +42,7 @@ pub struct Accel {
     learn_from_edits: bool,
     params: AccelParams,
     ranges: ParamRanges,
-    object_size: f32,
+    base: SimConfig,
     /// Levels replayed last iteration, to edit in this one.
     to_edit: Vec<Level>,
 }
@@ -56,9 +58,9 @@ impl Accel {
         envs: usize,
     ) -> Accel {
         Accel {
-            object_size: base.object_size(),
             learn_from_edits: plr.learns_from_edits(),
-            plr: Plr::new(plr, ranges, base, envs),
+            plr: Plr::new(plr, ranges, base.clone(), envs),
+            base,
             params,
             ranges,
             to_edit: Vec::new(),
@@ -66,14 +68,21 @@ impl Accel {
     }
 }
 
-/// `level` with `edits` random edits, each kept only if the level stays valid.
+/// `level` with `edits` random edits, each kept only if the level stays valid, and each
+/// stepping its conditions where `ranges` design them.
 pub fn edit_level(
     level: &Level,
     edits: u32,
     ranges: &ParamRanges,
-    object_size: f32,
+    base: &SimConfig,
     rng: &mut SimRng,
-) -> Level {
+) -> Result<Level> {
+    let object_size = base.object_size();
+    let space = &ranges.conditions;
+    let mut point = match ranges.designs_conditions() {
+        true => Some(point_of(level, space, base)?),
+        false => None,
+    };
     let mut out = level.clone();
     for _ in 0..edits {
         for _ in 0..EDIT_TRIES {
@@ -84,8 +93,14 @@ pub fn edit_level(
                 break;
             }
         }
+        if let Some(point) = &mut point {
+            designed_conditions::step_point(space, point, rng);
+        }
     }
-    out
+    match point {
+        Some(point) => design(out, space, &point),
+        None => Ok(out),
+    }
 }
 
 fn random_point(level: &LevelDraft, object_size: f32, rng: &mut SimRng) -> (f32, f32) {
@@ -200,16 +215,8 @@ impl LevelGenerator for Accel {
         }
         let levels = std::mem::take(&mut self.to_edit)
             .iter()
-            .map(|l| {
-                edit_level(
-                    l,
-                    self.params.num_edits,
-                    &self.ranges,
-                    self.object_size,
-                    rng,
-                )
-            })
-            .collect();
+            .map(|l| edit_level(l, self.params.num_edits, &self.ranges, &self.base, rng))
+            .collect::<Result<_>>()?;
         Ok(Step::Rollout {
             levels,
             learn: self.learn_from_edits,
@@ -301,7 +308,7 @@ mod tests {
         let level = quadseek_sim::level::generate(&base, 5).unwrap();
         let mut changed = 0;
         for _ in 0..50 {
-            let edited = edit_level(&level, 5, &ranges, base.object_size(), &mut rng);
+            let edited = edit_level(&level, 5, &ranges, &base, &mut rng).unwrap();
             assert!(edited.validate(base.object_size()).is_ok());
             assert!(edited.width() >= ranges.min_width && edited.width() <= ranges.max_width);
             changed += usize::from(edited != level);
@@ -338,7 +345,7 @@ mod tests {
         let level = quadseek_sim::level::generate_structured(&generator, 5).unwrap();
         let (mut grown, mut shrunk, mut reshaped) = (0, 0, 0);
         for _ in 0..100 {
-            let edited = edit_level(&level, 1, &ranges, base.object_size(), &mut rng);
+            let edited = edit_level(&level, 1, &ranges, &base, &mut rng).unwrap();
             assert!(edited.validate(base.object_size()).is_ok());
             let (before, after) = (walls(&level), walls(&edited));
             grown += usize::from(after.len() > before.len());

@@ -16,7 +16,7 @@ use crate::agent::config::MAX_ROLLOUT_SAMPLES;
 use crate::agent::{Algorithm, TrainConfig};
 use crate::checked::{Check, Checked};
 use quadseek_sim::level::Family;
-use quadseek_sim::{ConfigError, SimConfig};
+use quadseek_sim::{ConfigError, RandomisedConditions, SimConfig};
 
 /// Which agents' env steps a run's budget counts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -117,9 +117,55 @@ impl UedConfigDraft {
         }
     }
 
+    /// Makes every method design conditions with its levels (`ued --design-conditions`):
+    /// over the axes that the sim's randomised bounds span where it sets any, else over
+    /// [`RandomisedConditions::wide`], whose airframe spreads the sim then draws per
+    /// episode. The sim's bounds stay as they are, for levels that come without conditions
+    /// of their own (one sent from the workshop).
+    pub fn design_conditions(&mut self) -> Result<(), ConfigError> {
+        let given = *self.sim.randomised();
+        let space = if given.is_on() {
+            given
+        } else {
+            let wide = RandomisedConditions::wide(self.sim.motion().dynamics);
+            self.sim = self.sim.edited(|d| {
+                d.randomised = RandomisedConditions {
+                    dr_action_latency: wide.dr_action_latency,
+                    dr_mass: wide.dr_mass,
+                    dr_drag: wide.dr_drag,
+                    dr_lag: wide.dr_lag,
+                    ..RandomisedConditions::default()
+                }
+            })?;
+            wide
+        };
+        self.ranges.conditions = space.without_airframe();
+        Ok(())
+    }
+
     /// Rollouts in one cycle.
     pub(super) fn rollouts_per_cycle(&self) -> usize {
         self.cycle_steps.div_ceil(self.train.rollout_steps)
+    }
+}
+
+impl UedConfigDraft {
+    /// The designed conditions' bounds hold for the sim's airframe at their worst, and
+    /// leave the airframe to the sim's per-episode draw.
+    fn check_designed_conditions(&self) -> Result<(), ConfigError> {
+        let space = &self.ranges.conditions;
+        ConfigError::check(!space.randomises_airframe(), "ranges.conditions", || {
+            "the airframe is drawn every episode by the sim's --dr-mass, --dr-drag, --dr-lag and --dr-action-latency; a curriculum designs the other conditions".to_owned()
+        })?;
+        space
+            .validate(
+                &Default::default(),
+                self.sim.motion(),
+                self.sim.object_size(),
+            )
+            .map_err(|e| {
+                ConfigError::new("ranges.conditions", format!("{}: {}", e.field, e.message))
+            })
     }
 }
 
@@ -132,6 +178,7 @@ impl Check for UedConfigDraft {
             || "curricula train A2C or PPO agents; DQN is not supported".to_owned(),
         )?;
         self.ranges.validate()?;
+        self.check_designed_conditions()?;
         ConfigError::check(
             self.sim.generator().structure.family == Family::Squares,
             "family",

@@ -23,6 +23,19 @@ pub struct UedRow {
     pub height: f32,
     pub obstacles: f32,
     pub density: f32,
+    /// Means over the iteration's levels of the conditions they are flown in (a design's,
+    /// or the run's own): the mean wind's size (m/s), the gust σ (m/s), the lidar's noise
+    /// scale, the observation latency (steps) and the share of obstacles set moving.
+    #[serde(default)]
+    pub wind: f32,
+    #[serde(default)]
+    pub turbulence: f32,
+    #[serde(default)]
+    pub lidar_noise: f32,
+    #[serde(default)]
+    pub latency: f32,
+    #[serde(default)]
+    pub obstacle_motion: f32,
     /// Mean regret estimate (0 without an antagonist).
     pub regret: f32,
     /// Success factors over the iteration's finished episodes (NaN: none finished).

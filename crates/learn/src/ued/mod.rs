@@ -14,9 +14,13 @@
 //! - [`accel`]: ACCEL, PLR⊥ plus edits of the levels it replays;
 //! - [`sfl`]: sampling for learnability, domain randomisation mixed with the random
 //!   levels the agent succeeds on about half the time.
+//!
+//! Where the run designs conditions ([`UedConfigDraft::design_conditions`]), every method
+//! designs them with its layouts, its own way ([`designed_conditions`]).
 
 pub mod accel;
 pub mod config;
+pub mod designed_conditions;
 pub mod dr;
 pub mod level_buffer;
 pub mod limits;

@@ -7,7 +7,10 @@
 //! ([`CategoricalHeads`]) maps a random noise vector (the paper's z) to three categorical heads — width, aspect ratio and
 //! obstacle density bins over the shared ranges — and the layout is placed at random.
 //! Where the ranges hold structured families, five more heads choose the family, the wall
-//! count and bins of the wall length, the door width and the cup depth.
+//! count and bins of the wall length, the door width and the cup depth; where the run
+//! designs conditions, one more head per axis of their space chooses its bin (the wind's
+//! size and direction, the gusts, the kicks, each sensor noise, the latency, the obstacles'
+//! motion and speed).
 //! One proposal is a one-step episode, so the adversary learns by REINFORCE with a running
 //! regret baseline, an entropy bonus and gradient clipping, on our Adam. Where a layout
 //! cannot hold every obstacle asked for, the adversary is credited with the density bin
@@ -23,6 +26,7 @@ use crate::error::{Context, LearnError, Result};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::designed_conditions::conditions_at;
 use super::limits::MAX_BINS;
 use super::params::{LevelParams, ParamRanges, place};
 use super::{Feedback, LevelGenerator, LevelScore, Method, Step, load_state, save_state};
@@ -30,7 +34,7 @@ use crate::agent::categorical::CategoricalHeads;
 use crate::agent::config::MAX_WIDTH;
 use crate::agent::policy::sample_log_probs;
 use quadseek_sim::level::{Family, Structure};
-use quadseek_sim::{ConfigError, Level, SimConfig, SimRng};
+use quadseek_sim::{CONDITION_AXES, ConfigError, Level, SimConfig, SimRng};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PairedParams {
@@ -45,10 +49,17 @@ pub struct PairedParams {
     /// Bins of the wall length, door width and cup depth of structured levels.
     #[serde(default = "default_structure_bins")]
     pub structure_bins: usize,
+    /// Bins of each axis of the designed conditions.
+    #[serde(default = "default_condition_bins")]
+    pub condition_bins: usize,
 }
 
 fn default_structure_bins() -> usize {
     4
+}
+
+fn default_condition_bins() -> usize {
+    5
 }
 
 impl Default for PairedParams {
@@ -67,6 +78,7 @@ impl Default for PairedParams {
             aspect_bins: 5,
             density_bins: 8,
             structure_bins: default_structure_bins(),
+            condition_bins: default_condition_bins(),
         }
     }
 }
@@ -84,6 +96,11 @@ impl PairedParams {
             self.structure_bins as u64,
             MAX_BINS,
         )?;
+        ConfigError::count(
+            "paired.condition_bins",
+            self.condition_bins as u64,
+            MAX_BINS,
+        )?;
         ConfigError::positive("paired.learning_rate", self.learning_rate)?;
         let e = self.entropy_coef;
         ConfigError::check(e >= 0.0, "paired.entropy_coef", || {
@@ -92,8 +109,8 @@ impl PairedParams {
         ConfigError::positive("paired.max_grad_norm", f64::from(self.max_grad_norm))
     }
 
-    /// Width, aspect and density; and family, walls, wall length, door and cup depth
-    /// where `ranges` hold structured families.
+    /// Width, aspect and density; family, walls, wall length, door and cup depth where
+    /// `ranges` hold structured families; and a bin of each designed condition.
     fn heads(&self, ranges: &ParamRanges) -> Vec<usize> {
         let mut heads = vec![self.width_bins, self.aspect_bins, self.density_bins];
         if structured(ranges) {
@@ -101,6 +118,7 @@ impl PairedParams {
             let walls = ranges.structure.max_walls as usize;
             heads.extend([ranges.families.list().len(), walls, b, b, b]);
         }
+        heads.extend(ranges.conditions.axes().map(|_| self.condition_bins));
         heads
     }
 }
@@ -114,6 +132,8 @@ fn structured(ranges: &ParamRanges) -> bool {
 const DENSITY: usize = 2;
 /// The family head's index in a structured choice.
 const FAMILY: usize = 3;
+/// The structure's heads in a structured choice.
+const STRUCTURE_HEADS: usize = 5;
 
 /// What the adversary chose, kept until the regret comes back.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -182,7 +202,11 @@ impl Paired {
         let height = width * bin_centre(a, p.aspect_bins, r.min_aspect, r.max_aspect);
         let density = bin_centre(d, p.density_bins, 0.0, r.max_density);
         let mut params = r.params_at(width, height, density, self.base.object_size());
-        if let [family, walls, length, door, depth] = choice[FAMILY..] {
+        let conditions_from = match structured(r) {
+            true => FAMILY + STRUCTURE_HEADS,
+            false => FAMILY,
+        };
+        if let [family, walls, length, door, depth] = choice[FAMILY..conditions_from] {
             let s = &r.structure;
             let bin = |i, lo, hi| bin_centre(i, p.structure_bins, lo, hi);
             params.structure = Structure {
@@ -192,6 +216,13 @@ impl Paired {
                 door: bin(door, s.min_door, s.max_door),
                 cup_depth: bin(depth, s.min_cup_depth, s.max_cup_depth),
             };
+        }
+        if r.designs_conditions() {
+            let mut point = [0.0; CONDITION_AXES];
+            for (axis, &bin) in r.conditions.axes().zip(&choice[conditions_from..]) {
+                point[axis.index()] = bin_centre(bin, p.condition_bins, 0.0, 1.0);
+            }
+            params.conditions = Some(conditions_at(&r.conditions, &point));
         }
         params
     }

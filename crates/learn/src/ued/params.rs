@@ -1,16 +1,19 @@
-//! Level parameters that curricula choose (size, obstacle count and, for structured
-//! levels, the family's walls), their ranges, and generating a feasible level from them.
+//! Level parameters that curricula choose (size, obstacle count, for structured levels the
+//! family's walls, and where the run designs them the conditions), their ranges, and
+//! generating a feasible level from them.
 
 use crate::error::LearnError;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 
+use super::designed_conditions;
 use quadseek_sim::bounds::MAX_WORLD_SIDE;
 use quadseek_sim::config::{Choice, obstacle_count, obstacle_count_within};
 use quadseek_sim::level::MAX_WALLS;
 use quadseek_sim::level::{Family, Feasibility, Structure, feasible_with, generate_structured};
 use quadseek_sim::{
-    ConfigError, GeneratorConfig, Level, LevelSize, PlacementError, SimConfig, SimRng,
+    ConditionsConfig, ConfigError, GeneratorConfig, Level, LevelSize, PlacementError,
+    RandomisedConditions, SimConfig, SimRng,
 };
 
 /// The difficulty knobs of a generated level.
@@ -23,6 +26,10 @@ pub struct LevelParams {
     /// The walls (none for [`Family::Squares`]).
     #[serde(default)]
     pub structure: Structure,
+    /// The conditions the level is flown in, where the curriculum designs them
+    /// ([`super::designed_conditions`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conditions: Option<ConditionsConfig>,
 }
 
 impl LevelParams {
@@ -55,6 +62,15 @@ impl LevelParams {
             height: level.height(),
             obstacles: level.obstacles().len(),
             structure: Structure::default(),
+            conditions: None,
+        }
+    }
+
+    /// `level` with these parameters' conditions as its own, where they have any.
+    pub fn flown_in_its_conditions(&self, level: Level) -> crate::error::Result<Level> {
+        match &self.conditions {
+            Some(c) => Ok(level.with_conditions(c)?),
+            None => Ok(level),
         }
     }
 
@@ -226,6 +242,13 @@ pub struct ParamRanges {
     pub families: Families,
     #[serde(default)]
     pub structure: StructureRanges,
+    /// The bounds of the conditions designed with each level (all 0: layouts alone).
+    #[serde(default, skip_serializing_if = "designs_nothing")]
+    pub conditions: RandomisedConditions,
+}
+
+fn designs_nothing(conditions: &RandomisedConditions) -> bool {
+    !conditions.is_on()
 }
 
 impl Default for ParamRanges {
@@ -242,6 +265,7 @@ impl Default for ParamRanges {
             max_density: 0.075,
             families: Families::SQUARES,
             structure: StructureRanges::default(),
+            conditions: RandomisedConditions::default(),
         }
     }
 }
@@ -289,7 +313,8 @@ impl ParamRanges {
     }
 
     /// A uniform family (drawn only when there is a choice), width, aspect ratio and
-    /// density, then the family's knobs (domain randomisation).
+    /// density, then the family's knobs and the designed conditions (domain
+    /// randomisation).
     pub fn sample(&self, object_size: f32, rng: &mut SimRng) -> LevelParams {
         let families = self.families.list();
         let family = match families.len() {
@@ -303,7 +328,16 @@ impl ParamRanges {
         if family != Family::Squares {
             params.structure = self.structure.sample(family, rng);
         }
+        params.conditions = self.designs_conditions().then(|| {
+            let point = designed_conditions::sample_point(&self.conditions, rng);
+            designed_conditions::conditions_at(&self.conditions, &point)
+        });
         params
+    }
+
+    /// Whether each level comes with conditions of its own.
+    pub fn designs_conditions(&self) -> bool {
+        self.conditions.is_on()
     }
 
     /// The level of `width`×`height` closest to `density`, never above the maximum.
@@ -320,6 +354,7 @@ impl ParamRanges {
             height,
             obstacles: count.min(self.max_obstacles(width, height, object_size)),
             structure: Structure::default(),
+            conditions: None,
         }
     }
 }
@@ -332,8 +367,9 @@ pub fn uniform(rng: &mut SimRng, lo: f32, hi: f32) -> f32 {
     }
 }
 
-/// A level of `params`. A layout that cannot be placed loses a square, and walls that
-/// leave no room for the drone and the target, without squares, are dropped.
+/// A level of `params`, flown in its conditions. A layout that cannot be placed loses a
+/// square, and walls that leave no room for the drone and the target, without squares, are
+/// dropped.
 pub fn place(
     params: LevelParams,
     base: &SimConfig,
@@ -342,7 +378,7 @@ pub fn place(
     let mut p = params;
     loop {
         match p.generate(base, rng.random()) {
-            Ok(level) => return Ok(level),
+            Ok(level) => return p.flown_in_its_conditions(level),
             Err(_) if p.obstacles > 0 => p.obstacles -= 1,
             Err(_) if p.structure.family != Family::Squares => p.structure = Structure::default(),
             Err(e) => return Err(e.into()),

@@ -39,7 +39,7 @@ use crate::csvlog::CsvLog;
 use crate::eval::{EvalOptionsDraft, fly_levels};
 use crate::fsutil::{copy_files, read_json, write_json};
 use quadseek_sim::FileError;
-use quadseek_sim::{Level, LevelSource, SimRng, derive_seed, rng_from_seed};
+use quadseek_sim::{ConditionsConfig, Level, LevelSource, SimRng, derive_seed, rng_from_seed};
 
 pub const UED_CONFIG_FILE: &str = "ued.json";
 const STATE_FILE: &str = "ued_state.json";
@@ -476,6 +476,15 @@ impl UedRun {
             scores.iter().for_each(|s| total.merge(s));
             total.success_factor().unwrap_or(f32::NAN)
         };
+        let flown: Vec<ConditionsConfig> = levels
+            .iter()
+            .map(|l| {
+                // Every level was validated for the run's sim when it was loaded.
+                l.config_for(&self.config.sim)
+                    .map_or(*self.config.sim.conditions(), |c| *c.conditions())
+            })
+            .collect();
+        let condition = |f: &dyn Fn(&ConditionsConfig) -> f32| flown.iter().map(f).sum::<f32>() / n;
         let stats = self.generator.stats();
         UedRow {
             iteration: self.state.iteration,
@@ -488,6 +497,11 @@ impl UedRun {
             height: mean(&|p| p.height),
             obstacles: mean(&|p| p.obstacles as f32),
             density: mean(&|p| p.density(size)),
+            wind: condition(&|c| c.wind_mean_x.hypot(c.wind_mean_y)),
+            turbulence: condition(&|c| c.wind_turbulence),
+            lidar_noise: condition(&|c| c.lidar_noise),
+            latency: condition(&|c| c.observation_latency as f32),
+            obstacle_motion: condition(&|c| c.obstacle_motion),
             regret: if feedback.regret.is_empty() {
                 0.0
             } else {

@@ -19,6 +19,7 @@ use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
 use super::LevelScore;
+use super::designed_conditions::{design, sample_point};
 use super::limits::MAX_EPISODES;
 use super::params::{LevelParams, ParamRanges, feasible_level_lowering, uniform};
 use super::{Feedback, LevelGenerator, Method, Step, load_state, median, save_state};
@@ -139,6 +140,7 @@ impl ThesisCurriculum {
                     height: params.start_height,
                     obstacles: 1,
                     structure: Structure::default(),
+                    conditions: None,
                 },
                 iterations_here: 0,
             },
@@ -184,7 +186,13 @@ impl ThesisCurriculum {
             .len()
             .max(1)
             .min(self.state.difficulty.obstacles);
-        Ok(level)
+        if !self.ranges.designs_conditions() {
+            return Ok(level);
+        }
+        // The schedule sets the layout's difficulty; the conditions are drawn over their
+        // whole space, so both agents train under them.
+        let space = &self.ranges.conditions;
+        design(level, space, &sample_point(space, rng))
     }
 
     fn easier(&mut self) {
