@@ -17,7 +17,8 @@ use quadseek_learn::eval::{
     oracle_run,
 };
 use quadseek_learn::run_dir::Sharing;
-use quadseek_sim::config::Conditions;
+use quadseek_learn::worst_case::{CVAR_FILE, evaluate_cvar, sample_levels, sampled_conditions};
+use quadseek_sim::config::{Base, Conditions};
 use quadseek_sim::level::Family;
 use quadseek_telemetry::Telemetry;
 
@@ -90,6 +91,14 @@ pub struct EvalArgs {
     /// Wind and kicks need a quadrotor: give a kinematic pilot `--dynamics quadrotor`.
     #[arg(long, conflicts_with_all = ["conditions", "levels", "compare"])]
     pub conditions_grid: bool,
+    /// Worst-case evaluation, the SFL paper's protocol: N levels sampled from the whole
+    /// space (every family, solvable layouts, each with conditions drawn within the span of
+    /// the named ones, the action latency drawn every episode) from --grid-seed; the worst 10 %
+    /// and 1 % picked on --seed's episodes and scored on another seed. CVaR 10 % and 1 %
+    /// with intervals beside the mean go to OUT/cvar.json and OUT/cvar.md, the two passes
+    /// to OUT/pick and OUT/score.
+    #[arg(long, value_name = "N", conflicts_with_all = ["conditions", "conditions_grid", "levels", "grid", "compare"])]
+    pub cvar: Option<usize>,
     /// Simulation parameters laid over the policy's own config (the oracle's is the
     /// default), before `--conditions`: `--dynamics quadrotor --actions continuous` flies
     /// the oracle as a quadrotor. A trained policy must still fit them.
@@ -168,6 +177,11 @@ pub fn run(args: EvalArgs) -> Result<()> {
         conditions: conditions.as_ref(),
     };
     let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
+    if let Some(count) = args.cvar {
+        worst_case(&eval, &dir, count, args.grid_seed)?;
+        claim.commit()?;
+        return Ok(());
+    }
     if args.conditions_grid {
         conditions_grid(&eval, &dir)?;
         claim.commit()?;
@@ -229,6 +243,45 @@ fn conditions_grid(eval: &RunEval<'_>, dir: &Path) -> Result<()> {
     }
     report::compare(&folders, eval.out)?;
     println!("wrote {}", eval.out.join(report::SUMMARY_FILE).display());
+    Ok(())
+}
+
+/// `eval --cvar`: the SFL protocol on `count` levels sampled from `level_seed` for the
+/// drone `eval`'s policy flies.
+fn worst_case(eval: &RunEval<'_>, dir: &Path, count: usize, level_seed: u64) -> Result<()> {
+    let own = match eval.policy {
+        PolicySource::Run(dir) => read_config(dir)?.sim().clone(),
+        PolicySource::Oracle | PolicySource::Planner => oracle_run()?.sim().clone(),
+    };
+    let flown = match eval.params {
+        Some(params) => params.over(Base::Config(own.draft()))?,
+        None => own,
+    };
+    let sampled = sample_levels(count, level_seed, &flown)?;
+    let conditions = sampled_conditions(flown.motion().dynamics)?;
+    let eval = RunEval {
+        conditions: Some(&conditions),
+        ..eval.clone()
+    };
+    let r = evaluate_cvar(&eval, &sampled, level_seed, |run| {
+        Training::of_run(dir, run)
+    })?;
+    println!(
+        "mean: {:.3} [{:.2}, {:.2}] over {} levels",
+        r.mean, r.mean_ci95[0], r.mean_ci95[1], r.levels
+    );
+    for t in &r.tails {
+        println!(
+            "cvar {}%: {:.3} [{:.2}, {:.2}] over {} levels (as picked {:.3})",
+            100.0 * t.alpha,
+            t.success,
+            t.ci95[0],
+            t.ci95[1],
+            t.levels,
+            t.picked_success
+        );
+    }
+    println!("wrote {}", eval.out.join(CVAR_FILE).display());
     Ok(())
 }
 

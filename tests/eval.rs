@@ -326,3 +326,66 @@ fn a_level_flies_under_its_own_conditions_where_the_config_leaves_the_defaults()
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The SFL protocol on a sampled set: every level of every family, with conditions of its
+/// own; the worst picked on one seed and scored on another; the same seeds, the same tails.
+#[test]
+fn the_worst_levels_are_picked_on_one_seed_and_scored_on_another() {
+    use quadseek_learn::eval::{EvalLevels, EvalOptionsDraft, PolicySource, RunEval};
+    use quadseek_learn::worst_case::{
+        CVAR_FILE, CVAR_SUMMARY_FILE, evaluate_cvar, sample_levels, sampled_conditions,
+    };
+    let base = SimConfig::default();
+    let sampled = sample_levels(40, 5, &base).unwrap();
+    assert_eq!(sampled.len(), 40);
+    assert!(sampled.iter().all(|l| l.level.conditions().is_some()));
+    let walled = sampled
+        .iter()
+        .filter(|l| l.level.obstacles().iter().any(|o| o.w != o.h))
+        .count();
+    assert!(
+        walled > 10,
+        "every family is drawn: {walled} of 40 have walls"
+    );
+    let conditions = sampled_conditions(base.motion().dynamics).unwrap();
+    let dir = scratch("cvar");
+    let tails = |out: &Path| {
+        let eval = RunEval {
+            policy: PolicySource::Planner,
+            name: "planner".to_owned(),
+            levels: EvalLevels::Suite(&sampled),
+            options: EvalOptionsDraft {
+                seed: 2,
+                ..EvalOptionsDraft::default()
+            }
+            .build()
+            .unwrap(),
+            out,
+            params: None,
+            conditions: Some(&conditions),
+        };
+        evaluate_cvar(&eval, &sampled, 5, |_| None).unwrap()
+    };
+    let r = tails(&dir.join("a"));
+    assert_eq!(r.levels, 40);
+    let sizes: Vec<usize> = r.tails.iter().map(|t| t.levels).collect();
+    assert_eq!(
+        sizes,
+        [4, 1],
+        "ceil(10 %) and ceil(1 %) of 40, at least one"
+    );
+    assert!(r.tails[0].picked_success <= r.mean, "{r:?}");
+    assert_ne!(r.pick_seed, r.score_seed);
+    for file in [
+        CVAR_FILE,
+        CVAR_SUMMARY_FILE,
+        "pick/results.json",
+        "score/results.json",
+    ] {
+        assert!(dir.join("a").join(file).exists(), "{file}");
+    }
+    assert_eq!(tails(&dir.join("b")), r, "seeded: the same tails");
+    let error = sample_levels(0, 5, &base).unwrap_err().to_string();
+    assert!(error.contains("1 to"), "{error}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

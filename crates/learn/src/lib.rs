@@ -5,6 +5,8 @@
 //!   seeded test grid and on level files, with their reports; curricula (the thesis's UED
 //!   method, DR, PAIRED, PLR⊥, ACCEL, SFL), which fly their levels with `eval`'s runner.
 //!   [`plot`] draws the figures (learning curves, heatmaps, box plots) for both.
+//! - [`worst_case`]: the SFL protocol's CVaR on a large sampled set of levels and
+//!   conditions, on `eval`'s reports and `ued`'s level space.
 //! - [`experiment`]: whole protocols (train, evaluate, report), such as the thesis's.
 //!
 //! Shared by these: [`checked`] (configs that passed their checks, read-only), [`error`]
@@ -26,3 +28,4 @@ pub mod plot;
 pub mod run_dir;
 pub mod ued;
 pub mod workers;
+pub mod worst_case;

@@ -1,8 +1,10 @@
 //! Flying levels in parallel, deterministically.
 //!
-//! Every episode is a job with its own environment and its own policy instance, seeded from
-//! the evaluation seed and the job's index; rayon collects the results in job order. So the
-//! numbers depend on the seed alone, never on the thread count or on scheduling.
+//! Every episode is a job with its own environment and its own policy instance, both seeded
+//! from the evaluation seed and the job's index (the env's seed draws its wind, kicks,
+//! sensor noise and obstacle paths); rayon collects the results in job order. So the
+//! numbers depend on the seed alone, never on the thread count or on scheduling, and
+//! another seed flies the same levels through other draws of their conditions.
 
 use rayon::prelude::*;
 
@@ -11,7 +13,9 @@ use super::stats::EpisodeSummary;
 use super::trajectory::{Trajectory, TrajectoryStep};
 use crate::agent::{ActionMode, Policy};
 use crate::checked::{Check, Checked};
-use quadseek_sim::{Action, ConfigError, Env, Level, SimConfig, SimError, derive_seed};
+use quadseek_sim::{
+    Action, ConfigError, Env, Level, LevelSource, SimConfig, SimError, derive_seed,
+};
 
 /// How to fly a set of levels, checked ([`EvalOptionsDraft`] is what is checked).
 pub type EvalOptions = Checked<EvalOptionsDraft>;
@@ -129,14 +133,20 @@ where
                 .map(|job| {
                     let (name, level) = &levels[job / per_level];
                     let episode = job % per_level;
-                    let mut policy = make_policy(derive_seed(options.seed, job as u64));
+                    let seed = derive_seed(options.seed, job as u64);
+                    let mut policy = make_policy(seed);
                     let record = (job < options.save_trajectories)
                         .then(|| format!("{name} episode {episode}"));
+                    let episode = Episode {
+                        seed,
+                        mode: options.mode,
+                        gamma: options.gamma,
+                    };
                     fly(
                         &configs[job / per_level],
                         level,
                         &mut policy,
-                        options,
+                        episode,
                         record,
                     )
                 })
@@ -165,14 +175,22 @@ pub fn record_episode(
     mode: ActionMode,
     name: String,
 ) -> Result<Trajectory, EvalError> {
-    let options = EvalOptionsDraft {
-        mode,
-        ..EvalOptionsDraft::default()
-    }
-    .build()?;
     let config = level.config_for(config)?;
-    let (_, trajectory) = fly(&config, level, policy, &options, Some(name))?;
+    let episode = Episode {
+        seed: 0,
+        mode,
+        gamma: EvalOptionsDraft::default().gamma,
+    };
+    let (_, trajectory) = fly(&config, level, policy, episode, Some(name))?;
     Ok(trajectory.expect("a named episode is recorded"))
+}
+
+/// How one episode is flown: the env's seed, the actions' mode and the returns' discount.
+#[derive(Clone, Copy, Debug)]
+struct Episode {
+    seed: u64,
+    mode: ActionMode,
+    gamma: f32,
 }
 
 /// One episode on `level` from its start; with `record`, its trajectory under that name.
@@ -180,10 +198,11 @@ fn fly(
     config: &SimConfig,
     level: &Level,
     policy: &mut dyn Policy,
-    options: &EvalOptions,
+    episode: Episode,
     record: Option<String>,
 ) -> Result<(EpisodeSummary, Option<Trajectory>), EvalError> {
-    let mut env = Env::from_level(config.clone(), level.clone())?;
+    let source = LevelSource::Level(level.clone());
+    let mut env = Env::new(config.clone(), source, episode.seed)?;
     if policy.observation_size() != env.observation_size() {
         return Err(EvalError::Policy(format!(
             "the policy takes {} observations, the environment gives {}",
@@ -195,8 +214,8 @@ fn fly(
     let summary = fly_episode(
         &mut env,
         policy,
-        options.mode,
-        options.gamma,
+        episode.mode,
+        episode.gamma,
         steps.as_mut(),
     )?;
     let trajectory = record.zip(steps).map(|(name, steps)| Trajectory {
