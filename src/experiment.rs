@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::ProgressBar;
-use quadseek_sim::Reward;
+use quadseek_sim::config::StateType;
+use quadseek_sim::{Dynamics, Reward, SimConfig};
 
 use quadseek_learn::agent::{Algorithm, Recurrent};
 use quadseek_learn::error::LearnError;
@@ -133,6 +134,27 @@ pub struct UedArgs {
     /// geodesic_progress, geodesic_slack or geodesic_clock (evaluation counts success only).
     #[arg(long, default_value = "thesis")]
     pub reward: Reward,
+    /// The airframe every protagonist flies, and the oracle and the planner beside them:
+    /// kinematic (the thesis's point) or quadrotor.
+    #[arg(long, default_value = "kinematic")]
+    pub dynamics: Dynamics,
+    /// What every protagonist observes (`quadseek train --help` lists the states; the map
+    /// agent is lidar_map_waypoint).
+    #[arg(long, default_value_t = SimConfig::default().sensors().state)]
+    pub state: StateType,
+    /// Every method designs the conditions with its levels (`quadseek ued
+    /// --design-conditions`), within bounds past every named condition.
+    #[arg(long)]
+    pub design_conditions: bool,
+    /// Every policy is also flown on N levels and conditions sampled from the whole space
+    /// the named conditions span,
+    /// the worst 10 % and 1 % reported as CVaR (`quadseek eval --cvar N`; 0: not flown).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub cvar: usize,
+    /// Every policy also flies the held-out conditions grid (`quadseek eval
+    /// --conditions-grid`), reported per condition.
+    #[arg(long)]
+    pub conditions_grid: bool,
     /// Worker threads of each training run and of the evaluations (default: one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -192,6 +214,11 @@ impl UedArgs {
             validation_levels: self.validation_levels as usize,
             families: self.families,
             reward: self.reward,
+            dynamics: self.dynamics,
+            state: self.state,
+            design_conditions: self.design_conditions,
+            cvar_levels: self.cvar,
+            conditions_grid: self.conditions_grid,
             threads: self.threads,
             only: self.only.clone(),
         }

@@ -19,7 +19,7 @@ from quadseek.ray._cluster import claim_out, connect, write_atomic
 
 # The folders of an experiment that hold a run's files, each in a subfolder named for the
 # run (or for the run and a suffix: `-selected`, `-antagonist`).
-RUN_FOLDERS = ("runs", "eval", "suite", "suite_sampled", "held_out")
+RUN_FOLDERS = ("runs", "eval", "suite", "suite_sampled", "held_out", "cvar", "conditions")
 
 
 def add_parser(commands: Any) -> None:
@@ -28,7 +28,8 @@ def add_parser(commands: Any) -> None:
         help="quadseek experiment ued, one Ray task per run",
         description=__doc__,
         epilog="Every other flag is quadseek experiment ued's (--scale, --methods, --agents, "
-        "--levels-per-cell, --suite-sampled, …), given to every task and to the report.",
+        "--levels-per-cell, --suite-sampled, --dynamics, --design-conditions, --cvar, "
+        "--conditions-grid, …), given to every task and to the report.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         allow_abbrev=False,
     )

@@ -6,17 +6,20 @@ use std::path::Path;
 
 use crate::error::Result;
 
+use super::flown::{evaluated, flight, options};
+use super::hard_tests::HardTests;
 use super::selection::Selection;
 use super::{Arm, SELECTED_DIR, SELECTION_FILE, UedExperiment};
 use crate::agent::checkpoint::POLICY_FILE;
 use crate::agent::{ActionMode, RunConfig};
 use crate::eval::levels::{GridCell, NamedLevel};
-use crate::eval::report::{GridResults, Results, SuiteResults, read_results};
+use crate::eval::report::{GridResults, SuiteResults};
 use crate::eval::training::{Training, TrainingEnv};
-use crate::eval::{EvalLevels, EvalOptionsDraft, PolicySource, RunEval, evaluate_run};
+use crate::eval::{EvalLevels, EvalOptionsDraft, PolicySource, RunEval};
 use crate::fsutil::read_json;
 use crate::ued::runner::UED_METRICS_FILE;
 use crate::ued::{UedRow, read_ued_metrics};
+use quadseek_sim::config::Overrides;
 
 /// One method, agent and seed's results.
 pub(super) struct RunResult {
@@ -32,6 +35,8 @@ pub(super) struct RunResult {
     /// `(env steps, mean test success)` along the run.
     pub test_curve: Vec<(f64, f64)>,
     pub metrics: Vec<UedRow>,
+    /// The worst case and the conditions grid, where the experiment flies them.
+    pub hard: HardTests,
 }
 
 /// The oracle's or the planner's results.
@@ -39,6 +44,7 @@ pub(super) struct Baseline {
     pub grid: GridResults,
     pub suite: SuiteResults,
     pub held_out: SuiteResults,
+    pub hard: HardTests,
 }
 
 /// A run's selected checkpoint and its results.
@@ -76,7 +82,7 @@ pub(super) fn evaluate_final_and_selected(
     let held_out = flown_on(
         experiment,
         name,
-        PolicySource::Run(dir),
+        (PolicySource::Run(dir), None),
         (held_out, "held_out"),
         |_| None,
         reuse,
@@ -111,6 +117,7 @@ pub(super) fn evaluate_final_and_selected(
         selected,
         test_curve,
         metrics: read_ued_metrics(&dir.join(UED_METRICS_FILE))?,
+        hard: HardTests::default(),
     })
 }
 
@@ -137,6 +144,7 @@ fn evaluate_protagonist(
         experiment,
         name,
         PolicySource::Run(policy_dir),
+        None,
         (grid, suite),
         training,
         reuse,
@@ -178,11 +186,21 @@ pub(super) fn evaluate_baseline(
         PolicySource::Planner => PolicySource::PLANNER,
         _ => PolicySource::ORACLE,
     };
-    let (grid, suite) = grid_and_suite(experiment, name, source, (grid, suite), |_| None, false)?;
-    let held_out = flown_on(
+    let flight = flight(experiment)?;
+    let params = Some(&flight);
+    let (grid, suite) = grid_and_suite(
         experiment,
         name,
         source,
+        params,
+        (grid, suite),
+        |_| None,
+        false,
+    )?;
+    let held_out = flown_on(
+        experiment,
+        name,
+        (source, params),
         (held_out, "held_out"),
         |_| None,
         false,
@@ -191,15 +209,8 @@ pub(super) fn evaluate_baseline(
         grid,
         suite,
         held_out,
+        hard: HardTests::default(),
     })
-}
-
-/// How every policy of the experiment is flown: greedily, once a level.
-fn options(experiment: &UedExperiment) -> EvalOptionsDraft {
-    EvalOptionsDraft {
-        threads: experiment.threads,
-        ..EvalOptionsDraft::default()
-    }
 }
 
 /// `policy` flown greedily on the grid and the suite, written under `name` in `eval/` and
@@ -208,6 +219,7 @@ fn grid_and_suite(
     experiment: &UedExperiment,
     name: &str,
     policy: PolicySource<'_>,
+    params: Option<&Overrides>,
     (grid, suite): (&[GridCell], &[NamedLevel]),
     training: impl Fn(&RunConfig) -> Option<Training> + Copy,
     reuse: bool,
@@ -220,7 +232,7 @@ fn grid_and_suite(
             levels: EvalLevels::thesis(grid, experiment.levels_per_cell),
             options: options(experiment).build()?,
             out: &out("eval"),
-            params: None,
+            params,
             conditions: None,
         },
         training,
@@ -228,7 +240,14 @@ fn grid_and_suite(
     )?
     .into_grid()
     .expect("a grid evaluation has grid results");
-    let suite_results = flown_on(experiment, name, policy, (suite, "suite"), training, reuse)?;
+    let suite_results = flown_on(
+        experiment,
+        name,
+        (policy, params),
+        (suite, "suite"),
+        training,
+        reuse,
+    )?;
     Ok((grid_results, suite_results))
 }
 
@@ -236,7 +255,7 @@ fn grid_and_suite(
 fn flown_on(
     experiment: &UedExperiment,
     name: &str,
-    policy: PolicySource<'_>,
+    (policy, params): (PolicySource<'_>, Option<&Overrides>),
     (levels, folder): (&[NamedLevel], &str),
     training: impl Fn(&RunConfig) -> Option<Training> + Copy,
     reuse: bool,
@@ -247,59 +266,10 @@ fn flown_on(
         levels: EvalLevels::Suite(levels),
         options: options(experiment).build()?,
         out: &experiment.out.join(folder).join(name),
-        params: None,
+        params,
         conditions: None,
     };
     Ok(evaluated(&eval, training, reuse)?
         .into_suite()
         .expect("a suite evaluation has suite results"))
-}
-
-/// The results of `eval`: with `reuse`, those in its folder when they flew the same levels
-/// the same way (so an experiment gathered from runs trained elsewhere, or resumed after
-/// its evaluations, only writes its report); otherwise flown now.
-fn evaluated(
-    eval: &RunEval<'_>,
-    training: impl FnOnce(&RunConfig) -> Option<Training>,
-    reuse: bool,
-) -> Result<Results> {
-    if reuse
-        && let Ok(results) = read_results(eval.out)
-        && flew_the_same(&results, eval)
-    {
-        return Ok(results);
-    }
-    Ok(evaluate_run(eval, training)?.results)
-}
-
-/// Whether `results` are those of `eval`: its policy's name, mode and episodes, and its
-/// levels (the grid's draw, or the suite's files in order).
-fn flew_the_same(results: &Results, eval: &RunEval<'_>) -> bool {
-    let options = &eval.options;
-    match (results, eval.levels) {
-        (
-            Results::Grid(r),
-            EvalLevels::Grid {
-                cells,
-                grid_seed,
-                levels_per_cell,
-                ..
-            },
-        ) => {
-            r.policy == eval.name
-                && r.mode == options.mode
-                && r.episodes_per_level == options.episodes_per_level
-                && r.grid_seed == grid_seed
-                && r.levels_per_cell == levels_per_cell
-                && r.cells.len() == cells.len()
-        }
-        (Results::Suite(r), EvalLevels::Suite(levels)) => {
-            r.policy == eval.name
-                && r.mode == options.mode
-                && r.episodes_per_level == options.episodes_per_level
-                && r.levels.len() == levels.len()
-                && r.levels.iter().zip(levels).all(|(r, l)| r.file == l.name)
-        }
-        _ => false,
-    }
 }

@@ -19,9 +19,14 @@
 //! - `selection`: the held-out levels ([`HeldOut`]) and the checkpoint selection on them;
 //! - `evaluate`: the final and the selected protagonist on the grid and the suite;
 //! - `report`: `report.md` and its figures;
+//! - `flown`: how every policy is flown, and evaluations on disk read back;
+//! - `hard_tests`: the worst-case evaluation on a sampled set of levels and conditions,
+//!   and the held-out conditions grid, where the experiment asks for them;
 //! - `stats`: the intervals across seeds ([`mean_interval`]).
 
 mod evaluate;
+mod flown;
+mod hard_tests;
 mod report;
 mod schedule;
 mod selection;
@@ -37,7 +42,8 @@ use crate::eval::levels::load_suite;
 use crate::eval::{PolicySource, THESIS_GRID_SEED, thesis_grid};
 use crate::ued::params::Families;
 use crate::ued::{Method, UedRow};
-use quadseek_sim::{Reward, SimConfig};
+use quadseek_sim::config::StateType;
+use quadseek_sim::{Dynamics, Reward, SimConfig};
 
 pub use selection::HeldOut;
 pub use stats::mean_interval;
@@ -89,6 +95,18 @@ pub struct UedExperiment {
     pub families: Families,
     /// The reward every protagonist trains with.
     pub reward: Reward,
+    /// The airframe every protagonist flies, and the oracle and the planner beside them.
+    pub dynamics: Dynamics,
+    /// What every protagonist observes (the map agent: `lidar_map_waypoint`).
+    pub state: StateType,
+    /// Every method designs the conditions with its levels
+    /// ([`crate::ued::UedConfigDraft::design_conditions`]).
+    pub design_conditions: bool,
+    /// Levels of the worst-case evaluation ([`crate::worst_case`]; 0: none).
+    pub cvar_levels: usize,
+    /// Whether every policy also flies the held-out conditions grid (the grid under each
+    /// named condition).
+    pub conditions_grid: bool,
     /// Worker threads of each training run and of the evaluations (0: one per core).
     pub threads: usize,
     /// Only these runs (named as in `runs/`, `METHOD-sSEED` or `METHOD-gruH-sSEED`) are
@@ -241,6 +259,7 @@ pub fn run_ued_comparison(
     let untuned = &experiment.held_out_levels;
     let untuned = load_suite(untuned, size)
         .with_context(|| format!("cannot load the held-out levels {}", untuned.display()))?;
+    let sampled = hard_tests::sampled_levels(experiment)?;
 
     // Every method and seed: trained (or resumed, or found finished), then evaluated.
     let mut results = Vec::new();
@@ -254,13 +273,20 @@ pub fn run_ued_comparison(
         let test_curve = train::train_method(
             experiment, run.arm, run.seed, budget, &run.dir, &held_out, progress,
         )?;
-        let result = evaluate::evaluate_final_and_selected(
+        let mut result = evaluate::evaluate_final_and_selected(
             experiment,
             run.arm,
             &run.name,
             &run.dir,
             (&grid, &suite, &untuned),
             test_curve,
+            finished_before,
+        )?;
+        result.hard = hard_tests::fly(
+            experiment,
+            &run.name,
+            PolicySource::Run(&run.dir),
+            (&sampled, &grid),
             finished_before,
         )?;
         progress(UedProgress::Finished {
@@ -277,9 +303,43 @@ pub fn run_ued_comparison(
     results.sort_by_key(|(seed, r)| (arms.iter().position(|&a| a == r.arm), *seed));
     let results: Vec<evaluate::RunResult> = results.into_iter().map(|(_, r)| r).collect();
     let levels = (&grid[..], &suite[..], &untuned[..]);
-    let oracle = evaluate::evaluate_baseline(experiment, PolicySource::Oracle, levels)?;
-    let planner = evaluate::evaluate_baseline(experiment, PolicySource::Planner, levels)?;
+    let mut oracle = evaluate::evaluate_baseline(experiment, PolicySource::Oracle, levels)?;
+    let mut planner = evaluate::evaluate_baseline(experiment, PolicySource::Planner, levels)?;
+    for (baseline, source, name) in [
+        (&mut oracle, PolicySource::Oracle, PolicySource::ORACLE),
+        (&mut planner, PolicySource::Planner, PolicySource::PLANNER),
+    ] {
+        baseline.hard = hard_tests::fly(experiment, name, source, (&sampled, &grid), false)?;
+    }
     report::write_report(experiment, budget, &results, &oracle, &planner)
+}
+
+/// The smallest experiment: DR alone, one seed, one level per cell, on the kinematic
+/// point, writing into `out`.
+#[cfg(test)]
+fn tiny(out: &std::path::Path) -> UedExperiment {
+    UedExperiment {
+        out: out.to_path_buf(),
+        scale: 1.0,
+        seeds: 1,
+        methods: vec![Method::Dr],
+        algorithm: Algorithm::Ppo,
+        agents: vec![None],
+        levels_per_cell: 1,
+        suite: PathBuf::new(),
+        held_out_levels: PathBuf::new(),
+        suite_sampled: 0,
+        validation_levels: 4,
+        families: Families::SQUARES,
+        reward: Reward::Thesis,
+        dynamics: Dynamics::Kinematic,
+        state: SimConfig::default().sensors().state,
+        design_conditions: false,
+        cvar_levels: 0,
+        conditions_grid: false,
+        threads: 1,
+        only: Vec::new(),
+    }
 }
 
 #[cfg(test)]

@@ -14,7 +14,9 @@ use crate::eval::report::SuiteResults;
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
 use crate::ued::params::Families;
 use crate::ued::{Method, UedConfigDraft, UedRow};
+use crate::worst_case::{CVAR_TAILS, CvarResults};
 use quadseek_sim::SimConfig;
+use quadseek_sim::config::Conditions;
 
 /// The selected checkpoints' results per method; empty when no run has one.
 fn selected_table(experiment: &UedExperiment, results: &[RunResult]) -> String {
@@ -127,6 +129,11 @@ pub(super) fn write_report(
     let table = results_table(experiment, results, oracle, planner);
     s.push_str(&table.markdown);
     s.push_str(&selected_table(experiment, results));
+    s.push_str(&hard_tests_section(
+        experiment,
+        results,
+        &[("oracle", oracle), ("planner", planner)],
+    ));
     s.push_str(&level_tables(experiment, results, (oracle, planner)));
     heatmaps(&table.heatmaps, &out.join("heatmaps.png"))?;
     boxplot(
@@ -402,4 +409,94 @@ fn binned(method: Method, rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Ve
             (x, bin.iter().map(value).sum::<f64>() / n)
         })
         .collect()
+}
+
+/// `mean [lo, hi]` across seeds, in percent.
+fn across(values: &[f64]) -> String {
+    let (mean, half) = mean_interval(values);
+    match half {
+        Some(h) => format!(
+            "{:.1} [{:.1}, {:.1}]",
+            mean * 100.0,
+            (mean - h).max(0.0) * 100.0,
+            (mean + h).min(1.0) * 100.0
+        ),
+        None => format!("{:.1}", mean * 100.0),
+    }
+}
+
+/// The report's sections of the hard tests (`hard_tests`); empty where the experiment flew neither.
+fn hard_tests_section(
+    experiment: &UedExperiment,
+    results: &[RunResult],
+    baselines: &[(&str, &Baseline)],
+) -> String {
+    let mut s = String::new();
+    let arms = experiment.reported_arms();
+    if experiment.cvar_levels > 0 {
+        let _ = write!(
+            s,
+            "\n## Worst case: CVaR on {} sampled levels and conditions\n\nEvery family, solvable layouts, each level with conditions drawn from a space past every named condition, the airframe drawn every episode (`quadseek eval --cvar {}`). The worst 10 % and 1 % of levels are picked on one seed of episodes and scored on another (the SFL protocol); seed means with 95 % intervals across seeds, in percent.\n\n| method | mean | CVaR 10 % | CVaR 1 % |\n| --- | ---: | ---: | ---: |\n",
+            experiment.cvar_levels, experiment.cvar_levels
+        );
+        let tail = |r: &CvarResults, i: usize| r.tail(CVAR_TAILS[i]).map_or(0.0, |t| t.success);
+        for &arm in &arms {
+            let runs: Vec<&CvarResults> = results
+                .iter()
+                .filter(|o| o.arm == arm)
+                .filter_map(|o| o.hard.cvar.as_ref())
+                .collect();
+            let of = |f: &dyn Fn(&CvarResults) -> f64| {
+                across(&runs.iter().map(|r| f(r)).collect::<Vec<_>>())
+            };
+            let _ = writeln!(
+                s,
+                "| {arm} | {} | {} | {} |",
+                of(&|r| r.mean),
+                of(&|r| tail(r, 0)),
+                of(&|r| tail(r, 1))
+            );
+        }
+        for (name, baseline) in baselines {
+            if let Some(r) = &baseline.hard.cvar {
+                let _ = writeln!(
+                    s,
+                    "| {name} | {:.1} | {:.1} | {:.1} |",
+                    r.mean * 100.0,
+                    tail(r, 0) * 100.0,
+                    tail(r, 1) * 100.0
+                );
+            }
+        }
+    }
+    if experiment.conditions_grid {
+        let names: Vec<&str> = Conditions::names().collect();
+        let _ = write!(
+            s,
+            "\n## The held-out conditions grid\n\nThe grid under each named condition (`quadseek eval --conditions-grid`), which no curriculum trains on: seed means of the grid's mean success factor with 95 % intervals across seeds, in percent.\n\n| method | {} |\n| --- |{}\n",
+            names.join(" | "),
+            " ---: |".repeat(names.len())
+        );
+        for &arm in &arms {
+            let _ = write!(s, "| {arm} |");
+            for condition in &names {
+                let values: Vec<f64> = results
+                    .iter()
+                    .filter(|o| o.arm == arm)
+                    .filter_map(|o| o.hard.conditions.iter().find(|(c, _)| c == condition))
+                    .map(|(_, v)| *v)
+                    .collect();
+                let _ = write!(s, " {} |", across(&values));
+            }
+            s.push('\n');
+        }
+        for (name, baseline) in baselines {
+            let _ = write!(s, "| {name} |");
+            for (_, v) in &baseline.hard.conditions {
+                let _ = write!(s, " {:.1} |", v * 100.0);
+            }
+            s.push('\n');
+        }
+    }
+    s
 }

@@ -17,7 +17,7 @@ use crate::eval::EvalOptionsDraft;
 use crate::fsutil::{read_json, write_json};
 use crate::ued::{Method, Step, UedConfig, UedConfigDraft, UedRow, UedRun};
 use crate::workers::or_every_core;
-use quadseek_sim::{EnvPreset, LevelSource, SimConfig, derive_seed};
+use quadseek_sim::{EnvPreset, LevelSource, RandomisedConditions, SimConfig, derive_seed};
 
 /// Whether the run in `dir` has its whole test curve: trained to its end.
 pub(super) fn is_finished(dir: &Path) -> bool {
@@ -54,7 +54,14 @@ pub(super) fn train_method(
         t.threads = or_every_core(experiment.threads);
     })?;
     config.ranges.families = experiment.families;
-    config.sim = config.sim.edited(|d| d.rules.reward = experiment.reward)?;
+    config.sim = config.sim.edited(|d| {
+        d.rules.reward = experiment.reward;
+        d.motion.dynamics = experiment.dynamics;
+        d.sensors.state = experiment.state;
+    })?;
+    if experiment.design_conditions {
+        config.design_conditions()?;
+    }
     let pre = PathBuf::from(format!("{}-antagonist", dir.display()));
     if method == Method::Thesis {
         config.antagonist = Some(pre.clone());
@@ -130,8 +137,22 @@ fn pretrain_antagonist(seed: u32, config: &UedConfig, budget: u64, dir: &Path) -
     let mut trainer = if dir.join(CHECKPOINT_FILE).exists() {
         Trainer::resume(dir)?
     } else {
-        let sim = SimConfig::for_preset(EnvPreset::ENV_2_2)
-            .edited(|d| d.rules.reward = config.sim.rules().reward)?;
+        // The protagonists' drone, under the space the curriculum designs in as domain
+        // randomisation, so that the thesis's antagonist trains under the conditions too.
+        let sim = SimConfig::for_preset(EnvPreset::ENV_2_2).edited(|d| {
+            d.rules.reward = config.sim.rules().reward;
+            d.rules.actions = config.sim.rules().actions;
+            d.motion.dynamics = config.sim.motion().dynamics;
+            d.sensors.state = config.sim.sensors().state;
+            let airframe = config.sim.randomised();
+            d.randomised = RandomisedConditions {
+                dr_action_latency: airframe.dr_action_latency,
+                dr_mass: airframe.dr_mass,
+                dr_drag: airframe.dr_drag,
+                dr_lag: airframe.dr_lag,
+                ..config.ranges.conditions
+            };
+        })?;
         let run = RunConfig::new(
             derive_seed(u64::from(seed), 0xA5),
             LevelSource::Generated,
@@ -152,32 +173,14 @@ fn pretrain_antagonist(seed: u32, config: &UedConfig, budget: u64, dir: &Path) -
 
 #[cfg(test)]
 mod tests {
-    use super::super::{SELECTED_DIR, scratch};
+    use super::super::{SELECTED_DIR, scratch, tiny};
     use super::*;
-    use crate::agent::Algorithm;
     use crate::agent::checkpoint::POLICY_FILE;
-    use crate::ued::params::Families;
 
     #[test]
     fn an_interrupted_run_resumes_where_it_stopped() {
         let dir = scratch("experiment-resume");
-        let experiment = UedExperiment {
-            out: dir.clone(),
-            scale: 1.0,
-            seeds: 1,
-            methods: vec![Method::Dr],
-            algorithm: Algorithm::Ppo,
-            agents: vec![None],
-            levels_per_cell: 1,
-            suite: PathBuf::new(),
-            held_out_levels: PathBuf::new(),
-            suite_sampled: 0,
-            validation_levels: 4,
-            families: Families::SQUARES,
-            reward: quadseek_sim::Reward::Thesis,
-            threads: 1,
-            only: Vec::new(),
-        };
+        let experiment = tiny(&dir);
         let held_out = HeldOut::new(1, 4, SimConfig::default().object_size()).unwrap();
         let dr = Arm {
             method: Method::Dr,
