@@ -17,7 +17,9 @@ use quadseek_learn::eval::{
     oracle_run,
 };
 use quadseek_learn::run_dir::Sharing;
-use quadseek_learn::worst_case::{CVAR_FILE, evaluate_cvar, sample_levels, sampled_conditions};
+use quadseek_learn::worst_case::{
+    CVAR_FILE, MAX_CVAR_LEVELS, evaluate_cvar, sample_levels, sampled_conditions,
+};
 use quadseek_sim::config::{Base, Conditions};
 use quadseek_sim::level::Family;
 use quadseek_telemetry::Telemetry;
@@ -97,8 +99,8 @@ pub struct EvalArgs {
     /// and 1 % picked on --seed's episodes and scored on another seed. CVaR 10 % and 1 %
     /// with intervals beside the mean go to OUT/cvar.json and OUT/cvar.md, the two passes
     /// to OUT/pick and OUT/score.
-    #[arg(long, value_name = "N", conflicts_with_all = ["conditions", "conditions_grid", "levels", "grid", "compare"])]
-    pub cvar: Option<usize>,
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_CVAR_LEVELS as i64), conflicts_with_all = ["conditions", "conditions_grid", "levels", "grid", "compare"])]
+    pub cvar: Option<u32>,
     /// Simulation parameters laid over the policy's own config (the oracle's is the
     /// default), before `--conditions`: `--dynamics quadrotor --actions continuous` flies
     /// the oracle as a quadrotor. A trained policy must still fit them.
@@ -178,7 +180,7 @@ pub fn run(args: EvalArgs) -> Result<()> {
     };
     let mut claim = super::claim_out(&out, args.force, Sharing::Exclusive, None)?;
     if let Some(count) = args.cvar {
-        worst_case(&eval, &dir, count, args.grid_seed)?;
+        worst_case(&eval, &dir, count as usize, args.grid_seed)?;
         claim.commit()?;
         return Ok(());
     }

@@ -1285,6 +1285,39 @@ fn eval_flies_a_quadrotor_policy_under_named_conditions() {
         "{}",
         stderr(&o)
     );
+    // The worst case: sampled levels and conditions, the tails picked and scored apart.
+    let worst = dir.join("cvar");
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--cvar",
+        "30",
+        "--out",
+        worst.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cvar = read_json(&worst.join("cvar.json"));
+    assert_eq!(cvar["levels"], 30);
+    assert_eq!(cvar["tails"][0]["alpha"], 0.1);
+    assert_eq!(cvar["tails"][0]["levels"], 3);
+    assert!(stdout(&o).contains("cvar 1%: "), "{}", stdout(&o));
+    assert!(worst.join("score").join("results.json").exists());
+    let o = quadseek(&[
+        "eval",
+        "--policy",
+        run,
+        "--cvar",
+        "0",
+        "--out",
+        dir.join("no-levels").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--cvar"), "{}", stderr(&o));
+    assert!(
+        !dir.join("no-levels").exists(),
+        "refused before any folder is made"
+    );
     // A name it does not know, and a wind for the kinematic point, are clear errors.
     let o = quadseek(&[
         "eval",

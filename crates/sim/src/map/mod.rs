@@ -120,9 +120,11 @@ impl MapSensor {
     }
 
     /// Fuses the last scan's sensed returns as taken at `position` with the heading's
-    /// `cos`/`sin` (the pose the drone's sensors give), when `fuse`; then reads the map
-    /// (its rays or its patch) and plans from there.
+    /// `cos`/`sin` (the pose the drone's sensors give, taken into the world where noise
+    /// put it outside), when `fuse`; then reads the map (its rays or its patch) and plans
+    /// from there.
     pub fn sense(&mut self, position: Vec2, cos: f32, sin: f32, fuse: bool) {
+        let position = self.map.inside(position);
         if fuse {
             for (&offset, &reading) in self.lidar_offsets.iter().zip(&self.sensed_returns) {
                 let dir = ray_direction(cos, sin, offset);

@@ -175,6 +175,12 @@ impl OccupancyMap {
     /// no division: divisions on the loop's dependency chain held it back).
     pub fn cast(&self, origin: Vec2, dir: Vec2, range: f32) -> f32 {
         let reach = self.distance_to_edge(origin, dir).min(range).max(0.0);
+        // An origin outside the world looking out: nothing to walk. (Walked from there, the
+        // border distances are negative, and at tens of thousands of px a step of 1e-3 is
+        // lost to rounding: the walk never ended.)
+        if !(reach > 0.0) {
+            return 0.0;
+        }
         let side = self.cell * BLOCK as f32;
         let inv_cell = 1.0 / self.cell;
         let (last_col, last_row) = (self.cols - 1, self.rows - 1);
@@ -246,6 +252,12 @@ impl OccupancyMap {
             }
         };
         axis(origin.x, dir.x, self.world.x).min(axis(origin.y, dir.y, self.world.y))
+    }
+
+    /// `p` taken to the nearest point of the world: where a position the drone's noisy
+    /// sensors give near an edge lies outside it, the map is read from the edge.
+    pub fn inside(&self, p: Vec2) -> Vec2 {
+        p.clamp(Vec2::ZERO, self.world)
     }
 
     /// Whether a box of side `size` at `p` overlaps an occupied cell or leaves the world.
@@ -337,6 +349,21 @@ mod tests {
         let mut map = OccupancyMap::default();
         map.reset(Vec2::new(400.0, 320.0));
         map
+    }
+
+    /// The walk that never ended: a noisy position 5 px outside the world's left edge,
+    /// looking out and almost straight up (found by an ACCEL run designing pose noise).
+    #[test]
+    fn a_ray_from_outside_the_world_ends_and_reads_from_the_edge() {
+        let mut map = map();
+        map.fuse_ray(Vec2::new(50.0, 200.0), -Vec2::Y, 40.0, true);
+        let outside = Vec2::new(-5.452_345, 305.565_28);
+        let dir = Vec2::new(-0.000_116_139_65, -0.999_999_94);
+        assert_eq!(map.cast(outside, dir, 160.0), 0.0);
+        assert_eq!(map.inside(outside), Vec2::new(0.0, 305.565_28));
+        assert_eq!(map.inside(Vec2::new(450.0, -3.0)), Vec2::new(400.0, 0.0));
+        let from_edge = map.cast(map.inside(outside), -Vec2::Y, 160.0);
+        assert_eq!(from_edge, 160.0, "nothing occupied along the edge");
     }
 
     #[test]
