@@ -4,7 +4,8 @@
 //! What goes where:
 //! - every column of a run's `metrics.csv` as a scalar under `metrics/<column>`, on the
 //!   `env_step` and `update` (training) or `iteration` (UED) timelines;
-//! - a curriculum's level parameters under `curriculum/<width|height|obstacles|density>`;
+//! - a curriculum's level parameters under `curriculum/<width|height|obstacles|density>`,
+//!   and the conditions its levels fly under `curriculum/<wind|turbulence|lidar_noise|latency|obstacle_motion>`;
 //! - levels as `Boxes2D` (`world/bounds`, `world/obstacles`, `world/target`) and flown
 //!   episodes on the `episode_step` timeline: the drone as `Points2D` and `Arrows2D`
 //!   (`world/drone`, `world/drone/heading`), its path as `LineStrips2D`

@@ -20,7 +20,8 @@ impl Telemetry {
         Ok(())
     }
 
-    /// One curriculum iteration: its metrics, its level parameters, and its first level.
+    /// One curriculum iteration: its metrics, its level parameters and conditions, and its
+    /// first level.
     pub fn ued_row(
         &mut self,
         run: Option<&str>,
@@ -37,6 +38,11 @@ impl Telemetry {
             ("height", row.height),
             ("obstacles", row.obstacles),
             ("density", row.density),
+            ("wind", row.wind),
+            ("turbulence", row.turbulence),
+            ("lidar_noise", row.lidar_noise),
+            ("latency", row.latency),
+            ("obstacle_motion", row.obstacle_motion),
         ] {
             self.rec.log(
                 format!("{curriculum}/{name}"),

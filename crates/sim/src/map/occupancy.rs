@@ -178,7 +178,7 @@ impl OccupancyMap {
         // An origin outside the world looking out: nothing to walk. (Walked from there, the
         // border distances are negative, and at tens of thousands of px a step of 1e-3 is
         // lost to rounding: the walk never ended.)
-        if !(reach > 0.0) {
+        if reach <= 0.0 {
             return 0.0;
         }
         let side = self.cell * BLOCK as f32;
