@@ -411,17 +411,12 @@ fn binned(method: Method, rows: &[UedRow], value: &dyn Fn(&UedRow) -> f64) -> Ve
         .collect()
 }
 
-/// `mean [lo, hi]` across seeds, in percent.
+/// `mean [lo, hi]` across seeds, in percent (the mean alone for one seed).
 fn across(values: &[f64]) -> String {
-    let (mean, half) = mean_interval(values);
-    match half {
-        Some(h) => format!(
-            "{:.1} [{:.1}, {:.1}]",
-            mean * 100.0,
-            (mean - h).max(0.0) * 100.0,
-            (mean + h).min(1.0) * 100.0
-        ),
-        None => format!("{:.1}", mean * 100.0),
+    let (mean, interval, _) = seed_summary(values);
+    match values.len() {
+        0 | 1 => format!("{:.1}", mean * 100.0),
+        _ => format!("{:.1} {interval}", mean * 100.0),
     }
 }
 
