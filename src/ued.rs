@@ -7,6 +7,7 @@ use clap::Args;
 
 use quadseek_learn::agent::{Algorithm, Control, TrainConfigDraft};
 use quadseek_learn::run_dir::Sharing;
+use quadseek_learn::ued::accel::AccelStart;
 use quadseek_learn::ued::dr::DrParams;
 use quadseek_learn::ued::level_buffer::ScoreFunction;
 use quadseek_learn::ued::params::{Families, ParamRanges};
@@ -155,6 +156,10 @@ pub struct UedArgs {
     /// ACCEL: edits per replayed level.
     #[arg(long)]
     pub num_edits: Option<u32>,
+    /// ACCEL, with --design-conditions: its fresh levels' conditions, calm (the edits add
+    /// them, the paper's simple start) or drawn from the whole space as DR's are [default: calm]
+    #[arg(long, value_name = "calm|drawn")]
+    pub accel_start: Option<AccelStart>,
     #[command(flatten)]
     pub sim: SimArgs,
 }
@@ -209,6 +214,7 @@ impl UedArgs {
         set(&mut f.refresh_every, self.refresh_every);
         set(&mut f.sampled_fraction, self.sampled_fraction);
         set(&mut c.accel.num_edits, self.num_edits);
+        set(&mut c.accel.start, self.accel_start);
         Ok(c.build()?)
     }
 }

@@ -1143,6 +1143,18 @@ fn ued_cli_runs_and_resumes() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("none, fresh or all"), "{}", stderr(&o));
+    let o = quadseek(&[
+        "ued",
+        "--method",
+        "accel",
+        "--accel-start",
+        "empty",
+        "--out",
+        out,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--accel-start"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("calm or drawn"), "{}", stderr(&o));
     // A buffer scaled to the budget needs a step budget.
     let o = quadseek(&[
         "ued",

@@ -7,7 +7,9 @@
 //! lengthen (or shorten) or turn by 90° a wall segment. `num_edits` = 5 follows JaxUED's
 //! maze example. An edited level must still be a valid level; an edit that breaks it is
 //! redrawn. Where the run designs conditions, each edit also takes a small step along one of
-//! their axes ([`designed_conditions::step_point`]).
+//! their axes ([`designed_conditions::step_point`]), and the fresh levels start calm
+//! ([`AccelStart`], [`Plr::starting_calm`]): the paper's curricula "start simple but become
+//! increasingly complex", and the conditions grow only where the edits' regret leads.
 
 use std::path::Path;
 
@@ -22,14 +24,50 @@ use super::{Feedback, GeneratorStats, LevelGenerator, Method, Step, load_state, 
 use quadseek_sim::level::{Family, Obstacle, Structure, build_walls};
 use quadseek_sim::{Level, LevelDraft, SimConfig, SimRng};
 
+/// Where ACCEL's fresh levels start, where the run designs conditions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AccelStart {
+    /// At the calm end of every axis, the edits adding the conditions: the paper's
+    /// curricula that "start simple".
+    #[default]
+    Calm,
+    /// Drawn from the whole space, as DR's levels are (minimax's fresh levels).
+    Drawn,
+}
+
+impl AccelStart {
+    /// What runs written before the choice existed did.
+    fn before_the_choice() -> AccelStart {
+        AccelStart::Drawn
+    }
+}
+
+impl std::str::FromStr for AccelStart {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "calm" => Ok(AccelStart::Calm),
+            "drawn" => Ok(AccelStart::Drawn),
+            _ => Err(format!("ACCEL's start: expected calm or drawn, got `{s}`")),
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AccelParams {
     pub num_edits: u32,
+    /// The conditions of the fresh levels, where the run designs them.
+    #[serde(default = "AccelStart::before_the_choice")]
+    pub start: AccelStart,
 }
 
 impl Default for AccelParams {
     fn default() -> Self {
-        AccelParams { num_edits: 5 }
+        AccelParams {
+            num_edits: 5,
+            start: AccelStart::Calm,
+        }
     }
 }
 
@@ -59,7 +97,10 @@ impl Accel {
     ) -> Accel {
         Accel {
             learn_from_edits: plr.learns_from_edits(),
-            plr: Plr::new(plr, ranges, base.clone(), envs),
+            plr: match params.start {
+                AccelStart::Calm => Plr::new(plr, ranges, base.clone(), envs).starting_calm(),
+                AccelStart::Drawn => Plr::new(plr, ranges, base.clone(), envs),
+            },
             base,
             params,
             ranges,
@@ -316,6 +357,73 @@ mod tests {
         assert!(
             changed >= 45,
             "only {changed} of 50 edits changed the level"
+        );
+    }
+
+    #[test]
+    fn fresh_levels_start_calm_and_the_edits_add_conditions() {
+        let base = SimConfig::default()
+            .edited(|d| d.motion.dynamics = quadseek_sim::Dynamics::Quadrotor)
+            .unwrap();
+        let ranges = ParamRanges {
+            conditions: quadseek_sim::RandomisedConditions::wide(base.motion().dynamics)
+                .without_airframe(),
+            ..ParamRanges::default()
+        };
+        let mut accel = Accel::new(
+            PlrParams::default(),
+            AccelParams::default(),
+            ranges,
+            base.clone(),
+            8,
+        );
+        let mut rng = quadseek_sim::rng_from_seed(5);
+        // The buffer is empty: PLR⊥ draws fresh levels, every one calm.
+        let step = accel.propose(&mut rng).unwrap();
+        // Calm: every disturbance off (the obstacles' speed is moot while none moves).
+        let calm = |level: &Level| {
+            let c = *level.config_for(&base).unwrap().conditions();
+            [
+                c.wind_mean_x,
+                c.wind_mean_y,
+                c.wind_turbulence,
+                c.kick_probability,
+                c.kick_force,
+                c.lidar_noise,
+                c.lidar_dropout,
+                c.lidar_spurious,
+                c.position_noise,
+                c.heading_noise_deg,
+                c.observation_latency as f32,
+                c.obstacle_motion,
+            ]
+            .iter()
+            .all(|&v| v == 0.0)
+        };
+        for level in step.levels() {
+            assert!(level.conditions().is_some(), "designed, if calm");
+            assert!(calm(level));
+        }
+        // Five edits of a calm level step its conditions off calm.
+        let edited = edit_level(&step.levels()[0], 5, &ranges, &base, &mut rng).unwrap();
+        assert!(!calm(&edited));
+        // Started from drawn levels, it draws them from the whole space, as PLR⊥ does.
+        let drawn = AccelParams {
+            start: AccelStart::Drawn,
+            ..AccelParams::default()
+        };
+        let mut accel = Accel::new(PlrParams::default(), drawn, ranges, base.clone(), 8);
+        let step = accel.propose(&mut rng).unwrap();
+        assert!(step.levels().iter().all(|level| !calm(level)));
+        // A run written before the choice keeps its drawn start.
+        let old: AccelParams = serde_json::from_str(r#"{"num_edits": 5}"#).unwrap();
+        assert_eq!(old, drawn);
+        assert_eq!("calm".parse(), Ok(AccelStart::Calm));
+        assert!(
+            "empty"
+                .parse::<AccelStart>()
+                .unwrap_err()
+                .contains("calm or drawn")
         );
     }
 

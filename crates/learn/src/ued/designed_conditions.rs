@@ -17,6 +17,9 @@ use quadseek_sim::{
 /// axis wander about a third of it.
 pub const EDIT_STEP: f32 = 0.1;
 
+/// The calm end of every axis: the defaults' conditions (ACCEL's fresh levels).
+pub const CALM: ConditionPoint = [0.0; CONDITION_AXES];
+
 /// A uniform point of `space`.
 pub fn sample_point(space: &RandomisedConditions, rng: &mut SimRng) -> ConditionPoint {
     let mut point = [0.0; CONDITION_AXES];

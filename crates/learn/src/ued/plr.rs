@@ -22,6 +22,7 @@ use std::path::Path;
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 
+use super::designed_conditions::{self, CALM};
 use super::dr::random_level;
 use super::level_buffer::{LevelBuffer, SamplerParams, ScoreFunction};
 use super::limits::MAX_LEVELS;
@@ -32,7 +33,7 @@ use super::{
     save_state,
 };
 use crate::agent::config::MAX_ENVS;
-use quadseek_sim::{ConfigError, SimConfig, SimRng};
+use quadseek_sim::{ConfigError, Level, SimConfig, SimRng};
 
 /// Which of the levels flown only to be scored the protagonist also learns from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -174,6 +175,9 @@ pub struct Plr {
     ranges: ParamRanges,
     base: SimConfig,
     envs: usize,
+    /// Whether fresh levels are flown calm where the run designs conditions (ACCEL's
+    /// simple start: its edits add the conditions).
+    fresh_calm: bool,
     state: State,
 }
 
@@ -184,11 +188,29 @@ impl Plr {
             ranges,
             base,
             envs,
+            fresh_calm: false,
             state: State {
                 buffer: LevelBuffer::default(),
                 pending: None,
                 submissions: Submissions::default(),
             },
+        }
+    }
+
+    /// This PLR⊥ with its fresh levels at the calm end of every designed axis.
+    pub fn starting_calm(self) -> Plr {
+        Plr {
+            fresh_calm: true,
+            ..self
+        }
+    }
+
+    /// A fresh level from the ranges, calm where [`Plr::starting_calm`] asks for it.
+    fn fresh_level(&self, rng: &mut SimRng) -> Result<Level> {
+        let level = random_level(&self.ranges, &self.base, rng)?;
+        match self.fresh_calm && self.ranges.designs_conditions() {
+            true => designed_conditions::design(level, &self.ranges.conditions, &CALM),
+            false => Ok(level),
         }
     }
 
@@ -257,7 +279,7 @@ impl LevelGenerator for Plr {
             })
         } else {
             let levels = (0..count)
-                .map(|_| random_level(&self.ranges, &self.base, rng))
+                .map(|_| self.fresh_level(rng))
                 .collect::<Result<_>>()?;
             self.state.pending = Some(Pending::Fresh);
             Ok(Step::Rollout {
@@ -316,7 +338,6 @@ mod tests {
     use super::*;
     use crate::ued::LevelScore;
     use crate::ued::score::outcomes;
-    use quadseek_sim::Level;
 
     /// `n` different levels.
     fn levels(n: u64) -> Vec<Level> {

@@ -176,11 +176,13 @@ fn evaluate_protagonist(
 /// The oracle or the planner (`source`) on the grid, the suite and the held-out levels,
 /// under `eval/NAME/`, `suite/NAME/` and `held_out/NAME/`: the ceiling and the classical
 /// baseline the report shows beside the methods. Neither samples, so its greedy suite
-/// stands for the sampled one too.
+/// stands for the sampled one too. With `reuse`, evaluations on disk that flew the same
+/// are read back.
 pub(super) fn evaluate_baseline(
     experiment: &UedExperiment,
     source: PolicySource<'_>,
     (grid, suite, held_out): (&[GridCell], &[NamedLevel], &[NamedLevel]),
+    reuse: bool,
 ) -> Result<Baseline> {
     let name = match source {
         PolicySource::Planner => PolicySource::PLANNER,
@@ -195,7 +197,7 @@ pub(super) fn evaluate_baseline(
         params,
         (grid, suite),
         |_| None,
-        false,
+        reuse,
     )?;
     let held_out = flown_on(
         experiment,
@@ -203,7 +205,7 @@ pub(super) fn evaluate_baseline(
         (source, params),
         (held_out, "held_out"),
         |_| None,
-        false,
+        reuse,
     )?;
     Ok(Baseline {
         grid,

@@ -10,7 +10,9 @@ use super::UedExperiment;
 use super::flown::{evaluated, flight, options};
 use crate::eval::levels::{GridCell, NamedLevel};
 use crate::eval::{EvalLevels, PolicySource, RunEval, THESIS_GRID_SEED};
-use crate::worst_case::{CvarResults, evaluate_cvar, read_cvar, sample_levels, sampled_conditions};
+use crate::worst_case::{
+    CVAR_TAILS, CvarResults, evaluate_cvar, read_cvar, sample_levels, sampled_conditions,
+};
 use quadseek_sim::SimConfig;
 use quadseek_sim::config::Conditions;
 
@@ -20,6 +22,11 @@ pub(super) struct HardTests {
     pub cvar: Option<CvarResults>,
     /// Each named condition and the grid's mean success factor under it.
     pub conditions: Vec<(String, f64)>,
+}
+
+/// The scoring pass's success on the worst `CVAR_TAILS[i]` of the sampled levels.
+pub(super) fn tail_success(r: &CvarResults, i: usize) -> f64 {
+    r.tail(CVAR_TAILS[i]).map_or(0.0, |t| t.success)
 }
 
 /// The sampled set, drawn once from the grid's seed for the experiment's drone; empty

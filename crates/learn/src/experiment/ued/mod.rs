@@ -22,7 +22,9 @@
 //! - `flown`: how every policy is flown, and evaluations on disk read back;
 //! - `hard_tests`: the worst-case evaluation on a sampled set of levels and conditions,
 //!   and the held-out conditions grid, where the experiment asks for them;
-//! - `stats`: the intervals across seeds ([`mean_interval`]).
+//! - `versus_dr`: every method against DR on the hard tests, the difference with Welch's
+//!   interval;
+//! - `stats`: the intervals across seeds ([`mean_interval`], [`welch_difference`]).
 
 mod evaluate;
 mod flown;
@@ -32,6 +34,7 @@ mod schedule;
 mod selection;
 mod stats;
 mod train;
+mod versus_dr;
 
 use std::path::PathBuf;
 
@@ -46,7 +49,7 @@ use quadseek_sim::config::StateType;
 use quadseek_sim::{Dynamics, Reward, SimConfig};
 
 pub use selection::HeldOut;
-pub use stats::mean_interval;
+pub use stats::{mean_interval, welch_difference};
 
 /// Env steps per method and seed at scale 1.
 pub const BUDGET: u64 = 20_000_000;
@@ -303,14 +306,17 @@ pub fn run_ued_comparison(
     results.sort_by_key(|(seed, r)| (arms.iter().position(|&a| a == r.arm), *seed));
     let results: Vec<evaluate::RunResult> = results.into_iter().map(|(_, r)| r).collect();
     let levels = (&grid[..], &suite[..], &untuned[..]);
-    let mut oracle = evaluate::evaluate_baseline(experiment, PolicySource::Oracle, levels)?;
-    let mut planner = evaluate::evaluate_baseline(experiment, PolicySource::Planner, levels)?;
+    let reuse = flown::baselines_reusable(experiment)?;
+    let mut oracle = evaluate::evaluate_baseline(experiment, PolicySource::Oracle, levels, reuse)?;
+    let mut planner =
+        evaluate::evaluate_baseline(experiment, PolicySource::Planner, levels, reuse)?;
     for (baseline, source, name) in [
         (&mut oracle, PolicySource::Oracle, PolicySource::ORACLE),
         (&mut planner, PolicySource::Planner, PolicySource::PLANNER),
     ] {
-        baseline.hard = hard_tests::fly(experiment, name, source, (&sampled, &grid), false)?;
+        baseline.hard = hard_tests::fly(experiment, name, source, (&sampled, &grid), reuse)?;
     }
+    flown::record_baselines(experiment)?;
     report::write_report(experiment, budget, &results, &oracle, &planner)
 }
 

@@ -8,13 +8,14 @@ use std::path::PathBuf;
 use crate::error::Result;
 
 use super::evaluate::{Baseline, RunResult, Selected};
+use super::hard_tests::tail_success;
 use super::stats::mean_interval;
 use super::{ANTAGONIST_SHARE, Arm, UedExperiment, VALIDATION_POINTS};
 use crate::eval::report::SuiteResults;
 use crate::plot::{Heatmap, boxplot, curves, heatmaps};
 use crate::ued::params::Families;
 use crate::ued::{Method, UedConfigDraft, UedRow};
-use crate::worst_case::{CVAR_TAILS, CvarResults};
+use crate::worst_case::CvarResults;
 use quadseek_sim::SimConfig;
 use quadseek_sim::config::Conditions;
 
@@ -134,6 +135,8 @@ pub(super) fn write_report(
         results,
         &[("oracle", oracle), ("planner", planner)],
     ));
+    let hard: Vec<_> = results.iter().map(|r| (r.arm, &r.hard)).collect();
+    s.push_str(&super::versus_dr::versus_dr_section(experiment, &hard));
     s.push_str(&level_tables(experiment, results, (oracle, planner)));
     heatmaps(&table.heatmaps, &out.join("heatmaps.png"))?;
     boxplot(
@@ -434,7 +437,6 @@ fn hard_tests_section(
             "\n## Worst case: CVaR on {} sampled levels and conditions\n\nEvery family, solvable layouts, each level with conditions drawn from a space past every named condition, the airframe drawn every episode (`quadseek eval --cvar {}`). The worst 10 % and 1 % of levels are picked on one seed of episodes and scored on another (the SFL protocol); seed means with 95 % intervals across seeds, in percent.\n\n| method | mean | CVaR 10 % | CVaR 1 % |\n| --- | ---: | ---: | ---: |\n",
             experiment.cvar_levels, experiment.cvar_levels
         );
-        let tail = |r: &CvarResults, i: usize| r.tail(CVAR_TAILS[i]).map_or(0.0, |t| t.success);
         for &arm in &arms {
             let runs: Vec<&CvarResults> = results
                 .iter()
@@ -448,8 +450,8 @@ fn hard_tests_section(
                 s,
                 "| {arm} | {} | {} | {} |",
                 of(&|r| r.mean),
-                of(&|r| tail(r, 0)),
-                of(&|r| tail(r, 1))
+                of(&|r| tail_success(r, 0)),
+                of(&|r| tail_success(r, 1))
             );
         }
         for (name, baseline) in baselines {
@@ -458,8 +460,8 @@ fn hard_tests_section(
                     s,
                     "| {name} | {:.1} | {:.1} | {:.1} |",
                     r.mean * 100.0,
-                    tail(r, 0) * 100.0,
-                    tail(r, 1) * 100.0
+                    tail_success(r, 0) * 100.0,
+                    tail_success(r, 1) * 100.0
                 );
             }
         }
