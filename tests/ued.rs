@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use common::{scratch, small_ppo};
 use quadseek_learn::agent::Algorithm;
 use quadseek_learn::agent::{Budget, Control, RunConfig, TrainConfig, Trainer, load_policy};
+use quadseek_learn::ued::accel::AccelStart;
 use quadseek_learn::ued::runner::{LEVELS_DIR, UED_METRICS_FILE};
 use quadseek_learn::ued::{Method, Step, UedConfigDraft, UedRow, UedRun, read_ued_metrics};
 use quadseek_sim::config::{Dynamics, StateType};
@@ -171,6 +172,9 @@ fn every_method_designs_the_conditions_of_its_levels() {
         c.sim = quadrotor.clone();
         c.design_conditions().unwrap();
         assert!(c.sim.randomised().randomises_airframe(), "{method}");
+        // ACCEL's calm start designs nothing until its edits come (its own unit test);
+        // drawn, its fresh levels show the design from the first iteration.
+        c.accel.start = AccelStart::Drawn;
         if method == Method::Thesis {
             c.antagonist = Some(pretrained.clone());
         }
