@@ -24,6 +24,16 @@ pub(super) struct HardTests {
     pub conditions: Vec<(String, f64)>,
 }
 
+impl HardTests {
+    /// The grid's mean success factor under the named condition, where it was flown.
+    pub(super) fn under(&self, condition: &str) -> Option<f64> {
+        self.conditions
+            .iter()
+            .find(|(c, _)| c == condition)
+            .map(|(_, v)| *v)
+    }
+}
+
 /// The scoring pass's success on the worst `CVAR_TAILS[i]` of the sampled levels.
 pub(super) fn tail_success(r: &CvarResults, i: usize) -> f64 {
     r.tail(CVAR_TAILS[i]).map_or(0.0, |t| t.success)

@@ -480,8 +480,7 @@ fn hard_tests_section(
                 let values: Vec<f64> = results
                     .iter()
                     .filter(|o| o.arm == arm)
-                    .filter_map(|o| o.hard.conditions.iter().find(|(c, _)| c == condition))
-                    .map(|(_, v)| *v)
+                    .filter_map(|o| o.hard.under(condition))
                     .collect();
                 let _ = write!(s, " {} |", across(&values));
             }

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 use super::hard_tests::{HardTests, tail_success};
-use super::stats::{mean_interval, welch_difference};
+use super::stats::{mean, welch_difference};
 use super::{Arm, UedExperiment};
 use crate::ued::Method;
 use crate::worst_case::CVAR_TAILS;
@@ -35,10 +35,9 @@ fn hardest_conditions(runs: &[(Arm, &HardTests)]) -> Vec<String> {
         .map(|(condition, _)| {
             let values: Vec<f64> = runs
                 .iter()
-                .filter_map(|(_, h)| h.conditions.iter().find(|(c, _)| c == condition))
-                .map(|(_, v)| *v)
+                .filter_map(|(_, h)| h.under(condition))
                 .collect();
-            (condition.clone(), mean_interval(&values).0)
+            (condition.clone(), mean(&values))
         })
         .collect();
     conditions.sort_by(|a, b| a.1.total_cmp(&b.1));
@@ -61,17 +60,11 @@ fn measures(experiment: &UedExperiment, hardest: &[String]) -> Vec<Measure> {
             of: Box::new(|h| h.cvar.as_ref().map(|c| c.mean)),
         });
     }
-    let under = |h: &HardTests, condition: &str| {
-        h.conditions
-            .iter()
-            .find(|(c, _)| c == condition)
-            .map(|(_, v)| *v)
-    };
     for condition in hardest {
         let condition = condition.clone();
         measures.push(Measure {
             heading: format!("`{condition}`"),
-            of: Box::new(move |h| under(h, &condition)),
+            of: Box::new(move |h| h.under(&condition)),
         });
     }
     if hardest.len() > 1 {
@@ -79,8 +72,8 @@ fn measures(experiment: &UedExperiment, hardest: &[String]) -> Vec<Measure> {
         measures.push(Measure {
             heading: format!("the {} together", together.len()),
             of: Box::new(move |h| {
-                let values: Option<Vec<f64>> = together.iter().map(|c| under(h, c)).collect();
-                values.map(|v| mean_interval(&v).0)
+                let values: Option<Vec<f64>> = together.iter().map(|c| h.under(c)).collect();
+                values.map(|v| mean(&v))
             }),
         });
     }
